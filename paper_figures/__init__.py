@@ -1,0 +1,1 @@
+"""elastocav.paper_figures (see the issues that build it)."""

@@ -1,0 +1,1 @@
+"""elastocav.reduced (see the issues that build it)."""

@@ -1,0 +1,1 @@
+"""elastocav.validation (see the issues that build it)."""
