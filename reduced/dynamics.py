@@ -1,0 +1,205 @@
+"""Physics of the cell model as pure functions of state, time and parameters.
+
+* :func:`boundary_concentration` -- c at the droplet interface, Eq. [Phi_eq] with the Breakage
+pressure
+  (Eq. [Breakage_model]) before cavitation and P_inf after;
+* :func:`solve_field_step` -- one backward-Euler step of radial diffusion (Eq.
+[dilute_field_dynamics]
+  in spherical symmetry) on a grid whose faces may move, finite volume and conservative;
+* :func:`compute_crossing_density` / :func:`compute_crossings` -- expected number of sub-cavitation
+  droplets whose threshold is exceeded (Eq. [Cummulative_distribution]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from elastocav.theory.kinetics import equilibrium_concentration, pressure_from_concentration
+from scipy.linalg import get_lapack_funcs
+
+from elastocav.parameters import Parameters
+
+from .grid import compute_centres, compute_shell_volumes
+
+__all__ = [
+    "boundary_concentration",
+    "compute_bdf_coefficients",
+    "compute_crossing_density",
+    "compute_crossings",
+    "solve_field_step",
+]
+
+_FOUR_PI_OVER_3 = 4.0 * np.pi / 3.0
+_GTSV = get_lapack_funcs("gtsv", dtype=np.float64)  # LAPACK tridiagonal solver, low call overhead
+
+
+def _solve_tridiagonal(
+    lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray
+) -> np.ndarray:
+    """Solve the tridiagonal system (LAPACK gtsv, partial pivoting); raises on a singular matrix."""
+    _, _, _, x, info = _GTSV(
+        lower,
+        diag,
+        upper,
+        rhs,
+        overwrite_dl=True,
+        overwrite_d=True,
+        overwrite_du=True,
+        overwrite_b=True,
+    )
+    if info != 0:
+        raise np.linalg.LinAlgError(f"tridiagonal solve failed (gtsv info={info})")
+    return x
+
+
+def boundary_concentration(
+    R: float, cavitated: bool, c_sat: float, params: Parameters, P_cav: float
+) -> float:
+    r"""Concentration at the surface of the central droplet of radius ``R`` (um), Eq. [Phi_eq].
+
+    Before cavitation the pressure is the Breakage ramp
+    :math:`P_\mathrm{cav}(R-\ell)/(R_\mathrm{cav}-\ell)` (0 below ell), *continued* beyond R_cav so
+    that the droplet's equation stays smooth while the step solver looks for its radius; the caller
+    declares cavitation when the radius passes R_cav. After cavitation the pressure is
+    :math:`P_\infty` (Eq. [Breakage_model], R > R_cav).
+    """
+    if cavitated:
+        P = params.P_inf
+    else:
+        P = P_cav * max(R - params.ell, 0.0) / (params.R_cav - params.ell)
+    return float(equilibrium_concentration(P, c_sat, params.c_in_kT))
+
+
+def compute_bdf_coefficients(dt: float, dt_previous: float | None) -> tuple[float, float, float]:
+    r"""Coefficients (a0, a1, a2) of the multistep formula for du/dt = f.
+
+    .. math:: a_0 u^{n+1} + a_1 u^n + a_2 u^{n-1} = \Delta t\, f^{n+1}
+
+
+    Backward Euler (1, -1, 0) without a previous step, else variable-step BDF2 with
+    :math:`\omega = \Delta t/\Delta t_\mathrm{prev}`:
+    :math:`((1+2\omega)/(1+\omega), -(1+\omega), \omega^2/(1+\omega))`. They sum to zero, which is
+    what makes the scheme conservative.
+    """
+    if dt_previous is None:
+        return 1.0, -1.0, 0.0
+    w = dt / dt_previous
+    return (1.0 + 2.0 * w) / (1.0 + w), -(1.0 + w), w * w / (1.0 + w)
+
+
+def solve_field_step(
+    history: tuple,
+    faces_new: np.ndarray,
+    c_b: float,
+    dt: float,
+    D: float,
+    coefficients: tuple[float, float, float] = (1.0, -1.0, 0.0),
+    droplet_history: tuple[float, float] = (0.0, 0.0),
+    removed_to: float | None = None,
+) -> tuple[np.ndarray, float]:
+    r"""One implicit step (backward Euler or BDF2) of radial diffusion on moving cells.
+
+    Equation: :math:`\partial_t c = D r^{-2}\partial_r(r^2\partial_r c)` (Eq.
+    [dilute_field_dynamics] around one droplet). Finite volumes in arbitrary-Lagrangian-Eulerian
+    form: the unknowns are the cell contents :math:`u_i = V_i c_i`, and the multistep formula is
+    applied to them,
+
+    .. math::
+        a_0 u_i^{n+1} + a_1 u_i^n + a_2 u_i^{n-1} = \Delta t\,[F_{i+1} - F_i] + T_{i+1} - T_i .
+
+    Diffusive fluxes :math:`F_f = G_f (c_f - c_{f-1})`, :math:`G_f = 4\pi r_f^2 D/(x_f - x_{f-1})`
+    from the neighbouring centres (new grid); the inner face carries the Dirichlet value ``c_b``
+    half a cell from the first centre, the outer face (r = L) no flux. Moving faces transfer the
+    volume :math:`\delta_f = a_0 V_f^{n+1} + a_1 V_f^n + a_2 V_f^{n-1}` (:math:`V_f = 4\pi r_f^3/3`)
+    with the concentration of the donor cell (upwind), :math:`T_f = \delta_f^+ c_f + \delta_f^-
+    c_{f-1}`; the same formula for the cell volumes makes a uniform field stay uniform. At the inner
+    face the droplet takes the swept volume (and frees volume with ``c_b``). The matrix is an
+    M-matrix. Because :math:`a_0 + a_1 + a_2 = 0` and the inner terms telescope, the droplet content
+    M obeys :math:`a_0 M^{n+1} + a_1 M^n + a_2 M^{n-1} = \mathrm{loss}` and the total material is
+    conserved to round-off.
+
+    Args:
+        history: ``((c_n, faces_n),)`` for backward Euler or
+            ``((c_n, faces_n), (c_nm1, faces_nm1))`` for BDF2: concentrations (1/nu) and face radii
+            (um) of the previous levels.
+        faces_new: face radii at the new level (um); the outer face never moves.
+        c_b: concentration at the inner face at the new level (1/nu).
+        dt: time step (s).
+        D: diffusivity (um^2/s).
+        coefficients: (a0, a1, a2) from :func:`compute_bdf_coefficients`.
+        droplet_history: droplet material (M_n, M_nm1) in 1/nu um^3 (used with ``removed_to``).
+        removed_to: if given, the inner face carries no diffusive flux and no transfer; instead the
+            first cell gives the droplet exactly what brings its content to ``removed_to`` (a
+            droplet held in local equilibrium with the first cell). ``c_b`` is then unused.
+
+    Returns:
+        ``(c_new, loss)``: new concentrations and the combination ``loss`` (1/nu um^3) that went
+        from the field into the droplet; the droplet's new content is ``(loss - a1 M_n - a2 M_nm1) /
+        a0``.
+    """
+    a0, a1, a2 = coefficients
+    c_n, faces_n = history[0]
+    n = c_n.size
+    vol_new = compute_shell_volumes(faces_new)
+    rhs = -a1 * compute_shell_volumes(faces_n) * c_n
+    moved = faces_new is not faces_n
+    delta = a0 * _swept(faces_n, faces_new) if moved else np.zeros(n + 1)
+    if len(history) > 1:
+        c_m, faces_m = history[1]
+        rhs -= a2 * compute_shell_volumes(faces_m) * c_m
+        if faces_m is not faces_n:
+            delta -= a2 * _swept(faces_m, faces_n)
+    # the cell volumes in the a0-column follow from the same transfers, so GCL holds exactly
+    vol_lhs = a0 * vol_new
+    x = compute_centres(faces_new)
+    G = np.empty(n + 1)
+    G[0] = 4.0 * np.pi * faces_new[0] ** 2 * D / (x[0] - faces_new[0])
+    G[1:n] = 4.0 * np.pi * faces_new[1:n] ** 2 * D / np.diff(x)
+    G[n] = 0.0
+    delta[n] = 0.0
+    if removed_to is not None:
+        G[0] = 0.0
+        delta[0] = 0.0
+    sp, sm = np.maximum(delta, 0.0), np.minimum(delta, 0.0)
+    Gdt = G * dt
+    diag = vol_lhs + Gdt[:-1] + Gdt[1:] - sm[1:] + sp[:-1]
+    upper = -Gdt[1:-1] - sp[1:-1]
+    lower = -Gdt[1:-1] + sm[1:-1]
+    if removed_to is not None:
+        M_n, M_m = droplet_history
+        loss = a0 * removed_to + a1 * M_n + a2 * M_m
+        rhs[0] -= loss
+        return _solve_tridiagonal(lower, diag, upper, rhs), float(loss)
+    rhs[0] += (Gdt[0] - sm[0]) * c_b
+    c_new = _solve_tridiagonal(lower, diag, upper, rhs)
+    loss = Gdt[0] * (c_new[0] - c_b) + sp[0] * c_new[0] + sm[0] * c_b
+    return c_new, float(loss)
+
+
+def _swept(faces_from: np.ndarray, faces_to: np.ndarray) -> np.ndarray:
+    """Volume 4 pi/3 (b^3 - a^3) swept by each face moving from a to b, without cancellation."""
+    a, b = faces_from, faces_to
+    return _FOUR_PI_OVER_3 * (b - a) * (a * a + a * b + b * b)
+
+
+def compute_crossing_density(c: np.ndarray, c_sat: float, params: Parameters) -> np.ndarray:
+    r"""Expected density (1/um^3) of small droplets whose cavitation threshold is exceeded at c.
+
+    A droplet with threshold :math:`P_\mathrm{cav}` cavitates where :math:`c >
+    c_\mathrm{eq}(P_\mathrm{cav})` (Eq. [Phi_eq]), i.e. where :math:`P_\mathrm{cav} < P^*(c) =
+    c_\mathrm{in}k_\mathrm{B}T\log(c/c_\mathrm{sat})`. With thresholds uniform in
+    :math:`[P^\mathrm{min}_\mathrm{cav}, P^\mathrm{min}_\mathrm{cav}+\eta]` (Eq.
+    [Cummulative_distribution], capped at 1):
+
+    .. math::
+        m\,\mathcal F = m \min\!\left(1, \max\!\left(0,
+        \frac{P^*(c) - P^\mathrm{min}_\mathrm{cav}}{\eta}\right)\right)
+    """
+    P_star = pressure_from_concentration(np.maximum(c, np.finfo(float).tiny), c_sat, params.c_in_kT)
+    return params.m * np.clip((P_star - params.P_cav_min) / params.eta, 0.0, 1.0)
+
+
+def compute_crossings(
+    c: np.ndarray, volumes: np.ndarray, c_sat: float, params: Parameters
+) -> float:
+    """Expected number of threshold crossings in the cell: sum over cells of m F(c_i) V_i."""
+    return float(np.dot(compute_crossing_density(c, c_sat, params), volumes))

@@ -1,0 +1,149 @@
+"""Cell model: conservation, convergence to the SI steady profile, long-term growth law, storage."""
+
+import math
+
+import numpy as np
+import pytest
+from elastocav.reduced import CellResult, InnerBoundary, simulate_cell
+
+from elastocav import Parameters, get_preset
+
+# The scheme conserves material algebraically; what remains is round-off of ~1e-16 per operation,
+# accumulated over a few hundred steps on sums of ~100 terms with some cancellation. 1e-10 is the
+# issue's requirement and leaves four orders of magnitude for that.
+BALANCE_TOL = 1e-10
+
+
+def si_steady_profile(params: Parameters, L: float, r: np.ndarray, t: float) -> np.ndarray:
+    """SI Eq. [phi_of_r] for a constant rate, c_sat = c0 - alpha t (written here, independently)."""
+    p = math.exp(params.P_inf / params.c_in_kT)
+    a, D, Rc = params.alpha, params.D, params.R_cav
+    c_sat = params.c0 - a * t
+    return p * (c_sat + a / (6 * D) * (Rc**2 - r**2) + a * L**3 / (3 * D) * (1 / Rc - 1 / r))
+
+
+@pytest.mark.parametrize(
+    ("preset", "inner", "held"),
+    [
+        ("fig2_breakage", InnerBoundary.MOVING, True),
+        ("fig3_breakage", InnerBoundary.FIXED_AT_R_CAV, True),
+        ("fig2_breakage", InnerBoundary.MOVING, False),
+        ("fig5_double_quench", InnerBoundary.MOVING, True),
+        ("si_triple_quench", InnerBoundary.FIXED_AT_R_CAV, False),
+    ],
+)
+def test_material_is_conserved_to_round_off(preset, inner, held):
+    result = simulate_cell(
+        get_preset(preset), 5e-6, n_cells=24, inner=inner, held_before_cavitation=held
+    )
+    assert result.stop_reason == "t_end reached"
+    assert result.balance_error < BALANCE_TOL
+    # the droplet's content equals c_in 4 pi R^3/3 up to the secant tolerance (1e-14 of the total)
+    assert result.droplet_mismatch < BALANCE_TOL
+    assert math.isfinite(result.t_cav)
+    assert np.all(np.diff(result.N_max) >= 0.0)
+
+
+def test_profile_converges_to_si_steady_profile_at_second_order():
+    params = get_preset("fig2_breakage")
+    # n = 1e-4: L = 13.4 R_cav, so the slowest mode decays in V/(4 pi D R_cav) ~ 16 s and the
+    # profile at t = 800 s (700 s after cavitation) is steady to ~exp(-40): only the spatial error
+    # remains. Time errors vanish too, because the steady solution is linear in t, which BDF2
+    # integrates exactly.
+    t = 800.0
+    cells = np.array([16, 32, 64, 128])
+    errors = []
+    for n_cells in cells:
+        res = simulate_cell(
+            params,
+            1e-4,
+            n_cells=int(n_cells),
+            inner=InnerBoundary.FIXED_AT_R_CAV,
+            snapshot_times=[t],
+            rtol=1e-4,
+        )
+        r, c = res.snapshot_r[0], res.snapshot_c[0]
+        exact = si_steady_profile(params, res.L, r, t)
+        errors.append(np.max(np.abs(c - exact)) / np.ptp(exact))
+    order = -np.polyfit(np.log(cells), np.log(errors), 1)[0]
+    # cell-centred finite volumes on a smooth geometric grid are second order; 0.2 covers the
+    # pre-asymptotic bend of the coarsest grid (measured: 2.03)
+    assert abs(order - 2.0) < 0.2, (order, errors)
+    # measured 2.3e-4 at 128 cells; the bound is twice that, so a loss of accuracy shows up
+    assert errors[-1] < 5e-4
+
+
+def test_late_growth_follows_the_material_balance_of_eq_droplet_long_term_growth():
+    params = get_preset("fig2_breakage")
+    n = 1e-4
+    res = simulate_cell(params, n, n_cells=24, inner=InnerBoundary.FIXED_AT_R_CAV)
+    V = 4 * np.pi / 3 * res.R**3
+    late = res.times > 0.5 * res.times[-1]
+    slope = np.polyfit(res.times[late], V[late], 1)[0]
+    # With the absorbing radius fixed, the field of volume 1/n - V_cav loses p alpha per unit volume
+    # and time once steady, all of it into the droplet: dV/dt = p alpha (1/n - V_cav) / c_in. This
+    # is Eq. [Droplet_long_term_growth] with the factor p = exp(P_inf / c_in kT) that the paper
+    # drops. Tolerance 1e-3: the steady offset of the profile builds up with the decay time V/(4 pi
+    # D R_cav) ~ 16 s (n = 1e-4), which is e^-20 by t_final/2; what remains is the time and space
+    # discretisation of the fitted slope (measured: see the assertion message).
+    p = math.exp(params.P_inf / params.c_in_kT)
+    expected = p * params.alpha * (1 / n - 4 * np.pi / 3 * params.R_cav**3) / params.c_in
+    assert slope == pytest.approx(expected, rel=1e-3), slope / expected - 1
+
+
+def test_moving_droplet_approaches_eq_droplet_long_term_growth():
+    params = get_preset("fig3_breakage")
+    n = 4e-6
+    res = simulate_cell(params, n, n_cells=24)
+    V = 4 * np.pi / 3 * res.R**3
+    law = 4 * np.pi / 3 * params.R_cav**3 + params.alpha * (res.times - res.t_cav) / (
+        n * params.c_in
+    )
+    ratio = V[-1] / law[-1]
+    # The paper's law ignores that the droplet also takes the dilute material of the volume it grows
+    # into (c/c_in ~ 5.5%) and the factor p - 1 = 1.4% of the boundary condition, both of which make
+    # the droplet larger; the initial excess c0 - c_eq(P_inf) adds < 1%. So 1 < ratio < 1.1.
+    assert 1.0 < ratio < 1.1, ratio
+    late = res.times > 0.5 * res.times[-1]
+    slope = np.polyfit(res.times[late], V[late], 1)[0]
+    assert 1.0 < slope / (params.alpha / (n * params.c_in)) < 1.1
+
+
+def test_save_and_load_give_back_an_equal_result(tmp_path):
+    res = simulate_cell(
+        get_preset("fig5_double_quench"),
+        3e-6,
+        n_cells=12,
+        rtol=1e-2,
+        snapshot_times=[0.0, 500.0, 1000.0],
+    )
+    assert res.snapshot_c.shape == (3, 12)
+    path = tmp_path / "cell.h5"
+    res.save(path)
+    back = CellResult.load(path)
+    assert back == res
+    assert back.params == res.params
+    assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"n": 0.0}, "n="),
+        ({"n": 1.0}, "n="),
+        ({"n": float("nan")}, "n="),
+        ({"n": 1e-5, "n_cells": 2}, "n_cells="),
+        ({"n": 1e-5, "P_cav": 1e3}, "P_cav="),
+        ({"n": 1e-5, "rtol": 0.0}, "rtol="),
+        ({"n": 1e-5, "t_end": -1.0}, "t_end="),
+        ({"n": 1e-5, "snapshot_times": [1e9]}, "snapshot_times="),
+    ],
+)
+def test_bad_arguments_name_the_parameter(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        simulate_cell(Parameters(), **kwargs)
+
+
+def test_neo_hookean_parameters_are_refused():
+    with pytest.raises(ValueError, match="pressure_law"):
+        simulate_cell(get_preset("fig2_neo_hookean"), 1e-5)
