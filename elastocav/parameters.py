@@ -126,35 +126,63 @@ class Parameters:
             if f.name in ("pressure_law", "rate_changes"):
                 continue
             value = getattr(self, f.name)
-            _check(f.name, value, isinstance(value, (int, float)) and not isinstance(value, bool),
-                   "a real number")
+            _check(
+                f.name,
+                value,
+                isinstance(value, (int, float)) and not isinstance(value, bool),
+                "a real number",
+            )
             _check(f.name, value, math.isfinite(value), "a finite number")
             object.__setattr__(self, f.name, float(value))
         for name in ("alpha", "delta_c", "D", "c_in", "c_in_kT", "E", "ell", "m", "eta_over_m"):
             _check(name, getattr(self, name), getattr(self, name) > 0, "> 0")
         _check("gamma", self.gamma, self.gamma >= 0, ">= 0")
-        _check("c0", self.c0, self.c0 > self.delta_c, f"> delta_c = {self.delta_c} (c_sat stays > 0)")
+        _check(
+            "c0", self.c0, self.c0 > self.delta_c, f"> delta_c = {self.delta_c} (c_sat stays > 0)"
+        )
         _check("c0", self.c0, self.c0 < self.c_in, f"< c_in = {self.c_in} (dilute phase)")
         _check("ell_max", self.ell_max, self.ell_max >= self.ell, f">= ell = {self.ell}")
-        _check("R_cav", self.R_cav, self.R_cav > max(self.ell, self.ell_max if
-               self.pressure_law is PressureLaw.NEO_HOOKEAN else self.ell), "> ell (mesh size)")
+        _check(
+            "R_cav",
+            self.R_cav,
+            self.R_cav
+            > max(
+                self.ell, self.ell_max if self.pressure_law is PressureLaw.NEO_HOOKEAN else self.ell
+            ),
+            "> ell (mesh size)",
+        )
         _check("P_cav_min", self.P_cav_min, self.P_cav_min > 0, "> 0")
         _check("P_inf", self.P_inf, self.P_inf >= 0, ">= 0")
         if self.pressure_law is PressureLaw.BREAKAGE:
-            _check("P_inf", self.P_inf, self.P_inf < self.P_cav_min,
-                   f"< P_cav_min = {self.P_cav_min} (a broken mesh resists less)")
+            _check(
+                "P_inf",
+                self.P_inf,
+                self.P_inf < self.P_cav_min,
+                f"< P_cav_min = {self.P_cav_min} (a broken mesh resists less)",
+            )
         self._validate_rate_changes()
 
     def _validate_rate_changes(self) -> None:
         try:
             changes = tuple((float(t), float(a)) for t, a in self.rate_changes)
         except (TypeError, ValueError):
-            _check("rate_changes", self.rate_changes, False, "pairs (t_switch in s, alpha in 1/(s nu))")
+            _check(
+                "rate_changes", self.rate_changes, False, "pairs (t_switch in s, alpha in 1/(s nu))"
+            )
         previous = 0.0
         for t, a in changes:
-            _check("rate_changes", self.rate_changes, math.isfinite(t) and t > previous,
-                   "switch times finite, > 0 and increasing")
-            _check("rate_changes", self.rate_changes, math.isfinite(a) and a > 0, "rates finite and > 0")
+            _check(
+                "rate_changes",
+                self.rate_changes,
+                math.isfinite(t) and t > previous,
+                "switch times finite, > 0 and increasing",
+            )
+            _check(
+                "rate_changes",
+                self.rate_changes,
+                math.isfinite(a) and a > 0,
+                "rates finite and > 0",
+            )
             previous = t
         object.__setattr__(self, "rate_changes", changes)
 
@@ -185,10 +213,16 @@ class Parameters:
 
         This is the paper's assumption in Fig. 6A: P_cav^min, P_inf and eta scale with E.
         """
-        _check("E", E, isinstance(E, (int, float)) and math.isfinite(E) and E > 0, "a finite number > 0")
+        _check(
+            "E",
+            E,
+            isinstance(E, (int, float)) and math.isfinite(E) and E > 0,
+            "a finite number > 0",
+        )
         s = E / self.E
-        return self.replace(E=E, P_cav_min=self.P_cav_min * s, P_inf=self.P_inf * s,
-                            eta_over_m=self.eta_over_m * s)
+        return self.replace(
+            E=E, P_cav_min=self.P_cav_min * s, P_inf=self.P_inf * s, eta_over_m=self.eta_over_m * s
+        )
 
     def to_dict(self) -> dict[str, object]:
         """Plain dict (JSON-, HDF5-attribute-friendly) of all fields."""

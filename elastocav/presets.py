@@ -63,4 +63,6 @@ def get_preset(name: str) -> Parameters:
     try:
         return PRESETS[name]
     except KeyError:
-        raise ValueError(f"unknown preset {name!r}; allowed: {', '.join(sorted(PRESETS))}") from None
+        raise ValueError(
+            f"unknown preset {name!r}; allowed: {', '.join(sorted(PRESETS))}"
+        ) from None

@@ -36,7 +36,9 @@ class CoolingProtocol:
         rates = tuple(float(a) for a in self.rates)
         switches = tuple(float(t) for t in self.switch_times)
         if not rates or any(not (math.isfinite(a) and a > 0) for a in rates):
-            raise ValueError(f"parameter rates={self.rates!r}: need at least one rate, each finite > 0")
+            raise ValueError(
+                f"parameter rates={self.rates!r}: need at least one rate, each finite > 0"
+            )
         if len(switches) != len(rates) - 1:
             raise ValueError(
                 f"parameter switch_times={self.switch_times!r}: need len(rates)-1 = {len(rates) - 1} values"
@@ -44,9 +46,13 @@ class CoolingProtocol:
         if any(not math.isfinite(t) for t in switches) or any(
             b <= a for a, b in zip((0.0, *switches), switches, strict=False)
         ):
-            raise ValueError(f"parameter switch_times={self.switch_times!r}: must be finite, > 0, increasing")
+            raise ValueError(
+                f"parameter switch_times={self.switch_times!r}: must be finite, > 0, increasing"
+            )
         if not (0 < self.delta_c < self.c0):
-            raise ValueError(f"parameter delta_c={self.delta_c!r} outside the allowed range (0, c0={self.c0})")
+            raise ValueError(
+                f"parameter delta_c={self.delta_c!r} outside the allowed range (0, c0={self.c0})"
+            )
         object.__setattr__(self, "rates", rates)
         object.__setattr__(self, "switch_times", switches)
         # breakpoints (t_k, c_k) of the piecewise-linear c_sat, ending where c0 - delta_c is reached
@@ -108,7 +114,11 @@ class CoolingProtocol:
         t0, c0 = self._times[k], self._values[k]
         c1 = np.interp(tc, self._times, self._values)
         inside = self._cumint[k] + 0.5 * (tc - t0) * (c0 + c1)
-        return inside + self._values[-1] * np.maximum(t - self.t_final, 0.0) + self.c0 * np.minimum(t, 0.0)
+        return (
+            inside
+            + self._values[-1] * np.maximum(t - self.t_final, 0.0)
+            + self.c0 * np.minimum(t, 0.0)
+        )
 
     def time_of(self, c):
         """Earliest time (s) at which c_sat reaches ``c`` (c0 - delta_c <= c <= c0); inverse of c_sat."""

@@ -1,6 +1,10 @@
 """Mean-field analytic theory of cavitating droplets (main text and SI of the paper)."""
 
-from elastocav.theory.kinetics import equilibrium_concentration, growth_rate, pressure_from_concentration
+from elastocav.theory.kinetics import (
+    equilibrium_concentration,
+    growth_rate,
+    pressure_from_concentration,
+)
 from elastocav.theory.pressure import (
     breakage_pressure,
     breakage_pressure_derivative,

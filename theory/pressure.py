@@ -100,7 +100,9 @@ def make_pressure(params: Parameters, *, P_cav=None, ell=None):
         mesh = params.ell if ell is None else ell
 
         def pressure(R):
-            return neo_hookean_pressure(R, params.E, mesh) + (laplace_pressure(R, gamma) if gamma else 0.0)
+            return neo_hookean_pressure(R, params.E, mesh) + (
+                laplace_pressure(R, gamma) if gamma else 0.0
+            )
 
         def derivative(R):
             return neo_hookean_pressure_derivative(R, params.E, mesh) + (

@@ -1,0 +1,133 @@
+"""The ``elastocav`` command line.
+
+``elastocav density`` prints the SI theory's prediction (density n of cavitated droplets and what
+follows from it) for a preset with optional overrides, as a table or as JSON, and can save a plot.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from elastocav.parameters import Parameters
+from elastocav.presets import PRESETS, get_preset
+
+__all__ = ["main"]
+
+#: CLI option -> Parameters field, for the overrides every subcommand accepts (absolute units).
+_OVERRIDES = {
+    "alpha": "rate alpha of c_sat, 1/(s nu)",
+    "eta_over_m": "eta/m, Pa um^3",
+    "m": "density of nucleated droplets, 1/um^3",
+    "P_cav_min": "lowest cavitation pressure, Pa",
+    "P_inf": "pressure on cavitated droplets, Pa",
+    "R_cav": "cavitation radius, um",
+    "ell": "mesh size, um",
+    "D": "diffusivity, um^2/s",
+    "delta_c": "total decrease of c_sat, 1/nu",
+    "c0": "initial saturation concentration, 1/nu",
+    "c_in_kT": "c_in k_B T, Pa",
+}
+
+
+def add_parameter_options(parser: argparse.ArgumentParser) -> None:
+    """``--preset`` plus one override option per parameter (used by every subcommand)."""
+    parser.add_argument(
+        "--preset",
+        default="fig2_breakage",
+        choices=sorted(PRESETS),
+        help="parameter set of the paper to start from (default: fig2_breakage)",
+    )
+    parser.add_argument(
+        "--E",
+        type=float,
+        default=None,
+        help="Young's modulus in Pa; P_cav_min, P_inf and eta scale with it (Fig. 6A), "
+        "explicit pressure options below are applied afterwards",
+    )
+    for name, help_text in _OVERRIDES.items():
+        parser.add_argument(
+            "--" + name.replace("_", "-"), dest=name, type=float, default=None, help=help_text
+        )
+
+
+def parameters_from_args(args: argparse.Namespace) -> Parameters:
+    """The preset with the command-line overrides applied (validated by Parameters)."""
+    params = get_preset(args.preset)
+    if args.E is not None:
+        params = params.with_stiffness(args.E)
+    changes = {k: getattr(args, k) for k in _OVERRIDES if getattr(args, k) is not None}
+    return params.replace(**changes) if changes else params
+
+
+def _density(args: argparse.Namespace) -> int:
+    from elastocav.theory.density import NoCavitationError, predict_density
+
+    params = parameters_from_args(args)
+    try:
+        prediction = predict_density(params)
+    except NoCavitationError as err:
+        if args.json:
+            print(json.dumps({"n": 0.0, "error": str(err), "parameters": params.to_dict()}))
+        else:
+            print(f"elastocav density: {err}", file=sys.stderr)
+        return 3
+    if args.json:
+        print(json.dumps({**prediction.as_dict(), "parameters": params.to_dict()}))
+    else:
+        rows = [
+            ("density of cavitated droplets n", f"{prediction.n:.4e}", "1/um^3"),
+            ("cell radius L", f"{prediction.L:.3f}", "um"),
+            ("first cavitation t_cav", f"{prediction.t_cav:.1f}", "s"),
+            ("constraint time t_bar (Eq. S bar_t)", f"{prediction.t_bar:.1f}", "s"),
+            ("end of quench t_final", f"{prediction.t_final:.1f}", "s"),
+            ("final radius R_final (Eq. 9)", f"{prediction.R_final:.3f}", "um"),
+            ("final radius, V = dc/(n c_in)", f"{prediction.R_final_approx:.3f}", "um"),
+            ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
+        ]
+        print(
+            f"SI theory for preset {args.preset!r}"
+            f" (alpha={params.alpha:g}, eta/m={params.eta_over_m:g} Pa um^3, E={params.E:g} Pa)"
+        )
+        for label, value, unit in rows:
+            print(f"  {label:<38s} {value:>12s} {unit}")
+    if args.plot is not None:
+        from elastocav.theory.plots import plot_density_prediction
+
+        path = plot_density_prediction(params, args.plot)
+        if not args.json:
+            print(f"plot saved to {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``elastocav`` command."""
+    parser = argparse.ArgumentParser(prog="elastocav", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    density = sub.add_parser("density", help="SI theory: density n of cavitated droplets")
+    add_parameter_options(density)
+    density.add_argument(
+        "--json", action="store_true", help="print one JSON object instead of a table"
+    )
+    density.add_argument(
+        "--plot", type=Path, default=None, help="save the profile and n(alpha) plot here (PNG/PDF)"
+    )
+    density.set_defaults(func=_density)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``elastocav`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as err:
+        parser.exit(2, f"elastocav: error: {err}\n")
+    return 1  # pragma: no cover
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,216 @@
+"""solve_density: the physical root of the SI self-consistency condition, to 1e-10."""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+from elastocav.theory import density as dens
+from elastocav.theory.density import (
+    NoCavitationError,
+    cell_radius,
+    density_residual,
+    predict_density,
+    solve_density,
+    solve_density_many,
+)
+from elastocav.theory.kinetics import equilibrium_concentration
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from elastocav import Parameters, get_preset
+
+BREAKAGE_PRESETS = ["fig2_breakage", "fig3_breakage", "fig5_double_quench", "fig6_breakage"]
+
+
+def _paper_F(n, p: Parameters):
+    """The SI's F(c(r), t_bar) as a scalar function of r, uncapped (the paper's linear form)."""
+    L = float(cell_radius(n))
+    c_sat = p.c0 * math.exp(-(p.P_cav_min + p.eta_over_m * n) / p.c_in_kT)
+    p_inf = math.exp(p.P_inf / p.c_in_kT)
+
+    def F(r):
+        c = p_inf * (
+            c_sat
+            + p.alpha / (6 * p.D) * (p.R_cav**2 - r**2)
+            + p.alpha * L**3 / (3 * p.D) * (1 / p.R_cav - 1 / r)
+        )
+        return (p.c_in_kT * math.log(c / c_sat) - p.P_cav_min) / p.eta
+
+    return F, L
+
+
+def reference_residual(n, p: Parameters, cap: bool = True) -> float:
+    """Independent implementation: scipy brentq for the kinks of F, scipy.quad between them."""
+    F, L = _paper_F(n, p)
+    if F(L) <= 0:
+        return -1.0
+    r0 = brentq(F, p.R_cav, L, xtol=1e-15)
+    r1 = brentq(lambda r: F(r) - 1, r0, L, xtol=1e-15) if (cap and F(L) > 1) else L
+    value, _ = quad(lambda r: F(r) * r**2, r0, r1, epsabs=0, epsrel=1e-13, limit=500)
+    return 4 * math.pi * p.m * (value + (L**3 - r1**3) / 3) - 1
+
+
+@pytest.mark.parametrize("name", BREAKAGE_PRESETS)
+def test_residual_matches_independent_quadrature(name):
+    p = get_preset(name)
+    for n in [2e-6, 8e-6, 1.5e-5, 6e-5]:
+        # both integrate smooth pieces to ~1e-13 (quad's epsrel); allow 1e-11
+        assert float(density_residual(n, p)) + 1 == pytest.approx(
+            reference_residual(n, p) + 1, rel=1e-11
+        )
+
+
+@pytest.mark.parametrize("name", BREAKAGE_PRESETS)
+def test_root_matches_independent_brentq(name):
+    p = get_preset(name)
+    ref = brentq(lambda n: reference_residual(n, p), 1e-7, p.m, rtol=1e-13)
+    # both residuals agree to ~1e-13 and |dG/dlog n| ~ 1-10 near the root, so n agrees to ~1e-12
+    assert solve_density(p) == pytest.approx(ref, rel=1e-10)
+
+
+@pytest.mark.parametrize("name", BREAKAGE_PRESETS)
+def test_root_converged_to_requested_tolerance(name):
+    p = get_preset(name)
+    n = solve_density(p)
+    # G changes sign within a relative distance 1e-10 of n: the tolerance the issue asks for
+    assert density_residual(n * (1 - 1e-10), p) > 0 > density_residual(n * (1 + 1e-10), p)
+
+
+def test_quadrature_order_is_converged(monkeypatch):
+    p = get_preset("fig2_breakage")
+    ns = np.array([3e-6, 1.47e-5, 9e-5])
+    coarse = density_residual(ns, p)
+    fine_x, fine_w = np.polynomial.legendre.leggauss(2 * dens.QUADRATURE_NODES)
+    monkeypatch.setattr(dens, "_GL_X", fine_x)
+    monkeypatch.setattr(dens, "_GL_W", fine_w)
+    # Gauss-Legendre on a smooth integrand converges exponentially: doubling the nodes changes
+    # the integral by round-off only
+    assert coarse + 1 == pytest.approx(density_residual(ns, p) + 1, rel=1e-13)
+
+
+def test_physical_root_is_the_smallest():
+    p = get_preset("fig2_breakage")
+    n = solve_density(p)
+    below = np.geomspace(n * 1e-8, n * (1 - 1e-6), 400)
+    assert np.all(density_residual(below, p) > 0)
+
+
+def test_uncapped_paper_relation_has_spurious_roots_near_small_cells():
+    """With the paper's linear F (no cap) the residual turns positive again as L -> R_cav.
+
+    t_bar grows with n (Eq. [bar_t]) and c_sat(t_bar) -> 0, so log(c/c_sat) and the uncapped F blow
+    up in small cells. solve_density must not return that root.
+    """
+    p = get_preset("fig3_breakage")
+    n_max = 3 / (4 * math.pi * p.R_cav**3)  # L = R_cav
+    n_phys = solve_density(p)
+    assert reference_residual(10 * n_phys, p, cap=False) < 0
+    assert reference_residual(0.3 * n_max, p, cap=False) < 0
+    assert reference_residual(0.6 * n_max, p, cap=False) > 0  # spurious sign change
+    assert n_phys < p.m < 0.3 * n_max
+
+
+def test_independent_of_mesh_size():
+    """SI: results do not depend on ell; in the theory ell does not enter at all."""
+    p = get_preset("fig3_breakage")
+    values = [solve_density(p.replace(ell=ell, ell_max=ell)) for ell in (0.01, 0.1, 0.5, 0.9)]
+    assert values == [values[0]] * 4
+
+
+def test_constraint_time_and_threshold():
+    p = Parameters()
+    pred = predict_density(p)
+    c_sat = p.c0 - p.alpha * pred.t_bar
+    # Eq. [bar_t]: the n-th droplet's equilibrium concentration equals c0 at t_bar
+    c_eq = equilibrium_concentration(p.P_cav_min + p.eta_over_m * pred.n, c_sat, p.c_in_kT)
+    assert c_eq == pytest.approx(p.c0, rel=1e-12)
+    assert pred.t_cav < pred.t_bar < pred.t_final
+    # final volume: growth law evaluated at t_final, larger than the paper's dc/(n c_in) minus the
+    # material taken before t_cav
+    v_approx = p.delta_c / (pred.n * p.c_in)
+    assert pred.V_final == pytest.approx(
+        v_approx + 4 / 3 * math.pi - p.alpha * pred.t_cav / pred.n, rel=1e-12
+    )
+
+
+def test_sweep_agrees_with_scalar_calls():
+    p = get_preset("fig3_breakage")
+    alphas = np.geomspace(1e-7, 1e-3, 9)
+    etas = np.array([1e4, 3e5, 1e6]) * p.E
+    grid = solve_density_many(p, alpha=alphas[:, None], eta_over_m=etas[None, :])
+    assert grid.shape == (9, 3)
+    for i, a in enumerate(alphas):
+        for j, e in enumerate(etas):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                # same algorithm on a batch: identical up to the root tolerance
+                assert grid[i, j] == pytest.approx(
+                    solve_density(p.replace(alpha=a, eta_over_m=e)), rel=1e-11
+                )
+    with pytest.raises(ValueError, match="unknown sweep parameter"):
+        solve_density_many(p, alpah=[1.0])
+    with pytest.raises(ValueError, match="P_inf"):
+        solve_density_many(p, P_inf=[3e5])
+
+
+@settings(max_examples=25, deadline=None)
+@given(log_alpha=st.floats(-8, -2.5), factor=st.floats(1.05, 10.0))
+def test_density_increases_with_alpha(log_alpha, factor):
+    p = get_preset("fig3_breakage")
+    a = 10.0**log_alpha
+    n1, n2 = solve_density_many(p, alpha=[a, a * factor])
+    assert n2 > n1
+
+
+@settings(max_examples=25, deadline=None)
+@given(log_eta=st.floats(2, 8.5), factor=st.floats(1.05, 10.0))
+def test_density_decreases_with_heterogeneity(log_eta, factor):
+    p = get_preset("fig2_breakage")
+    e = 10.0**log_eta * p.E
+    n1, n2 = solve_density_many(p, eta_over_m=[e, e * factor])
+    assert n2 < n1
+
+
+def _finite_or_documented(p: Parameters):
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        try:
+            pred = predict_density(p)
+        except NoCavitationError:
+            return None
+    assert 0 < pred.n <= p.m and math.isfinite(pred.R_final) and pred.L > p.R_cav
+    return pred
+
+
+@pytest.mark.parametrize("alpha", [1e-8, 1e-6, 1e-4, 1e-2])
+@pytest.mark.parametrize("eta_factor", [1e2, 1e5, 1e9])
+def test_extremes_alpha_eta(alpha, eta_factor):
+    p = Parameters()
+    assert _finite_or_documented(p.replace(alpha=alpha, eta_over_m=eta_factor * p.E)) is not None
+
+
+@pytest.mark.parametrize("E", [1e3, 3e4, 1e6, 2e6])
+def test_extremes_stiffness_cavitate(E):
+    assert _finite_or_documented(Parameters().with_stiffness(E)) is not None
+
+
+def test_too_stiff_matrix_never_cavitates():
+    p = Parameters().with_stiffness(10e6)  # P_cav_min = 10 MPa > c_in kT log(c0/(c0-dc)) = 2.85 MPa
+    with pytest.raises(NoCavitationError, match="no droplet cavitates"):
+        solve_density(p)
+    assert solve_density_many(Parameters(), P_cav_min=[10e6], P_inf=[1e6])[0] == 0.0
+
+
+@pytest.mark.parametrize("ratio", [0.0, 0.5, 0.99, 0.999999])
+def test_P_inf_up_to_P_cav_min(ratio):
+    p = Parameters()
+    pred = _finite_or_documented(p.replace(P_inf=ratio * p.P_cav_min))
+    assert pred is not None
+
+
+def test_no_nan_for_invalid_n():
+    with pytest.raises(ValueError, match="parameter n="):
+        density_residual([-1.0], Parameters())

@@ -1,0 +1,457 @@
+r"""Density n of cavitated droplets from the SI self-consistency condition.
+
+The SI ("Theoretical estimation of cavitated droplet density n") replaces the many-droplet problem by
+one cavitated droplet of radius R_cav at the centre of a spherical cell of radius
+
+.. math:: L = \left(\frac{3}{4\pi n}\right)^{1/3}
+
+with a no-flux wall, in which the depletion profile is steady (Eq. [phi_of_r]). The cell is
+self-consistent when exactly one further droplet has its threshold exceeded there,
+
+.. math:: 1 = 4\pi\int_0^L m\,\mathcal F\bigl(c(r), \bar t\bigr)\, r^2\,\mathrm dr ,
+
+at the time :math:`\bar t` of Eq. [bar_t]. With :math:`\Delta(r) = \frac{\alpha}{6D}(R_\mathrm{cav}^2-r^2)
++ \frac{\alpha L^3}{3D}(\frac1{R_\mathrm{cav}}-\frac1r)` and
+:math:`p_\infty = e^{P_\infty/c_\mathrm{in}k_BT}` the profile is
+:math:`c(r,t) = p_\infty[c_\mathrm{sat}(t) + \Delta(r)]`, so that
+
+.. math:: \mathcal F = \frac{c_\mathrm{in}k_BT\,\log(1+\Delta/c_\mathrm{sat}(\bar t)) - (P_\mathrm{cav}^\mathrm{min}-P_\infty)}{\eta}
+
+where positive. :math:`\Delta` increases monotonically on :math:`[R_\mathrm{cav}, L]`, and
+:math:`\mathcal F = 0` for :math:`r \le R_\mathrm{cav}` (there :math:`c \le c_\mathrm{eq}(P_\infty)`),
+so the integral runs from the radius :math:`r_0` where :math:`\mathcal F` turns positive. We cap
+:math:`\mathcal F` at 1: it is the cumulative distribution of thresholds uniform in
+:math:`[P_\mathrm{cav}^\mathrm{min}, P_\mathrm{cav}^\mathrm{min}+\eta]`, which the simulations draw;
+the paper's linear form is its expansion and agrees wherever :math:`\mathcal F<1`. The split at
+:math:`r_0` and at the radius :math:`r_1` of the cap leaves a smooth integrand, integrated by
+Gauss-Legendre quadrature to round-off.
+
+Roots. The residual :math:`G(n)` is :math:`+\infty` for :math:`n\to 0` and negative at :math:`n = m`
+(a cell of volume 1/m holds one nucleated droplet on average, so at most :math:`n=m` can cavitate).
+Since :math:`\bar t` grows with n, :math:`G` can turn positive again close to :math:`L\to R_\mathrm{cav}`:
+those roots are spurious. The physical root is the smallest n with :math:`G=0` -- the lowest density
+at which no more droplets cavitate (main text) -- found by a log-spaced scan from below followed by
+regula falsi (Illinois) on log n.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from elastocav.parameters import Parameters
+from elastocav.protocols import CoolingProtocol
+
+__all__ = [
+    "DensityPrediction",
+    "NoCavitationError",
+    "cell_radius",
+    "cumulative_threshold_distribution",
+    "density_residual",
+    "first_cavitation_time",
+    "growth_law_volume",
+    "predict_density",
+    "solve_density",
+    "solve_density_many",
+    "steady_profile",
+    "t_bar",
+]
+
+#: Gauss-Legendre order of the self-consistency integral; 48 nodes agree with 96 to ~1e-14
+#: relative on the paper's parameter sets (tests/theory/test_density.py).
+QUADRATURE_NODES = 48
+#: Points of the log-spaced scan in n over (1e-12 m, m] that brackets the physical root.
+SCAN_POINTS = 64
+#: Relative tolerance on n of :func:`solve_density` (the issue asks for 1e-10).
+RTOL = 1e-12
+
+
+class NoCavitationError(ValueError):
+    """No droplet cavitates: the weakest threshold is never reached during the quench.
+
+    This happens when :math:`P_\\mathrm{cav}^\\mathrm{min} \\ge c_\\mathrm{in}k_BT \\log(c_0/(c_0-\\Delta c))`:
+    even at the end of the quench the equilibrium concentration of the softest droplet exceeds c0.
+    The physical density of cavitated droplets is then 0.
+    """
+
+
+# ------------------------------------------------------------------------------------- equations
+def cell_radius(n):
+    r"""Radius of the cell of volume 1/n around each cavitated droplet, :math:`L = (3/(4\pi n))^{1/3}`."""
+    return np.cbrt(3.0 / (4.0 * np.pi * np.asarray(n, dtype=float)))
+
+
+def t_bar(n, params: Parameters):
+    r"""Time at which the n-th droplet's equilibrium concentration reaches c0, SI Eq. [bar_t]:
+
+    .. math:: \bar t = \frac{c_0}{\alpha}\left[1-\exp\left(\frac{-P_\mathrm{cav}^\mathrm{min}-\eta n/m}{c_\mathrm{in}k_BT}\right)\right]
+    """
+    n = np.asarray(n, dtype=float)
+    return (
+        -params.c0
+        / params.alpha
+        * np.expm1(-(params.P_cav_min + params.eta_over_m * n) / params.c_in_kT)
+    )
+
+
+def first_cavitation_time(params: Parameters) -> float:
+    r"""Time t_cav at which the softest droplet (P_cav^min) cavitates: c_eq(P_cav^min, c_sat(t)) = c0.
+
+    It is :math:`\bar t` of Eq. [bar_t] at n = 0, evaluated for the full protocol.
+    """
+    c_needed = params.c0 * math.exp(-params.P_cav_min / params.c_in_kT)
+    protocol = CoolingProtocol.from_parameters(params)
+    if c_needed < params.c_final:
+        raise NoCavitationError(_no_cavitation_message(params))
+    return float(protocol.time_of(c_needed))
+
+
+def steady_profile(r, t, n, params: Parameters):
+    r"""Steady depletion profile around a cavitated droplet in its cell, SI Eq. [phi_of_r]:
+
+    .. math:: c(r,t) = \left[c_\mathrm{sat}(t) + \frac{\alpha}{6D}(R_\mathrm{cav}^2-r^2) + \frac{\alpha L^3}{3D}\left(\frac1{R_\mathrm{cav}}-\frac1r\right)\right] e^{P_\infty/c_\mathrm{in}k_BT}
+
+    (the SI's :math:`\bar c(r) - \alpha t\, e^{P_\infty/c_\mathrm{in}k_BT}`) for the linear quench with
+    rate ``params.alpha`` (c_sat = c0 - alpha t). Derived in :func:`elastocav.theory.symbolic.derive_steady_profile`.
+    """
+    r = np.asarray(r, dtype=float)
+    c_sat = params.c0 - params.alpha * np.asarray(t, dtype=float)
+    return math.exp(params.P_inf / params.c_in_kT) * (c_sat + _depletion(r, cell_radius(n), params))
+
+
+def cumulative_threshold_distribution(c, c_sat, params: Parameters):
+    r"""Fraction of nucleated droplets whose threshold is below concentration c (SI, after Eq. [Cummulative_distribution_SI]):
+
+    .. math:: \mathcal F(c,t) = \left[\frac{c_\mathrm{in}k_BT}{\eta}\log\frac{c}{c_\mathrm{sat}(t)} - \frac{P_\mathrm{cav}^\mathrm{min}}{\eta}\right]\Theta(\cdot)
+
+    capped at 1 (thresholds uniform in :math:`[P_\mathrm{cav}^\mathrm{min}, P_\mathrm{cav}^\mathrm{min}+\eta]`).
+    """
+    P = params.c_in_kT * np.log(np.asarray(c, dtype=float) / np.asarray(c_sat, dtype=float))
+    return np.clip((P - params.P_cav_min) / params.eta, 0.0, 1.0)
+
+
+def growth_law_volume(t, n, params: Parameters, t_cav: float | None = None):
+    r"""Volume of a cavitated droplet, Eq. [Droplet_long_term_growth], for any protocol:
+
+    .. math:: V(t) = V_\mathrm{cav} + \frac{c_\mathrm{sat}(t_\mathrm{cav}) - c_\mathrm{sat}(t)}{n\,c_\mathrm{in}}
+
+    which is :math:`V_\mathrm{cav} + \alpha(t-t_\mathrm{cav})/(n c_\mathrm{in})` for the linear quench
+    (the cavitated droplets take up all excess material). ``t_cav`` defaults to
+    :func:`first_cavitation_time`. Derived in :func:`elastocav.theory.symbolic.derive_growth_law`.
+    """
+    protocol = CoolingProtocol.from_parameters(params)
+    t_cav = first_cavitation_time(params) if t_cav is None else t_cav
+    t = np.maximum(np.asarray(t, dtype=float), t_cav)
+    v_cav = 4.0 * np.pi / 3.0 * params.R_cav**3
+    return v_cav + (protocol.c_sat(t_cav) - protocol.c_sat(t)) / (
+        np.asarray(n, dtype=float) * params.c_in
+    )
+
+
+def _depletion(r, L, params: Parameters):
+    """Delta(r): the alpha-dependent part of Eq. [phi_of_r] (monotone increasing on [R_cav, L])."""
+    a = params.alpha / (6.0 * params.D)
+    return a * (params.R_cav**2 - r**2) + 2.0 * a * L**3 * (1.0 / params.R_cav - 1.0 / r)
+
+
+# --------------------------------------------------------------------------- residual, vectorised
+@dataclass(frozen=True)
+class _Arrays:
+    """Parameters as broadcastable float arrays (one entry per parameter point of a sweep)."""
+
+    alpha: np.ndarray
+    D: np.ndarray
+    R_cav: np.ndarray
+    c0: np.ndarray
+    delta_c: np.ndarray
+    c_in_kT: np.ndarray
+    P_cav_min: np.ndarray
+    P_inf: np.ndarray
+    m: np.ndarray
+    eta_over_m: np.ndarray
+
+    @classmethod
+    def of(cls, params: Parameters, **overrides) -> _Arrays:
+        values = {
+            k: np.asarray(overrides.get(k, getattr(params, k)), dtype=float)
+            for k in cls.__annotations__
+        }
+        shape = np.broadcast_shapes(*(v.shape for v in values.values()))
+        return cls(**{k: np.broadcast_to(v, shape) for k, v in values.items()})
+
+    def __getitem__(self, index) -> _Arrays:
+        return _Arrays(**{k: getattr(self, k)[index] for k in self.__annotations__})
+
+    def expand(self) -> _Arrays:
+        return _Arrays(**{k: getattr(self, k)[..., None] for k in self.__annotations__})
+
+
+def _increasing_root(f, target, lo, hi, dfdx):
+    """x in [lo, hi] with f(x) = target for increasing concave f, elementwise (f(lo) <= target <= f(hi)).
+
+    Bisection to 1e-3 of the bracket, then Newton from the left end, which converges monotonically for
+    a concave increasing function. Errors in these radii enter the integral only at second order
+    (the integrand is continuous across them).
+    """
+    for _ in range(10):
+        mid = 0.5 * (lo + hi)
+        below = f(mid) < target
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    x = lo
+    for _ in range(6):
+        slope = dfdx(x)
+        with np.errstate(over="ignore"):  # a vanishing slope (root at L) sends the step to hi
+            step = np.where(slope > 0, (target - f(x)) / np.where(slope > 0, slope, 1.0), 0.0)
+        x = np.clip(x + step, lo, hi)
+    return x
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(QUADRATURE_NODES)
+
+
+def _log1p_ratio(delta, c_sat, log_c_sat):
+    """log(1 + delta/c_sat), also where c_sat has underflowed to 0 (then log(delta) - log(c_sat))."""
+    tiny = np.finfo(float).tiny
+    with np.errstate(over="ignore"):
+        direct = np.log1p(delta / np.maximum(c_sat, tiny))
+    return np.where(c_sat > 1e-280, direct, np.log(np.maximum(delta, tiny)) - log_c_sat)
+
+
+def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> np.ndarray:
+    """G(n) = 4 pi m int F(c(r), t_bar) r^2 dr - 1, elementwise (n and the arrays of ``a`` broadcast).
+
+    ``linear_distribution=True`` uses the paper's uncapped linear F (for comparison only).
+    """
+    L = np.cbrt(3.0 / (4.0 * np.pi * n))
+    kT = a.c_in_kT
+    eta = a.eta_over_m * a.m
+    log_c_sat = np.log(a.c0) - (a.P_cav_min + a.eta_over_m * n) / kT  # c_sat(t_bar), Eq. [bar_t]
+    c_sat = np.exp(log_c_sat)  # may underflow to 0 for very heterogeneous meshes in small cells
+    gap = (a.P_cav_min - a.P_inf) / kT
+    k = a.alpha / (6.0 * a.D)
+    R = a.R_cav + 0.0 * L
+    L = np.maximum(L, R)
+
+    def delta(r, k=k, L=L, R=R):
+        return k * (R**2 - r**2) + 2.0 * k * L**3 * (1.0 / R - 1.0 / r)
+
+    def ddelta(r):
+        return 2.0 * k * (L**3 / r**2 - r)
+
+    d_on = c_sat * np.expm1(gap)  # F turns positive here
+    # F reaches its cap 1 here; beyond exp(700) no Delta can reach it (and expm1 would overflow)
+    d_full = c_sat * np.expm1(np.minimum(gap + eta / kT, 700.0))
+    d_L = delta(L)
+    r0 = np.where(d_L > d_on, _increasing_root(delta, d_on, R, L, ddelta), L)
+    capped = (d_L > d_full) & (not linear_distribution)
+    r1 = np.where(capped, _increasing_root(delta, d_full, r0, L, ddelta), L)
+    half = 0.5 * (r1 - r0)
+    x = half[..., None] * (_GL_X + 1.0) + r0[..., None]
+    d_x = delta(x, k[..., None], L[..., None], R[..., None])
+    F = (
+        kT[..., None] * _log1p_ratio(d_x, c_sat[..., None], log_c_sat[..., None])
+        - (a.P_cav_min - a.P_inf)[..., None]
+    ) / eta[..., None]
+    integral = half * np.sum(_GL_W * F * x**2, axis=-1) + (L**3 - r1**3) / 3.0
+    return 4.0 * np.pi * a.m * integral - 1.0
+
+
+# ------------------------------------------------------------------------------------ root finding
+_OK, _NO_CAVITATION, _UNBRACKETED = 0, 1, 2
+
+
+def _no_cavitation_message(params: Parameters) -> str:
+    g_max = params.c_in_kT * math.log(params.c0 / params.c_final)
+    return (
+        f"no droplet cavitates: P_cav_min={params.P_cav_min:g} Pa must be below the largest driving "
+        f"c_in_kT*log(c0/(c0-delta_c)) = {g_max:g} Pa reached at the end of the quench; n = 0"
+    )
+
+
+def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Physical roots n (1/um^3) and status codes for every parameter point of ``a`` (1D arrays)."""
+    size = a.alpha.size
+    n_out = np.zeros(size)
+    status = np.full(size, _OK)
+    g_max = a.c_in_kT * np.log(a.c0 / (a.c0 - a.delta_c))
+    status[a.P_cav_min >= g_max] = _NO_CAVITATION
+    todo = np.flatnonzero(status == _OK)
+    if todo.size == 0:
+        return n_out, status
+    b = a[todo]
+    # at most n = m can cavitate, and L >= R_cav; scan 12 decades below that (the paper's linear
+    # form is not bounded by m, so it is scanned up to L = R_cav)
+    n_cell = (1.0 - 1e-12) * 3.0 / (4.0 * np.pi * b.R_cav**3)
+    log_hi = np.log(n_cell if linear_distribution else np.minimum(b.m, n_cell))
+    u = log_hi[:, None] + np.linspace(-12.0 * np.log(10.0), 0.0, SCAN_POINTS)
+    G = _residual(np.exp(u), b.expand(), linear_distribution)
+    crossing = (G[:, :-1] > 0) & (G[:, 1:] <= 0)
+    bracketed = crossing.any(axis=1) & (G[:, 0] > 0)
+    j = np.argmax(crossing, axis=1)
+    rows = np.arange(todo.size)
+    lo, hi = u[rows, j], u[rows, j + 1]
+    f_lo, f_hi = G[rows, j], G[rows, j + 1]
+    # Illinois regula falsi on log n; [lo, hi] always brackets the root
+    for _ in range(200):
+        active = (np.abs(hi - lo) > RTOL) & (f_hi != 0) & bracketed
+        if not active.any():
+            break
+        idx = np.flatnonzero(active)
+        c = hi[idx] - f_hi[idx] * (hi[idx] - lo[idx]) / (f_hi[idx] - f_lo[idx])
+        f_c = _residual(np.exp(c), b[idx], linear_distribution)
+        flip = f_c * f_hi[idx] < 0
+        lo[idx] = np.where(flip, hi[idx], lo[idx])
+        f_lo[idx] = np.where(flip, f_hi[idx], 0.5 * f_lo[idx])
+        hi[idx], f_hi[idx] = c, f_c
+    n_out[todo] = np.exp(hi)
+    status[todo[~bracketed]] = _UNBRACKETED
+    return n_out, status
+
+
+def density_residual(n, params: Parameters, *, linear_distribution: bool = False):
+    r"""Self-consistency residual :math:`G(n) = 4\pi\int_0^L m\mathcal F(c(r),\bar t) r^2 dr - 1` (vectorised in n).
+
+    ``linear_distribution=True``: the paper's uncapped linear F, kept for comparison.
+    """
+    n = np.asarray(n, dtype=float)
+    if np.any(~(n > 0)):
+        raise ValueError(f"parameter n={n!r} outside the allowed range: n > 0 (1/um^3)")
+    return _residual(n, _Arrays.of(params), linear_distribution)
+
+
+def solve_density(params: Parameters, *, linear_distribution: bool = False) -> float:
+    """Density n (1/um^3) of cavitated droplets: the physical root of the SI self-consistency relation.
+
+    By default the threshold distribution is the capped CDF of uniform thresholds, so n <= m.
+    ``linear_distribution=True`` solves the paper's relation with the uncapped linear F, for
+    comparison: it agrees where F < 1 in the whole cell and can exceed m (more cavitated droplets
+    than nucleated ones) for fast quenches of homogeneous meshes (tests/theory/test_density.py).
+
+    Converges to a relative tolerance of 1e-12 on n. Raises :class:`NoCavitationError` when no
+    droplet reaches its threshold during the quench, and ``RuntimeError`` if the scan finds no
+    sign change (not observed for any valid parameters; it would indicate a bug).
+    """
+    return _solve_cached(params, linear_distribution)
+
+
+@functools.lru_cache(maxsize=4096)
+def _solve_cached(params: Parameters, linear_distribution: bool) -> float:
+    n, status = _solve(_flat(params), linear_distribution)
+    if status[0] == _NO_CAVITATION:
+        raise NoCavitationError(_no_cavitation_message(params))
+    if status[0] == _UNBRACKETED:
+        raise RuntimeError(f"solve_density: no sign change of the residual found for {params!r}")
+    return float(n[0])
+
+
+def _flat(params: Parameters, **arrays) -> _Arrays:
+    a = _Arrays.of(params, **arrays)
+    return _Arrays(**{k: np.ravel(getattr(a, k)).copy() for k in _Arrays.__annotations__})
+
+
+def solve_density_many(params: Parameters, **arrays) -> np.ndarray:
+    """Vectorised :func:`solve_density` over parameter points: ``solve_density_many(p, alpha=[...])``.
+
+    Keyword arrays (any of alpha, D, R_cav, c0, delta_c, c_in_kT, P_cav_min, P_inf, m, eta_over_m)
+    broadcast against each other; other values come from ``params``. Returns n with the broadcast
+    shape; points where no droplet cavitates give exactly 0.0 (see :class:`NoCavitationError`).
+    Inputs are not validated pointwise beyond finiteness and positivity; use Parameters for that.
+    """
+    unknown = set(arrays) - set(_Arrays.__annotations__)
+    if unknown:
+        raise ValueError(
+            f"unknown sweep parameter(s) {sorted(unknown)}; allowed: {sorted(_Arrays.__annotations__)}"
+        )
+    a = _Arrays.of(params, **arrays)
+    shape = a.alpha.shape
+    flat = _flat(params, **arrays)
+    for k in _Arrays.__annotations__:
+        v = getattr(flat, k)
+        lower = 0.0 if k == "P_inf" else np.nextafter(0.0, 1.0)
+        if not np.all(np.isfinite(v) & (v >= lower)):
+            raise ValueError(f"parameter {k} has values outside the allowed range: finite and > 0")
+    if np.any(flat.P_inf >= flat.P_cav_min):
+        raise ValueError("parameter P_inf outside the allowed range: P_inf < P_cav_min")
+    n, status = _solve(flat)
+    if np.any(status == _UNBRACKETED):
+        raise RuntimeError(
+            f"solve_density_many: no sign change at points {np.flatnonzero(status == _UNBRACKETED)}"
+        )
+    return n.reshape(shape)
+
+
+# ------------------------------------------------------------------------------- full prediction
+@dataclass(frozen=True)
+class DensityPrediction:
+    """What the SI theory predicts for a parameter set (all in the package units)."""
+
+    n: float
+    """Density of cavitated droplets, 1/um^3."""
+    L: float
+    """Cell radius (3/(4 pi n))^(1/3), um."""
+    t_bar: float
+    """Time at which the constraint is evaluated, Eq. [bar_t], s."""
+    t_cav: float
+    """Time of the first cavitation, s."""
+    t_final: float
+    """End of the quench, s."""
+    V_final: float
+    """Volume of a cavitated droplet at t_final, Eq. [Droplet_long_term_growth], um^3."""
+    R_final: float
+    """Radius of a cavitated droplet at t_final, um."""
+    R_final_approx: float
+    """Radius from the paper's approximation V_final = delta_c/(n c_in), um."""
+    material_fraction: float
+    """Fraction of all droplet material (c0 per volume) inside cavitated droplets at t_final."""
+    mean_distance: float
+    """Mean distance between cavitated droplets 2 L (the SI's scale of g(r)), um."""
+    t_bar_after_quench_end: bool
+    """True where t_bar > t_final: the theory's constant-rate profile is then an extrapolation."""
+
+    def as_dict(self) -> dict[str, float | bool]:
+        return dict(self.__dict__)
+
+
+def predict_density(params: Parameters) -> DensityPrediction:
+    """Density n of cavitated droplets and what follows from it: cell radius, times, final radius.
+
+    Uses the linear quench with rate ``params.alpha`` for the density (as the SI does); with
+    ``rate_changes`` the final volume follows the whole protocol and a warning is issued when
+    t_bar falls after the first rate change.
+    """
+    n = solve_density(params)
+    protocol = CoolingProtocol.from_parameters(params)
+    tb = float(t_bar(n, params))
+    t_cav = first_cavitation_time(params)
+    v_final = float(growth_law_volume(protocol.t_final, n, params, t_cav=t_cav))
+    after_end = tb > params.delta_c / params.alpha
+    if after_end:
+        warnings.warn(
+            f"t_bar = {tb:.4g} s is after the end of the linear quench ({params.delta_c / params.alpha:.4g} s): "
+            "the SI theory extrapolates its constant-rate profile there",
+            stacklevel=2,
+        )
+    if params.rate_changes and tb > params.rate_changes[0][0]:
+        warnings.warn(
+            f"t_bar = {tb:.4g} s is after the first rate change at {params.rate_changes[0][0]:.4g} s; "
+            "the density uses alpha of the first segment only",
+            stacklevel=2,
+        )
+    L = float(cell_radius(n))
+    return DensityPrediction(
+        n=n,
+        L=L,
+        t_bar=tb,
+        t_cav=t_cav,
+        t_final=protocol.t_final,
+        V_final=v_final,
+        R_final=float(np.cbrt(3.0 * v_final / (4.0 * np.pi))),
+        R_final_approx=float(np.cbrt(3.0 * params.delta_c / (4.0 * np.pi * n * params.c_in))),
+        material_fraction=n * params.c_in * v_final / params.c0,
+        mean_distance=2.0 * L,
+        t_bar_after_quench_end=bool(after_end),
+    )
