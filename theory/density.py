@@ -353,7 +353,12 @@ def _flat(params: Parameters, **arrays) -> _Arrays:
     return _Arrays(**{k: np.ravel(getattr(a, k)).copy() for k in _Arrays.__annotations__})
 
 
-def solve_density_many(params: Parameters, **arrays) -> np.ndarray:
+_SWEEP_CHUNK = 256
+
+
+def solve_density_many(
+    params: Parameters, *, linear_distribution: bool = False, **arrays
+) -> np.ndarray:
     """Vectorised :func:`solve_density` over parameter points: ``solve_density_many(p, alpha=[...])``.
 
     Keyword arrays (any of alpha, D, R_cav, c0, delta_c, c_in_kT, P_cav_min, P_inf, m, eta_over_m)
@@ -376,7 +381,13 @@ def solve_density_many(params: Parameters, **arrays) -> np.ndarray:
             raise ValueError(f"parameter {k} has values outside the allowed range: finite and > 0")
     if np.any(flat.P_inf >= flat.P_cav_min):
         raise ValueError("parameter P_inf outside the allowed range: P_inf < P_cav_min")
-    n, status = _solve(flat)
+    # chunks keep the (points, scan, quadrature) work arrays small (~5 MB) and in cache
+    chunks = [
+        _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution)
+        for i in range(0, flat.alpha.size, _SWEEP_CHUNK)
+    ]
+    n = np.concatenate([c[0] for c in chunks])
+    status = np.concatenate([c[1] for c in chunks])
     if np.any(status == _UNBRACKETED):
         raise RuntimeError(
             f"solve_density_many: no sign change at points {np.flatnonzero(status == _UNBRACKETED)}"

@@ -1,0 +1,42 @@
+"""The elastocav command line: density subcommand, overrides, JSON, errors."""
+
+import json
+
+import pytest
+from elastocav.theory import solve_density
+
+from elastocav import Parameters
+from elastocav.cli import main
+
+
+def test_density_json_matches_library(capsys):
+    assert main(["density", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n"] == pytest.approx(solve_density(Parameters()), rel=1e-14)
+    assert out["parameters"]["alpha"] == 1.864e-5
+
+
+def test_overrides_and_stiffness_scaling(capsys):
+    assert main(["density", "--json", "--alpha", "3e-5", "--E", "80e3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    expected = Parameters().with_stiffness(80e3).replace(alpha=3e-5)
+    assert out["n"] == pytest.approx(solve_density(expected), rel=1e-14)
+
+
+def test_table_and_plot(tmp_path, capsys):
+    plot = tmp_path / "density.png"
+    assert main(["density", "--preset", "fig3_breakage", "--plot", str(plot)]) == 0
+    text = capsys.readouterr().out
+    assert "density of cavitated droplets n" in text and plot.stat().st_size > 10_000
+
+
+def test_bad_value_names_parameter(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["density", "--alpha", "-1"])
+    assert exit_info.value.code == 2
+    assert "parameter alpha=-1.0" in capsys.readouterr().err
+
+
+def test_no_cavitation_is_reported(capsys):
+    assert main(["density", "--json", "--E", "1e7"]) == 3
+    assert json.loads(capsys.readouterr().out)["n"] == 0.0
