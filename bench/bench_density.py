@@ -9,9 +9,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from elastocav.theory.density import solve_density, solve_density_many
 
 from elastocav import Parameters
+from elastocav.theory.density import solve_density, solve_density_many
 
 
 def main() -> None:

@@ -3,10 +3,10 @@
 import json
 
 import pytest
-from elastocav.theory import solve_density
 
 from elastocav import Parameters
 from elastocav.cli import main
+from elastocav.theory import solve_density
 
 
 def test_density_json_matches_library(capsys):

@@ -3,9 +3,9 @@
 import math
 
 import pytest
-from elastocav.theory.estimates import nucleation_driving_strength, nucleation_radius
 
 from elastocav import C0_PAPER, PRESETS, Parameters, PressureLaw, get_preset
+from elastocav.theory.estimates import nucleation_driving_strength, nucleation_radius
 
 
 def test_default_is_the_fig2_breakage_caption():

@@ -13,10 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from elastocav.theory.pressure import make_pressure
 from scipy.optimize import brentq
 
 from elastocav.parameters import Parameters, PressureLaw
+from elastocav.theory.pressure import make_pressure
 
 __all__ = [
     "StationaryState",

@@ -25,6 +25,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     from elastocav.theory.density import (
         cell_radius,
         predict_density,

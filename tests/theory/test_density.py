@@ -5,6 +5,12 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from elastocav import Parameters, get_preset
 from elastocav.theory import density as dens
 from elastocav.theory.density import (
     NoCavitationError,
@@ -15,12 +21,6 @@ from elastocav.theory.density import (
     solve_density_many,
 )
 from elastocav.theory.kinetics import equilibrium_concentration
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from scipy.integrate import quad
-from scipy.optimize import brentq
-
-from elastocav import Parameters, get_preset
 
 BREAKAGE_PRESETS = ["fig2_breakage", "fig3_breakage", "fig5_double_quench", "fig6_breakage"]
 

@@ -1,6 +1,8 @@
 """The SI's estimates, to the digits the SI prints."""
 
 import pytest
+
+from elastocav import Parameters
 from elastocav.theory.estimates import (
     capillary_length,
     nucleation_barrier,
@@ -11,8 +13,6 @@ from elastocav.theory.estimates import (
     ostwald_time,
     thermal_energy,
 )
-
-from elastocav import Parameters
 
 
 def _printed(value, digits):

@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
+
+from elastocav import Parameters, get_preset
 from elastocav.theory.estimates import nucleation_barrier, nucleation_radius
 from elastocav.theory.free_energy import (
     cavitation_barrier,
@@ -11,9 +14,6 @@ from elastocav.theory.free_energy import (
     stationary_states,
 )
 from elastocav.theory.pressure import make_pressure
-from scipy.integrate import quad
-
-from elastocav import Parameters, get_preset
 
 
 @pytest.mark.parametrize("name", ["fig2_breakage", "fig2_neo_hookean"])

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+
+from elastocav import Parameters, get_preset
 from elastocav.theory.pressure import (
     breakage_pressure,
     breakage_pressure_derivative,
@@ -10,8 +12,6 @@ from elastocav.theory.pressure import (
     neo_hookean_pressure,
     neo_hookean_pressure_derivative,
 )
-
-from elastocav import Parameters, get_preset
 
 
 def test_neo_hookean_limits():

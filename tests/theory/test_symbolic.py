@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 import sympy as sp
+
+from elastocav import Parameters, get_preset
 from elastocav.theory import symbolic as sy
 from elastocav.theory.density import density_residual, growth_law_volume, steady_profile, t_bar
 from elastocav.theory.free_energy import breakage_elastic_energy, neo_hookean_elastic_energy
-
-from elastocav import Parameters, get_preset
 
 S = sy.SYMBOLS
 

@@ -1,0 +1,99 @@
+"""Fig. 1: pressure P(R) on a growing droplet and its free energy F(R), without a mesh, Neo-Hookean, Breakage.
+
+Panels A-C show P = P_gamma + P_E for no mesh, Neo-Hookean (Eq. [NeoHookean_model]) and Breakage
+(Eq. [Breakage_model]) with a horizontal line at the driving strength g; panels D-F show F(R) of
+Eq. [Free_energy_noP] with the nucleation barrier (D), the mesh-held minimum (E) and the cavitation
+barrier (F). The figure is illustrative, as in the paper: surface tension and g are chosen so that
+all features are visible on one axis (values in the JSON written beside the figure).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from elastocav import Parameters, PressureLaw
+from elastocav.theory.free_energy import cavitation_barrier, free_energy, stationary_states
+from elastocav.theory.pressure import make_pressure
+
+__all__ = ["main"]
+
+
+def _scenes() -> list[tuple[str, Parameters, bool, float]]:
+    """(label, parameters, with mesh, driving g in Pa) per column.
+
+    Illustrative: gamma such that the Laplace pressure at R = ell/5 is comparable to E; g below
+    5E/6 for Neo-Hookean (a held state), between P_inf and P_cav for Breakage (held state + barrier).
+    """
+    base = Parameters(gamma=0.02 * 186e3 * 0.1, ell=0.1, R_cav=1.0)
+    return [
+        ("no mesh", base, False, 170e3),
+        ("Neo-Hookean", base.replace(pressure_law=PressureLaw.NEO_HOOKEAN), True, 120e3),
+        ("Breakage", base, True, 170e3),
+    ]
+
+
+def main(quick: bool = False, out: Path = Path("figures")) -> Path:
+    """Draw Fig. 1 into ``out`` (PNG, PDF, CSV of the curves, JSON of the parameters); returns the PNG path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    R = np.geomspace(0.005, 3.0, 300 if quick else 3000)
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, constrained_layout=True)
+    axes[0, 0].set_xscale("log")
+    columns = {"R_um": R}
+    meta: dict[str, object] = {}
+    for k, (label, params, with_mesh, g) in enumerate(_scenes()):
+        meta[f"g_{label}_Pa"] = g
+        pressure, _ = make_pressure(params)
+        P = 2 * params.gamma / R if not with_mesh else pressure(R)
+        F = free_energy(R, g, params, include_elastic=with_mesh)
+        ax_p, ax_f = axes[0, k], axes[1, k]
+        ax_p.plot(R, P / 1e3, "k-")
+        ax_p.axhline(g / 1e3, color="C3", ls="--", label="driving g")
+        ax_p.set(title=f"{'ABC'[k]}: {label}", ylabel="pressure P [kPa]", ylim=(0, 400))
+        ax_f.plot(R, F, "k-")
+        ax_f.set(
+            xlabel="droplet radius R [µm]",
+            ylabel="free energy F [Pa µm³]",
+            title="DEF"[k],
+            xscale="log",
+        )
+        states = stationary_states(g, params, R_max=R[-1]) if with_mesh else []
+        for s in states:
+            ax_p.plot(s.R, g / 1e3, "o" if s.stable else "x", color="C0")
+        columns[f"P_{label}_Pa"] = P
+        columns[f"F_{label}_Pa_um3"] = F
+        if with_mesh:
+            meta[f"cavitation_barrier_{label}_Pa_um3"] = cavitation_barrier(g, params, R_max=R[-1])
+            meta[f"stationary_{label}_um"] = [[s.R, s.stable] for s in states]
+        meta[f"parameters_{label}"] = params.to_dict()
+    axes[0, 0].legend(fontsize=8)
+    png = out / "fig1.png"
+    _save(fig, png)
+    _save(fig, out / "fig1.pdf")
+    plt.close(fig)
+    header = ",".join(columns)
+    np.savetxt(
+        out / "fig1.csv", np.column_stack(list(columns.values())), delimiter=",", header=header
+    )
+    (out / "fig1.json").write_text(json.dumps(meta, indent=1))
+    return png
+
+
+def _save(fig, path: Path) -> None:
+    """Write atomically: a figure is either complete or absent."""
+    tmp = path.with_name(path.name + ".tmp" + path.suffix)
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(main())
