@@ -6,8 +6,18 @@ number of further threshold crossings in the cell is exactly one (the dynamic co
 theory).
 """
 
+from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
 from .result import CellResult
 from .simulate import cell_radius, max_density, simulate_cell
 from .state import InnerBoundary
 
-__all__ = ["CellResult", "InnerBoundary", "cell_radius", "max_density", "simulate_cell"]
+__all__ = [
+    "CellResult",
+    "DensityDetails",
+    "InnerBoundary",
+    "cell_radius",
+    "density_dynamic_details",
+    "max_density",
+    "simulate_cell",
+    "solve_density_dynamic",
+]

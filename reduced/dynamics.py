@@ -13,10 +13,10 @@ pressure
 from __future__ import annotations
 
 import numpy as np
-from elastocav.theory.kinetics import equilibrium_concentration, pressure_from_concentration
 from scipy.linalg import get_lapack_funcs
 
 from elastocav.parameters import Parameters
+from elastocav.theory.kinetics import equilibrium_concentration, pressure_from_concentration
 
 from .grid import compute_centres, compute_shell_volumes
 
@@ -29,26 +29,26 @@ __all__ = [
 ]
 
 _FOUR_PI_OVER_3 = 4.0 * np.pi / 3.0
-_GTSV = get_lapack_funcs("gtsv", dtype=np.float64)  # LAPACK tridiagonal solver, low call overhead
+_GTTRF, _GTTRS = get_lapack_funcs(("gttrf", "gttrs"), dtype=np.float64)  # tridiagonal LU, LAPACK
 
 
-def _solve_tridiagonal(
-    lower: np.ndarray, diag: np.ndarray, upper: np.ndarray, rhs: np.ndarray
-) -> np.ndarray:
-    """Solve the tridiagonal system (LAPACK gtsv, partial pivoting); raises on a singular matrix."""
-    _, _, _, x, info = _GTSV(
-        lower,
-        diag,
-        upper,
-        rhs,
-        overwrite_dl=True,
-        overwrite_d=True,
-        overwrite_du=True,
-        overwrite_b=True,
-    )
+def _solve_refined(lower, diag, upper, rhs, apply, target):
+    """Solve the tridiagonal system, then one step of iterative refinement.
+
+    The system is ``apply(x) = target``; ``(lower, diag, upper)`` and ``rhs`` are its matrix form
+    (``rhs`` = ``target`` plus the boundary terms). ``apply(x)`` evaluates the operator in flux form (differences of neighbouring values times the
+    coefficients), whose rounding error is relative to those differences rather than to x itself.
+    The refinement therefore cuts the residual -- and with it the material the solve creates or
+    destroys -- from eps |A| |x| (which for large dt D/h^2 reaches 1e-12 of the total per step) to
+    round-off of the fluxes.
+    """
+    dl, d, du, du2, ipiv, info = _GTTRF(lower, diag, upper)
     if info != 0:
-        raise np.linalg.LinAlgError(f"tridiagonal solve failed (gtsv info={info})")
-    return x
+        raise np.linalg.LinAlgError(f"tridiagonal factorisation failed (gttrf info={info})")
+    x, info = _GTTRS(dl, d, du, du2, ipiv, rhs)
+    residual = target - apply(x)
+    dx, info = _GTTRS(dl, d, du, du2, ipiv, residual)
+    return x + dx
 
 
 def boundary_concentration(
@@ -164,13 +164,26 @@ def solve_field_step(
     diag = vol_lhs + Gdt[:-1] + Gdt[1:] - sm[1:] + sp[:-1]
     upper = -Gdt[1:-1] - sp[1:-1]
     lower = -Gdt[1:-1] + sm[1:-1]
+    rhs0 = rhs.copy()
     if removed_to is not None:
         M_n, M_m = droplet_history
         loss = a0 * removed_to + a1 * M_n + a2 * M_m
-        rhs[0] -= loss
-        return _solve_tridiagonal(lower, diag, upper, rhs), float(loss)
-    rhs[0] += (Gdt[0] - sm[0]) * c_b
-    c_new = _solve_tridiagonal(lower, diag, upper, rhs)
+        rhs0[0] -= loss
+        c_b = 0.0
+
+    def apply(x):
+        # the operator in flux form: cell contents, diffusive fluxes D_f and transfers T_f per face
+        left = np.concatenate(([c_b], x))
+        flux = np.zeros(n + 1)
+        flux[:n] = Gdt[:n] * (x - left[:n]) + sp[:n] * x + sm[:n] * left[:n]
+        return vol_lhs * x + flux[:-1] - flux[1:]
+
+    rhs = rhs0.copy()
+    if removed_to is None:
+        rhs[0] += (Gdt[0] - sm[0]) * c_b
+    c_new = _solve_refined(lower, diag, upper, rhs, apply, rhs0)
+    if removed_to is not None:
+        return c_new, float(loss)
     loss = Gdt[0] * (c_new[0] - c_b) + sp[0] * c_new[0] + sm[0] * c_b
     return c_new, float(loss)
 

@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
-from elastocav.reduced import CellResult, InnerBoundary, simulate_cell
 
 from elastocav import Parameters, get_preset
+from elastocav.reduced import CellResult, InnerBoundary, simulate_cell
 
 # The scheme conserves material algebraically; what remains is round-off of ~1e-16 per operation,
 # accumulated over a few hundred steps on sums of ~100 terms with some cancellation. 1e-10 is the
