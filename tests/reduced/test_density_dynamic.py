@@ -1,0 +1,116 @@
+"""Dynamic density of cavitated droplets: root condition, comparison with the SI theory, trends, extremes."""
+
+import math
+
+import pytest
+
+from elastocav import Parameters, get_preset
+from elastocav.reduced import (
+    InnerBoundary,
+    density_dynamic_details,
+    simulate_cell,
+    solve_density_dynamic,
+)
+
+# Coarse settings for trend and extreme tests: 16 cells and rtol 1e-2 are within 1% of the converged
+# density on the paper's presets (bench/bench_reduced.py), far below the factor-1.4 steps of the trends.
+COARSE = {"n_cells": 16, "rtol": 1e-2}
+
+
+def _theory_density(params: Parameters) -> float:
+    theory = pytest.importorskip("elastocav.theory")
+    if not hasattr(theory, "solve_density"):
+        pytest.skip("elastocav.theory.solve_density is not available on this branch")
+    return theory.solve_density(params)
+
+
+def test_root_gives_one_expected_crossing_and_details_are_consistent():
+    params = get_preset("fig2_breakage")
+    d = density_dynamic_details(params)
+    res = simulate_cell(params, d.n, n_cells=d.n_cells, rtol=d.rtol)
+    # brentq stops at 1e-4 in log n; N_max changes by ~3 times that per unit log n
+    assert res.N_max[-1] == pytest.approx(1.0, abs=2e-3)
+    assert d.t_cav < d.t_bind <= res.times[-1]
+    assert d.r.shape == d.c.shape == (d.n_cells,)
+    assert (d.r[0] >= d.R_bind * (1 - 1e-12)) and (d.r[-1] < d.L)
+    assert d.c.min() > 0.0
+    # the half-resolution root differs by < 2% (measured 0.7%): the fine one is well inside 1%
+    assert d.error_estimate < 0.02
+    assert d.n == pytest.approx(solve_density_dynamic(params), rel=1e-12)
+
+
+@pytest.mark.parametrize("preset", ["fig2_breakage", "fig3_breakage"])
+def test_dynamic_density_against_the_si_theory(preset):
+    params = get_preset(preset)
+    n_theory = _theory_density(params)
+    n_fixed = solve_density_dynamic(params, inner=InnerBoundary.FIXED_AT_R_CAV)
+    n_moving = solve_density_dynamic(params)
+    ratio_fixed, ratio_moving = n_fixed / n_theory, n_moving / n_theory
+    print(
+        f"{preset}: n_theory={n_theory:.4g}, fixed absorber {n_fixed:.4g} (ratio {ratio_fixed:.3f}),"
+        f" moving {n_moving:.4g} (ratio {ratio_moving:.3f})"
+    )
+    # With the absorber held at R_cav the cell is the SI's, except that its profile is the simulated
+    # one at the worst time instead of the steady one at t_bar: same condition, same F, same n up to
+    # transient vs steady and t_bar vs the maximum over time. Measured 1.12 (fig2), 1.11 (fig3).
+    assert 0.75 < ratio_fixed < 1.5
+    # A droplet that grows depletes its cell faster than one held at R_cav, so fewer crossings at a
+    # given n and a smaller root; measured 0.52 (fig2), 0.44 (fig3). The bound only asks for the
+    # ordering and for the same order of magnitude.
+    assert n_moving < n_fixed
+    assert 0.2 < ratio_moving < 1.0
+
+
+def test_density_increases_with_the_quench_rate():
+    params = get_preset("fig3_breakage")
+    n = [
+        solve_density_dynamic(params.replace(alpha=f * params.alpha), **COARSE) for f in (0.5, 1, 2)
+    ]
+    # measured 2.64e-6, 3.86e-6, 5.58e-6: each doubling of alpha raises n by ~45%
+    assert n[0] < n[1] < n[2]
+
+
+def test_density_decreases_with_heterogeneity():
+    params = get_preset("fig3_breakage")
+    n = [
+        solve_density_dynamic(params.replace(eta_over_m=f * params.eta_over_m), **COARSE)
+        for f in (0.5, 1, 2)
+    ]
+    # measured 5.96e-6, 3.86e-6, 2.48e-6
+    assert n[0] > n[1] > n[2]
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"alpha": 1.864e-7},  # 100 times slower quench (t_final ~ 8.5e4 s)
+        {"alpha": 1.864e-3},  # 100 times faster (t_final ~ 8.5 s)
+        {"eta_over_m": 3e5 * 186e3 * 1e-3},  # nearly homogeneous mesh: n close to m
+        {"eta_over_m": 3e5 * 186e3 * 1e3},  # very heterogeneous: very few cavitate
+    ],
+)
+def test_extreme_parameters_give_finite_densities(change):
+    params = get_preset("fig3_breakage").replace(**change)
+    n = solve_density_dynamic(params, **COARSE)
+    # the root always lies in (0, m]: a cell of volume 1/m holds one nucleated droplet on average
+    assert math.isfinite(n) and 0.0 < n <= params.m
+
+
+def test_smallest_cell_gives_finite_results():
+    from elastocav.reduced import max_density
+
+    params = get_preset("fig3_breakage")
+    res = simulate_cell(params, max_density(params), **COARSE)
+    # L = 1.5 R_cav holds too little material for the droplet to reach R_cav: it never cavitates,
+    # and while it is held it caps c below c_eq(P_cav_min), so no threshold is crossed either
+    assert math.isnan(res.t_cav)
+    assert res.N_max[-1] == 0.0
+    assert res.balance_error < 1e-10
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"), [({"n_cells": 4}, "n_cells="), ({"rtol": 1.0}, "rtol=")]
+)
+def test_bad_resolution_is_refused(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        solve_density_dynamic(Parameters(), **kwargs)
