@@ -1,0 +1,59 @@
+"""Benchmark of :func:`elastocav.reduced.solve_density_dynamic`: runtime and error vs resolution.
+
+For radial resolutions from coarse to fine (cells of the geometric grid, local time-error tolerance)
+it times the dynamic density on the paper's Fig. 2 and Fig. 3 Breakage sets and compares it with the
+finest setting. Target: under 1 s for a result within 1% of the converged one.
+
+    python bench/bench_reduced.py            # full table (a minute or two)
+    python bench/bench_reduced.py --quick    # three resolutions
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from elastocav import get_preset
+from elastocav.reduced import solve_density_dynamic
+from elastocav.reduced.density import DEFAULT_N_CELLS, DEFAULT_RTOL
+
+RESOLUTIONS = [(8, 3e-2), (12, 1e-2), (16, 1e-2), (16, 3e-3), (24, 1e-3), (32, 1e-3), (48, 1e-4)]
+REFERENCE = (128, 1e-6)
+QUICK = [(12, 1e-2), (DEFAULT_N_CELLS, DEFAULT_RTOL), (48, 1e-4)]
+
+
+def _timed(params, n_cells, rtol, repeat):
+    best = float("inf")
+    for _ in range(repeat):
+        start = time.perf_counter()
+        n = solve_density_dynamic(params, n_cells=n_cells, rtol=rtol)
+        best = min(best, time.perf_counter() - start)
+    return n, best
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--quick", action="store_true", help="three resolutions, reference 96 cells"
+    )
+    parser.add_argument("--repeat", type=int, default=1, help="timings: best of this many runs")
+    args = parser.parse_args(argv)
+    resolutions = QUICK if args.quick else RESOLUTIONS
+    reference = (96, 1e-5) if args.quick else REFERENCE
+    for preset in ("fig2_breakage", "fig3_breakage"):
+        params = get_preset(preset)
+        n_ref, t_ref = _timed(params, *reference, 1)
+        print(
+            f"\n{preset}: reference n = {n_ref:.6g} 1/um^3 ({reference[0]} cells, rtol "
+            f"{reference[1]:g}, {t_ref:.1f} s)"
+        )
+        print(f"{'cells':>6} {'rtol':>8} {'n (1/um^3)':>12} {'rel. error':>11} {'time (s)':>9}")
+        for n_cells, rtol in resolutions:
+            n, t = _timed(params, n_cells, rtol, args.repeat)
+            mark = "  <- default" if (n_cells, rtol) == (DEFAULT_N_CELLS, DEFAULT_RTOL) else ""
+            print(f"{n_cells:>6} {rtol:>8.0e} {n:>12.5g} {n / n_ref - 1:>+11.2e} {t:>9.3f}{mark}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
