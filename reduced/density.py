@@ -80,14 +80,35 @@ def _max_crossings(
     return float(simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner).N_max[-1])
 
 
-def _root(params: Parameters, n_cells: int, rtol: float, inner: InnerBoundary) -> tuple[float, int]:
+def _root(
+    params: Parameters, n_cells: int, rtol: float, inner: InnerBoundary, progress: bool = False
+) -> tuple[float, int]:
     """Root in log n of max_t N - 1; returns (n, number of simulations)."""
     calls = 0
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc=f"dynamic n ({n_cells} cells)", unit="cell run", leave=False)
 
     def f(log_n):
         nonlocal calls
         calls += 1
-        return _max_crossings(params, math.exp(log_n), n_cells, rtol, inner) - 1.0
+        value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner) - 1.0
+        if bar is not None:
+            bar.set_postfix(n=f"{math.exp(log_n):.4g}", crossings=f"{value + 1:.4g}")
+            bar.update(1)
+        return value
+
+    try:
+        return _bracket_and_solve(params, f), calls
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _bracket_and_solve(params: Parameters, f) -> float:
+    """Bracket the root of ``f`` (a function of log n) below min(m, n_max) and solve with brentq."""
 
     n_hi = min(params.m, max_density(params))
     f_hi = f(math.log(n_hi))
@@ -111,8 +132,7 @@ def _root(params: Parameters, n_cells: int, rtol: float, inner: InnerBoundary) -
                 f"parameter eta_over_m={params.eta_over_m:.4g} Pa um^3 must be smaller"
             )
         f_lo = f(lo)
-    log_n = brentq(f, lo, hi, xtol=_LOG_N_XTOL, rtol=1e-12)
-    return math.exp(log_n), calls
+    return math.exp(brentq(f, lo, hi, xtol=_LOG_N_XTOL, rtol=1e-12))
 
 
 def solve_density_dynamic(
@@ -121,17 +141,24 @@ def solve_density_dynamic(
     n_cells: int = DEFAULT_N_CELLS,
     rtol: float = DEFAULT_RTOL,
     inner: InnerBoundary = InnerBoundary.MOVING,
+    progress: bool = False,
 ) -> float:
     """Density n (1/um^3) of cavitated droplets at which the cell sees one crossing at most.
 
-    See the module docstring. Arguments as in :func:`~elastocav.reduced.simulate_cell`.
+    See the module docstring.
+
+    Args:
+        params: physical parameters (Breakage law, any cooling protocol).
+        n_cells, rtol, inner: resolution and inner-boundary mode of every cell run, as in
+            :func:`~elastocav.reduced.simulate_cell` (``n_cells >= 8``, ``0 < rtol <= 0.05``).
+        progress: show a tqdm bar counting the cell runs of the root search.
 
     Raises:
         ValueError: for arguments outside their ranges, or when no density in (0, min(m, n_max)]
             gives exactly one crossing.
     """
     _check(params, n_cells, rtol)
-    return _root(params, n_cells, rtol, inner)[0]
+    return _root(params, n_cells, rtol, inner, progress)[0]
 
 
 def density_dynamic_details(
@@ -140,6 +167,7 @@ def density_dynamic_details(
     n_cells: int = DEFAULT_N_CELLS,
     rtol: float = DEFAULT_RTOL,
     inner: InnerBoundary = InnerBoundary.MOVING,
+    progress: bool = False,
 ) -> DensityDetails:
     """:func:`solve_density_dynamic` with the binding time, the profile then and an error estimate.
 
@@ -149,9 +177,9 @@ def density_dynamic_details(
     """
     start = time.perf_counter()
     _check(params, n_cells, rtol)
-    n, calls = _root(params, n_cells, rtol, inner)
+    n, calls = _root(params, n_cells, rtol, inner, progress)
     coarse_cells = max(8, n_cells // 2)
-    n_coarse, _ = _root(params, coarse_cells, min(2.0 * rtol, 0.05), inner)
+    n_coarse, _ = _root(params, coarse_cells, min(2.0 * rtol, 0.05), inner, progress)
     run = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner)
     k = int(np.argmax(run.N))
     t_bind = float(run.times[k])

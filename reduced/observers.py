@@ -60,7 +60,12 @@ class ProgressObserver:
     def __init__(self, t_end: float, desc: str = "cell") -> None:
         from tqdm import tqdm
 
-        self._bar = tqdm(total=t_end, desc=desc, unit="s", leave=False)
+        self._bar = tqdm(
+            total=t_end,
+            desc=desc,
+            leave=False,
+            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
+        )
         self._last = 0.0
 
     def observe(self, state, stepper) -> None:

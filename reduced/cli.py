@@ -1,0 +1,115 @@
+"""Command-line hook of the reduced model: ``elastocav reduced``.
+
+The lead's :mod:`elastocav.cli` registers it with ``add_parser(subparsers)``; ``run(args)`` executes
+it. Without ``--n`` it solves for the dynamic density of cavitated droplets
+(:func:`~elastocav.reduced.density_dynamic_details`) and then simulates the cell at that density;
+with ``--n`` it simulates the cell at the given density only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``reduced`` subcommand to an ``argparse`` subparsers object and return its parser."""
+    from elastocav.cli import add_parameter_options
+
+    parser = subparsers.add_parser(
+        "reduced", help="radial cell model: dynamic density n of cavitated droplets, cell runs"
+    )
+    add_parameter_options(parser)
+    parser.add_argument(
+        "--n",
+        type=float,
+        default=None,
+        help="density of cavitated droplets in 1/um^3: simulate this cell only (default: solve "
+        "for the density at which one further droplet cavitates per cell)",
+    )
+    parser.add_argument("--n-cells", type=int, default=None, help="radial cells (default 24)")
+    parser.add_argument(
+        "--rtol", type=float, default=None, help="local time-error tolerance (default 1e-3)"
+    )
+    parser.add_argument(
+        "--fixed-absorber",
+        action="store_true",
+        help="hold the absorbing radius at R_cav (the SI picture) instead of moving it with R(t)",
+    )
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="save the cell run to this HDF5 file (.h5)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute ``elastocav reduced``; returns the exit status (0 on success)."""
+    from elastocav.cli import parameters_from_args
+
+    from .density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
+    from .simulate import simulate_cell
+    from .state import InnerBoundary
+
+    params = parameters_from_args(args)
+    n_cells = DEFAULT_N_CELLS if args.n_cells is None else args.n_cells
+    rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
+    inner = InnerBoundary.FIXED_AT_R_CAV if args.fixed_absorber else InnerBoundary.MOVING
+    progress = not args.no_progress
+    if args.out is not None and args.out.suffix not in (".h5", ".hdf5"):
+        raise ValueError(f"parameter --out={str(args.out)!r}: must end in .h5 or .hdf5")
+    summary: dict[str, object] = {"preset": args.preset, "inner": inner.value}
+    if args.n is None:
+        details = density_dynamic_details(
+            params, n_cells=n_cells, rtol=rtol, inner=inner, progress=progress
+        )
+        n = details.n
+        summary.update(
+            n=n,
+            n_coarse=details.n_coarse,
+            error_estimate=details.error_estimate,
+            t_bind=details.t_bind,
+            R_bind=details.R_bind,
+        )
+    else:
+        n = args.n
+    result = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner, progress=progress)
+    summary.update(
+        n=n,
+        L=result.L,
+        n_cells=n_cells,
+        rtol=rtol,
+        t_cav=result.t_cav,
+        R_final=float(result.R[-1]),
+        t_final=float(result.times[-1]),
+        max_crossings=float(result.N_max[-1]),
+        balance_error=result.balance_error,
+        steps=result.steps,
+        wall_time=result.wall_time,
+    )
+    if args.out is not None:
+        result.save(args.out)
+        summary["out"] = str(args.out)
+    if args.json:
+        clean = {
+            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+            for k, v in summary.items()
+        }
+        print(json.dumps({**clean, "parameters": params.to_dict()}))
+    else:
+        print(
+            f"reduced cell model, preset {args.preset!r} ({inner.value} absorber, "
+            f"{n_cells} cells, rtol {rtol:g})"
+        )
+        for key, value in summary.items():
+            if key in ("preset", "inner", "n_cells", "rtol"):
+                continue
+            text = f"{value:.6g}" if isinstance(value, float) else str(value)
+            print(f"  {key:<16s} {text}")
+    return 0
