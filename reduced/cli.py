@@ -40,6 +40,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         action="store_true",
         help="hold the absorbing radius at R_cav (the SI picture) instead of moving it with R(t)",
     )
+    parser.add_argument(
+        "--uptake",
+        action="store_true",
+        help="let the sub-cavitation droplets take up material at their mesh-held radii",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--out", type=Path, default=None, help="save the cell run to this HDF5 file (.h5)"
@@ -64,10 +69,14 @@ def run(args: argparse.Namespace) -> int:
     progress = not args.no_progress
     if args.out is not None and args.out.suffix not in (".h5", ".hdf5"):
         raise ValueError(f"parameter --out={str(args.out)!r}: must end in .h5 or .hdf5")
-    summary: dict[str, object] = {"preset": args.preset, "inner": inner.value}
+    summary: dict[str, object] = {
+        "preset": args.preset,
+        "inner": inner.value,
+        "uptake": bool(args.uptake),
+    }
     if args.n is None:
         details = density_dynamic_details(
-            params, n_cells=n_cells, rtol=rtol, inner=inner, progress=progress
+            params, n_cells=n_cells, rtol=rtol, inner=inner, uptake=args.uptake, progress=progress
         )
         n = details.n
         summary.update(
@@ -79,7 +88,15 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         n = args.n
-    result = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner, progress=progress)
+    result = simulate_cell(
+        params,
+        n,
+        n_cells=n_cells,
+        rtol=rtol,
+        inner=inner,
+        uptake=args.uptake,
+        progress=progress,
+    )
     summary.update(
         n=n,
         L=result.L,
@@ -105,10 +122,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         print(
             f"reduced cell model, preset {args.preset!r} ({inner.value} absorber, "
-            f"{n_cells} cells, rtol {rtol:g})"
+            f"{'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
+            f"rtol {rtol:g})"
         )
         for key, value in summary.items():
-            if key in ("preset", "inner", "n_cells", "rtol"):
+            if key in ("preset", "inner", "uptake", "n_cells", "rtol"):
                 continue
             text = f"{value:.6g}" if isinstance(value, float) else str(value)
             print(f"  {key:<16s} {text}")

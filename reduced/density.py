@@ -75,13 +75,19 @@ def _check(params: Parameters, n_cells: int, rtol: float) -> None:
 
 
 def _max_crossings(
-    params: Parameters, n: float, n_cells: int, rtol: float, inner: InnerBoundary
+    params: Parameters, n: float, n_cells: int, rtol: float, inner: InnerBoundary, uptake: bool
 ) -> float:
-    return float(simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner).N_max[-1])
+    run = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner, uptake=uptake)
+    return float(run.N_max[-1])
 
 
 def _root(
-    params: Parameters, n_cells: int, rtol: float, inner: InnerBoundary, progress: bool = False
+    params: Parameters,
+    n_cells: int,
+    rtol: float,
+    inner: InnerBoundary,
+    uptake: bool,
+    progress: bool,
 ) -> tuple[float, int]:
     """Root in log n of max_t N - 1; returns (n, number of simulations)."""
     calls = 0
@@ -94,7 +100,7 @@ def _root(
     def f(log_n):
         nonlocal calls
         calls += 1
-        value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner) - 1.0
+        value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner, uptake) - 1.0
         if bar is not None:
             bar.set_postfix(n=f"{math.exp(log_n):.4g}", crossings=f"{value + 1:.4g}")
             bar.update(1)
@@ -141,6 +147,7 @@ def solve_density_dynamic(
     n_cells: int = DEFAULT_N_CELLS,
     rtol: float = DEFAULT_RTOL,
     inner: InnerBoundary = InnerBoundary.MOVING,
+    uptake: bool = False,
     progress: bool = False,
 ) -> float:
     """Density n (1/um^3) of cavitated droplets at which the cell sees one crossing at most.
@@ -149,8 +156,9 @@ def solve_density_dynamic(
 
     Args:
         params: physical parameters (Breakage law, any cooling protocol).
-        n_cells, rtol, inner: resolution and inner-boundary mode of every cell run, as in
-            :func:`~elastocav.reduced.simulate_cell` (``n_cells >= 8``, ``0 < rtol <= 0.05``).
+        n_cells, rtol, inner, uptake: resolution, inner-boundary mode and uptake by small
+            droplets of every cell run, as in :func:`~elastocav.reduced.simulate_cell`
+            (``n_cells >= 8``, ``0 < rtol <= 0.05``).
         progress: show a tqdm bar counting the cell runs of the root search.
 
     Raises:
@@ -158,7 +166,7 @@ def solve_density_dynamic(
             gives exactly one crossing.
     """
     _check(params, n_cells, rtol)
-    return _root(params, n_cells, rtol, inner, progress)[0]
+    return _root(params, n_cells, rtol, inner, uptake, progress)[0]
 
 
 def density_dynamic_details(
@@ -167,6 +175,7 @@ def density_dynamic_details(
     n_cells: int = DEFAULT_N_CELLS,
     rtol: float = DEFAULT_RTOL,
     inner: InnerBoundary = InnerBoundary.MOVING,
+    uptake: bool = False,
     progress: bool = False,
 ) -> DensityDetails:
     """:func:`solve_density_dynamic` with the binding time, the profile then and an error estimate.
@@ -177,10 +186,10 @@ def density_dynamic_details(
     """
     start = time.perf_counter()
     _check(params, n_cells, rtol)
-    n, calls = _root(params, n_cells, rtol, inner, progress)
+    n, calls = _root(params, n_cells, rtol, inner, uptake, progress)
     coarse_cells = max(8, n_cells // 2)
-    n_coarse, _ = _root(params, coarse_cells, min(2.0 * rtol, 0.05), inner, progress)
-    run = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner)
+    n_coarse, _ = _root(params, coarse_cells, min(2.0 * rtol, 0.05), inner, uptake, progress)
+    run = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, inner=inner, uptake=uptake)
     k = int(np.argmax(run.N))
     t_bind = float(run.times[k])
     snap = simulate_cell(
@@ -189,6 +198,7 @@ def density_dynamic_details(
         n_cells=n_cells,
         rtol=rtol,
         inner=inner,
+        uptake=uptake,
         snapshot_times=[t_bind],
         t_end=max(t_bind, 1e-9 * run.times[-1]),
     )

@@ -25,6 +25,8 @@ __all__ = [
     "compute_bdf_coefficients",
     "compute_crossing_density",
     "compute_crossings",
+    "compute_held_material",
+    "make_held_material",
     "solve_field_step",
 ]
 
@@ -95,6 +97,8 @@ def solve_field_step(
     coefficients: tuple[float, float, float] = (1.0, -1.0, 0.0),
     droplet_history: tuple[float, float] = (0.0, 0.0),
     removed_to: float | None = None,
+    held=None,
+    c_guess: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float]:
     r"""One implicit step (backward Euler or BDF2) of radial diffusion on moving cells.
 
@@ -130,6 +134,11 @@ def solve_field_step(
         removed_to: if given, the inner face carries no diffusive flux and no transfer; instead the
             first cell gives the droplet exactly what brings its content to ``removed_to`` (a
             droplet held in local equilibrium with the first cell). ``c_b`` is then unused.
+        held: optional uptake by sub-cavitation droplets, ``c -> (h, dh/dc)`` at the new level
+            (:func:`make_held_material`). The cell contents are then :math:`V (c + h(c))`, the
+            history must hold ``c + h`` of the old levels instead of c, transfers carry c + h, and
+            the nonlinear system is solved by Newton iterations to round-off.
+        c_guess: start of the Newton iterations (default: the last level).
 
     Returns:
         ``(c_new, loss)``: new concentrations and the combination ``loss`` (1/nu um^3) that went
@@ -178,6 +187,18 @@ def solve_field_step(
         flux[:n] = Gdt[:n] * (x - left[:n]) + sp[:n] * x + sm[:n] * left[:n]
         return vol_lhs * x + flux[:-1] - flux[1:]
 
+    if held is not None:
+        return _solve_with_uptake(
+            rhs0,
+            vol_lhs,
+            Gdt,
+            sp,
+            sm,
+            c_b,
+            held,
+            c_n if c_guess is None else c_guess,
+            None if removed_to is None else loss,
+        )
     rhs = rhs0.copy()
     if removed_to is None:
         rhs[0] += (Gdt[0] - sm[0]) * c_b
@@ -188,10 +209,103 @@ def solve_field_step(
     return c_new, float(loss)
 
 
+#: Newton iterations allowed for the uptake by sub-cavitation droplets (2-4 are typical).
+_NEWTON_MAX = 30
+
+
+def _solve_with_uptake(rhs0, vol_lhs, Gdt, sp, sm, c_b, held, c_guess, removed_loss):
+    """Newton iterations for the contents V (c + h(c)); see :func:`solve_field_step`.
+
+    Returns ``(c, loss)``; raises ``FloatingPointError`` if the iterations do not converge.
+    """
+    n = vol_lhs.size
+    w_b = c_b + float(held(np.array([c_b]))[0][0]) if removed_loss is None else 0.0
+    c = np.array(c_guess, dtype=float)
+    for _ in range(_NEWTON_MAX):
+        h, dh = held(c)
+        w = c + h
+        left_c = np.concatenate(([c_b], c[:-1]))
+        left_w = np.concatenate(([w_b], w[:-1]))
+        flux = np.zeros(n + 1)
+        flux[:n] = Gdt[:n] * (c - left_c) + sp[:n] * w + sm[:n] * left_w
+        residual = rhs0 - (vol_lhs * w + flux[:-1] - flux[1:])
+        g = 1.0 + dh
+        diag = vol_lhs * g + Gdt[:-1] + Gdt[1:] + (sp[:-1] - sm[1:]) * g
+        upper = -Gdt[1:-1] - sp[1:-1] * g[1:]
+        lower = -Gdt[1:-1] + sm[1:-1] * g[:-1]
+        dl, d, du, du2, ipiv, info = _GTTRF(lower, diag, upper)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"tridiagonal factorisation failed (gttrf info={info})")
+        dc, info = _GTTRS(dl, d, du, du2, ipiv, residual)
+        c = c + dc
+        if np.max(np.abs(dc)) <= 1e-15 * np.max(np.abs(c)):
+            break
+    else:
+        raise FloatingPointError("Newton iterations for the uptake by small droplets diverged")
+    if removed_loss is not None:
+        return c, float(removed_loss)
+    h, _ = held(c)
+    w0 = c[0] + h[0]
+    return c, float(Gdt[0] * (c[0] - c_b) + sp[0] * w0 + sm[0] * w_b)
+
+
 def _swept(faces_from: np.ndarray, faces_to: np.ndarray) -> np.ndarray:
     """Volume 4 pi/3 (b^3 - a^3) swept by each face moving from a to b, without cancellation."""
     a, b = faces_from, faces_to
     return _FOUR_PI_OVER_3 * (b - a) * (a * a + a * b + b * b)
+
+
+def compute_held_material(c, c_sat: float, params: Parameters) -> tuple[np.ndarray, np.ndarray]:
+    r"""Material held by the sub-cavitation droplets per unit volume, and its derivative in c.
+
+    A small droplet with threshold :math:`P` sits where the Breakage ramp balances the local driving,
+    :math:`P\,(R-\ell)/(R_\mathrm{cav}-\ell) = P^*(c) = c_\mathrm{in}k_\mathrm{B}T\log(c/c_\mathrm{sat})`
+    (Eqs. [Phi_eq], [Breakage_model]), i.e. :math:`R = \ell + (R_\mathrm{cav}-\ell)\min(P^*/P, 1)`,
+    and :math:`R = \ell` where :math:`P^* \le 0`. Droplets whose threshold is crossed
+    (:math:`P \le P^*`) are counted by :func:`compute_crossing_density` and held here at R_cav (their
+    growth beyond is the cavitation the cell model counts, not follows). With density m and thresholds
+    uniform in :math:`[P_1, P_2] = [P^\mathrm{min}_\mathrm{cav}, P^\mathrm{min}_\mathrm{cav}+\eta]`,
+
+    .. math::
+        h(c) = m\,c_\mathrm{in}\frac{4\pi}{3}\left(\frac1\eta\int_{P_1}^{P_2} R(P)^3\,dP
+        - \ell^3\right),
+
+    measured from the initial state (all droplets at ell, h = 0), integrated in closed form:
+    :math:`\int (\ell + b/P)^3 dP = \ell^3P + 3\ell^2 b\log P - 3\ell b^2/P - b^3/(2P^2)`,
+    :math:`b = (R_\mathrm{cav}-\ell)P^*`.
+
+    Returns:
+        ``(h, dh/dc)`` arrays like ``c`` (h in 1/nu, i.e. material per um^3; dh/dc dimensionless).
+    """
+    c = np.asarray(c, dtype=float)
+    ell, a, kT = params.ell, params.R_cav - params.ell, params.c_in_kT
+    P1, P2 = params.P_cav_min, params.P_cav_min + params.eta
+    P_star = np.maximum(kT * np.log(np.maximum(c, np.finfo(float).tiny) / c_sat), 0.0)
+    b = a * P_star
+    lo = np.clip(P_star, P1, P2)
+
+    def G(P):
+        return ell**3 * P + 3 * ell**2 * b * np.log(P) - 3 * ell * b**2 / P - b**3 / (2 * P**2)
+
+    def dG_db(P):
+        return 3 * ell**2 * np.log(P) - 6 * ell * b / P - 3 * b**2 / (2 * P**2)
+
+    mean_R3 = (params.R_cav**3 * (lo - P1) + G(P2) - G(lo)) / params.eta
+    scale = params.m * params.c_in * _FOUR_PI_OVER_3
+    h = scale * (mean_R3 - ell**3)
+    # d mean_R3 / dP*: the terms from the moving limit lo cancel (R(lo) = R_cav on both sides)
+    dmean = a * (dG_db(P2) - dG_db(lo)) / params.eta
+    dh = np.where(P_star > 0.0, scale * dmean * kT / np.maximum(c, np.finfo(float).tiny), 0.0)
+    return h, dh
+
+
+def make_held_material(params: Parameters, c_sat: float):
+    """Return the callable c -> (h, dh/dc) of :func:`compute_held_material` at this c_sat."""
+
+    def held(c):
+        return compute_held_material(c, c_sat, params)
+
+    return held
 
 
 def compute_crossing_density(c: np.ndarray, c_sat: float, params: Parameters) -> np.ndarray:

@@ -28,7 +28,7 @@ class TraceObserver:
         self.t.append(state.t)
         self.R.append(state.R)
         self.N.append(compute_crossings(state.c, volumes, c_sat, p))
-        self.material.append(float(np.dot(state.c, volumes)) + state.droplet_material)
+        self.material.append(stepper.field_material(state) + state.droplet_material)
         geometric = p.c_in * 4.0 * np.pi / 3.0 * state.R**3
         self.droplet_mismatch.append(state.droplet_material - geometric)
 

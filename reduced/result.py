@@ -15,6 +15,8 @@ __all__ = ["CellResult"]
 
 _ARRAYS = ("times", "R", "N", "N_max", "material", "snapshot_times", "snapshot_r", "snapshot_c")
 _SCALARS = (
+    "held_before_cavitation",
+    "uptake",
     "n",
     "L",
     "n_cells",
@@ -42,7 +44,8 @@ class CellResult:
         params: the physical parameters.
         n: density of cavitated droplets defining the cell, 1/um^3; ``L = (3/(4 pi n))^(1/3)`` (um).
         n_cells: radial resolution; ``inner``: inner-boundary mode (``"moving"`` or ``"fixed"``);
-            ``P_cav``: threshold of the central droplet (Pa); ``rtol``: time-step tolerance.
+            ``P_cav``: threshold of the central droplet (Pa); ``rtol``: time-step tolerance;
+            ``held_before_cavitation``, ``uptake``: the options of the run.
         times: times of all accepted steps ``(T,)`` in s (starting at 0).
         R: radius of the central droplet ``(T,)`` in um.
         N: expected number of threshold crossings in the cell at each time ``(T,)``.
@@ -63,6 +66,8 @@ class CellResult:
     inner: str
     P_cav: float
     rtol: float
+    held_before_cavitation: bool
+    uptake: bool
     times: np.ndarray
     R: np.ndarray
     N: np.ndarray
@@ -137,9 +142,13 @@ class CellResult:
                 kwargs[key] = value.item() if isinstance(value, np.generic) else value
         for key in ("n_cells", "steps", "rejected"):
             kwargs[key] = int(kwargs[key])
+        for key in ("held_before_cavitation", "uptake"):
+            kwargs[key] = bool(kwargs[key])
         for key in ("inner", "stop_reason", "version"):
             kwargs[key] = str(kwargs[key])
         for key in set(_SCALARS) - {
+            "held_before_cavitation",
+            "uptake",
             "n_cells",
             "steps",
             "rejected",

@@ -44,6 +44,7 @@ def simulate_cell(
     snapshot_times=(),
     rtol: float = 1e-4,
     held_before_cavitation: bool = True,
+    uptake: bool = False,
     progress: bool = False,
 ) -> CellResult:
     """Simulate one spherical cell of volume 1/n with a cavitating droplet at its centre.
@@ -70,6 +71,10 @@ def simulate_cell(
             equilibrium with the adjacent concentration and cavitates as soon as that concentration
             exceeds c_eq(P_cav) (default); ``False``: it follows Eq. [radial_dynamics] with the
             Breakage ramp (it lags behind by its relaxation time and cavitates later).
+        uptake: the sub-cavitation droplets take up material: each sits at its mesh-held radius
+            in equilibrium with the local c, so the cell contents are c + h(c) with h from
+            :func:`~elastocav.reduced.dynamics.compute_held_material` (default: they hold none,
+            as in the SI theory).
         progress: show a tqdm progress bar.
 
     Returns:
@@ -111,7 +116,9 @@ def simulate_cell(
 
     L = cell_radius(n)
     geometry = CellGeometry(L=L, n_cells=int(n_cells), inner=inner, R_cav=params.R_cav)
-    stepper = CellStepper(params, protocol, geometry, P_cav, held=bool(held_before_cavitation))
+    stepper = CellStepper(
+        params, protocol, geometry, P_cav, held=bool(held_before_cavitation), uptake=bool(uptake)
+    )
     diffusion_time = L * L / params.D
     settings = LoopSettings(
         rtol=rtol,
@@ -137,6 +144,8 @@ def simulate_cell(
         inner=inner.value,
         P_cav=P_cav,
         rtol=rtol,
+        held_before_cavitation=bool(held_before_cavitation),
+        uptake=bool(uptake),
         times=np.asarray(trace.t),
         R=np.asarray(trace.R),
         N=N,

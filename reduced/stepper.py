@@ -30,6 +30,8 @@ from elastocav.protocols import CoolingProtocol
 from .dynamics import (
     boundary_concentration,
     compute_bdf_coefficients,
+    compute_held_material,
+    make_held_material,
     solve_field_step,
 )
 from .grid import compute_shell_volumes
@@ -68,6 +70,8 @@ class CellStepper:
         held: before cavitation, hold the droplet at the radius where the mesh balances the first
             cell's concentration (quasi-static); otherwise it follows Eq. [radial_dynamics] with the
             Breakage ramp and lags behind that radius by its relaxation time.
+        uptake: the sub-cavitation droplets take up material (see
+            :func:`~elastocav.reduced.dynamics.compute_held_material`).
     """
 
     def __init__(
@@ -77,9 +81,11 @@ class CellStepper:
         geometry: CellGeometry,
         P_cav: float,
         held: bool = True,
+        uptake: bool = False,
     ) -> None:
         self.params = params
         self.held = held
+        self.uptake = uptake
         self.protocol = protocol
         self.geometry = geometry
         self.P_cav = P_cav
@@ -94,30 +100,49 @@ class CellStepper:
         """Face radii (um) of the grid carrying ``state.c``."""
         return self.geometry.faces(state.R)
 
+    def contents(self, state: CellState) -> np.ndarray:
+        """Material per volume in each cell (1/nu): c, plus what small droplets hold with uptake."""
+        if not self.uptake:
+            return state.c
+        held, _ = compute_held_material(state.c, float(self.protocol.c_sat(state.t)), self.params)
+        return state.c + held
+
+    def field_material(self, state: CellState) -> float:
+        """Material outside the central droplet, in 1/nu um^3."""
+        return float(np.dot(self.contents(state), compute_shell_volumes(self.faces(state))))
+
     def step(
         self, state: CellState, dt: float, previous: tuple[CellState, float] | None = None
     ) -> StepOutcome:
         """Advance ``state`` by ``dt`` (s); see :class:`StepOutcome`.
 
         With ``previous = (state_before, its_dt)`` the step is BDF2 (second order), else backward
-        Euler.
+        Euler. A step whose iterations fail (no convergence, overflow at a trial radius) is refused
+        (``state is None``), and the loop retries with a shorter one.
         """
+        try:
+            return self._step(state, dt, previous)
+        except (FloatingPointError, np.linalg.LinAlgError):
+            return StepOutcome(None, False, 0)
+
+    def _step(self, state: CellState, dt: float, previous) -> StepOutcome:
         p, geo = self.params, self.geometry
         t_new = state.t + dt
         c_sat = float(self.protocol.c_sat(t_new))
         faces_n = geo.faces(state.R)
-        history: tuple = ((state.c, faces_n),)
+        history: tuple = ((self.contents(state), faces_n),)
         coefficients = compute_bdf_coefficients(dt, None)
         M_m = 0.0
         if previous is not None:
             prev, dt_prev = previous
-            history = (*history, (prev.c, geo.faces(prev.R)))
+            history = (*history, (self.contents(prev), geo.faces(prev.R)))
             coefficients = compute_bdf_coefficients(dt, dt_prev)
             M_m = prev.droplet_material
         a0, a1, a2 = coefficients
         M_n = state.droplet_material
         moving = geo.inner is InnerBoundary.MOVING
         vol = _FOUR_PI_OVER_3 * p.c_in
+        held_material = make_held_material(p, c_sat) if self.uptake else None
 
         if self.held and not state.cavitated:
 
@@ -132,6 +157,8 @@ class CellStepper:
                     coefficients,
                     (M_n, M_m),
                     removed_to=vol * R**3,
+                    held=held_material,
+                    c_guess=state.c,
                 )
                 c_b = boundary_concentration(R, False, c_sat, p, self.P_cav)
                 return c_b - c[0], c, loss
@@ -152,7 +179,16 @@ class CellStepper:
             def field(R):
                 faces_new = geo.faces(R) if moving else faces_n
                 c_b = boundary_concentration(R, state.cavitated, c_sat, p, self.P_cav)
-                return solve_field_step(history, faces_new, c_b, dt, p.D, coefficients)
+                return solve_field_step(
+                    history,
+                    faces_new,
+                    c_b,
+                    dt,
+                    p.D,
+                    coefficients,
+                    held=held_material,
+                    c_guess=state.c,
+                )
 
             def residual(R):
                 c, loss = field(R)
@@ -166,8 +202,7 @@ class CellStepper:
                 R = (material / vol) ** (1.0 / 3.0)
                 new = replace(state, t=t_new, c=c, R=R, droplet_material=material)
                 return StepOutcome(new, False, 1)
-            field_material = float(np.dot(state.c, compute_shell_volumes(faces_n)))
-            tol = 1e-14 * (M_n + field_material)
+            tol = 1e-14 * (M_n + self.field_material(state))
             R0 = state.R
             g0, c, loss = residual(R0)
             # first guess: only the droplet volume responds to R
