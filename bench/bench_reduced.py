@@ -22,11 +22,11 @@ REFERENCE = (128, 1e-6)
 QUICK = [(12, 1e-2), (DEFAULT_N_CELLS, DEFAULT_RTOL), (48, 1e-4)]
 
 
-def _timed(params, n_cells, rtol, repeat):
+def _timed(params, n_cells, rtol, repeat, uptake=False):
     best = float("inf")
     for _ in range(repeat):
         start = time.perf_counter()
-        n = solve_density_dynamic(params, n_cells=n_cells, rtol=rtol)
+        n = solve_density_dynamic(params, n_cells=n_cells, rtol=rtol, uptake=uptake)
         best = min(best, time.perf_counter() - start)
     return n, best
 
@@ -52,6 +52,11 @@ def main(argv=None) -> int:
             n, t = _timed(params, n_cells, rtol, args.repeat)
             mark = "  <- default" if (n_cells, rtol) == (DEFAULT_N_CELLS, DEFAULT_RTOL) else ""
             print(f"{n_cells:>6} {rtol:>8.0e} {n:>12.5g} {n / n_ref - 1:>+11.2e} {t:>9.3f}{mark}")
+        n, t = _timed(params, DEFAULT_N_CELLS, DEFAULT_RTOL, args.repeat, uptake=True)
+        print(
+            f"{'uptake by small droplets (default resolution):':<40} {n:>12.5g} "
+            f"{n / n_ref - 1:>+11.2e} {t:>9.3f}  (a model change, not an error)"
+        )
     return 0
 
 

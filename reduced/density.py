@@ -43,8 +43,9 @@ class DensityDetails:
     Attributes:
         n: density of cavitated droplets (1/um^3).
         L: cell radius (um).
-        t_bind: time (s) at which the expected number of crossings is largest (the constraint
-        binds). r, c: profile (um, 1/nu) at ``t_bind`` at the root.
+        t_bind: time (s) at which the expected number of crossings is largest (where the
+            constraint binds).
+        r, c: profile at ``t_bind`` at the root: cell centres (um) and concentrations (1/nu).
         R_bind: droplet radius at t_bind (um); t_cav: cavitation time of the central droplet (s).
         n_cells, rtol: resolution used.
         n_coarse: the root on a grid with half the cells and twice the time tolerance.

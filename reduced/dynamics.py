@@ -1,11 +1,11 @@
 """Physics of the cell model as pure functions of state, time and parameters.
 
 * :func:`boundary_concentration` -- c at the droplet interface, Eq. [Phi_eq] with the Breakage
-pressure
-  (Eq. [Breakage_model]) before cavitation and P_inf after;
-* :func:`solve_field_step` -- one backward-Euler step of radial diffusion (Eq.
-[dilute_field_dynamics]
-  in spherical symmetry) on a grid whose faces may move, finite volume and conservative;
+  pressure (Eq. [Breakage_model]) before cavitation and P_inf after;
+* :func:`solve_field_step` -- one implicit (BDF2 or backward-Euler) step of radial diffusion
+  (Eq. [dilute_field_dynamics] in spherical symmetry) on a grid whose faces may move, finite volume
+  and conservative;
+* :func:`compute_held_material` -- material held by the sub-cavitation droplets (optional uptake);
 * :func:`compute_crossing_density` / :func:`compute_crossings` -- expected number of sub-cavitation
   droplets whose threshold is exceeded (Eq. [Cummulative_distribution]).
 """

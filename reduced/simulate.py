@@ -55,8 +55,8 @@ def simulate_cell(
     [Breakage_model]) with threshold ``P_cav`` until its radius passes R_cav and is P_inf after. The
     droplet absorbs exactly what leaves the field. Around it, the sub-cavitation droplets are a
     continuum of density m whose thresholds are distributed by Eq. [Cummulative_distribution];
-    ``N(t)`` counts the expected number whose threshold is exceeded (they take up no material in
-    this model). Initially c = c0 and R = ell.
+    ``N(t)`` counts the expected number whose threshold is exceeded; they take up no material unless
+    ``uptake`` is set. Initially c = c0 and R = ell.
 
     Args:
         params: physical parameters (Breakage pressure law); any cooling protocol.

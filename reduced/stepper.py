@@ -60,7 +60,7 @@ class StepOutcome:
 
 
 class CellStepper:
-    """Backward-Euler stepper of one cell (see the module docstring).
+    """Implicit (BDF2 / backward-Euler) stepper of one cell (see the module docstring).
 
     Args:
         params: physical parameters.

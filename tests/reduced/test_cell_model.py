@@ -52,6 +52,10 @@ def test_profile_converges_to_si_steady_profile_at_second_order():
     # integrates exactly.
     t = 800.0
     cells = np.array([16, 32, 64, 128])
+    try:
+        from elastocav.theory import steady_profile as theory_profile
+    except ImportError:  # the theory's version is optional here
+        theory_profile = None
     errors = []
     for n_cells in cells:
         res = simulate_cell(
@@ -64,6 +68,9 @@ def test_profile_converges_to_si_steady_profile_at_second_order():
         )
         r, c = res.snapshot_r[0], res.snapshot_c[0]
         exact = si_steady_profile(params, res.L, r, t)
+        if theory_profile is not None:
+            # the theory's implementation of the same equation (an independent transcription)
+            np.testing.assert_allclose(theory_profile(r, t, 1e-4, params), exact, rtol=1e-13)
         errors.append(np.max(np.abs(c - exact)) / np.ptp(exact))
     order = -np.polyfit(np.log(cells), np.log(errors), 1)[0]
     # cell-centred finite volumes on a smooth geometric grid are second order; 0.2 covers the
