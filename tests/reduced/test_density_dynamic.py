@@ -96,16 +96,25 @@ def test_extreme_parameters_give_finite_densities(change):
     assert math.isfinite(n) and 0.0 < n <= params.m
 
 
-def test_smallest_cell_gives_finite_results():
-    from elastocav.reduced import max_density
-
+@pytest.mark.parametrize("L_over_R_cav", [1.5, 3.0, 5.0])
+@pytest.mark.parametrize("inner", list(InnerBoundary))
+def test_small_cells_give_finite_results(L_over_R_cav, inner):
     params = get_preset("fig3_breakage")
-    res = simulate_cell(params, max_density(params), **COARSE)
-    # L = 1.5 R_cav holds too little material for the droplet to reach R_cav: it never cavitates,
-    # and while it is held it caps c below c_eq(P_cav_min), so no threshold is crossed either
-    assert math.isnan(res.t_cav)
-    assert res.N_max[-1] == 0.0
+    n = 3.0 / (4.0 * math.pi * (L_over_R_cav * params.R_cav) ** 3)
+    res = simulate_cell(params, n, inner=inner, **COARSE)
+    assert res.stop_reason == "t_end reached"
     assert res.balance_error < 1e-10
+    assert math.isfinite(res.N_max[-1]) and math.isfinite(res.R[-1])
+    # The held droplet can only take what the field gives while c stays >= c_final = c0 - delta_c:
+    # at most delta_c (V_cell - V_cav). Reaching R_cav needs c_in (V_cav - V_ell), so cells with
+    # delta_c (V_cell - V_cav) < c_in V_cav cannot cavitate (L = 1.5 and 3 R_cav); the central
+    # droplet then caps c below c_eq(P_cav_min) and nothing else crosses either.
+    V_cav = 4 * math.pi / 3 * params.R_cav**3
+    if params.delta_c * (1 / n - V_cav) < params.c_in * V_cav:
+        assert math.isnan(res.t_cav)
+        assert res.N_max[-1] == 0.0
+    else:  # L = 5 R_cav: material suffices (measured: cavitation at ~460-490 s)
+        assert res.t_cav < res.times[-1]
 
 
 @pytest.mark.parametrize(
