@@ -1,0 +1,198 @@
+"""Sweeps: run many (task, parameters, seed) jobs, locally or on a dask.distributed cluster, with a cache.
+
+Every job is a pure function of its task, parameters, seed and options. Its result -- a JSON-able
+dict -- is stored under a key that hashes those together with the package version, written
+atomically as soon as the job finishes. Re-running a sweep therefore recomputes nothing that
+finished, and a sweep killed half-way resumes where it stopped with identical results.
+
+Executors: by default local worker processes (:class:`concurrent.futures.ProcessPoolExecutor`, no
+set-up). Given a scheduler address the same jobs run on a ``dask.distributed`` cluster through its
+``concurrent.futures`` interface (``Client.get_executor``)::
+
+    dask scheduler --port 8786 &            # on the head node
+    dask worker tcp://HEAD:8786 --nworkers 4 &   # on each worker node (or dask-jobqueue on SLURM)
+    elastocav sweep ... --scheduler tcp://HEAD:8786
+
+A job that raises is reported with its parameters and does not stop the others.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import hashlib
+import importlib
+import json
+import os
+import tempfile
+import traceback
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from elastocav.parameters import Parameters
+
+__all__ = ["Job", "JobOutcome", "ResultCache", "run_sweep"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of a sweep.
+
+    Args:
+        task: import path ``"module:function"`` of a function ``f(params, seed, **options) -> dict``.
+        params: the physical parameters.
+        seed: seed of every random choice of the job (None for deterministic tasks).
+        options: further keyword arguments of the task (JSON-able values).
+    """
+
+    task: str
+    params: Parameters
+    seed: int | None = None
+    options: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if ":" not in self.task:
+            raise ValueError(f"parameter task={self.task!r}: expected 'module:function'")
+        if self.seed is not None and (not isinstance(self.seed, int) or self.seed < 0):
+            raise ValueError(
+                f"parameter seed={self.seed!r} outside the allowed range: None or an int >= 0"
+            )
+
+    def description(self) -> dict:
+        """The JSON-able identity of the job (what its cache key hashes, without the version)."""
+        return {
+            "task": self.task,
+            "params": self.params.to_dict(),
+            "seed": self.seed,
+            "options": self.options,
+        }
+
+    def key(self) -> str:
+        """Cache key: SHA-256 of the job's identity and the package version."""
+        from elastocav import __version__
+
+        text = json.dumps({**self.description(), "version": __version__}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+@dataclass(frozen=True)
+class JobOutcome:
+    """What came of one job: its result dict, or the error it raised."""
+
+    job: Job
+    result: dict | None
+    error: str | None
+    cached: bool
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+class ResultCache:
+    """Finished results as one JSON file per job key, written atomically."""
+
+    def __init__(self, directory: str | os.PathLike) -> None:
+        self.directory = Path(directory)
+        self.directory.mkdir(parents=True, exist_ok=True)
+
+    def _path(self, key: str) -> Path:
+        return self.directory / f"{key}.json"
+
+    def get(self, key: str) -> dict | None:
+        path = self._path(key)
+        if not path.exists():
+            return None
+        return json.loads(path.read_text())["result"]
+
+    def put(self, job: Job, result: dict) -> None:
+        payload = json.dumps({"job": job.description(), "result": result}, sort_keys=True)
+        fd, tmp = tempfile.mkstemp(dir=self.directory, suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w") as handle:
+                handle.write(payload)
+            os.replace(tmp, self._path(job.key()))
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+
+
+def _run_job(job: Job) -> dict:
+    """Execute one job (in a worker process or on a dask worker)."""
+    module, name = job.task.split(":")
+    function = getattr(importlib.import_module(module), name)
+    result = function(job.params, job.seed, **job.options)
+    if not isinstance(result, dict):
+        raise TypeError(f"task {job.task} returned {type(result).__name__}, expected a dict")
+    json.dumps(result)  # fail here, not in the cache, if the result is not JSON-able
+    return result
+
+
+def _executor(scheduler: str | None, max_workers: int | None):
+    if scheduler is None:
+        return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers), None
+    from distributed import Client
+
+    client = Client(scheduler)
+    return client.get_executor(), client
+
+
+def run_sweep(
+    jobs: Sequence[Job] | Iterable[Job],
+    *,
+    cache_dir: str | os.PathLike,
+    scheduler: str | None = None,
+    max_workers: int | None = None,
+    progress: bool = True,
+) -> list[JobOutcome]:
+    """Run ``jobs`` (skipping those already in the cache) and return their outcomes in input order.
+
+    Args:
+        jobs: the jobs; duplicates run once.
+        cache_dir: folder of the result cache (created if missing).
+        scheduler: address of a dask.distributed scheduler (``tcp://host:8786``); None: local processes.
+        max_workers: local worker processes (default: os.cpu_count()); ignored with a scheduler.
+        progress: show a tqdm progress bar over jobs.
+    """
+    from tqdm.auto import tqdm
+
+    jobs = list(jobs)
+    cache = ResultCache(cache_dir)
+    outcomes: dict[str, JobOutcome] = {}
+    todo: dict[str, Job] = {}
+    for job in jobs:
+        key = job.key()
+        if key in outcomes or key in todo:
+            continue
+        cached = cache.get(key)
+        if cached is not None:
+            outcomes[key] = JobOutcome(job, cached, None, cached=True)
+        else:
+            todo[key] = job
+    bar = tqdm(total=len(todo), desc="sweep", unit="job", disable=not progress or not todo)
+    if todo:
+        executor, client = _executor(scheduler, max_workers)
+        try:
+            futures = {executor.submit(_run_job, job): key for key, job in todo.items()}
+            for future in concurrent.futures.as_completed(futures):
+                key = futures[future]
+                job = todo[key]
+                try:
+                    result = future.result()
+                except Exception as err:  # one failing job must not stop the others
+                    detail = "".join(traceback.format_exception_only(type(err), err)).strip()
+                    outcomes[key] = JobOutcome(
+                        job, None, f"{detail} (params: {job.description()})", False
+                    )
+                else:
+                    cache.put(job, result)
+                    outcomes[key] = JobOutcome(job, result, None, cached=False)
+                bar.update()
+        finally:
+            executor.shutdown(
+                wait=True, cancel_futures=True
+            ) if client is None else executor.shutdown(wait=True)
+            if client is not None:
+                client.close()
+            bar.close()
+    return [outcomes[job.key()] for job in jobs]
