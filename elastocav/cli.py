@@ -102,6 +102,15 @@ def _density(args: argparse.Namespace) -> int:
     return 0
 
 
+def _figures(args: argparse.Namespace) -> int:
+    from elastocav.paper_figures import run_figures
+
+    only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+    for name, path in run_figures(quick=args.quick, only=only, out=args.out).items():
+        print(f"{name}: {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``elastocav`` command."""
     parser = argparse.ArgumentParser(prog="elastocav", description=__doc__.splitlines()[0])
@@ -115,6 +124,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--plot", type=Path, default=None, help="save the profile and n(alpha) plot here (PNG/PDF)"
     )
     density.set_defaults(func=_density)
+    figures = sub.add_parser("figures", help="regenerate the paper's figures")
+    figures.add_argument(
+        "--quick", action="store_true", help="small ensembles and grids (seconds per figure)"
+    )
+    figures.add_argument(
+        "--only", default=None, help="comma-separated figure names, e.g. fig1,fig4"
+    )
+    figures.add_argument(
+        "--out", type=Path, default=Path("figures"), help="output folder (default: figures)"
+    )
+    figures.set_defaults(func=_figures)
     return parser
 
 

@@ -1,1 +1,25 @@
-"""elastocav.paper_figures (see the issues that build it)."""
+"""One script per figure of the paper, each with ``main(quick: bool = False, out: Path = ...) -> Path``.
+
+Run them all with ``elastocav figures [--quick] [--only fig1,...] [--out DIR]``.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+
+__all__ = ["FIGURES", "run_figures"]
+
+#: Figure name -> module that draws it.
+FIGURES: dict[str, str] = {
+    "fig1": "elastocav.paper_figures.fig1",
+}
+
+
+def run_figures(*, quick: bool, only: list[str] | None, out: Path) -> dict[str, Path]:
+    """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path."""
+    names = list(FIGURES) if not only else only
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
+    return {n: importlib.import_module(FIGURES[n]).main(quick=quick, out=Path(out)) for n in names}

@@ -22,17 +22,17 @@ from elastocav.theory.pressure import make_pressure
 __all__ = ["main"]
 
 
-def _scenes() -> list[tuple[str, Parameters, bool, float]]:
-    """(label, parameters, with mesh, driving g in Pa) per column.
+def _scenes() -> list[tuple[str, Parameters, bool, float, float]]:
+    """(label, parameters, with mesh, driving g in Pa, largest radius shown in um) per column.
 
     Illustrative: gamma such that the Laplace pressure at R = ell/5 is comparable to E; g below
     5E/6 for Neo-Hookean (a held state), between P_inf and P_cav for Breakage (held state + barrier).
     """
     base = Parameters(gamma=0.02 * 186e3 * 0.1, ell=0.1, R_cav=1.0)
     return [
-        ("no mesh", base, False, 170e3),
-        ("Neo-Hookean", base.replace(pressure_law=PressureLaw.NEO_HOOKEAN), True, 120e3),
-        ("Breakage", base, True, 170e3),
+        ("no mesh", base, False, 170e3, 0.02),
+        ("Neo-Hookean", base.replace(pressure_law=PressureLaw.NEO_HOOKEAN), True, 120e3, 1.5),
+        ("Breakage", base, True, 170e3, 1.3),
     ]
 
 
@@ -45,20 +45,20 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    R = np.geomspace(0.005, 3.0, 300 if quick else 3000)
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex=True, constrained_layout=True)
-    axes[0, 0].set_xscale("log")
-    columns = {"R_um": R}
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharex="col", constrained_layout=True)
+    columns = {}
     meta: dict[str, object] = {}
-    for k, (label, params, with_mesh, g) in enumerate(_scenes()):
+    for k, (label, params, with_mesh, g, R_max) in enumerate(_scenes()):
         meta[f"g_{label}_Pa"] = g
+        R = np.geomspace(R_max / 400, R_max, 200 if quick else 2000)
+        columns[f"R_{label}_um"] = R
         pressure, _ = make_pressure(params)
         P = 2 * params.gamma / R if not with_mesh else pressure(R)
         F = free_energy(R, g, params, include_elastic=with_mesh)
         ax_p, ax_f = axes[0, k], axes[1, k]
         ax_p.plot(R, P / 1e3, "k-")
         ax_p.axhline(g / 1e3, color="C3", ls="--", label="driving g")
-        ax_p.set(title=f"{'ABC'[k]}: {label}", ylabel="pressure P [kPa]", ylim=(0, 400))
+        ax_p.set(title=f"{'ABC'[k]}: {label}", ylabel="pressure P [kPa]", ylim=(0, 1.6 * g / 1e3))
         ax_f.plot(R, F, "k-")
         ax_f.set(
             xlabel="droplet radius R [µm]",
@@ -66,13 +66,13 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             title="DEF"[k],
             xscale="log",
         )
-        states = stationary_states(g, params, R_max=R[-1]) if with_mesh else []
+        states = stationary_states(g, params, R_max=R_max) if with_mesh else []
         for s in states:
             ax_p.plot(s.R, g / 1e3, "o" if s.stable else "x", color="C0")
         columns[f"P_{label}_Pa"] = P
         columns[f"F_{label}_Pa_um3"] = F
         if with_mesh:
-            meta[f"cavitation_barrier_{label}_Pa_um3"] = cavitation_barrier(g, params, R_max=R[-1])
+            meta[f"cavitation_barrier_{label}_Pa_um3"] = cavitation_barrier(g, params, R_max=R_max)
             meta[f"stationary_{label}_um"] = [[s.R, s.stable] for s in states]
         meta[f"parameters_{label}"] = params.to_dict()
     axes[0, 0].legend(fontsize=8)

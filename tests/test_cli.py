@@ -40,3 +40,10 @@ def test_bad_value_names_parameter(capsys):
 def test_no_cavitation_is_reported(capsys):
     assert main(["density", "--json", "--E", "1e7"]) == 3
     assert json.loads(capsys.readouterr().out)["n"] == 0.0
+
+
+def test_figures_subcommand(tmp_path, capsys):
+    assert main(["figures", "--quick", "--only", "fig1", "--out", str(tmp_path)]) == 0
+    assert "fig1:" in capsys.readouterr().out and (tmp_path / "fig1.png").exists()
+    with pytest.raises(SystemExit):
+        main(["figures", "--only", "fig99", "--out", str(tmp_path)])
