@@ -13,6 +13,7 @@ __all__ = ["FIGURES", "run_figures"]
 #: Figure name -> module that draws it.
 FIGURES: dict[str, str] = {
     "fig1": "elastocav.paper_figures.fig1",
+    "si_pressure_curve": "elastocav.paper_figures.si_pressure_curve",
 }
 
 

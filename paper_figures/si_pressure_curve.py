@@ -1,0 +1,67 @@
+"""SI Fig. [Supp_pressure_curve]: the Breakage pressure law with the range of cavitation pressures.
+
+P(R) of Eq. [Breakage_model] for P_cav = P_cav_min, with the band of thresholds P_cav in
+[P_cav_min, P_cav_min + eta_window] shaded; the figure marks ell, R_cav, P_cav and P_inf. The
+band shows the lowest 5 % of the uniform threshold distribution (eta itself is 19 E for Fig. 2).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from elastocav import Parameters
+from elastocav.theory.pressure import breakage_pressure
+
+__all__ = ["main"]
+
+
+def main(quick: bool = False, out: Path = Path("figures")) -> Path:
+    """Draw the figure into ``out`` (PNG, PDF, CSV, JSON); returns the PNG path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = Parameters()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    R = np.linspace(0, 2 * p.R_cav, 200 if quick else 2000)
+    window = 0.05 * p.eta
+    low = breakage_pressure(R, p.ell, p.R_cav, p.P_cav_min, p.P_inf)
+    high = breakage_pressure(R, p.ell, p.R_cav, p.P_cav_min + window, p.P_inf)
+    fig, ax = plt.subplots(figsize=(5, 3.5), constrained_layout=True)
+    ax.fill_between(
+        R, low / p.E, high / p.E, color="C0", alpha=0.3, label="range of $P_\\mathrm{cav}$"
+    )
+    ax.plot(R, low / p.E, "k-", label="$P_\\mathrm{cav}=P_\\mathrm{cav}^\\mathrm{min}$")
+    ax.axvline(p.ell, color="0.5", ls=":")
+    ax.axvline(p.R_cav, color="0.5", ls=":")
+    ax.axhline(p.P_inf / p.E, color="C3", ls="--", label="$P_\\infty$")
+    ax.set(
+        xlabel="droplet radius R [µm]",
+        ylabel="pressure P / E",
+        ylim=(0, 1.1 * (p.P_cav_min + window) / p.E),
+    )
+    ax.text(p.ell, 0.05, " ℓ", color="0.3")
+    ax.text(p.R_cav, 0.05, " $R_\\mathrm{cav}$", color="0.3")
+    ax.legend(fontsize=8, loc="lower right")
+    png = out / "si_pressure_curve.png"
+    for path in (png, out / "si_pressure_curve.pdf"):
+        tmp = path.with_name(path.name + ".tmp" + path.suffix)
+        fig.savefig(tmp, dpi=110)
+        os.replace(tmp, path)
+    plt.close(fig)
+    np.savetxt(
+        out / "si_pressure_curve.csv",
+        np.column_stack([R, low, high]),
+        delimiter=",",
+        header="R_um,P_low_Pa,P_high_Pa",
+    )
+    (out / "si_pressure_curve.json").write_text(
+        json.dumps({"parameters": p.to_dict(), "window_Pa": window})
+    )
+    return png
