@@ -157,3 +157,16 @@ def test_bad_arguments_name_the_parameter(kwargs, name):
 def test_neo_hookean_parameters_are_refused():
     with pytest.raises(ValueError, match="pressure_law"):
         simulate_cell(get_preset("fig2_neo_hookean"), 1e-5)
+
+
+def test_moving_grid_self_converges_at_second_order():
+    # No closed form exists with the absorber moving; successive differences of refinements by 2
+    # shrink by 2^order. rtol 1e-5 keeps the time error (~1e-4 in N, measured against 1e-6) below
+    # the finest spatial difference (2e-3 in N, 1e-4 um in R).
+    params = get_preset("fig3_breakage")
+    runs = [simulate_cell(params, 3.85e-6, n_cells=k, rtol=1e-5) for k in (8, 16, 32, 64)]
+    for values in ([r.R[-1] for r in runs], [r.N_max[-1] for r in runs]):
+        diffs = np.abs(np.diff(values))
+        orders = np.log2(diffs[:-1] / diffs[1:])
+        # measured 2.01, 2.01 (R at t_final) and 2.10, 1.96 (max crossings)
+        assert np.all(np.abs(orders - 2.0) < 0.3), orders
