@@ -4,6 +4,17 @@
 :func:`solve_density_dynamic` finds the density n of cavitated droplets for which the expected
 number of further threshold crossings in the cell is exactly one (the dynamic counterpart of the SI
 theory).
+
+Example (executed by ``tests/reduced/test_example.py``)::
+
+    from elastocav import get_preset
+    from elastocav.reduced import density_dynamic_details, simulate_cell
+
+    params = get_preset("fig3_breakage")
+    details = density_dynamic_details(params)          # n ~ 3.85e-6 1/um^3, in about a second
+    run = simulate_cell(params, details.n, snapshot_times=[details.t_bind])
+    print(f"n = {details.n:.3g} 1/um^3 (+-{details.error_estimate:.1%}), R_final = {run.R[-1]:.2f} um")
+    run.save("cell.h5")
 """
 
 from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
