@@ -1,1 +1,34 @@
-"""elastocav.reduced (see the issues that build it)."""
+"""Reduced model: one cavitating droplet at the centre of a spherical cell of volume 1/n.
+
+:func:`simulate_cell` integrates the radial diffusion of the dilute field around the droplet;
+:func:`solve_density_dynamic` finds the density n of cavitated droplets for which the expected
+number of further threshold crossings in the cell is exactly one (the dynamic counterpart of the SI
+theory).
+
+Example (executed by ``tests/reduced/test_example.py``)::
+
+    from elastocav import get_preset
+    from elastocav.reduced import density_dynamic_details, simulate_cell
+
+    params = get_preset("fig3_breakage")
+    details = density_dynamic_details(params)          # n ~ 3.85e-6 1/um^3, in about a second
+    run = simulate_cell(params, details.n, snapshot_times=[details.t_bind])
+    print(f"n = {details.n:.3g} 1/um^3 (+-{details.error_estimate:.1%}), R_final = {run.R[-1]:.2f} um")
+    run.save("cell.h5")
+"""
+
+from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
+from .result import CellResult
+from .simulate import cell_radius, max_density, simulate_cell
+from .state import InnerBoundary
+
+__all__ = [
+    "CellResult",
+    "DensityDetails",
+    "InnerBoundary",
+    "cell_radius",
+    "density_dynamic_details",
+    "max_density",
+    "simulate_cell",
+    "solve_density_dynamic",
+]
