@@ -2,6 +2,7 @@
 
 ``elastocav density`` prints the SI theory's prediction (density n of cavitated droplets and what
 follows from it) for a preset with optional overrides, as a table or as JSON, and can save a plot.
+``elastocav reduced`` runs the radial cell model, ``elastocav figures`` regenerates the paper's figures.
 """
 
 from __future__ import annotations
@@ -124,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--plot", type=Path, default=None, help="save the profile and n(alpha) plot here (PNG/PDF)"
     )
     density.set_defaults(func=_density)
+    from elastocav.reduced.cli import add_parser as add_reduced
+
+    add_reduced(sub)
     figures = sub.add_parser("figures", help="regenerate the paper's figures")
     figures.add_argument(
         "--quick", action="store_true", help="small ensembles and grids (seconds per figure)"

@@ -47,3 +47,20 @@ def test_figures_subcommand(tmp_path, capsys):
     assert "fig1:" in capsys.readouterr().out and (tmp_path / "fig1.png").exists()
     with pytest.raises(SystemExit):
         main(["figures", "--only", "fig99", "--out", str(tmp_path)])
+
+
+def test_reduced_subcommand_is_wired(capsys):
+    argv = [
+        "reduced",
+        "--preset",
+        "fig3_breakage",
+        "--n",
+        "4e-6",
+        "--json",
+        "--n-cells",
+        "12",
+        "--no-progress",
+    ]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n"] == 4e-6 and out["balance_error"] < 1e-10  # conservation to round-off (issue 3)
