@@ -1,0 +1,296 @@
+"""Scenes: one experiment described declaratively in TOML, loaded into a validated frozen object.
+
+A scene names the physics (material, mixture, cooling protocol, nucleation), optionally a 3D domain,
+the observables wanted and an accuracy target. Quantities may carry units (``E = "186 kPa"``); they
+are converted once, at load, with pint, into the package units (um, s, Pa, 1/nu). A bare number is
+taken to be in the package unit of its key. Example::
+
+    name = "my experiment"
+    preset = "fig2_breakage"          # start from a parameter set of the paper (optional)
+    observables = ["density", "final_radius"]
+    accuracy = 0.1                    # wanted relative error of every observable
+
+    [material]
+    pressure_law = "breakage"
+    E = "186 kPa"
+    P_cav_min = "186 kPa"
+    P_inf = "155 kPa"
+
+    [protocol]
+    rates = ["7.77e-6 1/s", "3.11e-5 1/s"]
+    switch_times = ["960 s"]
+
+    [domain]                          # only for the 3D solver
+    box = "200 um"
+    grid_spacing = "4 um"
+    boundaries = "no-flux"
+
+Every error names the key, the value and what is allowed (:class:`SceneError`).
+"""
+
+from __future__ import annotations
+
+import enum
+import functools
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from elastocav.parameters import Parameters
+from elastocav.presets import PRESETS
+
+__all__ = ["Boundaries", "Domain", "Observable", "Scene", "SceneError", "load_scene", "parse_scene"]
+
+
+class SceneError(ValueError):
+    """A scene that cannot be run: the message names the key, the value and what is allowed."""
+
+
+class Observable(enum.Enum):
+    """What a scene can ask for."""
+
+    DENSITY = "density"
+    FINAL_RADIUS = "final_radius"
+    GROWTH_CURVE = "growth_curve"
+    SIZE_DISTRIBUTION = "size_distribution"
+    PAIR_CORRELATION = "pair_correlation"
+    VORONOI = "voronoi"
+    POLYDISPERSITY = "polydispersity"
+    GENERATIONS = "generations"
+
+
+class Boundaries(enum.Enum):
+    """Boundary conditions of the 3D box."""
+
+    NO_FLUX = "no-flux"
+    PERIODIC = "periodic"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Domain:
+    """The 3D box of the full solver."""
+
+    box: float
+    """Side length of the cubic box, um."""
+    grid_spacing: float
+    """Grid spacing h of the dilute field, um."""
+    boundaries: Boundaries = Boundaries.NO_FLUX
+    """No-flux walls (as in the paper) or periodic."""
+
+    def __post_init__(self) -> None:
+        for key in ("box", "grid_spacing"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value > 0):
+                raise SceneError(f"domain.{key} = {value!r}: allowed is a finite length > 0 um")
+        if self.grid_spacing > self.box / 4:
+            raise SceneError(
+                f"domain.grid_spacing = {self.grid_spacing!r}: allowed is at most box/4 = {self.box / 4} um"
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scene:
+    """A validated experiment: parameters, optional domain, observables, accuracy target, seed."""
+
+    name: str
+    params: Parameters
+    observables: tuple[Observable, ...]
+    accuracy: float
+    """Wanted relative error of every observable (0 < accuracy <= 1)."""
+    domain: Domain | None = None
+    seed: int | None = None
+    t_end: float | None = None
+    """End of the run in s (default: the end of the quench)."""
+
+
+# key -> (Parameters field, package unit for pint); sections as in the module docstring
+_FIELDS: dict[str, dict[str, tuple[str, str | None]]] = {
+    "material": {
+        "pressure_law": ("pressure_law", None),
+        "E": ("E", "Pa"),
+        "ell": ("ell", "um"),
+        "ell_max": ("ell_max", "um"),
+        "R_cav": ("R_cav", "um"),
+        "P_cav_min": ("P_cav_min", "Pa"),
+        "P_inf": ("P_inf", "Pa"),
+        "gamma": ("gamma", "Pa*um"),
+    },
+    "mixture": {
+        "c0": ("c0", ""),
+        "delta_c": ("delta_c", ""),
+        "D": ("D", "um**2/s"),
+        "c_in": ("c_in", ""),
+        "c_in_kT": ("c_in_kT", "Pa"),
+    },
+    "nucleation": {
+        "m": ("m", "1/um**3"),
+        "eta_over_m": ("eta_over_m", "Pa*um**3"),
+    },
+}
+_PROTOCOL_KEYS = {"rates": "1/s", "switch_times": "s"}
+_DOMAIN_KEYS = {"box": "um", "grid_spacing": "um", "boundaries": None}
+_TOP_KEYS = {
+    "name",
+    "preset",
+    "observables",
+    "accuracy",
+    "seed",
+    "t_end",
+    "material",
+    "mixture",
+    "nucleation",
+    "protocol",
+    "domain",
+}
+
+
+@functools.lru_cache(maxsize=1)
+def _units():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def _quantity(key: str, value: object, unit: str) -> float:
+    """``value`` (number in package units, or a string with units) as a float in ``unit``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise SceneError(
+            f"{key} = {value!r}: allowed is a number or a string with units of {unit or 'none'}"
+        )
+    if isinstance(value, (int, float)):
+        number = float(value)
+    else:
+        import pint
+
+        registry = _units()
+        try:
+            quantity = registry.Quantity(value)
+            number = float(quantity.to(unit or "dimensionless").magnitude)
+        except pint.DimensionalityError:
+            raise SceneError(
+                f"{key} = {value!r}: wrong units, allowed is a quantity in {unit or 'no units'}"
+            ) from None
+        except (pint.UndefinedUnitError, ValueError, AttributeError, TypeError, AssertionError):
+            raise SceneError(
+                f"{key} = {value!r}: not a quantity, allowed is e.g. '1.5 {unit or ''}'".rstrip()
+                + "'"
+            ) from None
+    if not math.isfinite(number):
+        raise SceneError(f"{key} = {value!r}: allowed is a finite number")
+    return number
+
+
+def _check_keys(where: str, table: dict, allowed) -> None:
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        prefix = f"{where}." if where else ""
+        raise SceneError(
+            f"unknown key {prefix}{unknown[0]}: allowed keys are {', '.join(sorted(allowed))}"
+        )
+
+
+def parse_scene(data: dict, *, name: str = "scene") -> Scene:
+    """Validate a scene given as a dict (what TOML parses to)."""
+    _check_keys("", data, _TOP_KEYS)
+    preset = data.get("preset", "fig2_breakage")
+    if preset not in PRESETS:
+        raise SceneError(f"preset = {preset!r}: allowed are {', '.join(sorted(PRESETS))}")
+    changes: dict[str, object] = {}
+    origin: dict[str, str] = {}
+    for section, fields in _FIELDS.items():
+        table = data.get(section, {})
+        if not isinstance(table, dict):
+            raise SceneError(f"{section} = {table!r}: allowed is a table")
+        _check_keys(section, table, fields)
+        for key, value in table.items():
+            field, unit = fields[key]
+            changes[field] = value if unit is None else _quantity(f"{section}.{key}", value, unit)
+            origin[field] = f"{section}.{key}"
+    protocol = data.get("protocol", {})
+    _check_keys("protocol", protocol, _PROTOCOL_KEYS)
+    if protocol:
+        rates = [
+            _quantity(f"protocol.rates[{k}]", v, "1/s")
+            for k, v in enumerate(protocol.get("rates", []))
+        ]
+        switches = [
+            _quantity(f"protocol.switch_times[{k}]", v, "s")
+            for k, v in enumerate(protocol.get("switch_times", []))
+        ]
+        if not rates or len(switches) != len(rates) - 1:
+            raise SceneError(
+                f"protocol.switch_times = {protocol.get('switch_times', [])!r}: allowed is one switch time "
+                f"fewer than rates ({len(rates)} rates given, at least one needed)"
+            )
+        changes["alpha"] = rates[0]
+        changes["rate_changes"] = tuple(zip(switches, rates[1:], strict=True))
+        origin["alpha"] = "protocol.rates"
+        origin["rate_changes"] = "protocol"
+    try:
+        params = PRESETS[preset].replace(**changes)
+    except ValueError as err:
+        match = re.search(r"parameter (\w+)=", str(err))
+        key = origin.get(match.group(1), match.group(1)) if match else "?"
+        raise SceneError(f"{key}: {err}") from None
+    observables = data.get("observables", ["density", "final_radius"])
+    allowed_obs = [o.value for o in Observable]
+    if not isinstance(observables, list) or not observables:
+        raise SceneError(
+            f"observables = {observables!r}: allowed is a non-empty list of {', '.join(allowed_obs)}"
+        )
+    for obs in observables:
+        if obs not in allowed_obs:
+            raise SceneError(
+                f"observables: {obs!r} is unknown; allowed are {', '.join(allowed_obs)}"
+            )
+    accuracy = data.get("accuracy", 0.1)
+    if (
+        isinstance(accuracy, bool)
+        or not isinstance(accuracy, (int, float))
+        or not 0 < accuracy <= 1
+    ):
+        raise SceneError(f"accuracy = {accuracy!r}: allowed is a relative error in (0, 1]")
+    seed = data.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
+        raise SceneError(f"seed = {seed!r}: allowed is an integer >= 0")
+    domain = None
+    if "domain" in data:
+        table = data["domain"]
+        _check_keys("domain", table, _DOMAIN_KEYS)
+        for key in ("box", "grid_spacing"):
+            if key not in table:
+                raise SceneError(f"domain.{key} is missing: allowed is a length such as '200 um'")
+        boundaries = table.get("boundaries", "no-flux")
+        if boundaries not in [b.value for b in Boundaries]:
+            raise SceneError(
+                f"domain.boundaries = {boundaries!r}: allowed are 'no-flux', 'periodic'"
+            )
+        domain = Domain(
+            box=_quantity("domain.box", table["box"], "um"),
+            grid_spacing=_quantity("domain.grid_spacing", table["grid_spacing"], "um"),
+            boundaries=Boundaries(boundaries),
+        )
+    t_end = None if "t_end" not in data else _quantity("t_end", data["t_end"], "s")
+    if t_end is not None and t_end <= 0:
+        raise SceneError(f"t_end = {data['t_end']!r}: allowed is a time > 0 s")
+    return Scene(
+        name=str(data.get("name", name)),
+        params=params,
+        observables=tuple(Observable(o) for o in dict.fromkeys(observables)),
+        accuracy=float(accuracy),
+        domain=domain,
+        seed=seed,
+        t_end=t_end,
+    )
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load and validate a scene TOML file."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise SceneError(f"{path}: not valid TOML ({err})") from None
+    return parse_scene(data, name=path.stem)

@@ -1,0 +1,108 @@
+"""Scenes: units converted once at load, every bad scene fails with key, value and what is allowed."""
+
+import pytest
+
+from elastocav import Parameters, get_preset
+from elastocav.scene import Boundaries, Observable, SceneError, load_scene, parse_scene
+
+
+def test_units_are_converted_at_load(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        """
+name = "units"
+observables = ["density", "pair_correlation"]
+accuracy = 0.05
+seed = 3
+[material]
+E = "0.186 MPa"
+P_cav_min = "186000 Pa"
+P_inf = "155 kPa"
+R_cav = "1000 nm"
+[mixture]
+D = "5e-11 m^2/s"
+[nucleation]
+m = "1.875e-13 1/nm^3"
+[protocol]
+rates = ["1.864e-5 1/s"]
+[domain]
+box = "0.2 mm"
+grid_spacing = "4 um"
+boundaries = "periodic"
+"""
+    )
+    scene = load_scene(path)
+    p = scene.params
+    assert (
+        p.E == pytest.approx(186e3) and p.R_cav == pytest.approx(1.0) and p.D == pytest.approx(50.0)
+    )
+    assert p.m == pytest.approx(1.875e-4, rel=1e-12)
+    assert (
+        scene.domain.box == pytest.approx(200.0) and scene.domain.boundaries is Boundaries.PERIODIC
+    )
+    assert scene.observables == (Observable.DENSITY, Observable.PAIR_CORRELATION)
+    assert (scene.accuracy, scene.seed) == (0.05, 3)
+
+
+def test_defaults_are_the_fig2_breakage_scene():
+    scene = parse_scene({})
+    assert scene.params == Parameters() and scene.domain is None
+    assert scene.observables == (Observable.DENSITY, Observable.FINAL_RADIUS)
+
+
+def test_multi_rate_protocol():
+    scene = parse_scene(
+        {
+            "preset": "fig5_double_quench",
+            "protocol": {"rates": ["7.77e-6 1/s", 3.11e-5], "switch_times": ["16 min"]},
+        }
+    )
+    assert scene.params.alpha == 7.77e-6 and scene.params.rate_changes == ((960.0, 3.11e-5),)
+    assert scene.params.E == get_preset("fig5_double_quench").E
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"materal": {}}, r"unknown key materal: allowed keys"),
+        ({"material": {"Young": 1}}, r"unknown key material\.Young"),
+        (
+            {"material": {"E": "186 um"}},
+            r"material\.E = '186 um': wrong units, allowed is a quantity in Pa",
+        ),
+        ({"material": {"E": "lots"}}, r"material\.E = 'lots': not a quantity"),
+        (
+            {"material": {"P_inf": "200 kPa"}},
+            r"material\.P_inf: parameter P_inf=200000\.0 .* < P_cav_min",
+        ),
+        ({"mixture": {"D": -1}}, r"mixture\.D: parameter D=-1\.0 .*> 0"),
+        ({"observables": ["size"]}, r"observables: 'size' is unknown; allowed are density"),
+        ({"accuracy": 2}, r"accuracy = 2: allowed is a relative error in \(0, 1\]"),
+        ({"seed": -4}, r"seed = -4: allowed is an integer >= 0"),
+        ({"preset": "fig9"}, r"preset = 'fig9': allowed are"),
+        (
+            {"protocol": {"rates": [1e-5, 2e-5]}},
+            r"protocol\.switch_times = \[\]: allowed is one switch time fewer",
+        ),
+        ({"domain": {"box": "200 um"}}, r"domain\.grid_spacing is missing"),
+        (
+            {"domain": {"box": "20 um", "grid_spacing": "10 um"}},
+            r"domain\.grid_spacing = 10\.0: allowed is at most box/4",
+        ),
+        (
+            {"domain": {"box": 200, "grid_spacing": 4, "boundaries": "open"}},
+            r"domain\.boundaries = 'open'",
+        ),
+        ({"t_end": "-3 s"}, r"t_end = '-3 s': allowed is a time > 0 s"),
+    ],
+)
+def test_bad_scenes_fail_fast_with_key_value_and_allowed(data, message):
+    with pytest.raises(SceneError, match=message):
+        parse_scene(data)
+
+
+def test_invalid_toml(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("E = = 3")
+    with pytest.raises(SceneError, match="not valid TOML"):
+        load_scene(path)
