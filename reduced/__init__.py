@@ -3,7 +3,8 @@
 :func:`simulate_cell` integrates the radial diffusion of the dilute field around the droplet;
 :func:`solve_density_dynamic` finds the density n of cavitated droplets for which the expected
 number of further threshold crossings in the cell is exactly one (the dynamic counterpart of the SI
-theory).
+theory); :func:`solve_generations` splits that density into the generations that cavitate in the
+segments of a multi-rate protocol (Fig. 5, SI Fig. [Triple_quench]) and predicts their final radii.
 
 Example (executed by ``tests/reduced/test_example.py``)::
 
@@ -18,6 +19,8 @@ Example (executed by ``tests/reduced/test_example.py``)::
 """
 
 from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
+from .generations import GenerationsResult, solve_generations
+from .growth import SharingRule, compute_generation_volumes
 from .result import CellResult
 from .simulate import cell_radius, max_density, simulate_cell
 from .state import InnerBoundary
@@ -25,10 +28,14 @@ from .state import InnerBoundary
 __all__ = [
     "CellResult",
     "DensityDetails",
+    "GenerationsResult",
     "InnerBoundary",
+    "SharingRule",
     "cell_radius",
+    "compute_generation_volumes",
     "density_dynamic_details",
     "max_density",
     "simulate_cell",
     "solve_density_dynamic",
+    "solve_generations",
 ]
