@@ -3,7 +3,11 @@
 The lead's :mod:`elastocav.cli` registers it with ``add_parser(subparsers)``; ``run(args)`` executes
 it. Without ``--n`` it solves for the dynamic density of cavitated droplets
 (:func:`~elastocav.reduced.density_dynamic_details`) and then simulates the cell at that density;
-with ``--n`` it simulates the cell at the given density only.
+with ``--n`` it simulates the cell at the given density only. ``--generations`` adds the
+generations of cavitated droplets of a multi-rate protocol (:func:`~elastocav.reduced.solve_generations`)
+under the keys ``generation_*`` (per generation: segment, density, density error bound, onset and
+completion time, final radius), ``segment_ends``, ``cumulative_densities``, ``sharing`` and
+``generations_balance_error``.
 """
 
 from __future__ import annotations
@@ -45,6 +49,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         action="store_true",
         help="let the sub-cavitation droplets take up material at their mesh-held radii",
     )
+    parser.add_argument(
+        "--generations",
+        action="store_true",
+        help="also split the density into the generations that cavitate in the segments of a "
+        "multi-rate protocol (rate_changes) and predict their final radii",
+    )
+    parser.add_argument(
+        "--sharing",
+        choices=["diffusion", "volume"],
+        default="diffusion",
+        help="with --generations: how generations share the excess material, 'diffusion' (equal "
+        "d(R^2)/dt, Eq. radial_dynamics; default) or 'volume' (equal dV/dt)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--out", type=Path, default=None, help="save the cell run to this HDF5 file (.h5)"
@@ -59,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
     from elastocav.cli import parameters_from_args
 
     from .density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
+    from .generations import solve_generations
+    from .growth import SharingRule
     from .simulate import simulate_cell
     from .state import InnerBoundary
 
@@ -110,6 +129,27 @@ def run(args: argparse.Namespace) -> int:
         steps=result.steps,
         wall_time=result.wall_time,
     )
+    if args.generations:
+        gen = solve_generations(
+            params,
+            n_cells=n_cells,
+            rtol=rtol,
+            inner=inner,
+            uptake=args.uptake,
+            sharing=SharingRule(args.sharing),
+        )
+        summary.update(
+            sharing=gen.sharing,
+            segment_ends=gen.segment_ends.tolist(),
+            cumulative_densities=gen.cumulative_densities.tolist(),
+            generation_segments=gen.segments.tolist(),
+            generation_densities=gen.densities.tolist(),
+            generation_density_errors=gen.density_errors.tolist(),
+            generation_onset_times=gen.onset_times.tolist(),
+            generation_completion_times=gen.completion_times.tolist(),
+            generation_final_radii=gen.final_radii.tolist(),
+            generations_balance_error=gen.balance_error,
+        )
     if args.out is not None:
         result.save(args.out)
         summary["out"] = str(args.out)
@@ -128,6 +168,11 @@ def run(args: argparse.Namespace) -> int:
         for key, value in summary.items():
             if key in ("preset", "inner", "uptake", "n_cells", "rtol"):
                 continue
-            text = f"{value:.6g}" if isinstance(value, float) else str(value)
-            print(f"  {key:<16s} {text}")
+            if isinstance(value, float):
+                text = f"{value:.6g}"
+            elif isinstance(value, list):
+                text = ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value)
+            else:
+                text = str(value)
+            print(f"  {key:<27s} {text}")
     return 0

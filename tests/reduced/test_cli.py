@@ -55,3 +55,31 @@ def test_bad_output_name_is_refused():
     args = _parse(["--n", "1e-5", "--out", "cell.txt", "--no-progress"])
     with pytest.raises(ValueError, match="--out"):
         args.func(args)
+
+
+def test_generations_are_added_to_the_json(capsys):
+    args = _parse(
+        [
+            "--preset",
+            "fig5_double_quench",
+            "--generations",
+            "--sharing",
+            "volume",
+            "--json",
+            "--n-cells",
+            "8",
+            "--rtol",
+            "3e-2",
+            "--no-progress",
+        ]
+    )
+    assert args.func(args) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["sharing"] == "volume"
+    assert data["generation_segments"] == [0, 1]
+    assert len(data["generation_final_radii"]) == len(data["generation_densities"]) == 2
+    # the last cumulative density is the dynamic density the command solved for (same runs)
+    assert data["cumulative_densities"][-1] == data["n"]
+    assert (
+        data["generations_balance_error"] < 1e-13
+    )  # round-off, see tests/reduced/test_generations.py
