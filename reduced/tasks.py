@@ -1,5 +1,6 @@
 """Sweep tasks of the reduced model: functions ``f(params, seed, **options) -> dict`` for
-:mod:`elastocav.sweep` (``Job("elastocav.reduced.tasks:density_dynamic", params)``)."""
+:mod:`elastocav.sweep` (``Job("elastocav.reduced.tasks:density_dynamic", params)``,
+``Job("elastocav.reduced.tasks:generations", params)``)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,21 @@ import math
 from elastocav.parameters import Parameters
 
 from .density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
+from .generations import solve_generations
+from .growth import SharingRule
 from .state import InnerBoundary
 
-__all__ = ["density_dynamic"]
+__all__ = ["density_dynamic", "generations"]
+
+
+def _inner_mode(inner: str) -> InnerBoundary:
+    try:
+        return InnerBoundary(inner)
+    except ValueError:
+        allowed = ", ".join(repr(m.value) for m in InnerBoundary)
+        raise ValueError(
+            f"parameter inner={inner!r} outside the allowed values {allowed}"
+        ) from None
 
 
 def density_dynamic(
@@ -25,13 +38,7 @@ def density_dynamic(
     """The dynamic density and its diagnostics as a JSON-able dict (``seed`` is unused: the cell
     model is deterministic). ``inner`` is an :class:`InnerBoundary` value (``"moving"`` or
     ``"fixed"``), a string so that the job's options stay JSON-able."""
-    try:
-        mode = InnerBoundary(inner)
-    except ValueError:
-        allowed = ", ".join(repr(m.value) for m in InnerBoundary)
-        raise ValueError(
-            f"parameter inner={inner!r} outside the allowed values {allowed}"
-        ) from None
+    mode = _inner_mode(inner)
     d = density_dynamic_details(params, n_cells=n_cells, rtol=rtol, inner=mode, uptake=uptake)
     return {
         "n": d.n,
@@ -47,3 +54,31 @@ def density_dynamic(
         "uptake": bool(uptake),
         "evaluations": d.evaluations,
     }
+
+
+def generations(
+    params: Parameters,
+    seed: int | None = None,
+    *,
+    n_cells: int = DEFAULT_N_CELLS,
+    rtol: float = DEFAULT_RTOL,
+    inner: str = InnerBoundary.MOVING.value,
+    uptake: bool = False,
+    sharing: str = SharingRule.DIFFUSION_LIMITED.value,
+) -> dict:
+    """:func:`~elastocav.reduced.solve_generations` as a JSON-able dict
+    (:meth:`GenerationsResult.to_dict` without the parameters, which the sweep stores itself);
+    ``inner`` and ``sharing`` are enum values (strings), ``seed`` is unused."""
+    try:
+        rule = SharingRule(sharing)
+    except ValueError:
+        allowed = ", ".join(repr(m.value) for m in SharingRule)
+        raise ValueError(
+            f"parameter sharing={sharing!r} outside the allowed values {allowed}"
+        ) from None
+    result = solve_generations(
+        params, n_cells=n_cells, rtol=rtol, inner=_inner_mode(inner), uptake=uptake, sharing=rule
+    )
+    out = result.to_dict()
+    del out["parameters"]
+    return out
