@@ -115,6 +115,17 @@ def test_a_slower_second_rate_gives_no_second_generation(double_quench):
     assert r.final_radii[0] > double_quench.final_radii[0]
 
 
+def test_a_second_rate_must_be_high_enough():
+    # SI "Temperature protocol changes": a new group cavitates "if the new rate is high enough".
+    # With the Fig. 5 parameters and the switch at 960 s the measured threshold lies between 2.5
+    # and 3 times the first rate (at 3: n_2 = 1.6e-7, just above its error bound 1.5e-7); doubling
+    # the rate is clearly below it and its cumulative density does not move (root precision 1e-4)
+    params = get_preset("fig5_double_quench")
+    r = solve_generations(params.replace(rate_changes=((960.0, 2.0 * params.alpha),)), **COARSE)
+    assert r.n_generations == 1
+    assert r.cumulative_densities[1] == pytest.approx(r.cumulative_densities[0], rel=3e-4)
+
+
 def test_bad_sharing_is_refused():
     with pytest.raises(ValueError, match="sharing="):
         solve_generations(get_preset("fig3_breakage"), sharing="volume")
