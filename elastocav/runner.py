@@ -1,0 +1,255 @@
+"""Run a scene with the cheapest model that delivers its observables at its accuracy.
+
+Three models, from cheap to expensive:
+
+* ``theory`` -- the SI's analytic theory (:mod:`elastocav.theory`): density and final radius;
+* ``reduced`` -- the radial cell model (:mod:`elastocav.reduced`): density, final radius, growth
+  curve of the cavitated droplets, generations of multi-rate protocols;
+* ``3d`` -- the many-droplet solver (:mod:`elastocav.validation`): everything, spatial statistics
+  and size distributions included.
+
+How accurate each model is, and what it costs, is measured by ``bench/tradeoff.py`` against a 3D
+reference ensemble and shipped as ``elastocav/data/tradeoff.json``; :func:`choose_model` reads that
+table and nothing else. A model whose measured error exceeds the target is not called accurate:
+when no model meets the target the most accurate one that can deliver runs, and the choice says so.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from elastocav.scene import Observable, Scene, SceneError
+
+__all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
+
+
+class Model(enum.Enum):
+    """The models a scene can run on."""
+
+    THEORY = "theory"
+    REDUCED = "reduced"
+    FULL_3D = "3d"
+
+
+#: Observables each model can deliver at all (whatever its accuracy).
+CAPABILITIES: dict[Model, frozenset[Observable]] = {
+    Model.THEORY: frozenset({Observable.DENSITY, Observable.FINAL_RADIUS}),
+    Model.REDUCED: frozenset(
+        {Observable.DENSITY, Observable.FINAL_RADIUS, Observable.GROWTH_CURVE, Observable.GENERATIONS}
+    ),
+    Model.FULL_3D: frozenset(Observable) - {Observable.GENERATIONS},
+}
+
+
+@dataclass(frozen=True)
+class TradeoffTable:
+    """Measured error and cost of each model setting (rows of ``elastocav/data/tradeoff.json``).
+
+    Each row: ``model``, ``setting`` (the resolution knobs, a dict), ``errors`` (observable ->
+    relative error against the 3D reference), ``wall_time`` (s, on the benchmark machine).
+    """
+
+    rows: tuple[dict, ...]
+    source: str
+
+    @classmethod
+    def load(cls, path: str | os.PathLike | None = None) -> TradeoffTable:
+        if path is None:
+            text = resources.files("elastocav").joinpath("data/tradeoff.json").read_text()
+            source = "elastocav/data/tradeoff.json"
+        else:
+            text = Path(path).read_text()
+            source = str(path)
+        data = json.loads(text)
+        return cls(rows=tuple(data["rows"]), source=source)
+
+    def settings(self, model: Model) -> list[dict]:
+        return [r for r in self.rows if r["model"] == model.value]
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The model a scene runs on, why, and what to expect."""
+
+    model: Model
+    setting: dict
+    reason: str
+    expected_errors: dict[str, float]
+    expected_time: float
+    meets_target: bool
+
+
+def _worst_error(row: dict, observables) -> float:
+    errors = [row["errors"].get(o.value, math.inf) for o in observables]
+    # an observable the benchmark could not measure for this model counts as unknown (inf)
+    return max((abs(e) if e is not None else math.inf) for e in errors)
+
+
+def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
+    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable."""
+    wanted = set(scene.observables)
+    if forced is not None:
+        missing = wanted - CAPABILITIES[forced]
+        if missing:
+            names = ", ".join(sorted(o.value for o in missing))
+            raise SceneError(
+                f"model = {forced.value!r} cannot deliver observables {names}; allowed models for "
+                f"them: {', '.join(m.value for m in Model if wanted <= CAPABILITIES[m])}"
+            )
+        candidates = [forced]
+    else:
+        candidates = [m for m in Model if wanted <= CAPABILITIES[m]]
+    if Model.FULL_3D in candidates and scene.domain is None and forced is None:
+        # a 3D run needs a box; without one the 3D solver is only chosen if nothing else can deliver
+        if len(candidates) > 1:
+            candidates.remove(Model.FULL_3D)
+    rows = [(m, r) for m in candidates for r in table.settings(m)]
+    if not rows:
+        raise SceneError(f"no measured setting in {table.source} for models {[m.value for m in candidates]}")
+    scored = [(m, r, _worst_error(r, scene.observables)) for m, r in rows]
+    meeting = [s for s in scored if s[2] <= scene.accuracy]
+    if meeting:
+        model, row, worst = min(meeting, key=lambda s: s[1]["wall_time"])
+        reason = (
+            f"cheapest model that delivers {', '.join(o.value for o in scene.observables)} within "
+            f"{scene.accuracy:.0%}: measured worst error {worst:.1%} in about {row['wall_time']:.3g} s"
+        )
+        ok = True
+    else:
+        model, row, worst = min(scored, key=lambda s: (s[2], s[1]["wall_time"]))
+        reason = (
+            f"no model meets {scene.accuracy:.0%} for {', '.join(o.value for o in scene.observables)}; "
+            f"running the most accurate one that can deliver them (measured worst error {worst:.1%})"
+        )
+        ok = False
+    if forced is not None:
+        reason = f"forced with --model; {reason}"
+    errors = {o.value: row["errors"].get(o.value) for o in scene.observables}
+    return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a scene run produced."""
+
+    scene: Scene
+    choice: Choice
+    observables: dict[str, object]
+    wall_time: float
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """JSON-able summary: model, reason, expected errors, scalar observables."""
+        scalars = {k: v for k, v in self.observables.items() if isinstance(v, (int, float, str, type(None)))}
+        return {
+            "scene": self.scene.name,
+            "model": self.choice.model.value,
+            "setting": self.choice.setting,
+            "reason": self.choice.reason,
+            "meets_target": self.choice.meets_target,
+            "expected_errors": self.choice.expected_errors,
+            "expected_time": self.choice.expected_time,
+            "observables": scalars,
+            "wall_time": self.wall_time,
+        }
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """One HDF5 file: the summary and parameters as attributes, arrays as datasets (atomic)."""
+        import h5py
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".h5.tmp")
+        os.close(fd)
+        try:
+            with h5py.File(tmp, "w") as h5:
+                h5.attrs["summary"] = json.dumps(self.summary())
+                h5.attrs["parameters"] = json.dumps(self.scene.params.to_dict())
+                for k, v in self.scene.params.to_dict().items():
+                    h5.attrs[f"param_{k}"] = json.dumps(v)
+                for name, array in self.arrays.items():
+                    h5.create_dataset(name, data=np.asarray(array))
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        return path
+
+
+def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:
+    from elastocav.theory.density import predict_density
+
+    pred = predict_density(scene.params)
+    return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
+
+
+def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
+    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
+
+    n_cells = int(setting.get("n_cells", 24))
+    rtol = float(setting.get("rtol", 1e-3))
+    details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol)
+    run = simulate_cell(scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end)
+    obs: dict[str, object] = {"density": details.n, "final_radius": float(run.R[-1]), "t_cav": details.t_cav,
+                              "density_error_estimate": details.error_estimate}
+    arrays = {"times": run.times, "radius": run.R}
+    if Observable.GENERATIONS in scene.observables:
+        gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol)
+        obs["generations"] = gen.n_generations
+        arrays["generation_densities"] = np.asarray(gen.densities)
+        arrays["generation_final_radii"] = np.asarray(gen.final_radii)
+    return obs, arrays
+
+
+def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
+    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+    from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+
+    if scene.domain is None:
+        raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
+    params = scene.params
+    spacing = float(setting.get("grid_spacing", scene.domain.grid_spacing))
+    box = Box(length=scene.domain.box, spacing=spacing,
+              periodic=scene.domain.boundaries.value == "periodic")
+    droplets = sample_droplets(params, box.length, rng=scene.seed)
+    t_end = scene.t_end if scene.t_end is not None else params.t_final
+    result = simulate_droplets(params, box, droplets, t_end=t_end, config=SolverConfig())
+    R = result.radii[-1]
+    stats = DropletStatistics(params.R_cav, box.length**3).compute(R)
+    obs: dict[str, object] = {
+        "density": stats.density, "final_radius": stats.mean_radius, "polydispersity": stats.polydispersity,
+        "cavitated": stats.count, "droplets": len(droplets), "seed": droplets.seed,
+        "conservation_error": result.diagnostics["conservation_error"],
+    }
+    arrays = {"times": result.times, "radii": result.radii, "positions": result.positions}
+    if Observable.PAIR_CORRELATION in scene.observables:
+        pc = PairCorrelation(bins=30, r_max=box.length / 2, box_length=box.length, periodic=box.periodic)
+        pc.compute(result.positions[R > params.R_cav])
+        arrays["g_r"], arrays["g_r_scaled_distance"] = pc.g, pc.scaled_bin_centers
+    if Observable.VORONOI in scene.observables:
+        vv = VoronoiVolumes(box.length, periodic=box.periodic).compute(result.positions[R > params.R_cav], R[R > params.R_cav])
+        arrays["voronoi_volumes"] = vv.volumes
+        obs["voronoi_radius_correlation"] = vv.correlation
+    return obs, arrays
+
+
+_RUNNERS = {Model.THEORY: _run_theory, Model.REDUCED: _run_reduced, Model.FULL_3D: _run_3d}
+
+
+def run_scene(scene: Scene, *, forced: Model | None = None, table: TradeoffTable | None = None) -> RunResult:
+    """Choose the model for ``scene`` (or take ``forced``) and run it."""
+    table = TradeoffTable.load() if table is None else table
+    choice = choose_model(scene, table, forced=forced)
+    start = time.perf_counter()
+    observables, arrays = _RUNNERS[choice.model](scene, choice.setting)
+    return RunResult(scene, choice, observables, time.perf_counter() - start, arrays)
