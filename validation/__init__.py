@@ -1,1 +1,24 @@
-"""elastocav.validation (see the issues that build it)."""
+"""Full 3D many-droplet solver: immobile droplets growing in a diffusing dilute field.
+
+Build droplets with :func:`make_droplets`, a :class:`Box`, and call :func:`simulate_droplets`;
+analyse the result with :mod:`elastocav.validation.analysis`.
+"""
+
+from elastocav.validation.coupling import Coupling
+from elastocav.validation.droplets import Droplets, make_droplets
+from elastocav.validation.grid import Box
+from elastocav.validation.integrators import Integrator, SolverConfig
+from elastocav.validation.results import SimulationResult
+from elastocav.validation.simulate import compute_material, simulate_droplets
+
+__all__ = [
+    "Box",
+    "Coupling",
+    "Droplets",
+    "Integrator",
+    "SimulationResult",
+    "SolverConfig",
+    "compute_material",
+    "make_droplets",
+    "simulate_droplets",
+]

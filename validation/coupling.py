@@ -1,0 +1,178 @@
+r"""How droplets exchange material with the grid: the convergent ``sphere`` coupling and ``point``.
+
+**point** (the paper's delta sink, Eq. [dilute_field_dynamics]): droplet i reads the cell that
+contains it, :math:`c(\vec x_i) = c_\mathrm{cell}`, grows by Eq. [radial_dynamics],
+:math:`q_i = c_\mathrm{in}\,dV_i/dt = 4\pi D R_i (c_\mathrm{cell} - c_\mathrm{eq})`, and the same
+cell loses :math:`q_i\,dt/h^3`. This does not converge as h -> 0: the cell value contains the
+droplet's own depletion, which grows like 1/h and, once R ~ h/3, exceeds the driving force.
+
+**sphere** (default). Treat droplet i as an absorbing (Dirichlet) sphere in a field that is smooth
+on the scale of the grid. Quasi-statically its flux is
+
+.. math:: q_i = 4\pi D R_i\,\bigl(c_\mathrm{bg} - c_\mathrm{eq}(P(R_i))\bigr),
+
+with :math:`c_\mathrm{bg}` the *background* concentration: the field without the droplet's own
+1/r depletion (this is Eq. [radial_dynamics] with :math:`c(\vec x_i)` read as the far field of the
+droplet). On the grid the droplet removes q through a kernel w of width
+:math:`\sigma = \max(s_h h, s_R R)`; outside the kernel the discrete field of this sink is the
+correct :math:`-q/(4\pi D r)`. Read with the same kernel, the grid value contains the droplet's own
+contribution :math:`-q\,g/(D h)`, where g is the kernel's dimensionless lattice self-potential
+(:mod:`elastocav.validation.kernels`; 0.2527 for a one-cell kernel). So
+
+.. math:: c_\mathrm{bg} = c_\mathrm{read} + \frac{q g}{D h}
+   \;\Rightarrow\;
+   q_i = \frac{4\pi D R_i (c_\mathrm{read} - c_\mathrm{eq})}{1 - 4\pi g R_i/h}.
+
+The denominator stays positive because the kernel is at least 1.5 R wide
+(:math:`4\pi g R/h \approx 0.42` for a wide Gaussian cut at 2 sigma). Under time stepping, the
+self-field present at a read is the history sum of the scheme, not the steady value: with forward
+Euler it is exactly :math:`g - \tau w\cdot w` (tau = D dt/h^2), with exact diffusion steps the sum
+:func:`~elastocav.validation.kernels.compute_history_potential`; both tend to g as dt -> 0 and are
+exact for a steady sink. Results then depend on h only through the resolution of the field between
+droplets, which converges.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+from elastocav.validation import kernels
+from elastocav.validation.grid import Box
+
+__all__ = ["Coupling", "DropletCoupling"]
+
+
+class Coupling(enum.Enum):
+    """Droplet-grid coupling."""
+
+    SPHERE = "sphere"  #: background read + self-potential correction + kernel spreading (default)
+    POINT = "point"  #: the paper's point sink in the containing cell (does not converge)
+
+
+class _Group:
+    """Kernels of a subset of droplets: folded flat indices, weights, autocorrelations, g."""
+
+    def __init__(self, idx, flat, wprod, a, g):
+        self.idx, self.flat, self.wprod, self.a, self.g = idx, flat, wprod, a, g
+
+
+class DropletCoupling:
+    """Kernels, reads, self-potentials and scatters for droplets at fixed positions.
+
+    Args:
+        positions: (N, 3) droplet centres in um.
+        box: the grid.
+        coupling: :class:`Coupling`.
+        width_cells: s_h, smallest kernel width in cells (sphere).
+        width_radii: s_R, kernel width in droplet radii once larger (sphere).
+        cutoff: kernel cut at cutoff * width (sphere).
+    """
+
+    def __init__(
+        self,
+        positions: np.ndarray,
+        box: Box,
+        coupling: Coupling,
+        *,
+        width_cells: float = 1.0,
+        width_radii: float = 1.5,
+        cutoff: float = 2.0,
+    ):
+        self.box, self.coupling = box, coupling
+        self.width_cells, self.width_radii, self.cutoff = width_cells, width_radii, cutoff
+        self.n = box.cells
+        self.size = self.n**3
+        self.p = positions / box.spacing - 0.5  # index-space positions, (N, 3)
+        self.N = len(positions)
+        self._hist_cache: dict[tuple[str, float], np.ndarray] = {}
+        idx = np.arange(self.N)
+        if coupling is Coupling.POINT:
+            js, ws = zip(
+                *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
+            )
+            flat, wprod = kernels.make_flat(*js, *ws, self.n, box.periodic)
+            a = [np.ones((self.N, 1))] * 3
+            self._static = _Group(idx, flat, wprod, a, np.zeros(self.N))
+        else:
+            self._static = self._build(idx, np.full(self.N, float(width_cells)))
+
+    def _build(self, idx: np.ndarray, s: np.ndarray) -> _Group:
+        K = max(1, math.ceil(self.cutoff * float(s.max())))
+        js, ws = zip(
+            *(kernels.compute_gaussian_weights(self.p[idx, d], s, K) for d in range(3)), strict=True
+        )
+        flat, wprod = kernels.make_flat(*js, *ws, self.n, self.box.periodic)
+        a = [kernels.autocorrelation(w) for w in ws]
+        g = kernels.compute_self_potential(*a) if len(idx) else np.zeros(0)
+        return _Group(idx, flat, wprod, a, g)
+
+    def groups(self, radii: np.ndarray) -> list[_Group]:
+        """Kernels for the current radii: one static group, plus groups of wider kernels."""
+        if self.coupling is Coupling.POINT:
+            return [self._static]
+        s = np.maximum(self.width_cells, self.width_radii * radii / self.box.spacing)
+        wide = s > self.width_cells * (1 + 1e-12)
+        if not wide.any():
+            return [self._static]
+        narrow = ~wide
+        st = self._static
+        out = [
+            _Group(
+                st.idx[narrow],
+                st.flat[narrow],
+                st.wprod[narrow],
+                [a[narrow] for a in st.a],
+                st.g[narrow],
+            )
+        ]
+        wide_idx = np.flatnonzero(wide)
+        # bin widths by window size so kernels of one group share an array shape
+        K = np.ceil(self.cutoff * s[wide_idx]).astype(int)
+        for k in np.unique(K):
+            sel = wide_idx[k == K]
+            out.append(self._build(sel, s[sel]))
+        return out
+
+    def read(self, field: np.ndarray, groups: list[_Group]) -> np.ndarray:
+        """Kernel reads c_read (N,)."""
+        flat_field = field.reshape(-1)
+        out = np.empty(self.N)
+        for gr in groups:
+            out[gr.idx] = kernels.gather(flat_field, gr.flat, gr.wprod)
+        return out
+
+    def self_potential(self, groups: list[_Group], tau: float, scheme: str) -> np.ndarray:
+        """Dimensionless self-field g_hist per droplet at the read (0 for ``point``).
+
+        ``scheme``: ``"euler"`` (forward Euler, g - tau w.w) or ``"exact"`` (exact diffusion).
+        """
+        out = np.zeros(self.N)
+        if self.coupling is Coupling.POINT:
+            return out
+        for i, gr in enumerate(groups):
+            if scheme == "euler":
+                out[gr.idx] = gr.g - tau * gr.a[0][:, 0] * gr.a[1][:, 0] * gr.a[2][:, 0]
+            elif i == 0:
+                # narrow kernels never change: cache their history sums per step size
+                key = (scheme, tau)
+                full = self._hist_cache.get(key)
+                if full is None:
+                    st = self._static
+                    full = kernels.compute_history_potential(*st.a, tau, st.g)
+                    if len(self._hist_cache) > 256:
+                        self._hist_cache.clear()
+                    self._hist_cache[key] = full
+                out[gr.idx] = full[gr.idx]
+            else:
+                out[gr.idx] = kernels.compute_history_potential(*gr.a, tau, gr.g)
+        return out
+
+    def scatter(self, amounts: np.ndarray, groups: list[_Group]) -> np.ndarray:
+        """Field (shape of the grid) with amounts[i] * w_ij put into the cells of droplet i."""
+        out = np.zeros(self.size)
+        for gr in groups:
+            if len(gr.idx):
+                out += kernels.scatter(self.size, gr.flat, gr.wprod, amounts[gr.idx])
+        return out.reshape(self.box.shape)

@@ -1,0 +1,57 @@
+r"""Droplet dynamics as pure functions of the state: equilibrium concentrations and fluxes.
+
+Per droplet, Eq. [Phi_eq] with its own pressure law (threshold P_cav^(i) or ell_i):
+
+.. math:: c_\mathrm{eq,i} = c_\mathrm{sat}(t)\,e^{P_i(R_i)/(c_\mathrm{in}k_BT)},\qquad
+          \frac{dc_\mathrm{eq,i}}{dV_i} =
+          \frac{c_\mathrm{eq,i}\,P_i'(R_i)}{c_\mathrm{in}k_BT\,4\pi R_i^2}.
+
+The material flux into droplet i (Eq. [radial_dynamics] times c_in 4 pi R^2) with the coupling's
+self-field correction g_hist (see :mod:`elastocav.validation.coupling`) and, for the stiff part, a
+linearly implicit step in the droplet's own c_eq:
+
+.. math:: q_i = \frac{4\pi D R_i\,(c_\mathrm{read} - c_\mathrm{eq,i})}
+          {1 - 4\pi g_\mathrm{hist} R_i/h
+          + 4\pi D R_i\,\theta\,\Delta t\,c_\mathrm{eq,i}'/c_\mathrm{in}},
+
+theta = 0 for forward Euler, 1 for the implicit exchange of the fast integrator.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from elastocav.theory.pressure import make_pressure
+
+from elastocav.parameters import Parameters, PressureLaw
+
+__all__ = ["compute_equilibrium", "compute_fluxes", "radii_from_volumes", "volumes_from_radii"]
+
+
+def radii_from_volumes(V: np.ndarray) -> np.ndarray:
+    """R = (3 V / (4 pi))^(1/3)."""
+    return np.cbrt(3.0 * V / (4.0 * math.pi))
+
+
+def volumes_from_radii(R: np.ndarray) -> np.ndarray:
+    """V = 4 pi R^3 / 3."""
+    return 4.0 * math.pi / 3.0 * np.asarray(R, dtype=float) ** 3
+
+
+def compute_equilibrium(R, thresholds, c_sat: float, params: Parameters):
+    """``(c_eq, dc_eq/dV)`` of each droplet, Eq. [Phi_eq] with the droplet's own pressure law."""
+    if params.pressure_law is PressureLaw.BREAKAGE:
+        pressure, derivative = make_pressure(params, P_cav=thresholds)
+    else:
+        pressure, derivative = make_pressure(params, ell=thresholds)
+    c_eq = c_sat * np.exp(pressure(R) / params.c_in_kT)
+    dc_dV = c_eq * derivative(R) / (params.c_in_kT * 4.0 * math.pi * R**2)
+    return c_eq, dc_dV
+
+
+def compute_fluxes(R, c_read, c_eq, dc_dV, g_hist, *, D, c_in, h, dt, theta):
+    """Material flux q_i (material/s, > 0 into the droplet); see the module docstring."""
+    conductance = 4.0 * math.pi * D * R
+    denom = 1.0 - 4.0 * math.pi * g_hist * R / h + theta * conductance * dt * dc_dV / c_in
+    return conductance * (c_read - c_eq) / denom

@@ -1,0 +1,140 @@
+"""The simulation box and its regular grid: cells, the 7-point Laplacian and its exact propagator.
+
+The box is the cube [0, L)^3 cut into n^3 cubic cells of side h = L/n; cell j has its centre at
+(j + 1/2) h. Two boundary conditions:
+
+* no-flux walls (default): ghost cells mirror the boundary cells (c_{-1} = c_0, c_n = c_{n-1}), so
+  the discrete flux through a wall vanishes and the total material sum(c) h^3 is conserved;
+* periodic: indices wrap.
+
+The cosine transform of type II diagonalises the no-flux 7-point Laplacian exactly (half-sample
+symmetric extension), the discrete Fourier transform the periodic one. Eigenvalues per axis:
+
+.. math:: \\lambda_k = \\frac{4}{h^2}\\sin^2\\!\\frac{\\pi k}{2n}\\ (\\text{no flux}),\\qquad
+          \\lambda_k = \\frac{4}{h^2}\\sin^2\\!\\frac{\\pi k}{n}\\ (\\text{periodic}),
+
+so :func:`make_propagator` integrates dc/dt = D Laplacian_h c exactly over any dt (the semi-discrete
+system that the explicit scheme approximates with forward Euler).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft
+
+__all__ = ["Box", "laplacian", "make_propagator"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Box:
+    """A cubic simulation box with a regular grid."""
+
+    length: float
+    """L: side of the cube, in um."""
+    spacing: float
+    """h: grid spacing, in um; L/h must be a whole number of cells."""
+    periodic: bool = False
+    """True: periodic boundaries; False (default): no-flux walls."""
+
+    def __post_init__(self) -> None:
+        for name in ("length", "spacing"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(
+                    f"parameter {name}={value!r} outside the allowed range: finite > 0"
+                )
+            object.__setattr__(self, name, float(value))
+        n = self.length / self.spacing
+        if abs(n - round(n)) > 1e-9 * n or round(n) < 1:
+            raise ValueError(
+                f"parameter spacing={self.spacing!r}: L/h = {n} must be a whole number >= 1"
+            )
+
+    @property
+    def cells(self) -> int:
+        """n: number of cells along each axis."""
+        return round(self.length / self.spacing)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Shape (n, n, n) of the field array."""
+        return (self.cells,) * 3
+
+    @property
+    def volume(self) -> float:
+        """V = L^3, in um^3."""
+        return self.length**3
+
+    @property
+    def cell_volume(self) -> float:
+        """h^3, in um^3."""
+        return self.spacing**3
+
+
+def laplacian(c: np.ndarray, box: Box) -> np.ndarray:
+    """The 7-point Laplacian of ``c`` (plain numpy), with the box's boundary condition."""
+    out = -6.0 * c
+    for axis in range(3):
+        if box.periodic:
+            out += np.roll(c, 1, axis=axis) + np.roll(c, -1, axis=axis)
+        else:
+            pad = [(0, 0)] * 3
+            pad[axis] = (1, 1)
+            e = np.pad(c, pad, mode="edge")  # ghost cells mirror the boundary cells: no flux
+            sl_lo = [slice(None)] * 3
+            sl_hi = [slice(None)] * 3
+            sl_lo[axis] = slice(0, -2)
+            sl_hi[axis] = slice(2, None)
+            out += e[tuple(sl_lo)] + e[tuple(sl_hi)]
+    return out / box.spacing**2
+
+
+def _eigenvalues(box: Box, half: bool) -> np.ndarray:
+    """Eigenvalues of -Laplacian_h as a broadcastable (n, n, n or n//2+1) array."""
+    n, h = box.cells, box.spacing
+    if box.periodic:
+        k = np.arange(n)
+        lam = 4.0 / h**2 * np.sin(np.pi * k / n) ** 2
+        lam_last = lam[: n // 2 + 1] if half else lam
+    else:
+        k = np.arange(n)
+        lam = 4.0 / h**2 * np.sin(np.pi * k / (2 * n)) ** 2
+        lam_last = lam
+    return lam[:, None, None] + lam[None, :, None] + lam_last[None, None, :]
+
+
+def make_propagator(box: Box, D: float):
+    """Return ``propagate(c, dt) -> c'``: the exact solution of dc/dt = D Laplacian_h c after dt.
+
+    Unconditionally stable; the k = 0 mode (total material) is multiplied by exp(0) = 1 exactly.
+    """
+    lam = _eigenvalues(box, half=True)
+    cache: dict[float, np.ndarray] = {}
+
+    def factor(dt: float) -> np.ndarray:
+        f = cache.get(dt)
+        if f is None:
+            if len(cache) > 64:
+                cache.clear()
+            f = np.exp(-D * dt * lam)
+            cache[dt] = f
+        return f
+
+    if box.periodic:
+
+        def propagate(c: np.ndarray, dt: float) -> np.ndarray:
+            spec = scipy.fft.rfftn(c, workers=1)
+            spec *= factor(dt)
+            return scipy.fft.irfftn(spec, s=c.shape, workers=1)
+
+    else:
+
+        def propagate(c: np.ndarray, dt: float) -> np.ndarray:
+            spec = scipy.fft.dctn(c, type=2, norm="ortho", workers=1)
+            spec *= factor(dt)
+            return scipy.fft.idctn(spec, type=2, norm="ortho", workers=1)
+
+    return propagate

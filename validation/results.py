@@ -1,0 +1,122 @@
+"""Result of a 3D run and its HDF5 storage (atomic writes; loading gives back an equal object).
+
+Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``,
+``config`` and ``diagnostics`` (JSON); datasets ``positions`` (N, 3), ``thresholds`` (N,),
+``times`` (T,),
+``radii`` (T, N), ``cavitation_times`` (N,), ``field_times`` (F,), ``fields`` (F, n, n, n); a
+checkpoint adds the group ``state`` (the solver's state to resume from).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import h5py
+import numpy as np
+from elastocav.validation.grid import Box
+
+from elastocav.parameters import Parameters
+
+__all__ = ["SimulationResult", "write_atomic"]
+
+_ARRAYS = ("positions", "thresholds", "times", "radii", "cavitation_times", "field_times", "fields")
+
+
+@dataclass(eq=False)
+class SimulationResult:
+    """Droplet radii over time (and optional field snapshots) of one 3D run."""
+
+    params: Parameters
+    """The physical parameters."""
+    box: Box
+    """The box and grid."""
+    config: dict
+    """The solver settings (SolverConfig as a plain dict)."""
+    positions: np.ndarray
+    """(N, 3) droplet centres in um."""
+    thresholds: np.ndarray
+    """(N,) P_cav^(i) in Pa (Breakage) or ell_i in um (Neo-Hookean)."""
+    times: np.ndarray
+    """(T,) output times in s."""
+    radii: np.ndarray
+    """(T, N) radii R_i(t) in um at the output times."""
+    cavitation_times: np.ndarray
+    """(N,) first time (s) at which R_i > R_cav (end of that step); NaN if never."""
+    field_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """(F,) times of the field snapshots in s."""
+    fields: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0, 0)))
+    """(F, n, n, n) concentration snapshots in 1/nu."""
+    diagnostics: dict = field(default_factory=dict)
+    """steps, dt_min, dt_max, wall_time (s), seed, stop_reason, material_initial, material_final,
+    conservation_error (relative), integrator, coupling, version."""
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, SimulationResult):
+            return NotImplemented
+        same = (
+            self.params == other.params
+            and self.box == other.box
+            and self.config == other.config
+            and self.diagnostics == other.diagnostics
+        )
+        return same and all(
+            np.array_equal(getattr(self, a), getattr(other, a), equal_nan=True) for a in _ARRAYS
+        )
+
+    @property
+    def final_radii(self) -> np.ndarray:
+        """(N,) radii at the last output time (empty before any output)."""
+        return self.radii[-1] if len(self.radii) else np.zeros(len(self.thresholds))
+
+    # ------------------------------------------------------------------ storage
+    def write(self, h5: h5py.File) -> None:
+        """Write into an open HDF5 file (root group)."""
+        h5.attrs["params"] = json.dumps(self.params.to_dict())
+        h5.attrs["box"] = json.dumps(
+            {"length": self.box.length, "spacing": self.box.spacing, "periodic": self.box.periodic}
+        )
+        h5.attrs["config"] = json.dumps(self.config)
+        h5.attrs["diagnostics"] = json.dumps(self.diagnostics)
+        for name in _ARRAYS:
+            h5.create_dataset(name, data=np.asarray(getattr(self, name), dtype=float))
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Save to HDF5 at ``path`` (written to a temporary file, then renamed: atomic)."""
+        write_atomic(path, self.write)
+
+    @classmethod
+    def read(cls, h5: h5py.File) -> SimulationResult:
+        """Read from an open HDF5 file (the inverse of :meth:`write`)."""
+        arrays = {name: np.array(h5[name]) for name in _ARRAYS}
+        return cls(
+            params=Parameters.from_dict(json.loads(h5.attrs["params"])),
+            box=Box(**json.loads(h5.attrs["box"])),
+            config=json.loads(h5.attrs["config"]),
+            diagnostics=json.loads(h5.attrs["diagnostics"]),
+            **arrays,
+        )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> SimulationResult:
+        """Load a result saved with :meth:`save` (or a checkpoint)."""
+        with h5py.File(path, "r") as h5:
+            return cls.read(h5)
+
+
+def write_atomic(path: str | os.PathLike, writer) -> None:
+    """Call ``writer(h5file)`` on a temporary file next to ``path``, then ``os.replace`` it."""
+    path = os.fspath(path)
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(suffix=".h5.tmp", dir=folder)
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as h5:
+            writer(h5)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
