@@ -25,8 +25,8 @@ contribution :math:`-q\,g/(D h)`, where g is the kernel's dimensionless lattice 
 
 The denominator stays positive because the kernel is at least 1.5 R wide
 (:math:`4\pi g R/h \approx 0.42` for a wide Gaussian cut at 2 sigma). Under time stepping, the
-self-field present at a read is the history sum of the scheme, not the steady value: with forward
-Euler it is exactly :math:`g - \tau w\cdot w` (tau = D dt/h^2), with exact diffusion steps the sum
+self-field present at a read is the history sum of the scheme: with forward Euler (removal and
+diffusion in one update) it is exactly the steady value g, with exact diffusion steps the sum
 :func:`~elastocav.validation.kernels.compute_history_potential`; both tend to g as dt -> 0 and are
 exact for a steady sink. Results then depend on h only through the resolution of the field between
 droplets, which converges.
@@ -146,14 +146,16 @@ class DropletCoupling:
     def self_potential(self, groups: list[_Group], tau: float, scheme: str) -> np.ndarray:
         """Dimensionless self-field g_hist per droplet at the read (0 for ``point``).
 
-        ``scheme``: ``"euler"`` (forward Euler, g - tau w.w) or ``"exact"`` (exact diffusion).
+        ``scheme``: ``"euler"`` (forward Euler: g) or ``"exact"`` (exact diffusion).
         """
         out = np.zeros(self.N)
         if self.coupling is Coupling.POINT:
             return out
         for i, gr in enumerate(groups):
             if scheme == "euler":
-                out[gr.idx] = gr.g - tau * gr.a[0][:, 0] * gr.a[1][:, 0] * gr.a[2][:, 0]
+                # forward Euler removes and diffuses in the same update, so the last removal is
+                # still undiffused at the next read: the history sum is sum_{n>=0} = g exactly
+                out[gr.idx] = gr.g
             elif i == 0:
                 # narrow kernels never change: cache their history sums per step size
                 key = (scheme, tau)

@@ -1,0 +1,63 @@
+"""Lattice self-potentials and the exact diffusion propagator against analytic limits."""
+
+import math
+
+import numpy as np
+import pytest
+from elastocav.validation.grid import Box, laplacian, make_propagator
+from elastocav.validation.kernels import (
+    WATSON_G0,
+    autocorrelation,
+    compute_gaussian_weights,
+    compute_history_potential,
+    compute_self_potential,
+    fold_indices,
+)
+
+
+def test_point_kernel_self_potential_is_watsons_integral():
+    a = autocorrelation(np.ones((1, 1)))
+    # 1e-8: the log-trapezoid quadrature is spectrally accurate; Watson's constant has 10 digits
+    assert compute_self_potential(a, a, a)[0] == pytest.approx(WATSON_G0, rel=1e-8)
+
+
+def test_wide_gaussian_tends_to_continuum_self_potential():
+    # continuum: two Gaussians of width s overlap into width s sqrt(2): g = 1 / (4 pi^1.5 s)
+    s = 6.0
+    _, w = compute_gaussian_weights(np.array([3.3]), np.array([s]), half_width=int(5 * s))
+    a = autocorrelation(w)
+    g = compute_self_potential(a, a, a)[0]
+    # 1e-3: lattice corrections are O((1/s)^2) ~ 3e-2 times a small coefficient; cut at 5 s is exact
+    assert g == pytest.approx(1.0 / (4.0 * math.pi**1.5 * s), rel=1e-3)
+
+
+def test_history_potential_tends_to_steady_value_and_decreases_with_dt():
+    _, w = compute_gaussian_weights(np.array([0.2, 7.0]), np.array([1.0, 2.5]), half_width=5)
+    a = autocorrelation(w)
+    g = compute_self_potential(a, a, a)
+    small = compute_history_potential(a, a, a, 1e-5, g)
+    # 1e-4: the difference to g is ~ tau * w.w / 2 = O(1e-5) relative
+    np.testing.assert_allclose(small, g, rtol=1e-4)
+    values = [compute_history_potential(a, a, a, tau, g) for tau in (0.1, 1.0, 10.0)]
+    assert np.all(np.diff(values, axis=0) < 0)
+    assert np.all(values[-1] > 0)
+
+
+def test_fold_indices_mirror_and_wrap():
+    j = np.array([-2, -1, 0, 4, 5, 6])
+    np.testing.assert_array_equal(fold_indices(j, 5, periodic=False), [1, 0, 0, 4, 4, 3])
+    np.testing.assert_array_equal(fold_indices(j, 5, periodic=True), [3, 4, 0, 4, 0, 1])
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_propagator_matches_taylor_series_of_the_7_point_laplacian(rng, periodic):
+    box = Box(length=12.0, spacing=1.0, periodic=periodic)
+    c = rng.random(box.shape)
+    D, dt = 2.0, 1e-5
+    propagate = make_propagator(box, D)
+    lap = laplacian(c, box)
+    taylor = c + D * dt * lap + 0.5 * (D * dt) ** 2 * laplacian(lap, box)
+    # 1e-10: remainder (D dt |lambda|)^3 / 6 with |lambda| <= 12 is ~ 2e-12 (plus FFT rounding)
+    np.testing.assert_allclose(propagate(c, dt), taylor, atol=1e-10)
+    # the k = 0 mode is exact: total material is kept to rounding
+    assert propagate(c, 50.0).sum() == pytest.approx(c.sum(), rel=1e-13)
