@@ -99,7 +99,7 @@ class DropletCoupling:
             self._static = self._build(idx, np.full(self.N, float(width_cells)))
 
     def _build(self, idx: np.ndarray, s: np.ndarray) -> _Group:
-        K = max(1, math.ceil(self.cutoff * float(s.max())))
+        K = max(1, math.ceil(self.cutoff * float(s.max(initial=0.0))))
         js, ws = zip(
             *(kernels.compute_gaussian_weights(self.p[idx, d], s, K) for d in range(3)), strict=True
         )

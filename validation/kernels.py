@@ -107,7 +107,8 @@ def make_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):
     """Flattened folded cell indices and 3D weight products, each (N, Wx*Wy*Wz)."""
     fx, fy, fz = (fold_indices(j, n, periodic) for j in (jx, jy, jz))
     k = len(jx)
-    return _flat(fx, fy, fz, n).reshape(k, -1), _product(wx, wy, wz).reshape(k, -1)
+    m = wx.shape[1] * wy.shape[1] * wz.shape[1]
+    return _flat(fx, fy, fz, n).reshape(k, m), _product(wx, wy, wz).reshape(k, m)
 
 
 def autocorrelation(w: np.ndarray) -> np.ndarray:

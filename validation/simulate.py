@@ -168,10 +168,10 @@ def simulate_droplets(
             positions=droplets.positions,
             thresholds=droplets.thresholds,
             times=np.array(rec_t, dtype=float),
-            radii=np.array(rec_R, dtype=float).reshape(-1, N),
+            radii=np.array(rec_R, dtype=float).reshape(len(rec_t), N),
             cavitation_times=t_cav.copy(),
             field_times=np.array(rec_ft, dtype=float),
-            fields=np.array(rec_f, dtype=float).reshape(-1, n, n, n),
+            fields=np.array(rec_f, dtype=float).reshape(len(rec_ft), n, n, n),
             diagnostics=diag,
         )
 

@@ -1,0 +1,144 @@
+"""The 3D solver: conservation, explicit vs fast, the growth law, extremes, storage and resume."""
+
+import math
+
+import numpy as np
+import pytest
+from elastocav.validation import (
+    Box,
+    Droplets,
+    SimulationResult,
+    SolverConfig,
+    compute_material,
+    make_droplets,
+    simulate_droplets,
+)
+from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+
+from elastocav import get_preset
+
+PARAMS = get_preset("fig3_breakage")
+
+
+@pytest.fixture(scope="module")
+def scene():
+    """Fig. 3 parameters, L = 100 um, h = 4 um, fast integrator, whole quench (~3 s)."""
+    droplets = make_droplets(PARAMS, 100.0, rng=3)
+    box = Box(length=100.0, spacing=4.0)
+    return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[400.0])
+
+
+def test_material_is_conserved_over_a_whole_run(scene):
+    # 1e-10 (issue): exchange is exactly antisymmetric and the propagator keeps the k = 0 mode;
+    # measured ~ 4e-13 after ~1000 steps
+    assert scene.diagnostics["conservation_error"] < 1e-10
+    assert scene.diagnostics["stop_reason"] == "t_end"
+    f = scene.fields[0]
+    V = 4 * math.pi / 3 * scene.radii[np.searchsorted(scene.times, 400.0)] ** 3
+    assert np.isfinite(compute_material(f, V, scene.box, PARAMS.c_in))
+
+
+def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
+    """Eq. [Droplet_long_term_growth]: dV/dt = alpha / (n c_in) for the mean cavitated volume."""
+    cav = scene.final_radii > PARAMS.R_cav
+    n = cav.sum() / scene.box.volume
+    V = (4 * math.pi / 3 * scene.radii[:, cav] ** 3).mean(axis=1)
+    late = scene.times >= 0.5 * PARAMS.t_final
+    slope = np.polyfit(scene.times[late], V[late], 1)[0]
+    # measured slope 6 % above alpha/(n c_in): 1.4 % is the factor exp(P_inf/(c_in kT)) by which
+    # c_eq(P_inf) falls faster than c_sat, the rest is supersaturation stored in the field during
+    # the late cavitation (t_cav = 84-137 s) that is still being absorbed. 10 % bounds both.
+    assert slope == pytest.approx(PARAMS.alpha / (n * PARAMS.c_in), rel=0.10)
+    # the SI pair statistics and Voronoi volumes run on a solver result
+    pos = scene.positions[cav]
+    g = PairCorrelation(bins=5, r_max=50.0, box_length=100.0).compute(pos).g
+    assert g.shape == (5,)
+    vor = VoronoiVolumes(box_length=100.0).compute(pos, scene.final_radii[cav])
+    assert vor.volumes.sum() == pytest.approx(1e6, rel=1e-9)  # cells tile the box
+
+
+def test_explicit_and_fast_agree_on_a_small_scene():
+    droplets = make_droplets(PARAMS, 60.0, rng=5, count=60)
+    box = Box(length=60.0, spacing=6.0)
+    out = {}
+    for integrator in ("explicit", "fast"):
+        res = simulate_droplets(
+            PARAMS,
+            box,
+            droplets,
+            t_end=300.0,
+            save_times=[300.0],
+            config=SolverConfig(integrator=integrator),
+        )
+        assert res.diagnostics["conservation_error"] < 1e-10  # see the whole-run test
+        out[integrator] = DropletStatistics(PARAMS.R_cav, box.volume).compute(res.final_radii)
+    assert out["fast"].count == out["explicit"].count  # measured: 2 and 2
+    # 2 % (issue's accuracy target); measured 0.3 % in mean R
+    assert out["fast"].mean_radius == pytest.approx(out["explicit"].mean_radius, rel=0.02)
+
+
+@pytest.mark.parametrize("integrator", ["explicit", "fast"])
+@pytest.mark.parametrize("periodic", [False, True])
+@pytest.mark.parametrize("coupling", ["sphere", "point"])
+def test_extremes_stay_finite_and_conserve(integrator, periodic, coupling):
+    L = 24.0
+    box = Box(length=L, spacing=4.0, periodic=periodic)
+    config = SolverConfig(integrator=integrator, coupling=coupling)
+    nothing = Droplets(positions=np.zeros((0, 3)), thresholds=np.zeros(0))
+    res = simulate_droplets(PARAMS, box, nothing, t_end=20.0, config=config)
+    assert res.radii.shape == (51, 0)
+    assert res.diagnostics["conservation_error"] < 1e-12  # pure diffusion of a uniform field
+    # one droplet in a corner, one on a face, one at the centre; cavitated from the start
+    corner = Droplets(
+        positions=[[0.0, 0.0, 0.0], [L - 1e-9, 12.0, 3.0], [12.0, 12.0, 12.0]],
+        thresholds=[PARAMS.P_cav_min] * 3,
+    )
+    res = simulate_droplets(
+        PARAMS,
+        box,
+        corner,
+        t_end=20.0,
+        config=config,
+        initial_radii=2.0,
+        c_initial=PARAMS.c0 + 0.01,
+    )
+    assert np.isfinite(res.radii).all() and (res.final_radii > 2.0).all()
+    assert res.diagnostics["conservation_error"] < 1e-10  # exact exchange, rounding only
+    # walls: the corner droplet shares its depletion with 7 images, the face droplet with 1
+    if not periodic:
+        assert res.final_radii[0] < res.final_radii[1] < res.final_radii[2]
+
+
+def test_save_and_load_give_an_equal_result(scene, tmp_path):
+    path = tmp_path / "run.h5"
+    scene.save(path)
+    loaded = SimulationResult.load(path)
+    assert loaded == scene
+    assert loaded.params == PARAMS and loaded.diagnostics["seed"] == scene.diagnostics["seed"]
+
+
+def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
+    droplets = make_droplets(PARAMS, 60.0, rng=11)
+    box = Box(length=60.0, spacing=6.0)
+    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
+    full = simulate_droplets(PARAMS, box, droplets, **kwargs)
+    ckpt = tmp_path / "ckpt.h5"
+    part = simulate_droplets(
+        PARAMS, box, droplets, checkpoint=ckpt, checkpoint_every=50, max_steps=137, **kwargs
+    )
+    assert part.diagnostics["stop_reason"] == "max_steps"
+    resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
+    assert resumed.diagnostics["steps"] == full.diagnostics["steps"]
+    np.testing.assert_array_equal(resumed.times, full.times)
+    # 1e-12: the resumed run repeats the same arithmetic; only the restart is different code
+    np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+
+
+def test_random_configuration_records_its_seed(rng):
+    a = make_droplets(PARAMS, 40.0, rng=rng)
+    b = make_droplets(PARAMS, 40.0, rng=a.seed)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.thresholds, b.thresholds)
+    assert (a.thresholds >= PARAMS.P_cav_min).all()
+    assert (a.thresholds <= PARAMS.P_cav_min + PARAMS.eta).all()
+    assert make_droplets(PARAMS, 40.0, rng=None).seed is not None
