@@ -79,17 +79,23 @@ def laplacian(c: np.ndarray, box: Box) -> np.ndarray:
     out = -6.0 * c
     for axis in range(3):
         if box.periodic:
-            out += np.roll(c, 1, axis=axis) + np.roll(c, -1, axis=axis)
-        else:
-            pad = [(0, 0)] * 3
-            pad[axis] = (1, 1)
-            e = np.pad(c, pad, mode="edge")  # ghost cells mirror the boundary cells: no flux
-            sl_lo = [slice(None)] * 3
-            sl_hi = [slice(None)] * 3
-            sl_lo[axis] = slice(0, -2)
-            sl_hi[axis] = slice(2, None)
-            out += e[tuple(sl_lo)] + e[tuple(sl_hi)]
-    return out / box.spacing**2
+            out += np.roll(c, 1, axis=axis)
+            out += np.roll(c, -1, axis=axis)
+            continue
+        # no flux: ghost cells mirror the boundary cells (the missing neighbour is the cell itself)
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(0, -1), slice(1, None)
+        lo, hi = tuple(lo), tuple(hi)
+        out[hi] += c[lo]
+        out[lo] += c[hi]
+        first = [slice(None)] * 3
+        last = [slice(None)] * 3
+        first[axis], last[axis] = slice(0, 1), slice(-1, None)
+        out[tuple(first)] += c[tuple(first)]
+        out[tuple(last)] += c[tuple(last)]
+    out /= box.spacing**2
+    return out
 
 
 def _eigenvalues(box: Box, half: bool) -> np.ndarray:

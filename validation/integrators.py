@@ -119,13 +119,13 @@ class Stepper:
             self.propagate = make_propagator(box, params.D)
 
     # ------------------------------------------------------------------ fluxes
-    def _fluxes(self, field, V, t_eq, dt, scheme, theta):
+    def _fluxes(self, field, V, t_eq, dt, scheme, theta, dt_hist=None):
         p = self.params
         R = radii_from_volumes(V)
         groups = self.coupling.groups(R)
         c_read = self.coupling.read(field, groups)
         c_eq, dc_dV = compute_equilibrium(R, self.thresholds, float(self.protocol.c_sat(t_eq)), p)
-        tau = p.D * dt / self.box.spacing**2
+        tau = p.D * (dt if dt_hist is None else dt_hist) / self.box.spacing**2
         g_hist = self.coupling.self_potential(groups, tau, scheme)
         q = compute_fluxes(
             R,
@@ -143,9 +143,17 @@ class Stepper:
         q = np.maximum(q, -p.c_in * (V - self.V_min) / dt)
         return q, groups, R, dc_dV
 
-    def step(self, field: np.ndarray, V: np.ndarray, t: float, dt: float):
-        """Advance (field, V) from t to t + dt."""
+    def step(
+        self, field: np.ndarray, V: np.ndarray, t: float, dt: float, dt_history: float | None = None
+    ):
+        """Advance (field, V) from t to t + dt.
+
+        ``dt_history``: step size of the preceding steps, for the self-field history sum of the
+        fast integrator (default dt; the loop passes the regular step when it shortens one to land
+        on an output time).
+        """
         p = self.params
+        dt_hist = dt if dt_history is None else dt_history
         if self.explicit:
             if len(V):
                 q, groups, _, _ = self._fluxes(field, V, t, dt, "euler", 0.0)
@@ -156,7 +164,7 @@ class Stepper:
             field = field + (p.D * dt) * laplacian(field, self.box) - removed
             return field, V, q
         if len(V):
-            q, groups, _, _ = self._fluxes(field, V, t + dt, dt, "exact", 1.0)
+            q, groups, _, _ = self._fluxes(field, V, t + dt, dt, "exact", 1.0, dt_hist)
             field = field - self.coupling.scatter(q * dt, groups) / self.h3
             V = V + q * dt / p.c_in
         else:

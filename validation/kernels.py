@@ -131,9 +131,9 @@ def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     return out
 
 
-def _integral(ax, ay, az, tau_end: float) -> np.ndarray:
+def _integral(ax, ay, az, tau_end: float, points: int = _N_QUAD) -> np.ndarray:
     """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0)."""
-    u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), _N_QUAD)
+    u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), points)
     taus = np.exp(u)
     vals = _overlap(ax, ay, az, taus) * taus[None, :]
     head = _TAU_MIN * (ax[:, 0] * ay[:, 0] * az[:, 0])  # int_0^tau_min of ~constant
@@ -162,5 +162,6 @@ def compute_history_potential(ax, ay, az, tau: float, g_self: np.ndarray, terms:
     """
     n = np.arange(1, terms + 1) * tau
     partial_sum = tau * _overlap(ax, ay, az, n).sum(axis=1)
-    head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX))
+    # fewer points suffice here: the result is a small correction to g_self
+    head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX), points=_N_QUAD // 3)
     return g_self - (head - partial_sum)

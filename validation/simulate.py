@@ -111,7 +111,7 @@ def simulate_droplets(
         V = np.full(N, float(volumes_from_radii(params.ell)))
     else:
         V = volumes_from_radii(np.broadcast_to(np.asarray(initial_radii, float), (N,))).copy()
-    t, steps, dt_last, q_last = 0.0, 0, None, None
+    t, steps, dt_last, q_last, dt_prev = 0.0, 0, None, None, None
     dt_lo, dt_hi, wall_before = math.inf, 0.0, 0.0
     rec_t, rec_R, rec_ft, rec_f = [], [], [], []
     t_cav = np.full(N, np.nan)
@@ -124,6 +124,7 @@ def simulate_droplets(
             q_last = np.array(st["q_last"]) if "q_last" in st else None
             t, steps = float(st.attrs["t"]), int(st.attrs["steps"])
             dt_last = float(st.attrs["dt_last"]) if st.attrs["dt_last"] >= 0 else None
+            dt_prev = float(st.attrs["dt_prev"]) if st.attrs["dt_prev"] >= 0 else None
         d = old.diagnostics
         dt_lo, dt_hi, wall_before = d["dt_min"] or math.inf, d["dt_max"] or 0.0, d["wall_time"]
         material0 = d["material_initial"]
@@ -188,6 +189,7 @@ def simulate_droplets(
             st.attrs["t"] = t
             st.attrs["steps"] = steps
             st.attrs["dt_last"] = -1.0 if dt_last is None else dt_last
+            st.attrs["dt_prev"] = -1.0 if dt_prev is None else dt_prev
 
         write_atomic(checkpoint, writer)
 
@@ -208,7 +210,9 @@ def simulate_droplets(
             next_stop = float(stops[np.searchsorted(stops, t * (1 + 1e-12) + 1e-12, side="right")])
             hit = t + dt >= next_stop * (1 - 1e-12)
             step_dt = next_stop - t if hit else dt
-            field, V, q_last = stepper.step(field, V, t, step_dt)
+            # the self-field history sum uses the step size of the steps before (the last real one)
+            field, V, q_last = stepper.step(field, V, t, step_dt, dt_history=dt_prev or step_dt)
+            dt_prev = step_dt
             t_new = next_stop if hit else t + step_dt
             bar.update(t_new - t)
             t = t_new
