@@ -1,0 +1,73 @@
+"""The ``simulate`` subcommand hook."""
+
+import argparse
+import json
+
+from elastocav.validation import SimulationResult
+from elastocav.validation.cli import add_parser, run
+
+
+def parse(argv):
+    parser = argparse.ArgumentParser()
+    add_parser(parser.add_subparsers(dest="command"))
+    return parser.parse_args(argv)
+
+
+def test_simulate_prints_json_and_saves(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    args = parse(
+        [
+            "simulate",
+            "--box",
+            "40",
+            "--grid-spacing",
+            "5",
+            "--seed",
+            "2",
+            "--t-end",
+            "120",
+            "--out",
+            str(out),
+            "--json",
+            "--resume",
+        ]
+    )
+    assert args.run is run
+    assert run(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary) >= {
+        "n",
+        "cavitated",
+        "mean_radius",
+        "std_radius",
+        "conservation_error",
+        "steps",
+        "wall_time",
+    }
+    assert summary["conservation_error"] < 1e-10  # exact exchange (see test_solver)
+    res = SimulationResult.load(out)
+    assert res.diagnostics["seed"] == 2 and res.diagnostics["steps"] == summary["steps"]
+    assert not (tmp_path / "run.h5.checkpoint").exists()  # removed after a finished run
+
+
+def test_simulate_neo_hookean_explicit(capsys):
+    args = parse(
+        [
+            "simulate",
+            "--model",
+            "neo-hookean",
+            "--box",
+            "30",
+            "--grid-spacing",
+            "6",
+            "--integrator",
+            "explicit",
+            "--coupling",
+            "point",
+            "--t-end",
+            "5",
+            "--json",
+        ]
+    )
+    assert run(args) == 0
+    assert json.loads(capsys.readouterr().out)["steps"] > 0
