@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 import tracemalloc
 
@@ -19,6 +20,11 @@ from elastocav.validation import Box, SolverConfig, make_droplets, simulate_drop
 from elastocav.validation.analysis import DropletStatistics
 
 from elastocav import get_preset
+
+
+def _rel(a: float, b: float) -> float:
+    """a/b - 1, NaN where b is 0 or NaN (e.g. nothing cavitated yet)."""
+    return a / b - 1.0 if b and math.isfinite(b) else math.nan
 
 
 def run_one(params, box, droplets, t_end, integrator, coupling):
@@ -102,10 +108,10 @@ def main(argv=None) -> int:
     if "explicit" in by and "fast" in by:
         e, f = by["explicit"], by["fast"]
         print(
-            f"speed-up fast/explicit: {e['wall_s'] / f['wall_s']:.1f}x; "
-            f"relative differences fast vs explicit: n {f['n_per_um3'] / e['n_per_um3'] - 1:+.2%}, "
-            f"mean R {f['mean_R'] / e['mean_R'] - 1:+.2%}, "
-            f"polydispersity {f['polydispersity'] / e['polydispersity'] - 1:+.2%}"
+            f"speed-up fast/explicit: {e['wall_s'] / f['wall_s']:.1f}x; fast vs explicit: "
+            f"n {_rel(f['n_per_um3'], e['n_per_um3']):+.2%}, "
+            f"mean R {_rel(f['mean_R'], e['mean_R']):+.2%}, "
+            f"polydispersity {_rel(f['polydispersity'], e['polydispersity']):+.2%}"
         )
     if args.json:
         with open(args.json, "w") as fh:
