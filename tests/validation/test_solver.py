@@ -142,3 +142,25 @@ def test_random_configuration_records_its_seed(rng):
     assert (a.thresholds >= PARAMS.P_cav_min).all()
     assert (a.thresholds <= PARAMS.P_cav_min + PARAMS.eta).all()
     assert make_droplets(PARAMS, 40.0, rng=None).seed is not None
+
+
+def test_neo_hookean_droplets_all_grow_and_share_the_quench_material():
+    """Neo-Hookean (Fig. 2): no barrier once growth starts, every droplet becomes macroscopic, and
+    the final volume is close to delta_c / (n c_in) (after Eq. [Droplet_long_term_growth])."""
+    params = get_preset("fig3_neo_hookean")
+    droplets = make_droplets(params, 100.0, rng=4)
+    res = simulate_droplets(
+        params,
+        Box(length=100.0, spacing=5.0),
+        droplets,
+        t_end=params.t_final,
+        save_times=[params.t_final],
+    )
+    R = res.final_radii
+    assert len(R) == 9 and (R > params.R_cav).all()
+    n = len(R) / res.box.volume
+    V = (4 * math.pi / 3 * R**3).mean()
+    # measured 0.93: the rest of delta_c stays dissolved at c_eq(5E/6) = c_sat exp(P/(c_in kT)),
+    # which is 1.4 % of c_sat ~ 0.055, i.e. ~ 5 % of delta_c, plus the unfinished last growth.
+    # 15 % bounds both.
+    assert V == pytest.approx(params.delta_c / (n * params.c_in), rel=0.15)
