@@ -206,13 +206,12 @@ def simulate_droplets(
             dt = stepper.next_dt(field, V, t, q_last, dt_last)
             if config.integrator is Integrator.FAST:
                 dt = _snap(dt, config.dt_max)
-            dt_last = dt
             next_stop = float(stops[np.searchsorted(stops, t * (1 + 1e-12) + 1e-12, side="right")])
             hit = t + dt >= next_stop * (1 - 1e-12)
             step_dt = next_stop - t if hit else dt
             # the self-field history sum uses the step size of the steps before (the last real one)
             field, V, q_last = stepper.step(field, V, t, step_dt, dt_history=dt_prev or step_dt)
-            dt_prev = step_dt
+            dt_prev, dt_last = step_dt, dt  # only after a completed step (Ctrl-C safe)
             t_new = next_stop if hit else t + step_dt
             bar.update(t_new - t)
             t = t_new

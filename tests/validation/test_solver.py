@@ -164,3 +164,40 @@ def test_neo_hookean_droplets_all_grow_and_share_the_quench_material():
     # which is 1.4 % of c_sat ~ 0.055, i.e. ~ 5 % of delta_c, plus the unfinished last growth.
     # 15 % bounds both.
     assert V == pytest.approx(params.delta_c / (n * params.c_in), rel=0.15)
+
+
+class InterruptingProtocol:
+    """The Fig. 3 cooling protocol that raises KeyboardInterrupt (a Ctrl-C) on its n-th call."""
+
+    def __init__(self, params, calls):
+        from elastocav import CoolingProtocol
+
+        self.inner, self.calls = CoolingProtocol.from_parameters(params), calls
+
+    def c_sat(self, t):
+        self.calls -= 1
+        if self.calls == 0:
+            raise KeyboardInterrupt
+        return self.inner.c_sat(t)
+
+
+def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
+    droplets = make_droplets(PARAMS, 60.0, rng=11)
+    box = Box(length=60.0, spacing=6.0)
+    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
+    full = simulate_droplets(PARAMS, box, droplets, **kwargs)
+    ckpt = tmp_path / "ckpt.h5"
+    part = simulate_droplets(
+        PARAMS,
+        box,
+        droplets,
+        checkpoint=ckpt,
+        checkpoint_every=10**6,
+        protocol=InterruptingProtocol(PARAMS, 200),
+        **kwargs,
+    )
+    assert part.diagnostics["stop_reason"] == "interrupted"
+    assert 0 < part.diagnostics["t"] < 250.0 and np.isfinite(part.radii).all()
+    resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
+    # 1e-12: resuming repeats the uninterrupted arithmetic from the last completed step
+    np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
