@@ -1,6 +1,7 @@
 """Result of a 3D run and its HDF5 storage (atomic writes; loading gives back an equal object).
 
-Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``,
+Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``; also one attribute
+per parameter on the group ``parameters``), ``box``,
 ``config`` and ``diagnostics`` (JSON); datasets ``positions`` (N, 3), ``thresholds`` (N,),
 ``times`` (T,),
 ``radii`` (T, N), ``cavitation_times`` (N,), ``field_times`` (F,), ``fields`` (F, n, n, n); a
@@ -75,6 +76,10 @@ class SimulationResult:
     def write(self, h5: h5py.File) -> None:
         """Write into an open HDF5 file (root group)."""
         h5.attrs["params"] = json.dumps(self.params.to_dict())
+        # the same parameters one attribute each, for readers that do not parse JSON
+        group = h5.create_group("parameters")
+        for key, value in self.params.to_dict().items():
+            group.attrs[key] = json.dumps(value) if isinstance(value, list) else value
         h5.attrs["box"] = json.dumps(
             {"length": self.box.length, "spacing": self.box.spacing, "periodic": self.box.periodic}
         )
