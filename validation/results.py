@@ -1,11 +1,10 @@
 """Result of a 3D run and its HDF5 storage (atomic writes; loading gives back an equal object).
 
-Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``; also one attribute
-per parameter on the group ``parameters``), ``box``,
-``config`` and ``diagnostics`` (JSON); datasets ``positions`` (N, 3), ``thresholds`` (N,),
-``times`` (T,),
-``radii`` (T, N), ``cavitation_times`` (N,), ``field_times`` (F,), ``fields`` (F, n, n, n); a
-checkpoint adds the group ``state`` (the solver's state to resume from).
+Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``, ``config``
+and ``diagnostics`` (JSON); the group ``parameters`` with one attribute per parameter; datasets
+``positions`` (N, 3), ``thresholds`` (N,), ``times`` (T,), ``radii`` (T, N), ``cavitation_times``
+(N,), ``field_times`` (F,), ``fields`` (F, n, n, n). A checkpoint adds the group ``state`` (the
+solver's state to resume from).
 """
 
 from __future__ import annotations
