@@ -16,7 +16,7 @@ import math
 import time
 import tracemalloc
 
-from elastocav.validation import Box, SolverConfig, make_droplets, simulate_droplets
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
 from elastocav import get_preset
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     L = 100.0 if args.quick else args.box
     t_end = params.t_final if args.t_end is None else args.t_end
     box = Box(length=L, spacing=args.grid_spacing)
-    droplets = make_droplets(params, L, rng=args.seed)
+    droplets = sample_droplets(params, L, rng=args.seed)
     print(
         f"L = {L} um, h = {box.spacing} um ({box.cells}^3 cells), {len(droplets)} droplets, "
         f"t_end = {t_end:.1f} s, coupling = {args.coupling}, seed = {droplets.seed}"

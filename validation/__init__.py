@@ -1,11 +1,11 @@
 """Full 3D many-droplet solver: immobile droplets growing in a diffusing dilute field.
 
-Build droplets with :func:`make_droplets`, a :class:`Box`, and call :func:`simulate_droplets`;
+Build droplets with :func:`sample_droplets`, a :class:`Box`, and call :func:`simulate_droplets`;
 analyse the result with :mod:`elastocav.validation.analysis`.
 """
 
 from elastocav.validation.coupling import Coupling
-from elastocav.validation.droplets import Droplets, make_droplets
+from elastocav.validation.droplets import Droplets, sample_droplets
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import Integrator, SolverConfig
 from elastocav.validation.results import SimulationResult
@@ -19,6 +19,6 @@ __all__ = [
     "SimulationResult",
     "SolverConfig",
     "compute_material",
-    "make_droplets",
+    "sample_droplets",
     "simulate_droplets",
 ]

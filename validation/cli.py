@@ -14,7 +14,7 @@ import math
 import os
 
 from elastocav.validation.analysis import DropletStatistics
-from elastocav.validation.droplets import make_droplets
+from elastocav.validation.droplets import sample_droplets
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import SolverConfig
 from elastocav.validation.simulate import simulate_droplets
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
     params = get_preset(args.preset or _MODEL_PRESETS[args.model])
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
-    droplets = make_droplets(params, box.length, rng=args.seed)
+    droplets = sample_droplets(params, box.length, rng=args.seed)
     t_end = params.t_final if args.t_end is None else args.t_end
     checkpoint = None
     if args.resume:

@@ -92,7 +92,7 @@ class DropletCoupling:
             js, ws = zip(
                 *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
             )
-            flat, wprod = kernels.make_flat(*js, *ws, self.n, box.periodic)
+            flat, wprod = kernels.compute_flat(*js, *ws, self.n, box.periodic)
             a = [np.ones((self.N, 1))] * 3
             self._static = _Group(idx, flat, wprod, a, np.zeros(self.N))
         else:
@@ -103,7 +103,7 @@ class DropletCoupling:
         js, ws = zip(
             *(kernels.compute_gaussian_weights(self.p[idx, d], s, K) for d in range(3)), strict=True
         )
-        flat, wprod = kernels.make_flat(*js, *ws, self.n, self.box.periodic)
+        flat, wprod = kernels.compute_flat(*js, *ws, self.n, self.box.periodic)
         a = [kernels.autocorrelation(w) for w in ws]
         g = kernels.compute_self_potential(*a) if len(idx) else np.zeros(0)
         return _Group(idx, flat, wprod, a, g)

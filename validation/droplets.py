@@ -17,7 +17,7 @@ import numpy as np
 
 from elastocav.parameters import Parameters, PressureLaw
 
-__all__ = ["Droplets", "make_droplets", "resolve_seed"]
+__all__ = ["Droplets", "resolve_seed", "sample_droplets"]
 
 
 def resolve_seed(rng) -> int:
@@ -52,7 +52,7 @@ class Droplets:
         return len(self.thresholds)
 
 
-def make_droplets(
+def sample_droplets(
     params: Parameters, box_length: float, *, rng=None, count: int | None = None
 ) -> Droplets:
     """Draw droplets uniformly in the cube [0, L)^3.

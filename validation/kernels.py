@@ -103,7 +103,7 @@ def scatter(size: int, flat: np.ndarray, wprod: np.ndarray, amounts: np.ndarray)
     return np.bincount(flat.ravel(), weights=(amounts[:, None] * wprod).ravel(), minlength=size)
 
 
-def make_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):
+def compute_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):
     """Flattened folded cell indices and 3D weight products, each (N, Wx*Wy*Wz)."""
     fx, fy, fz = (fold_indices(j, n, periodic) for j in (jx, jy, jz))
     k = len(jx)

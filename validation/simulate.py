@@ -73,7 +73,7 @@ def simulate_droplets(
     Args:
         params: physical parameters.
         box: box and grid.
-        droplets: positions and thresholds (:func:`~elastocav.validation.droplets.make_droplets`).
+        droplets: positions and thresholds (:func:`~elastocav.validation.droplets.sample_droplets`).
         t_end: end time in s.
         config: numerical settings (default: fast integrator, sphere coupling).
         save_times: times (s) at which radii are recorded; default 51 equally spaced in [0, t_end].

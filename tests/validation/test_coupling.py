@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 import pytest
-from elastocav.validation import Box, Droplets, SolverConfig, make_droplets, simulate_droplets
+from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
 
 from elastocav import Parameters, get_preset
 
@@ -92,7 +92,7 @@ def test_point_sink_misses_the_law():
 def refinement():
     """Final cavitated count and mean radius of one Fig. 3 scene (L = 100 um) on several grids."""
     params = get_preset("fig3_breakage")
-    droplets = make_droplets(params, 100.0, rng=3)
+    droplets = sample_droplets(params, 100.0, rng=3)
     out = {}
     for coupling, spacings in (("sphere", (4.0, 2.5)), ("point", (5.0, 4.0))):
         for h in spacings:

@@ -10,7 +10,7 @@ from elastocav.validation import (
     SimulationResult,
     SolverConfig,
     compute_material,
-    make_droplets,
+    sample_droplets,
     simulate_droplets,
 )
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
@@ -23,7 +23,7 @@ PARAMS = get_preset("fig3_breakage")
 @pytest.fixture(scope="module")
 def scene():
     """Fig. 3 parameters, L = 100 um, h = 4 um, fast integrator, whole quench (~3 s)."""
-    droplets = make_droplets(PARAMS, 100.0, rng=3)
+    droplets = sample_droplets(PARAMS, 100.0, rng=3)
     box = Box(length=100.0, spacing=4.0)
     return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[400.0])
 
@@ -58,7 +58,7 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
 
 
 def test_explicit_and_fast_agree_on_a_small_scene():
-    droplets = make_droplets(PARAMS, 60.0, rng=5, count=60)
+    droplets = sample_droplets(PARAMS, 60.0, rng=5, count=60)
     box = Box(length=60.0, spacing=6.0)
     out = {}
     for integrator in ("explicit", "fast"):
@@ -118,7 +118,7 @@ def test_save_and_load_give_an_equal_result(scene, tmp_path):
 
 
 def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
-    droplets = make_droplets(PARAMS, 60.0, rng=11)
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
     kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
@@ -135,20 +135,20 @@ def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
 
 
 def test_random_configuration_records_its_seed(rng):
-    a = make_droplets(PARAMS, 40.0, rng=rng)
-    b = make_droplets(PARAMS, 40.0, rng=a.seed)
+    a = sample_droplets(PARAMS, 40.0, rng=rng)
+    b = sample_droplets(PARAMS, 40.0, rng=a.seed)
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.thresholds, b.thresholds)
     assert (a.thresholds >= PARAMS.P_cav_min).all()
     assert (a.thresholds <= PARAMS.P_cav_min + PARAMS.eta).all()
-    assert make_droplets(PARAMS, 40.0, rng=None).seed is not None
+    assert sample_droplets(PARAMS, 40.0, rng=None).seed is not None
 
 
 def test_neo_hookean_droplets_all_grow_and_share_the_quench_material():
     """Neo-Hookean (Fig. 2): no barrier once growth starts, every droplet becomes macroscopic, and
     the final volume is close to delta_c / (n c_in) (after Eq. [Droplet_long_term_growth])."""
     params = get_preset("fig3_neo_hookean")
-    droplets = make_droplets(params, 100.0, rng=4)
+    droplets = sample_droplets(params, 100.0, rng=4)
     res = simulate_droplets(
         params,
         Box(length=100.0, spacing=5.0),
@@ -182,7 +182,7 @@ class InterruptingProtocol:
 
 
 def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
-    droplets = make_droplets(PARAMS, 60.0, rng=11)
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
     kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
