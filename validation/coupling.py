@@ -30,6 +30,15 @@ diffusion in one update) it is exactly the steady value g, with exact diffusion 
 :func:`~elastocav.validation.kernels.compute_history_potential`; both tend to g as dt -> 0 and are
 exact for a steady sink. Results then depend on h only through the resolution of the field between
 droplets, which converges.
+
+Walls and periodic images: kernels fold back into the box (mirror or wrap), so near a wall the read
+contains the droplet's image -- part of the background it physically sees; only the free-space
+self-part g is subtracted.
+
+Measured (tests/validation/test_coupling.py, bench/bench_validation.py): one droplet follows the
+quasi-static law within 1 % for h = 4R ... R/4 (point: 30-80 % too slow). Fig. 3 scene, 200 um box,
+seed 1, 1501 droplets: sphere gives 37 cavitated droplets and mean R = 9.016 um for h = 5, 4 and
+2.5 um; the point sink with forward Euler (the paper's method) gives 66 (h = 5) and 73 (h = 4).
 """
 
 from __future__ import annotations
