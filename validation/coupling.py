@@ -38,7 +38,7 @@ self-part g is subtracted.
 Measured (tests/validation/test_coupling.py, bench/bench_validation.py): one droplet follows the
 quasi-static law within 1 % for h = 4R ... R/4 (point: 30-80 % too slow). Fig. 3 scene, 200 um box,
 seed 1, 1501 droplets: sphere gives 37 cavitated droplets and mean R = 9.016 um for h = 5, 4 and
-2.5 um; the point sink with forward Euler (the paper's method) gives 66 (h = 5) and 73 (h = 4).
+2.5 um; the point sink with forward Euler (the paper's method) gives 66, 73 and 96.
 """
 
 from __future__ import annotations
