@@ -16,10 +16,9 @@ import math
 import time
 import tracemalloc
 
+from elastocav import get_preset
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
-
-from elastocav import get_preset
 
 
 def _rel(a: float, b: float) -> float:

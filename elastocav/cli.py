@@ -2,7 +2,8 @@
 
 ``elastocav density`` prints the SI theory's prediction (density n of cavitated droplets and what
 follows from it) for a preset with optional overrides, as a table or as JSON, and can save a plot.
-``elastocav reduced`` runs the radial cell model, ``elastocav figures`` regenerates the paper's figures.
+``elastocav reduced`` runs the radial cell model, ``elastocav simulate`` the 3D solver, and
+``elastocav figures`` regenerates the paper's figures.
 """
 
 from __future__ import annotations
@@ -33,13 +34,15 @@ _OVERRIDES = {
 }
 
 
-def add_parameter_options(parser: argparse.ArgumentParser) -> None:
+def add_parameter_options(
+    parser: argparse.ArgumentParser, *, preset_help: str = "fig2_breakage"
+) -> None:
     """``--preset`` plus one override option per parameter (used by every subcommand)."""
     parser.add_argument(
         "--preset",
-        default="fig2_breakage",
+        default=None,
         choices=sorted(PRESETS),
-        help="parameter set of the paper to start from (default: fig2_breakage)",
+        help=f"parameter set of the paper to start from (default: {preset_help})",
     )
     parser.add_argument(
         "--E",
@@ -54,9 +57,11 @@ def add_parameter_options(parser: argparse.ArgumentParser) -> None:
         )
 
 
-def parameters_from_args(args: argparse.Namespace) -> Parameters:
-    """The preset with the command-line overrides applied (validated by Parameters)."""
-    params = get_preset(args.preset)
+def parameters_from_args(
+    args: argparse.Namespace, *, default_preset: str = "fig2_breakage"
+) -> Parameters:
+    """The preset (``default_preset`` if none was given) with the overrides applied (validated)."""
+    params = get_preset(args.preset or default_preset)
     if args.E is not None:
         params = params.with_stiffness(args.E)
     changes = {k: getattr(args, k) for k in _OVERRIDES if getattr(args, k) is not None}
@@ -89,7 +94,7 @@ def _density(args: argparse.Namespace) -> int:
             ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
         ]
         print(
-            f"SI theory for preset {args.preset!r}"
+            f"SI theory for preset {args.preset or 'fig2_breakage'!r}"
             f" (alpha={params.alpha:g}, eta/m={params.eta_over_m:g} Pa um^3, E={params.E:g} Pa)"
         )
         for label, value, unit in rows:
@@ -128,6 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
     from elastocav.reduced.cli import add_parser as add_reduced
 
     add_reduced(sub)
+    from elastocav.validation.cli import add_parser as add_simulate
+
+    add_simulate(sub)
     figures = sub.add_parser("figures", help="regenerate the paper's figures")
     figures.add_argument(
         "--quick", action="store_true", help="small ensembles and grids (seconds per figure)"

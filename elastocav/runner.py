@@ -45,7 +45,12 @@ class Model(enum.Enum):
 CAPABILITIES: dict[Model, frozenset[Observable]] = {
     Model.THEORY: frozenset({Observable.DENSITY, Observable.FINAL_RADIUS}),
     Model.REDUCED: frozenset(
-        {Observable.DENSITY, Observable.FINAL_RADIUS, Observable.GROWTH_CURVE, Observable.GENERATIONS}
+        {
+            Observable.DENSITY,
+            Observable.FINAL_RADIUS,
+            Observable.GROWTH_CURVE,
+            Observable.GENERATIONS,
+        }
     ),
     Model.FULL_3D: frozenset(Observable) - {Observable.GENERATIONS},
 }
@@ -115,7 +120,9 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
             candidates.remove(Model.FULL_3D)
     rows = [(m, r) for m in candidates for r in table.settings(m)]
     if not rows:
-        raise SceneError(f"no measured setting in {table.source} for models {[m.value for m in candidates]}")
+        raise SceneError(
+            f"no measured setting in {table.source} for models {[m.value for m in candidates]}"
+        )
     scored = [(m, r, _worst_error(r, scene.observables)) for m, r in rows]
     meeting = [s for s in scored if s[2] <= scene.accuracy]
     if meeting:
@@ -150,7 +157,11 @@ class RunResult:
 
     def summary(self) -> dict:
         """JSON-able summary: model, reason, expected errors, scalar observables."""
-        scalars = {k: v for k, v in self.observables.items() if isinstance(v, (int, float, str, type(None)))}
+        scalars = {
+            k: v
+            for k, v in self.observables.items()
+            if isinstance(v, (int, float, str, type(None)))
+        }
         return {
             "scene": self.scene.name,
             "model": self.choice.model.value,
@@ -200,8 +211,12 @@ def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
     rtol = float(setting.get("rtol", 1e-3))
     details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol)
     run = simulate_cell(scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end)
-    obs: dict[str, object] = {"density": details.n, "final_radius": float(run.R[-1]), "t_cav": details.t_cav,
-                              "density_error_estimate": details.error_estimate}
+    obs: dict[str, object] = {
+        "density": details.n,
+        "final_radius": float(run.R[-1]),
+        "t_cav": details.t_cav,
+        "density_error_estimate": details.error_estimate,
+    }
     arrays = {"times": run.times, "radius": run.R}
     if Observable.GENERATIONS in scene.observables:
         gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol)
@@ -219,25 +234,36 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params
     spacing = float(setting.get("grid_spacing", scene.domain.grid_spacing))
-    box = Box(length=scene.domain.box, spacing=spacing,
-              periodic=scene.domain.boundaries.value == "periodic")
+    box = Box(
+        length=scene.domain.box,
+        spacing=spacing,
+        periodic=scene.domain.boundaries.value == "periodic",
+    )
     droplets = sample_droplets(params, box.length, rng=scene.seed)
     t_end = scene.t_end if scene.t_end is not None else params.t_final
     result = simulate_droplets(params, box, droplets, t_end=t_end, config=SolverConfig())
     R = result.radii[-1]
     stats = DropletStatistics(params.R_cav, box.length**3).compute(R)
     obs: dict[str, object] = {
-        "density": stats.density, "final_radius": stats.mean_radius, "polydispersity": stats.polydispersity,
-        "cavitated": stats.count, "droplets": len(droplets), "seed": droplets.seed,
+        "density": stats.density,
+        "final_radius": stats.mean_radius,
+        "polydispersity": stats.polydispersity,
+        "cavitated": stats.count,
+        "droplets": len(droplets),
+        "seed": droplets.seed,
         "conservation_error": result.diagnostics["conservation_error"],
     }
     arrays = {"times": result.times, "radii": result.radii, "positions": result.positions}
     if Observable.PAIR_CORRELATION in scene.observables:
-        pc = PairCorrelation(bins=30, r_max=box.length / 2, box_length=box.length, periodic=box.periodic)
+        pc = PairCorrelation(
+            bins=30, r_max=box.length / 2, box_length=box.length, periodic=box.periodic
+        )
         pc.compute(result.positions[R > params.R_cav])
         arrays["g_r"], arrays["g_r_scaled_distance"] = pc.g, pc.scaled_bin_centers
     if Observable.VORONOI in scene.observables:
-        vv = VoronoiVolumes(box.length, periodic=box.periodic).compute(result.positions[R > params.R_cav], R[R > params.R_cav])
+        vv = VoronoiVolumes(box.length, periodic=box.periodic).compute(
+            result.positions[R > params.R_cav], R[R > params.R_cav]
+        )
         arrays["voronoi_volumes"] = vv.volumes
         obs["voronoi_radius_correlation"] = vv.correlation
     return obs, arrays
@@ -246,7 +272,9 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
 _RUNNERS = {Model.THEORY: _run_theory, Model.REDUCED: _run_reduced, Model.FULL_3D: _run_3d}
 
 
-def run_scene(scene: Scene, *, forced: Model | None = None, table: TradeoffTable | None = None) -> RunResult:
+def run_scene(
+    scene: Scene, *, forced: Model | None = None, table: TradeoffTable | None = None
+) -> RunResult:
     """Choose the model for ``scene`` (or take ``forced``) and run it."""
     table = TradeoffTable.load() if table is None else table
     choice = choose_model(scene, table, forced=forced)

@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.out.suffix not in (".h5", ".hdf5"):
         raise ValueError(f"parameter --out={str(args.out)!r}: must end in .h5 or .hdf5")
     summary: dict[str, object] = {
-        "preset": args.preset,
+        "preset": args.preset or "fig2_breakage",
         "inner": inner.value,
         "uptake": bool(args.uptake),
     }
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({**clean, "parameters": params.to_dict()}))
     else:
         print(
-            f"reduced cell model, preset {args.preset!r} ({inner.value} absorber, "
+            f"reduced cell model, preset {args.preset or 'fig2_breakage'!r} ({inner.value} absorber, "
             f"{'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
             f"rtol {rtol:g})"
         )

@@ -64,3 +64,21 @@ def test_reduced_subcommand_is_wired(capsys):
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["n"] == 4e-6 and out["balance_error"] < 1e-10  # conservation to round-off (issue 3)
+
+
+def test_simulate_subcommand_is_wired(capsys):
+    argv = [
+        "simulate",
+        "--box",
+        "40",
+        "--grid-spacing",
+        "5",
+        "--seed",
+        "1",
+        "--t-end",
+        "200",
+        "--json",
+    ]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["conservation_error"] < 1e-10  # issue 4: material conserved to 1e-10 relative

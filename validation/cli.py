@@ -13,13 +13,12 @@ import json
 import math
 import os
 
+from elastocav.cli import add_parameter_options, parameters_from_args
 from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.droplets import sample_droplets
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import SolverConfig
 from elastocav.validation.simulate import simulate_droplets
-
-from elastocav import get_preset
 
 __all__ = ["add_parser", "run"]
 
@@ -39,7 +38,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default="breakage",
         help="pressure law; parameters of the Fig. 3 preset of that model",
     )
-    p.add_argument("--preset", default=None, help="named parameter set (overrides --model)")
+    add_parameter_options(p, preset_help="the Fig. 3 set of --model")
     p.add_argument("--box", type=float, default=100.0, metavar="UM", help="box side L in um")
     p.add_argument("--grid-spacing", type=float, default=4.0, metavar="UM", help="h in um")
     p.add_argument("--periodic", action="store_true", help="periodic box (default: no-flux walls)")
@@ -61,13 +60,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.add_argument("--json", action="store_true", help="print a summary as one JSON object")
-    p.set_defaults(run=run)
+    p.set_defaults(func=run)
     return p
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
-    params = get_preset(args.preset or _MODEL_PRESETS[args.model])
+    params = parameters_from_args(args, default_preset=_MODEL_PRESETS[args.model])
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
     droplets = sample_droplets(params, box.length, rng=args.seed)
     t_end = params.t_final if args.t_end is None else args.t_end

@@ -47,6 +47,7 @@ import enum
 import math
 
 import numpy as np
+
 from elastocav.validation import kernels
 from elastocav.validation.grid import Box
 

@@ -22,9 +22,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from elastocav.theory.pressure import make_pressure
 
 from elastocav.parameters import Parameters, PressureLaw
+from elastocav.theory.pressure import make_pressure
 
 __all__ = ["compute_equilibrium", "compute_fluxes", "radii_from_volumes", "volumes_from_radii"]
 

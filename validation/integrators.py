@@ -25,6 +25,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from elastocav.parameters import Parameters
 from elastocav.validation.coupling import Coupling, DropletCoupling
 from elastocav.validation.dynamics import (
     compute_equilibrium,
@@ -33,8 +35,6 @@ from elastocav.validation.dynamics import (
     volumes_from_radii,
 )
 from elastocav.validation.grid import Box, laplacian, make_propagator
-
-from elastocav.parameters import Parameters
 
 __all__ = ["Integrator", "SolverConfig", "Stepper"]
 

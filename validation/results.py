@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
-from elastocav.validation.grid import Box
 
 from elastocav.parameters import Parameters
+from elastocav.validation.grid import Box
 
 __all__ = ["SimulationResult", "write_atomic"]
 

@@ -16,16 +16,16 @@ import time
 
 import h5py
 import numpy as np
-from elastocav.validation.droplets import Droplets
-from elastocav.validation.dynamics import radii_from_volumes, volumes_from_radii
-from elastocav.validation.grid import Box
-from elastocav.validation.integrators import Integrator, SolverConfig, Stepper
-from elastocav.validation.results import SimulationResult, write_atomic
 from tqdm.auto import tqdm
 
 import elastocav
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
+from elastocav.validation.droplets import Droplets
+from elastocav.validation.dynamics import radii_from_volumes, volumes_from_radii
+from elastocav.validation.grid import Box
+from elastocav.validation.integrators import Integrator, SolverConfig, Stepper
+from elastocav.validation.results import SimulationResult, write_atomic
 
 __all__ = ["compute_material", "simulate_droplets"]
 

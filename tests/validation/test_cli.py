@@ -32,7 +32,7 @@ def test_simulate_prints_json_and_saves(tmp_path, capsys):
             "--resume",
         ]
     )
-    assert args.run is run
+    assert args.func is run
     assert run(args) == 0
     summary = json.loads(capsys.readouterr().out)
     assert set(summary) >= {

@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 import pytest
-from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
 
 from elastocav import Parameters, get_preset
+from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
 
 XI_CUBIC = 2.837297
 

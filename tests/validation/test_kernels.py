@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from elastocav.validation.grid import Box, laplacian, make_propagator
 from elastocav.validation.kernels import (
     WATSON_G0,

@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+
+from elastocav import get_preset
 from elastocav.validation import (
     Box,
     Droplets,
@@ -14,8 +16,6 @@ from elastocav.validation import (
     simulate_droplets,
 )
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
-
-from elastocav import get_preset
 
 PARAMS = get_preset("fig3_breakage")
 

@@ -3,9 +3,9 @@
 import math
 
 import numpy as np
-from elastocav.validation import Box, Droplets, SolverConfig, simulate_droplets
 
 from elastocav import Parameters
+from elastocav.validation import Box, Droplets, SolverConfig, simulate_droplets
 
 
 class ConstantSaturation:
