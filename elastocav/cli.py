@@ -117,6 +117,55 @@ def _figures(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from elastocav.runner import Model, run_scene
+    from elastocav.scene import SceneError, load_scene, parse_scene
+
+    try:
+        scene = (
+            load_scene(args.scene)
+            if args.scene is not None
+            else parse_scene(DEFAULT_SCENE, name="default")
+        )
+        result = run_scene(scene, forced=None if args.model is None else Model(args.model))
+    except SceneError as err:
+        print(f"elastocav run: {err}", file=sys.stderr)
+        return 2
+    h5 = result.save(args.out)
+    png = result.plot(args.out.with_suffix(".png"))
+    summary = result.summary()
+    if args.json:
+        print(json.dumps({**summary, "output": str(h5), "plot": None if png is None else str(png)}))
+        return 0
+    print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
+    for key, value in summary["observables"].items():
+        expected = summary["expected_errors"].get(key)
+        err = (
+            ""
+            if key not in summary["expected_errors"]
+            else (
+                "  (expected error: not measured)"
+                if expected is None
+                else f"  (expected error {expected:.0%})"
+            )
+        )
+        text = f"{value:.4g}" if isinstance(value, float) else str(value)
+        print(f"  {key:<28s} {text:>12s}{err}")
+    print(
+        f"  wall time {result.wall_time:.2f} s; results in {h5}"
+        + ("" if png is None else f", plot {png}")
+    )
+    return 0
+
+
+#: The built-in scene of ``elastocav run`` without a file: the paper's Fig. 2 Breakage parameters.
+DEFAULT_SCENE = {
+    "preset": "fig2_breakage",
+    "observables": ["density", "final_radius"],
+    "accuracy": 0.25,
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``elastocav`` command."""
     parser = argparse.ArgumentParser(prog="elastocav", description=__doc__.splitlines()[0])
@@ -136,6 +185,27 @@ def build_parser() -> argparse.ArgumentParser:
     from elastocav.validation.cli import add_parser as add_simulate
 
     add_simulate(sub)
+    run = sub.add_parser(
+        "run", help="run a scene (TOML) with the cheapest model that meets its accuracy"
+    )
+    run.add_argument(
+        "scene",
+        nargs="?",
+        type=Path,
+        default=None,
+        help="scene file (default: the built-in Fig. 2 Breakage scene)",
+    )
+    run.add_argument(
+        "--model", choices=["theory", "reduced", "3d"], default=None, help="force a model"
+    )
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.add_argument(
+        "--out",
+        type=Path,
+        default=Path("elastocav-run.h5"),
+        help="HDF5 output (default elastocav-run.h5)",
+    )
+    run.set_defaults(func=_run)
     figures = sub.add_parser("figures", help="regenerate the paper's figures")
     figures.add_argument(
         "--quick", action="store_true", help="small ensembles and grids (seconds per figure)"

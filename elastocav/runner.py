@@ -94,10 +94,16 @@ class Choice:
     meets_target: bool
 
 
+def _expected_error(row: dict, observable: Observable) -> float:
+    """Systematic error plus the statistical scatter of one run; inf where nothing was measured."""
+    error = row["errors"].get(observable.value)
+    if error is None:
+        return math.inf
+    return abs(error) + row.get("scatter", {}).get(observable.value, 0.0)
+
+
 def _worst_error(row: dict, observables) -> float:
-    errors = [row["errors"].get(o.value, math.inf) for o in observables]
-    # an observable the benchmark could not measure for this model counts as unknown (inf)
-    return max((abs(e) if e is not None else math.inf) for e in errors)
+    return max(_expected_error(row, o) for o in observables)
 
 
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
@@ -141,7 +147,8 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
         ok = False
     if forced is not None:
         reason = f"forced with --model; {reason}"
-    errors = {o.value: row["errors"].get(o.value) for o in scene.observables}
+    reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
+    errors = {o.value: _expected_error(row, o) for o in scene.observables}
     return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
 
 
@@ -168,11 +175,54 @@ class RunResult:
             "setting": self.choice.setting,
             "reason": self.choice.reason,
             "meets_target": self.choice.meets_target,
-            "expected_errors": self.choice.expected_errors,
+            "expected_errors": {
+                k: (v if math.isfinite(v) else None) for k, v in self.choice.expected_errors.items()
+            },
             "expected_time": self.choice.expected_time,
             "observables": scalars,
             "wall_time": self.wall_time,
         }
+
+    def plot(self, path: str | os.PathLike) -> Path | None:
+        """Save the plot a user wants to see for this run (growth curve, radii, g(r)); atomic."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        panels = [k for k in ("radius", "radii", "g_r") if k in self.arrays]
+        if not panels:
+            return None
+        fig, axes = plt.subplots(
+            1, len(panels), figsize=(4.5 * len(panels), 3.5), constrained_layout=True
+        )
+        axes = np.atleast_1d(axes)
+        for ax, key in zip(axes, panels, strict=True):
+            if key == "radius":
+                ax.plot(self.arrays["times"], self.arrays["radius"], "k-")
+                ax.set(
+                    xlabel="time t [s]",
+                    ylabel="radius of the cavitated droplet R [µm]",
+                    title="reduced cell model",
+                )
+            elif key == "radii":
+                ax.plot(self.arrays["times"], self.arrays["radii"], "k-", lw=0.5, alpha=0.5)
+                ax.set(xlabel="time t [s]", ylabel="droplet radii R_i [µm]", title="3D solver")
+            else:
+                ax.plot(self.arrays["g_r_scaled_distance"], self.arrays["g_r"], "ko-")
+                ax.axhline(1, color="0.5", ls=":")
+                ax.set(
+                    xlabel="r / mean distance",
+                    ylabel="g(r)",
+                    title="pair correlation of cavitated droplets",
+                )
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp" + path.suffix)
+        fig.savefig(tmp, dpi=110)
+        plt.close(fig)
+        os.replace(tmp, path)
+        return path
 
     def save(self, path: str | os.PathLike) -> Path:
         """One HDF5 file: the summary and parameters as attributes, arrays as datasets (atomic)."""

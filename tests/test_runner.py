@@ -1,0 +1,130 @@
+"""The scene runner: model choice from the trade-off table, runs, outputs, example scenes."""
+
+import json
+import math
+from pathlib import Path
+
+import h5py
+import pytest
+
+from elastocav.cli import main
+from elastocav.runner import Model, TradeoffTable, choose_model, run_scene
+from elastocav.scene import SceneError, load_scene, parse_scene
+from elastocav.theory import solve_density
+
+SCENES = sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml"))
+
+
+def _table():
+    rows = (
+        {
+            "model": "theory",
+            "setting": {},
+            "errors": {"density": 0.9, "final_radius": 0.2},
+            "wall_time": 0.01,
+        },
+        {
+            "model": "reduced",
+            "setting": {"n_cells": 8},
+            "errors": {"density": 0.3, "final_radius": 0.08, "growth_curve": 0.07},
+            "wall_time": 0.5,
+        },
+        {
+            "model": "reduced",
+            "setting": {"n_cells": 24},
+            "errors": {"density": 0.2, "final_radius": 0.07, "growth_curve": 0.07},
+            "wall_time": 1.0,
+        },
+        {
+            "model": "3d",
+            "setting": {"grid_spacing": 4.0},
+            "errors": {
+                "density": 0.0,
+                "final_radius": 0.0,
+                "polydispersity": 0.0,
+                "pair_correlation": 0.0,
+            },
+            "scatter": {"density": 0.15, "final_radius": 0.02, "polydispersity": 0.1},
+            "wall_time": 10.0,
+        },
+    )
+    return TradeoffTable(rows=rows, source="test table")
+
+
+@pytest.mark.parametrize(
+    ("accuracy", "domain", "model", "meets"),
+    [
+        (1.0, False, Model.THEORY, True),  # theory's 90 % is good enough
+        (0.25, False, Model.REDUCED, True),  # only the 24-cell reduced setting meets 25 %
+        (0.1, False, Model.REDUCED, False),  # nobody meets 10 % without a box: most accurate runs
+        (0.16, True, Model.FULL_3D, True),  # with a box the 3D solver's 15 % scatter meets 16 %
+    ],
+)
+def test_choice_is_the_cheapest_that_meets_the_target(accuracy, domain, model, meets):
+    data = {"accuracy": accuracy}
+    if domain:
+        data["domain"] = {"box": "100 um", "grid_spacing": "4 um"}
+    choice = choose_model(parse_scene(data), _table())
+    assert (choice.model, choice.meets_target) == (model, meets)
+    if model is Model.REDUCED and meets:
+        assert choice.setting == {"n_cells": 24}
+
+
+def test_spatial_observables_need_the_3d_solver():
+    scene = parse_scene(
+        {"observables": ["pair_correlation"], "domain": {"box": 100, "grid_spacing": 4}}
+    )
+    assert choose_model(scene, _table()).model is Model.FULL_3D
+    with pytest.raises(
+        SceneError, match="model = 'theory' cannot deliver observables pair_correlation"
+    ):
+        choose_model(scene, _table(), forced=Model.THEORY)
+
+
+def test_unmeasured_observable_is_not_called_accurate():
+    scene = parse_scene({"observables": ["generations"], "accuracy": 0.5})
+    choice = choose_model(scene, _table())
+    assert choice.model is Model.REDUCED and not choice.meets_target
+    assert math.isinf(choice.expected_errors["generations"])
+
+
+def test_forced_theory_run_gives_the_theory(tmp_path):
+    result = run_scene(parse_scene({}), forced=Model.THEORY)
+    assert result.observables["density"] == solve_density(result.scene.params)
+    path = result.save(tmp_path / "run.h5")
+    with h5py.File(path) as h5:
+        summary = json.loads(h5.attrs["summary"])
+        assert summary["model"] == "theory" and json.loads(h5.attrs["param_alpha"]) == 1.864e-5
+
+
+def test_shipped_table_is_from_the_benchmark():
+    table = TradeoffTable.load()
+    assert {r["model"] for r in table.rows} == {"theory", "reduced", "3d"}
+    assert all(r["wall_time"] > 0 for r in table.rows)
+
+
+@pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
+def test_every_example_scene_runs(path, tmp_path):
+    scene = load_scene(path)
+    result = run_scene(scene)
+    assert set(o.value for o in scene.observables) <= set(result.observables) | {
+        "growth_curve",
+        "size_distribution",
+        "pair_correlation",
+        "voronoi",
+    }
+    if "conservation_error" in result.observables:
+        assert result.observables["conservation_error"] < 1e-10
+    assert result.save(tmp_path / "r.h5").exists()
+
+
+def test_cli_default_scene_and_json(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    assert main(["run", "--json", "--model", "theory", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["model"] == "theory" and summary["observables"]["density"] > 0
+    assert out.exists()
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[material]\nE = "3 um"\n')
+    assert main(["run", str(bad)]) == 2
+    assert "material.E" in capsys.readouterr().err
