@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from elastocav.parameters import Parameters
+from elastocav.theory.density import check_cavitation_possible
 
 from .simulate import max_density, simulate_cell
 from .state import InnerBoundary
@@ -69,6 +70,7 @@ class DensityDetails:
 
 
 def _check(params: Parameters, n_cells: int, rtol: float) -> None:
+    check_cavitation_possible(params)  # NoCavitationError: n = 0, nothing to solve for
     if not (isinstance(n_cells, (int, np.integer)) and n_cells >= 8):
         raise ValueError(f"parameter n_cells={n_cells!r} outside the allowed range: integer >= 8")
     if not (math.isfinite(rtol) and 0.0 < rtol <= 0.05):
@@ -163,6 +165,7 @@ def solve_density_dynamic(
         progress: show a tqdm bar counting the cell runs of the root search.
 
     Raises:
+        NoCavitationError: when even the softest droplet never cavitates (n = 0).
         ValueError: for arguments outside their ranges, or when no density in (0, min(m, n_max)]
             gives exactly one crossing.
     """

@@ -45,11 +45,13 @@ import numpy as np
 
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
+from elastocav.theory.estimates import nucleation_driving_strength
 
 __all__ = [
     "DensityPrediction",
     "NoCavitationError",
     "cell_radius",
+    "check_cavitation_possible",
     "cumulative_threshold_distribution",
     "density_residual",
     "first_cavitation_time",
@@ -264,8 +266,19 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
 _OK, _NO_CAVITATION, _UNBRACKETED = 0, 1, 2
 
 
+def check_cavitation_possible(params: Parameters) -> None:
+    """Raise :class:`NoCavitationError` if even the softest droplet never cavitates during the quench.
+
+    The largest driving strength of the quench is c_in kT log(c0/(c0 - delta_c)) (the SI's nucleation
+    estimate, :func:`~elastocav.theory.estimates.nucleation_driving_strength`); a droplet cavitates
+    only if its threshold is below it.
+    """
+    if params.P_cav_min >= nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT):
+        raise NoCavitationError(_no_cavitation_message(params))
+
+
 def _no_cavitation_message(params: Parameters) -> str:
-    g_max = params.c_in_kT * math.log(params.c0 / params.c_final)
+    g_max = nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT)
     return (
         f"no droplet cavitates: P_cav_min={params.P_cav_min:g} Pa must be below the largest driving "
         f"c_in_kT*log(c0/(c0-delta_c)) = {g_max:g} Pa reached at the end of the quench; n = 0"
