@@ -23,14 +23,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 from elastocav import get_preset
+from elastocav.storage import savefig_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
@@ -179,13 +178,6 @@ def combine(rows):
     ]
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    with os.fdopen(fd, "w") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
@@ -213,7 +205,7 @@ def main() -> None:
         "per_set": rows,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    _write_atomic(args.out, json.dumps(payload, indent=1))
+    write_text_atomic(args.out, json.dumps(payload, indent=1))
     lines = [
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",
@@ -240,7 +232,7 @@ def main() -> None:
     text = "\n".join(lines)
     print(text)
     if not args.quick:
-        _write_atomic(ROOT / "bench" / "tradeoff.md", text + "\n")
+        write_text_atomic(ROOT / "bench" / "tradeoff.md", text + "\n")
         import matplotlib
 
         matplotlib.use("Agg")
@@ -258,7 +250,7 @@ def main() -> None:
             title="speed-accuracy trade (Fig. 2/3 sets)",
         )
         ax.legend()
-        fig.savefig(ROOT / "bench" / "tradeoff.png", dpi=110)
+        savefig_atomic(fig, ROOT / "bench" / "tradeoff.png", dpi=110)
 
 
 if __name__ == "__main__":

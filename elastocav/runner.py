@@ -20,7 +20,6 @@ import enum
 import json
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav.scene import Observable, Scene, SceneError
+from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
 
@@ -216,35 +216,21 @@ class RunResult:
                     ylabel="g(r)",
                     title="pair correlation of cavitated droplets",
                 )
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp" + path.suffix)
-        fig.savefig(tmp, dpi=110)
-        plt.close(fig)
-        os.replace(tmp, path)
-        return path
+        try:
+            return savefig_atomic(fig, path, dpi=110)
+        finally:
+            plt.close(fig)
 
     def save(self, path: str | os.PathLike) -> Path:
         """One HDF5 file: the summary and parameters as attributes, arrays as datasets (atomic)."""
-        import h5py
 
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".h5.tmp")
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as h5:
-                h5.attrs["summary"] = json.dumps(self.summary())
-                h5.attrs["parameters"] = json.dumps(self.scene.params.to_dict())
-                for k, v in self.scene.params.to_dict().items():
-                    h5.attrs[f"param_{k}"] = json.dumps(v)
-                for name, array in self.arrays.items():
-                    h5.create_dataset(name, data=np.asarray(array))
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        return path
+        def writer(h5):
+            h5.attrs["summary"] = json.dumps(self.summary())
+            write_parameters(h5, self.scene.params)
+            for name, array in self.arrays.items():
+                h5.create_dataset(name, data=np.asarray(array))
+
+        return write_hdf5_atomic(path, writer)
 
 
 def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:

@@ -23,13 +23,13 @@ import hashlib
 import importlib
 import json
 import os
-import tempfile
 import traceback
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from elastocav.parameters import Parameters
+from elastocav.storage import write_text_atomic
 
 __all__ = ["Job", "JobOutcome", "ResultCache", "run_sweep"]
 
@@ -107,14 +107,7 @@ class ResultCache:
 
     def put(self, job: Job, result: dict) -> None:
         payload = json.dumps({"job": job.description(), "result": result}, sort_keys=True)
-        fd, tmp = tempfile.mkstemp(dir=self.directory, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as handle:
-                handle.write(payload)
-            os.replace(tmp, self._path(job.key()))
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        write_text_atomic(self._path(job.key()), payload)
 
 
 def _run_job(job: Job) -> dict:

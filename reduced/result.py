@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 import os
-import tempfile
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from elastocav.parameters import Parameters
+from elastocav.storage import read_parameters, write_hdf5_atomic, write_parameters
 
 __all__ = ["CellResult"]
 
@@ -104,28 +103,16 @@ class CellResult:
 
     def save(self, path: str | os.PathLike) -> None:
         """Write to HDF5 atomically (temporary file in the same folder, then ``os.replace``)."""
-        import h5py
 
-        path = os.fspath(path)
-        folder = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(suffix=".h5.tmp", dir=folder)
-        os.close(fd)
-        try:
-            with h5py.File(tmp, "w") as f:
-                f.attrs["kind"] = "elastocav.reduced.CellResult"
-                f.attrs["parameters_json"] = json.dumps(self.params.to_dict())
-                g = f.create_group("parameters")
-                for key, value in self.params.to_dict().items():
-                    g.attrs[key] = json.dumps(value) if isinstance(value, list) else value
-                for key in _SCALARS:
-                    f.attrs[key] = getattr(self, key)
-                for key in _ARRAYS:
-                    f.create_dataset(key, data=getattr(self, key))
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        def writer(f):
+            f.attrs["kind"] = "elastocav.reduced.CellResult"
+            write_parameters(f, self.params)
+            for key in _SCALARS:
+                f.attrs[key] = getattr(self, key)
+            for key in _ARRAYS:
+                f.create_dataset(key, data=getattr(self, key))
+
+        write_hdf5_atomic(path, writer)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> CellResult:
@@ -135,7 +122,7 @@ class CellResult:
         with h5py.File(path, "r") as f:
             if f.attrs.get("kind") != "elastocav.reduced.CellResult":
                 raise ValueError(f"parameter path={os.fspath(path)!r}: not a CellResult file")
-            params = Parameters.from_dict(json.loads(f.attrs["parameters_json"]))
+            params = read_parameters(f)
             kwargs = {key: f[key][()] for key in _ARRAYS}
             for key in _SCALARS:
                 value = f.attrs[key]

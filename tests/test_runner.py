@@ -94,7 +94,7 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
     path = result.save(tmp_path / "run.h5")
     with h5py.File(path) as h5:
         summary = json.loads(h5.attrs["summary"])
-        assert summary["model"] == "theory" and json.loads(h5.attrs["param_alpha"]) == 1.864e-5
+        assert summary["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
 
 
 def test_shipped_table_is_from_the_benchmark():

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from elastocav.parameters import Parameters
+from elastocav.storage import savefig_atomic
 
 __all__ = ["plot_density_prediction"]
 
@@ -70,15 +70,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
         title=f"R_final = {pred.R_final:.2f} µm",
     )
     ax2.legend(fontsize=8)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=path.suffix)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
+        return savefig_atomic(fig, path, dpi=120)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path

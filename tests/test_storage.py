@@ -1,0 +1,44 @@
+"""Atomic writers: complete file or none, parameters round-trip through HDF5."""
+
+import h5py
+import matplotlib.pyplot as plt
+import pytest
+
+from elastocav import get_preset
+from elastocav.storage import (
+    read_parameters,
+    savefig_atomic,
+    write_hdf5_atomic,
+    write_parameters,
+    write_text_atomic,
+)
+
+
+def test_failed_write_leaves_old_file_and_no_temporary(tmp_path):
+    path = tmp_path / "a.txt"
+    write_text_atomic(path, "old")
+
+    def broken(h5):
+        h5.attrs["x"] = 1
+        raise KeyboardInterrupt  # an interrupt in the middle of a write
+
+    with pytest.raises(KeyboardInterrupt):
+        write_hdf5_atomic(tmp_path / "b.h5", broken)
+    assert not (tmp_path / "b.h5").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+    assert path.read_text() == "old"
+
+
+def test_parameters_round_trip(tmp_path):
+    params = get_preset("si_triple_quench")
+    write_hdf5_atomic(tmp_path / "p.h5", lambda h5: write_parameters(h5, params))
+    with h5py.File(tmp_path / "p.h5") as h5:
+        assert read_parameters(h5) == params
+        assert h5["parameters"].attrs["alpha"] == params.alpha
+
+
+def test_savefig_atomic(tmp_path):
+    fig, ax = plt.subplots()
+    ax.plot([0, 1])
+    assert savefig_atomic(fig, tmp_path / "f.pdf").stat().st_size > 1000
+    plt.close(fig)
