@@ -162,7 +162,7 @@ def _run(args: argparse.Namespace) -> int:
 DEFAULT_SCENE = {
     "preset": "fig2_breakage",
     "observables": ["density", "final_radius"],
-    "accuracy": 0.25,
+    "accuracy": 0.3,
 }
 
 

@@ -42,3 +42,12 @@ def test_savefig_atomic(tmp_path):
     ax.plot([0, 1])
     assert savefig_atomic(fig, tmp_path / "f.pdf").stat().st_size > 1000
     plt.close(fig)
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+
+    path = write_text_atomic(tmp_path / "p.txt", "x")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~mask
