@@ -8,6 +8,7 @@ from elastocav.validation.coupling import Coupling
 from elastocav.validation.droplets import Droplets, sample_droplets
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import Integrator, SolverConfig
+from elastocav.validation.nucleation import NucleationEvents, sample_nucleation
 from elastocav.validation.results import SimulationResult
 from elastocav.validation.simulate import compute_material, simulate_droplets
 
@@ -16,9 +17,11 @@ __all__ = [
     "Coupling",
     "Droplets",
     "Integrator",
+    "NucleationEvents",
     "SimulationResult",
     "SolverConfig",
     "compute_material",
     "sample_droplets",
+    "sample_nucleation",
     "simulate_droplets",
 ]

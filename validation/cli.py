@@ -18,6 +18,7 @@ from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.droplets import sample_droplets
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import SolverConfig
+from elastocav.validation.nucleation import sample_nucleation
 from elastocav.validation.simulate import simulate_droplets
 
 __all__ = ["add_parser", "run"]
@@ -52,6 +53,19 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         metavar="S",
         help="end time in s (default delta_c/alpha, the end of the quench)",
     )
+    p.add_argument(
+        "--nucleation-rate",
+        type=float,
+        default=None,
+        metavar="PER_S",
+        help="droplets also nucleate during the run at this rate in the whole box, 1/s "
+        "(the SI: 0.5); seeded by --seed",
+    )
+    p.add_argument(
+        "--no-initial-droplets",
+        action="store_true",
+        help="start without droplets (the SI nucleation runs)",
+    )
     p.add_argument("--out", default=None, metavar="FILE.h5", help="save the result (HDF5)")
     p.add_argument(
         "--resume",
@@ -68,8 +82,16 @@ def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
     params = parameters_from_args(args, default_preset=_MODEL_PRESETS[args.model])
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
-    droplets = sample_droplets(params, box.length, rng=args.seed)
+    droplets = sample_droplets(
+        params, box.length, rng=args.seed, count=0 if args.no_initial_droplets else None
+    )
     t_end = params.t_final if args.t_end is None else args.t_end
+    nucleation = None
+    if args.nucleation_rate is not None:
+        # a seed of its own, derived from the configuration's, so --seed fixes both
+        nucleation = sample_nucleation(
+            params, box.length, rate=args.nucleation_rate, t_end=t_end, rng=droplets.seed + 1
+        )
     checkpoint = None
     if args.resume:
         if not args.out:
@@ -84,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
         checkpoint=checkpoint,
         resume=args.resume,
         config=SolverConfig(integrator=args.integrator, coupling=args.coupling),
+        nucleation=nucleation,
     )
     if args.out:
         res.save(args.out)
@@ -92,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
     stats = DropletStatistics(params.R_cav, box.volume).compute(res.final_radii)
     d = res.diagnostics
     summary = {
-        "droplets": len(droplets),
+        "droplets": len(res.thresholds),
+        "nucleated": d["nucleated"],
         "n": stats.density,
         "cavitated": stats.count,
         "mean_radius": None if math.isnan(stats.mean_radius) else stats.mean_radius,

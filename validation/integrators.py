@@ -97,6 +97,9 @@ class Stepper:
 
     ``step(field, volumes, t, dt) -> (field, volumes, q)`` advances by dt (q: fluxes used);
     ``next_dt(field, volumes, t, q_last, dt_last) -> dt`` proposes the next step.
+
+    Fixed capacity: a droplet with V = 0 is padding (not nucleated yet). It exchanges nothing
+    (q = 0) and stays at V = 0; active droplets never reach 0 (V >= V_min).
     """
 
     def __init__(
@@ -114,6 +117,7 @@ class Stepper:
         )
         self.h3 = box.cell_volume
         self.V_min = float(volumes_from_radii(1e-3 * params.ell))
+        self.V_pad = float(volumes_from_radii(params.ell))  # stand-in volume of padding droplets
         self.explicit = config.integrator is Integrator.EXPLICIT
         if not self.explicit:
             self.propagate = make_propagator(box, params.D)
@@ -121,6 +125,10 @@ class Stepper:
     # ------------------------------------------------------------------ fluxes
     def _fluxes(self, field, V, t_eq, dt, scheme, theta, dt_hist=None):
         p = self.params
+        pad = V <= 0.0
+        has_pad = bool(pad.any())
+        if has_pad:
+            V = np.where(pad, self.V_pad, V)
         R = radii_from_volumes(V)
         groups = self.coupling.groups(R)
         c_read = self.coupling.read(field, groups)
@@ -141,6 +149,8 @@ class Stepper:
         )
         # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
         q = np.maximum(q, -p.c_in * (V - self.V_min) / dt)
+        if has_pad:
+            q[pad] = 0.0
         return q, groups, R, dc_dV
 
     def step(
@@ -177,8 +187,9 @@ class Stepper:
         p, h = self.params, self.box.spacing
         if self.explicit:
             dt = self.config.explicit_safety * h**2 / (6.0 * p.D)
-            if len(V):
-                R = radii_from_volumes(V)
+            active = V > 0.0
+            if active.any():
+                R = radii_from_volumes(np.where(active, V, self.V_pad))
                 groups = self.coupling.groups(R)
                 _, dc_dV = compute_equilibrium(R, self.thresholds, float(self.protocol.c_sat(t)), p)
                 g = self.coupling.self_potential(groups, 0.0, "euler")
@@ -187,14 +198,20 @@ class Stepper:
                     S[gr.idx] = gr.a[0][:, 0] * gr.a[1][:, 0] * gr.a[2][:, 0]
                 conductance = 4.0 * math.pi * p.D * R / (1.0 - 4.0 * math.pi * g * R / h)
                 rate = conductance * (S / self.h3 + dc_dV / p.c_in)
-                dt = min(dt, self.config.explicit_safety / float(rate.max()))
+                dt = min(dt, self.config.explicit_safety / float(rate[active].max()))
             return dt
         if dt_last is None:
             return min(self.config.dt_initial, self.config.dt_max)
         dt = min(self.config.dt_max, 2.0 * dt_last)
         if len(V) and q_last is not None and len(q_last):
-            rel = np.abs(q_last) / (3.0 * p.c_in * V)  # |dR/dt| / R
+            # |dR/dt| / R of the active droplets (padding: q = V = 0)
+            rel = np.divide(np.abs(q_last), 3.0 * p.c_in * V, out=np.zeros(len(V)), where=V > 0.0)
             fastest = float(rel.max())
             if fastest > 0:
                 dt = min(dt, self.config.growth_tolerance / fastest)
         return dt
+
+    def remove_material(self, field: np.ndarray, amounts: np.ndarray) -> np.ndarray:
+        """``field`` less ``amounts[i]`` (material) taken through droplet i's narrowest kernel."""
+        groups = self.coupling.groups(np.zeros(len(amounts)))
+        return field - self.coupling.scatter(amounts, groups) / self.h3

@@ -3,7 +3,8 @@
 Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``, ``config``
 and ``diagnostics`` (JSON); the group ``parameters`` with one attribute per parameter; datasets
 ``positions`` (N, 3), ``thresholds`` (N,), ``times`` (T,), ``radii`` (T, N), ``cavitation_times``
-(N,), ``field_times`` (F,), ``fields`` (F, n, n, n). A checkpoint adds the group ``state`` (the
+(N,), ``field_times`` (F,), ``fields`` (F, n, n, n), ``nucleation_times`` (N,) (NaN: present from
+the start; files without it read as all NaN). A checkpoint adds the group ``state`` (the
 solver's state to resume from).
 """
 
@@ -22,7 +23,16 @@ from elastocav.validation.grid import Box
 
 __all__ = ["SimulationResult", "write_atomic"]
 
-_ARRAYS = ("positions", "thresholds", "times", "radii", "cavitation_times", "field_times", "fields")
+_ARRAYS = (
+    "positions",
+    "thresholds",
+    "times",
+    "radii",
+    "cavitation_times",
+    "field_times",
+    "fields",
+    "nucleation_times",
+)
 
 
 @dataclass(eq=False)
@@ -51,7 +61,15 @@ class SimulationResult:
     """(F, n, n, n) concentration snapshots in 1/nu."""
     diagnostics: dict = field(default_factory=dict)
     """steps, dt_min, dt_max, wall_time (s), seed, stop_reason, material_initial, material_final,
-    conservation_error (relative), integrator, coupling, version."""
+    conservation_error (relative), integrator, coupling, version, nucleation_seed,
+    nucleation_rate (1/s), nucleated (count)."""
+    nucleation_times: np.ndarray | None = None
+    """(N,) time (s) at which droplet i appeared; NaN if present from the start (default: all NaN).
+    Before that time its radius is 0 (padding of the fixed-capacity arrays)."""
+
+    def __post_init__(self) -> None:
+        if self.nucleation_times is None:
+            self.nucleation_times = np.full(len(self.thresholds), np.nan)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SimulationResult):
@@ -94,7 +112,7 @@ class SimulationResult:
     @classmethod
     def read(cls, h5: h5py.File) -> SimulationResult:
         """Read from an open HDF5 file (the inverse of :meth:`write`)."""
-        arrays = {name: np.array(h5[name]) for name in _ARRAYS}
+        arrays = {name: np.array(h5[name]) for name in _ARRAYS if name in h5}
         return cls(
             params=Parameters.from_dict(json.loads(h5.attrs["params"])),
             box=Box(**json.loads(h5.attrs["box"])),

@@ -2,7 +2,10 @@
 
 The state is (t, field c on the grid, droplet volumes V_i); the dynamics live in
 :mod:`~elastocav.validation.integrators`; observers (progress bar, radius and field recorders,
-checkpoint writer) are called by the loop. Ctrl-C stops the loop cleanly: the result keeps the last
+checkpoint writer) are called by the loop. Droplets that nucleate during the run
+(:mod:`~elastocav.validation.nucleation`) occupy fixed-capacity arrays: until its time a droplet is
+padding with V = 0; the loop lands a step on each nucleation time, gives the droplet its radius and
+takes that material from the field (total material stays conserved). Ctrl-C stops the loop cleanly: the result keeps the last
 state, stop reason ``"interrupted"``, and a checkpoint is written if one was requested.
 """
 
@@ -25,6 +28,7 @@ from elastocav.validation.droplets import Droplets
 from elastocav.validation.dynamics import radii_from_volumes, volumes_from_radii
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import Integrator, SolverConfig, Stepper
+from elastocav.validation.nucleation import NucleationEvents
 from elastocav.validation.results import SimulationResult, write_atomic
 
 __all__ = ["compute_material", "simulate_droplets"]
@@ -67,6 +71,7 @@ def simulate_droplets(
     checkpoint_every: int = 1000,
     resume: bool = False,
     max_steps: int | None = None,
+    nucleation: NucleationEvents | None = None,
 ) -> SimulationResult:
     """Simulate immobile droplets growing in the dilute field of a 3D box (Eqs. [Phi_eq]-[quench]).
 
@@ -88,6 +93,11 @@ def simulate_droplets(
         resume: continue from ``checkpoint`` if the file exists (same answer as
             an uninterrupted run).
         max_steps: stop after this many steps (stop reason ``"max_steps"``).
+        nucleation: droplets that appear during the run
+            (:func:`~elastocav.validation.nucleation.sample_nucleation`); those after t_end are
+            ignored. They follow the initial droplets in the result's arrays (radius 0 before
+            their time; ``nucleation_times`` records when each appeared). The fast integrator
+            restarts its step control (dt_initial) at each nucleation.
 
     Returns:
         :class:`~elastocav.validation.results.SimulationResult`.
@@ -100,17 +110,33 @@ def simulate_droplets(
         save_times = np.linspace(0.0, t_end, 51)
     save_times = np.unique(np.clip(np.asarray(save_times, dtype=float), 0.0, t_end))
     field_times = np.unique(np.clip(np.asarray(field_times, dtype=float), 0.0, t_end))
-    stops = np.unique(np.concatenate([save_times, field_times, [t_end]]))
-    stepper = Stepper(params, box, droplets.positions, droplets.thresholds, protocol, config)
-    N = len(droplets)
+    N0 = len(droplets)
+    if nucleation is not None:
+        late = nucleation.times <= t_end
+        nuc_times = np.concatenate([np.full(N0, np.nan), nucleation.times[late]])
+        positions = np.concatenate([droplets.positions, nucleation.positions[late]])
+        thresholds = np.concatenate([droplets.thresholds, nucleation.thresholds[late]])
+        V_nuc = float(volumes_from_radii(nucleation.radius))
+    else:
+        nuc_times, positions, thresholds = (
+            np.full(N0, np.nan),
+            droplets.positions,
+            droplets.thresholds,
+        )
+        V_nuc = 0.0
+    N = len(thresholds)
+    stops = np.unique(np.concatenate([save_times, field_times, [t_end], nuc_times[N0:]]))
+    stepper = Stepper(params, box, positions, thresholds, protocol, config)
 
     # ---- initial state (or the checkpointed one)
     c_init = params.c0 if c_initial is None else float(c_initial)
     field = np.full(box.shape, c_init)
+    V = np.zeros(N)  # padding (V = 0) until a nucleated droplet appears
     if initial_radii is None:
-        V = np.full(N, float(volumes_from_radii(params.ell)))
+        V[:N0] = float(volumes_from_radii(params.ell))
     else:
-        V = volumes_from_radii(np.broadcast_to(np.asarray(initial_radii, float), (N,))).copy()
+        V[:N0] = volumes_from_radii(np.broadcast_to(np.asarray(initial_radii, float), (N0,)))
+    pending = np.flatnonzero(~np.isnan(nuc_times))  # not yet nucleated (times increase)
     t, steps, dt_last, q_last, dt_prev = 0.0, 0, None, None, None
     dt_lo, dt_hi, wall_before = math.inf, 0.0, 0.0
     rec_t, rec_R, rec_ft, rec_f = [], [], [], []
@@ -131,6 +157,7 @@ def simulate_droplets(
         rec_t, rec_R = list(old.times), list(old.radii)
         rec_ft, rec_f = list(old.field_times), list(old.fields)
         t_cav = old.cavitation_times.copy()
+        pending = pending[nuc_times[pending] > t * (1 + 1e-12)]
 
     def record(t_now):
         if np.any(np.isclose(save_times, t_now, rtol=0, atol=1e-9 * max(1.0, t_end))) and (
@@ -160,17 +187,21 @@ def simulate_droplets(
             "integrator": config.integrator.value,
             "coupling": config.coupling.value,
             "version": elastocav.__version__,
+            "nucleation_seed": None if nucleation is None else nucleation.seed,
+            "nucleation_rate": None if nucleation is None else nucleation.rate,
+            "nucleated": int(N - N0 - len(pending)),
         }
         n = box.cells
         return SimulationResult(
             params=params,
             box=box,
             config=_config_dict(config),
-            positions=droplets.positions,
-            thresholds=droplets.thresholds,
+            positions=positions,
+            thresholds=thresholds,
             times=np.array(rec_t, dtype=float),
             radii=np.array(rec_R, dtype=float).reshape(len(rec_t), N),
             cavitation_times=t_cav.copy(),
+            nucleation_times=nuc_times.copy(),
             field_times=np.array(rec_ft, dtype=float),
             fields=np.array(rec_f, dtype=float).reshape(len(rec_ft), n, n, n),
             diagnostics=diag,
@@ -217,6 +248,14 @@ def simulate_droplets(
             t = t_new
             steps += 1
             dt_lo, dt_hi = min(dt_lo, step_dt), max(dt_hi, step_dt)
+            if len(pending) and nuc_times[pending[0]] <= t * (1 + 1e-12):
+                born = pending[nuc_times[pending] <= t * (1 + 1e-12)]
+                pending = pending[len(born) :]
+                amounts = np.zeros(N)
+                amounts[born] = params.c_in * V_nuc
+                field = stepper.remove_material(field, amounts)
+                V[born] = V_nuc
+                dt_last = None  # restart the step control: the new droplet has no flux history
             new_cav = np.isnan(t_cav) & (V > volumes_from_radii(params.R_cav))
             t_cav[new_cav] = t
             if not (

@@ -71,3 +71,15 @@ def test_simulate_neo_hookean_explicit(capsys):
     )
     assert run(args) == 0
     assert json.loads(capsys.readouterr().out)["steps"] > 0
+
+
+def test_simulate_with_nucleation(capsys):
+    argv = ["simulate", "--box", "30", "--grid-spacing", "5", "--seed", "3", "--t-end", "10"]
+    argv += ["--nucleation-rate", "0.5", "--no-initial-droplets", "--json"]
+    assert run(parse(argv)) == 0
+    summary = json.loads(capsys.readouterr().out)
+    # the seed fixes the events: rerunning gives the same count (Poisson(5) here)
+    assert summary["nucleated"] == summary["droplets"] > 0
+    assert summary["conservation_error"] < 1e-10  # see test_nucleation
+    assert run(parse(argv)) == 0
+    assert json.loads(capsys.readouterr().out)["nucleated"] == summary["nucleated"]
