@@ -89,6 +89,37 @@ class SimulationResult:
         """(N,) radii at the last output time (empty before any output)."""
         return self.radii[-1] if len(self.radii) else np.zeros(len(self.thresholds))
 
+    def to_emulsion(self, time: float | None = None, *, min_radius: float = 0.0):
+        """The droplets at an output time as a py-droplets ``Emulsion`` (optional dependency).
+
+        Args:
+            time: one of :attr:`times` in s (default: the last output time).
+            min_radius: keep droplets with R > min_radius in um (default 0: all that exist;
+                not-yet-nucleated padding has R = 0). E.g. ``params.R_cav`` for the cavitated ones.
+
+        Returns:
+            ``droplets.Emulsion`` of ``droplets.SphericalDroplet(position, radius)``, in the order
+            of this result's arrays.
+        """
+        import droplets  # lazily: py-droplets is an optional extra
+
+        if not len(self.times):
+            raise ValueError("this result has no output times")
+        if time is None:
+            k = len(self.times) - 1
+        else:
+            k = int(np.argmin(np.abs(self.times - time)))
+            if not np.isclose(self.times[k], time, rtol=1e-9, atol=1e-9):
+                raise ValueError(
+                    f"parameter time={time!r}: not an output time (outputs from "
+                    f"{self.times[0]} to {self.times[-1]} s; pass save_times)"
+                )
+        R = self.radii[k]
+        keep = np.flatnonzero(R > min_radius)
+        return droplets.Emulsion(
+            [droplets.SphericalDroplet(self.positions[i], float(R[i])) for i in keep]
+        )
+
     # ------------------------------------------------------------------ storage
     def write(self, h5: h5py.File) -> None:
         """Write into an open HDF5 file (root group)."""

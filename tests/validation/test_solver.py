@@ -201,3 +201,20 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
     resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
     # 1e-12: resuming repeats the uninterrupted arithmetic from the last completed step
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+
+
+def test_result_converts_to_a_py_droplets_emulsion(scene):
+    droplets = pytest.importorskip("droplets")
+    emulsion = scene.to_emulsion()
+    assert isinstance(emulsion, droplets.Emulsion) and len(emulsion) == len(scene.thresholds)
+    np.testing.assert_allclose(emulsion.data["radius"], scene.final_radii)
+    np.testing.assert_allclose(emulsion.data["position"], scene.positions)
+    cavitated = scene.to_emulsion(PARAMS.t_final, min_radius=PARAMS.R_cav)
+    assert len(cavitated) == (scene.final_radii > PARAMS.R_cav).sum()
+    # total volume: the same sum of 4 pi R^3 / 3 (rounding only)
+    assert cavitated.total_droplet_volume == pytest.approx(
+        (4 * math.pi / 3 * scene.final_radii[scene.final_radii > PARAMS.R_cav] ** 3).sum(),
+        rel=1e-12,
+    )
+    with pytest.raises(ValueError, match="not an output time"):
+        scene.to_emulsion(1.234)
