@@ -4,8 +4,17 @@ Scene: preset ``fig3_breakage``, cube of 200 um with no-flux walls, h = 4 um, t_
 (~1500 droplets, of which some tens cavitate). Both integrators run on the same droplets in the same
 process; the table lists wall time, steps, peak traced memory, and the cavitated statistics.
 
+The paper's own tool is py-pde: ``--pypde-steps K`` adds the same scene with the paper's model
+(point sinks, forward Euler, the explicit integrator's dt rule) written on a py-pde grid with
+py-pde's compiled Laplacian, timed for K steps and extrapolated to the whole run with the step count
+of our explicit point run when the same invocation has one (``--coupling point``), else with
+t_end / (mean dt of the K steps), a lower bound since dt shrinks as droplets grow. The row says
+which (``extrapolated_from``); the numba compile time is reported apart and not counted.
+
     python bench/bench_validation.py            # the benchmark scene (explicit takes minutes)
     python bench/bench_validation.py --quick    # 100 um box, for a smoke test
+    python bench/bench_validation.py --coupling point --pypde-steps 1000   # against py-pde
+    python bench/bench_validation.py --box 400 --integrators fast         # 8x the droplets
 """
 
 from __future__ import annotations
@@ -16,7 +25,10 @@ import math
 import time
 import tracemalloc
 
-from elastocav import get_preset
+import numpy as np
+
+from elastocav import CoolingProtocol, get_preset
+from elastocav.theory.pressure import make_pressure
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
@@ -57,6 +69,50 @@ def run_one(params, box, droplets, t_end, integrator, coupling):
     }
 
 
+def run_pypde_point(params, box, droplets, t_end, steps, backend="numba"):
+    """The paper's model on a py-pde grid: point sinks and forward Euler, timed over ``steps``."""
+    import pde  # optional: the paper's tool
+
+    grid = pde.CartesianGrid([[0.0, box.length]] * 3, box.cells)
+    start = time.perf_counter()
+    lap = grid.make_operator("laplace", bc={"derivative": 0}, backend=backend)
+    c = np.full(box.shape, params.c0)
+    lap(c)  # compile (numba) outside the timing
+    compile_s = time.perf_counter() - start
+    h, h3, D, c_in = box.spacing, box.cell_volume, params.D, params.c_in
+    cell = np.minimum((droplets.positions / h).astype(int), box.cells - 1)
+    flat = np.ravel_multi_index(cell.T, box.shape)
+    law = "P_cav" if params.pressure_law.value == "breakage" else "ell"
+    pressure, derivative = make_pressure(params, **{law: droplets.thresholds})
+    protocol = CoolingProtocol.from_parameters(params)
+    V = np.full(len(droplets), 4 * math.pi / 3 * params.ell**3)
+    V_min = 4 * math.pi / 3 * (1e-3 * params.ell) ** 3
+    t, dt_diff = 0.0, 0.9 * h**2 / (6 * D)
+    start = time.perf_counter()
+    for _ in range(steps):
+        R = np.cbrt(3 * V / (4 * math.pi))
+        c_eq = protocol.c_sat(t) * np.exp(pressure(R) / params.c_in_kT)
+        dc_dV = c_eq * derivative(R) / (params.c_in_kT * 4 * math.pi * R**2)
+        conductance = 4 * math.pi * D * R
+        dt = min(dt_diff, 0.9 / float((conductance * (1 / h3 + dc_dV / c_in)).max()))
+        dt = min(dt, t_end - t)
+        q = np.maximum(conductance * (c.flat[flat] - c_eq), -c_in * (V - V_min) / dt)
+        removed = np.bincount(flat, weights=q * dt, minlength=c.size).reshape(c.shape) / h3
+        c = c + (D * dt) * lap(c) - removed
+        V = V + q * dt / c_in
+        t += dt
+        if t >= t_end:
+            break
+    wall = time.perf_counter() - start
+    return {
+        "compile_s": compile_s,
+        "wall_s": wall,
+        "steps": steps,
+        "t": t,
+        "radii": np.cbrt(3 * V / (4 * math.pi)),
+    }
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--box", type=float, default=200.0, help="box side L in um")
@@ -66,6 +122,13 @@ def main(argv=None) -> int:
     ap.add_argument("--coupling", default="sphere", choices=["sphere", "point"])
     ap.add_argument("--integrators", nargs="+", default=["explicit", "fast"])
     ap.add_argument("--quick", action="store_true", help="100 um box")
+    ap.add_argument(
+        "--pypde-steps",
+        type=int,
+        default=0,
+        help="also time this many steps of the point model on py-pde (0: skip)",
+    )
+    ap.add_argument("--pypde-backend", default="numba", choices=["numba", "scipy"])
     ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
     args = ap.parse_args(argv)
     params = get_preset("fig3_breakage")
@@ -104,6 +167,49 @@ def main(argv=None) -> int:
             )
         )
     by = {r["integrator"]: r for r in rows}
+    if args.pypde_steps > 0:
+        pp = run_pypde_point(params, box, droplets, t_end, args.pypde_steps, args.pypde_backend)
+        # the same model and dt rule: our explicit point run to the time py-pde reached in K
+        # steps takes the same steps and must give the same radii (rounding)
+        ours = simulate_droplets(
+            params,
+            box,
+            droplets,
+            t_end=pp["t"],
+            save_times=[pp["t"]],
+            config=SolverConfig(integrator="explicit", coupling="point"),
+        )
+        agreement = float(np.abs(ours.final_radii - pp["radii"]).max())
+        per_step = pp["wall_s"] / pp["steps"]
+        if "explicit" in by and args.coupling == "point":
+            total, source = by["explicit"]["steps"], "steps of our explicit point run"
+        else:
+            total, source = round(t_end / (pp["t"] / pp["steps"])), "t_end / mean dt (lower bound)"
+        row = {
+            "integrator": f"py-pde-{args.pypde_backend}",
+            "wall_s": per_step * total,
+            "steps": total,
+            "measured_steps": pp["steps"],
+            "s_per_step": per_step,
+            "compile_s": pp["compile_s"],
+            "max_dR_vs_ours_after_K_steps": agreement,
+            "ours_steps_to_same_t": ours.diagnostics["steps"],
+            "extrapolated_from": source,
+        }
+        print(
+            f"py-pde ({args.pypde_backend}, point, Euler): {pp['steps']} steps in "
+            f"{pp['wall_s']:.2f} s ({per_step * 1e3:.2f} ms/step; compile {pp['compile_s']:.1f} s, "
+            f"not counted), extrapolated to {total} steps ({source}): {row['wall_s']:.0f} s; "
+            f"max |R - R_ours| at t = {pp['t']:.3g} s: {agreement:.2e} um "
+            f"(ours: {ours.diagnostics['steps']} steps)",
+            flush=True,
+        )
+        for r in rows:
+            print(
+                f"  speed-up {r['integrator']} ({args.coupling}) vs py-pde: "
+                f"{row['wall_s'] / r['wall_s']:.1f}x"
+            )
+        rows.append(row)
     if "explicit" in by and "fast" in by:
         e, f = by["explicit"], by["fast"]
         print(
