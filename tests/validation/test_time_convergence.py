@@ -1,4 +1,5 @@
-"""The fast integrator converges at first order in its step-size control (Lie splitting)."""
+"""Convergence of the fast integrator: first order in its step-size control and in dt_max (Lie
+splitting), about first order in the grid spacing h (see the h test for why not second)."""
 
 import math
 
@@ -44,3 +45,53 @@ def test_fast_integrator_first_order_in_growth_tolerance():
     # (the reference at tol/4 of the finest still carries ~ 1/4 of its error, lowering the fit)
     assert 0.6 < order < 1.4
     assert errors[2] < 0.005 * final[0.00125].max()  # default tolerance: < 0.5 % in R (0.13 %)
+
+
+def run_two_droplets(h, dt, R0, t_end):
+    """Two cavitated droplets (one off-centre, near walls) at constant c_sat, fixed step dt."""
+    params = Parameters(R_cav=0.5)
+    c_sat = 0.054
+    c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
+    droplets = Droplets(
+        positions=[[16.0, 16.0, 16.0], [7.0, 9.0, 23.0]], thresholds=[params.P_cav_min] * 2
+    )
+    res = simulate_droplets(
+        params,
+        Box(length=32.0, spacing=h),
+        droplets,
+        t_end=t_end,
+        save_times=[t_end],
+        protocol=ConstantSaturation(c_sat),
+        c_initial=c_eq + 0.002,
+        initial_radii=R0,
+        # growth tolerance out of the way: every step is dt_max (= dt_initial)
+        config=SolverConfig(growth_tolerance=10.0, dt_max=dt, dt_initial=dt),
+    )
+    return res.final_radii
+
+
+def test_fast_integrator_first_order_in_dt_max():
+    ref = run_two_droplets(2.0, 0.025, 1.0, 10.0)
+    dts = [0.4, 0.2, 0.1]
+    errors = [np.abs(run_two_droplets(2.0, dt, 1.0, 10.0) - ref).max() for dt in dts]
+    order = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    # Lie splitting at a fixed step: first order; measured 1.15 (errors 4.6e-3, 2.2e-3, 0.9e-3 um
+    # on a growth of 0.6 um; the reference at dt = 0.025 still carries ~ 1/4 of the finest error)
+    assert 0.8 < order < 1.4
+
+
+def test_fast_integrator_converges_in_grid_spacing():
+    """R0 = 3 um: the kernel width is 1.5 R (> h) on every grid, so only the sampling changes.
+
+    The 7-point Laplacian is second order, but the kernel's sampled, cut (at 2 sigma, a window of
+    ceil(2 sigma / h) cells) and folded weights change irregularly with h, so the observed order is
+    about one: measured errors 5.8e-4, 4.4e-4, 1.4e-4 um for h = 4, 2, 1 against h = 0.5 (on a
+    growth of 0.156 um: 0.4 %, 0.3 %, 0.09 %), fitted order 1.05. Fixed dt = 0.2 s on all grids,
+    so the time error is common and cancels in the differences."""
+    ref = run_two_droplets(0.5, 0.2, 3.0, 5.0)
+    hs = [4.0, 2.0, 1.0]
+    errors = np.array([np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in hs])
+    order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
+    assert 0.6 < order < 2.5  # about first order (see above); a broken coupling would not converge
+    assert errors[0] < 0.01 * (ref - 3.0).min()  # < 1 % of the growth already at h = R * 4/3
+    assert errors[-1] < errors[0] / 2
