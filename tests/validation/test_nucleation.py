@@ -112,3 +112,20 @@ def test_breakage_keeps_late_droplets_at_mesh_size_neo_hookean_lets_them_grow():
     assert (nh > 5).mean() > 0.75
     assert (br < 5).mean() > 0.75
     assert np.quantile(nh, 0.9) / np.quantile(nh, 0.1) > 1.5  # wide range (measured 2.0)
+
+
+def test_checkpoint_resume_with_nucleation_gives_the_uninterrupted_answer(tmp_path):
+    events = sample_nucleation(PARAMS, 30.0, rate=1.0, t_end=10.0, rng=5)  # 13 events, 746 steps
+    kwargs = dict(t_end=10.0, nucleation=events, save_times=np.linspace(0, 10.0, 5))
+    box = Box(length=30.0, spacing=5.0)
+    full = simulate_droplets(PARAMS, box, NONE, **kwargs)
+    ckpt = tmp_path / "ckpt.h5"
+    part = simulate_droplets(
+        PARAMS, box, NONE, checkpoint=ckpt, checkpoint_every=20, max_steps=300, **kwargs
+    )
+    assert 0 < part.diagnostics["nucleated"] < full.diagnostics["nucleated"]
+    resumed = simulate_droplets(PARAMS, box, NONE, checkpoint=ckpt, resume=True, **kwargs)
+    assert resumed.diagnostics["nucleated"] == full.diagnostics["nucleated"] == len(events)
+    # 1e-12: the resumed run repeats the uninterrupted arithmetic (as in test_solver)
+    np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+    assert resumed.diagnostics["conservation_error"] < 1e-10
