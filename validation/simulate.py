@@ -2,11 +2,13 @@
 
 The state is (t, field c on the grid, droplet volumes V_i); the dynamics live in
 :mod:`~elastocav.validation.integrators`; observers (progress bar, radius and field recorders,
-checkpoint writer) are called by the loop. Droplets that nucleate during the run
-(:mod:`~elastocav.validation.nucleation`) occupy fixed-capacity arrays: until its time a droplet is
-padding with V = 0; the loop lands a step on each nucleation time, gives the droplet its radius and
-takes that material from the field (total material stays conserved). Ctrl-C stops the loop cleanly: the result keeps the last
+checkpoint writer) are called by the loop. Ctrl-C stops the loop cleanly: the result keeps the last
 state, stop reason ``"interrupted"``, and a checkpoint is written if one was requested.
+
+Droplets that nucleate during the run (:mod:`~elastocav.validation.nucleation`) occupy
+fixed-capacity arrays: until its time a droplet is padding with V = 0; the loop lands a step on
+each nucleation time, gives the droplet its radius and takes that material from the field through
+the droplet's kernel, so the total material stays conserved.
 """
 
 from __future__ import annotations
