@@ -20,9 +20,11 @@ Measured 2026-12-13 on a shared 2-core machine (load 1-6 from other jobs, so wal
 fast + sphere, 200 um: 18.1 s, 1323 steps, 37 cavitated, mean R 9.02 um; 400 um box (12004
 droplets, 100^3 cells): 95.3 s wall (109.5 s CPU), 1552 steps, 314 cavitated (n = 4.91e-6 um^-3),
 mean R 8.85 um, material conserved to 5.7e-13 (282 s wall when the load was about 5). Point model,
-200 um, at load about 5: our explicit 347.7 s (46692 steps, 7.4 ms/step), our fast 102.7 s, py-pde
-(numba) 12.0 ms/step -> 562 s extrapolated: explicit 1.6x, fast 5.5x faster than the paper's
-tool; after the same 1000 steps py-pde and our explicit agree to 5e-15 um in R.
+200 um, load about 1: our explicit 141.7 s (46692 steps, 3.0 ms/step; 73 cavitated), our fast
+68.0 s (62 cavitated: the point sink does not converge, see coupling.py), py-pde (numba) 3.98
+ms/step -> 186 s extrapolated (compile 11.6 s): our explicit 1.3x, fast 2.7x, and fast + sphere
+(18.1 s) 10x faster than the paper's tool on the paper's model; after the same 1000 steps py-pde and
+our explicit agree to 5e-15 um in R. (At load about 5: 347.7 s, 102.7 s, 562 s.)
 """
 
 from __future__ import annotations
