@@ -3,7 +3,8 @@
 Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``, ``config``
 and ``diagnostics`` (JSON); the group ``parameters`` with one attribute per parameter; datasets
 ``positions`` (N, 3), ``thresholds`` (N,), ``times`` (T,), ``radii`` (T, N), ``cavitation_times``
-(N,), ``field_times`` (F,), ``fields`` (F, n, n, n). A checkpoint adds the group ``state`` (the
+(N,), ``field_times`` (F,), ``fields`` (F, n, n, n), ``nucleation_times`` (N,) (NaN: present from
+the start; files without it read as all NaN). A checkpoint adds the group ``state`` (the
 solver's state to resume from).
 """
 
@@ -22,7 +23,16 @@ from elastocav.validation.grid import Box
 
 __all__ = ["SimulationResult", "write_atomic"]
 
-_ARRAYS = ("positions", "thresholds", "times", "radii", "cavitation_times", "field_times", "fields")
+_ARRAYS = (
+    "positions",
+    "thresholds",
+    "times",
+    "radii",
+    "cavitation_times",
+    "field_times",
+    "fields",
+    "nucleation_times",
+)
 
 
 @dataclass(eq=False)
@@ -51,7 +61,15 @@ class SimulationResult:
     """(F, n, n, n) concentration snapshots in 1/nu."""
     diagnostics: dict = field(default_factory=dict)
     """steps, dt_min, dt_max, wall_time (s), seed, stop_reason, material_initial, material_final,
-    conservation_error (relative), integrator, coupling, version."""
+    conservation_error (relative), integrator, coupling, version, nucleation_seed,
+    nucleation_rate (1/s), nucleated (count)."""
+    nucleation_times: np.ndarray | None = None
+    """(N,) time (s) at which droplet i appeared; NaN if present from the start (default: all NaN).
+    Before that time its radius is 0 (padding of the fixed-capacity arrays)."""
+
+    def __post_init__(self) -> None:
+        if self.nucleation_times is None:
+            self.nucleation_times = np.full(len(self.thresholds), np.nan)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, SimulationResult):
@@ -70,6 +88,37 @@ class SimulationResult:
     def final_radii(self) -> np.ndarray:
         """(N,) radii at the last output time (empty before any output)."""
         return self.radii[-1] if len(self.radii) else np.zeros(len(self.thresholds))
+
+    def to_emulsion(self, time: float | None = None, *, min_radius: float = 0.0):
+        """The droplets at an output time as a py-droplets ``Emulsion`` (optional dependency).
+
+        Args:
+            time: one of :attr:`times` in s (default: the last output time).
+            min_radius: keep droplets with R > min_radius in um (default 0: all that exist;
+                not-yet-nucleated padding has R = 0). E.g. ``params.R_cav`` for the cavitated ones.
+
+        Returns:
+            ``droplets.Emulsion`` of ``droplets.SphericalDroplet(position, radius)``, in the order
+            of this result's arrays.
+        """
+        import droplets  # lazily: py-droplets is an optional extra
+
+        if not len(self.times):
+            raise ValueError("this result has no output times")
+        if time is None:
+            k = len(self.times) - 1
+        else:
+            k = int(np.argmin(np.abs(self.times - time)))
+            if not np.isclose(self.times[k], time, rtol=1e-9, atol=1e-9):
+                raise ValueError(
+                    f"parameter time={time!r}: not an output time (outputs from "
+                    f"{self.times[0]} to {self.times[-1]} s; pass save_times)"
+                )
+        R = self.radii[k]
+        keep = np.flatnonzero(R > min_radius)
+        return droplets.Emulsion(
+            [droplets.SphericalDroplet(self.positions[i], float(R[i])) for i in keep]
+        )
 
     # ------------------------------------------------------------------ storage
     def write(self, h5: h5py.File) -> None:
@@ -94,7 +143,7 @@ class SimulationResult:
     @classmethod
     def read(cls, h5: h5py.File) -> SimulationResult:
         """Read from an open HDF5 file (the inverse of :meth:`write`)."""
-        arrays = {name: np.array(h5[name]) for name in _ARRAYS}
+        arrays = {name: np.array(h5[name]) for name in _ARRAYS if name in h5}
         return cls(
             params=Parameters.from_dict(json.loads(h5.attrs["params"])),
             box=Box(**json.loads(h5.attrs["box"])),
