@@ -12,16 +12,16 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 
 import h5py
 import numpy as np
 
 from elastocav.parameters import Parameters
+from elastocav.storage import read_parameters, write_hdf5_atomic, write_parameters
 from elastocav.validation.grid import Box
 
-__all__ = ["SimulationResult", "write_atomic"]
+__all__ = ["SimulationResult"]
 
 _ARRAYS = (
     "positions",
@@ -123,11 +123,7 @@ class SimulationResult:
     # ------------------------------------------------------------------ storage
     def write(self, h5: h5py.File) -> None:
         """Write into an open HDF5 file (root group)."""
-        h5.attrs["params"] = json.dumps(self.params.to_dict())
-        # the same parameters one attribute each, for readers that do not parse JSON
-        group = h5.create_group("parameters")
-        for key, value in self.params.to_dict().items():
-            group.attrs[key] = json.dumps(value) if isinstance(value, list) else value
+        write_parameters(h5, self.params)
         h5.attrs["box"] = json.dumps(
             {"length": self.box.length, "spacing": self.box.spacing, "periodic": self.box.periodic}
         )
@@ -138,14 +134,14 @@ class SimulationResult:
 
     def save(self, path: str | os.PathLike) -> None:
         """Save to HDF5 at ``path`` (written to a temporary file, then renamed: atomic)."""
-        write_atomic(path, self.write)
+        write_hdf5_atomic(path, self.write)
 
     @classmethod
     def read(cls, h5: h5py.File) -> SimulationResult:
         """Read from an open HDF5 file (the inverse of :meth:`write`)."""
         arrays = {name: np.array(h5[name]) for name in _ARRAYS if name in h5}
         return cls(
-            params=Parameters.from_dict(json.loads(h5.attrs["params"])),
+            params=read_parameters(h5),
             box=Box(**json.loads(h5.attrs["box"])),
             config=json.loads(h5.attrs["config"]),
             diagnostics=json.loads(h5.attrs["diagnostics"]),
@@ -157,19 +153,3 @@ class SimulationResult:
         """Load a result saved with :meth:`save` (or a checkpoint)."""
         with h5py.File(path, "r") as h5:
             return cls.read(h5)
-
-
-def write_atomic(path: str | os.PathLike, writer) -> None:
-    """Call ``writer(h5file)`` on a temporary file next to ``path``, then ``os.replace`` it."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(suffix=".h5.tmp", dir=folder)
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as h5:
-            writer(h5)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise

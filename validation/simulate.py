@@ -26,12 +26,13 @@ from tqdm.auto import tqdm
 import elastocav
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
+from elastocav.storage import write_hdf5_atomic
 from elastocav.validation.droplets import Droplets
 from elastocav.validation.dynamics import radii_from_volumes, volumes_from_radii
 from elastocav.validation.grid import Box
 from elastocav.validation.integrators import Integrator, SolverConfig, Stepper
 from elastocav.validation.nucleation import NucleationEvents
-from elastocav.validation.results import SimulationResult, write_atomic
+from elastocav.validation.results import SimulationResult
 
 __all__ = ["compute_material", "simulate_droplets"]
 
@@ -224,7 +225,7 @@ def simulate_droplets(
             st.attrs["dt_last"] = -1.0 if dt_last is None else dt_last
             st.attrs["dt_prev"] = -1.0 if dt_prev is None else dt_prev
 
-        write_atomic(checkpoint, writer)
+        write_hdf5_atomic(checkpoint, writer)
 
     if steps == 0:
         record(0.0)
