@@ -14,6 +14,7 @@ __all__ = ["FIGURES", "run_figures"]
 FIGURES: dict[str, str] = {
     "fig1": "elastocav.paper_figures.fig1",
     "si_pressure_curve": "elastocav.paper_figures.si_pressure_curve",
+    "fig4": "elastocav.paper_figures.fig4",
 }
 
 

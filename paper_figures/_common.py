@@ -1,0 +1,126 @@
+"""Helpers shared by the figure scripts: atomic writes of figures and data, and 3D sweeps."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from elastocav.parameters import Parameters
+from elastocav.sweep import Job, run_sweep
+
+__all__ = [
+    "SIMULATE_TASK",
+    "box_for_density",
+    "mean_and_error",
+    "run_simulations",
+    "save_figure",
+    "write_csv",
+    "write_json",
+]
+
+#: Sweep task of one 3D run (see :func:`elastocav.paper_figures._tasks.simulate_density`).
+SIMULATE_TASK = "elastocav.paper_figures._tasks:simulate_density"
+
+
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (figures are files, never windows)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, out: Path, name: str, dpi: int = 100) -> Path:
+    """Write ``name``.png and ``name``.pdf atomically (complete or absent); returns the PNG path."""
+    for suffix in (".png", ".pdf"):
+        path = out / f"{name}{suffix}"
+        tmp = path.with_name(path.name + ".tmp" + suffix)
+        fig.savefig(tmp, dpi=dpi)
+        os.replace(tmp, path)
+    return out / f"{name}.png"
+
+
+def write_json(path: Path, data: dict) -> None:
+    """Atomic JSON (NaN and infinities as JSON's NaN/Infinity)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=1, default=_plain))
+    os.replace(tmp, path)
+
+
+def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
+    """Atomic CSV of equal-length columns with a header line of their names."""
+    tmp = path.with_name(path.name + ".tmp")
+    data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
+    np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="")
+    os.replace(tmp, path)
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON-able: {type(value).__name__}")
+
+
+def box_for_density(n_expected: float, count: float, spacing: float, lo: float, hi: float) -> float:
+    """Box side (um, a multiple of ``spacing``, clipped to [lo, hi]) holding ``count`` droplets at
+    density ``n_expected`` (1/um^3)."""
+    L = (count / n_expected) ** (1.0 / 3.0) if n_expected > 0 else hi
+    L = min(max(L, lo), hi)
+    return spacing * math.ceil(L / spacing)
+
+
+def run_simulations(
+    points: Sequence[tuple[Parameters, float]],
+    seeds: Sequence[int],
+    *,
+    spacing: float,
+    cache_dir: Path,
+    t_end_factor: float = 1.0,
+    keep_history: bool = False,
+    max_workers: int = 2,
+) -> list[list[dict]]:
+    """3D runs of every (parameters, box side) point for every seed, through the sweep cache.
+
+    Returns, per point, the list of the task's result dicts (one per seed; a failed job raises).
+    """
+    jobs = [
+        Job(
+            SIMULATE_TASK,
+            params,
+            seed=int(seed),
+            options={
+                "box": float(L),
+                "grid_spacing": float(spacing),
+                "t_end_factor": float(t_end_factor),
+                "keep_history": bool(keep_history),
+            },
+        )
+        for params, L in points
+        for seed in seeds
+    ]
+    outcomes = run_sweep(jobs, cache_dir=cache_dir, max_workers=max_workers, progress=False)
+    failed = [o.error for o in outcomes if not o.ok]
+    if failed:
+        raise RuntimeError(f"{len(failed)} simulation(s) failed; first: {failed[0]}")
+    k = len(seeds)
+    return [[o.result for o in outcomes[i * k : (i + 1) * k]] for i in range(len(points))]
+
+
+def mean_and_error(values: Sequence[float]) -> tuple[float, float]:
+    """Mean and standard error of the mean over seeds (error NaN for fewer than two values)."""
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return math.nan, math.nan
+    err = float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
+    return float(v.mean()), err
