@@ -17,6 +17,7 @@ FIGURES: dict[str, str] = {
     "fig2": "elastocav.paper_figures.fig2",
     "fig3": "elastocav.paper_figures.fig3",
     "fig4": "elastocav.paper_figures.fig4",
+    "fig5": "elastocav.paper_figures.fig5",
 }
 
 
