@@ -18,6 +18,7 @@ FIGURES: dict[str, str] = {
     "fig3": "elastocav.paper_figures.fig3",
     "fig4": "elastocav.paper_figures.fig4",
     "fig5": "elastocav.paper_figures.fig5",
+    "fig6": "elastocav.paper_figures.fig6",
 }
 
 

@@ -1,0 +1,180 @@
+"""Fig. 6: density n vs Young's modulus E with pressures scaling with E (A), and the nucleation
+density m(E) that would reproduce a linear n(E) (B).
+
+A: red line, the SI theory (:func:`elastocav.theory.solve_density_many`) for
+``get_preset("fig6_breakage").with_stiffness(E)`` (P_cav^min, P_inf and eta scale with E, m fixed);
+black symbols, 3D simulations (mean and standard error over seeds); blue dashed, the target n(E).
+
+B: for each E, m(E) solves n_theory(m; E) = n_target(E) by :func:`scipy.optimize.brentq` on log m
+with the threshold width eta(E) = eta_over_m m of the scaled Fig. 6 set held (eta = 18.75 E), i.e.
+m and eta/m = eta(E)/m vary together. The capped threshold distribution of the package is used, so
+n <= m; the bracket is [n_target, 10 um^-3]; where even m = 10 um^-3 gives less than the target
+(depletion caps n for a given alpha and E), m(E) is NaN and the JSON says so. In full mode the
+inset checks the solution with 3D runs at m(E).
+
+Target n(E): the package does not ship Style et al.'s data. ``experiment`` is a CSV with the columns
+``E_Pa,n_per_um3`` (header line, comma separated); a straight line fitted to it is the target. By
+default the target is the illustrative line n = n0 E/E0 through the theory at E0 = 186 kPa
+(n0 = solve_density(fig6_breakage)), recorded as such in the JSON.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import brentq
+
+from elastocav import get_preset
+from elastocav.paper_figures._common import (
+    box_for_density,
+    mean_and_error,
+    pyplot,
+    run_simulations,
+    save_figure,
+    write_csv,
+    write_json,
+)
+from elastocav.theory import solve_density, solve_density_many
+
+__all__ = ["main", "solve_nucleation_density"]
+
+_M_MAX = 10.0
+
+
+def solve_nucleation_density(params, n_target: float) -> float:
+    """m (1/um^3) at which the theory gives ``n_target`` with eta = params.eta held; NaN if none."""
+    eta = params.eta
+
+    def f(log_m: float) -> float:
+        m = math.exp(log_m)
+        return math.log(solve_density(params.replace(m=m, eta_over_m=eta / m)) / n_target)
+
+    lo, hi = math.log(n_target * (1 + 1e-9)), math.log(_M_MAX)
+    if f(hi) < 0:
+        return math.nan
+    if f(lo) >= 0:
+        return n_target
+    return math.exp(brentq(f, lo, hi, xtol=1e-10, rtol=1e-10))
+
+
+def _target(experiment: Path | None, n0: float, E0: float):
+    """(callable n_target(E), description, data points or None)."""
+    if experiment is None:
+        return (
+            lambda E: n0 * np.asarray(E) / E0,
+            f"illustrative line n = n0 E/E0, n0 = {n0:.4g} um^-3 (theory at E0 = {E0:.0f} Pa)",
+            None,
+        )
+    data = np.genfromtxt(experiment, delimiter=",", names=True)
+    E, n = np.asarray(data["E_Pa"], float), np.asarray(data["n_per_um3"], float)
+    slope, offset = np.polyfit(E, n, 1)
+    return (
+        lambda x: slope * np.asarray(x) + offset,
+        f"line fitted to {experiment}: n = {slope:.4g} E + {offset:.4g}",
+        (E, n),
+    )
+
+
+def main(quick: bool = False, out: Path = Path("figures"), experiment: Path | None = None) -> Path:
+    """Draw Fig. 6 into ``out`` (PNG, PDF, CSV, JSON); returns the PNG path.
+
+    Args:
+        quick: small ensembles, no 3D check of panel B.
+        out: output folder.
+        experiment: CSV with columns ``E_Pa,n_per_um3`` for the target n(E) (default: illustrative).
+    """
+    plt = pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    base = get_preset("fig6_breakage")
+    E_sim = (
+        np.array([60e3, 186e3, 500e3]) if quick else np.array([60e3, 100e3, 186e3, 300e3, 500e3])
+    )
+    seeds = [1, 2] if quick else list(range(1, 7))
+    spacing, count, box_range = (5.0, 10.0, (60.0, 120.0)) if quick else (4.0, 30.0, (80.0, 200.0))
+    E_line = np.geomspace(40e3, 700e3, 30 if quick else 80)
+    scaled = [base.with_stiffness(float(E)) for E in E_line]
+    n_line = solve_density_many(
+        base,
+        P_cav_min=[p.P_cav_min for p in scaled],
+        P_inf=[p.P_inf for p in scaled],
+        eta_over_m=[p.eta_over_m for p in scaled],
+    )
+    target, target_text, data = _target(experiment, solve_density(base), base.E)
+    points = []
+    for E in E_sim:
+        p = base.with_stiffness(float(E))
+        points.append((p, box_for_density(solve_density(p), count, spacing, *box_range)))
+    runs = run_simulations(points, seeds, spacing=spacing, cache_dir=out / "cache")
+    stats = [mean_and_error([r["n"] for r in rs]) for rs in runs]
+    n_sim = np.array([m for m, _ in stats])
+    n_err = np.array([e for _, e in stats])
+    E_inv = np.geomspace(40e3, 700e3, 12 if quick else 30)
+    m_inv = np.array(
+        [solve_nucleation_density(base.with_stiffness(float(E)), float(target(E))) for E in E_inv]
+    )
+    fig, (ax, ax_m) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
+    ax.plot(E_line / 1e3, n_line, "C3-", label="theory, pressures ∝ E")
+    ax.errorbar(E_sim / 1e3, n_sim, yerr=n_err, fmt="ko", capsize=3, label="3D simulation")
+    ax.plot(E_line / 1e3, target(E_line), "C0--", label="target n(E)")
+    if data is not None:
+        ax.plot(data[0] / 1e3, data[1], "C0o", label="experiment")
+    ax.set(xlabel="E [kPa]", ylabel="density n [µm⁻³]", xscale="log", yscale="log", title="A")
+    ax.legend(fontsize=8)
+    ax_m.plot(E_inv / 1e3, m_inv, "C3o-", label="m(E) solving n_theory = n_target")
+    ax_m.axhline(base.m, color="0.5", ls=":", label="m of Fig. 2")
+    ax_m.set(
+        xlabel="E [kPa]",
+        ylabel="nucleation density m [µm⁻³]",
+        xscale="log",
+        yscale="log",
+        title="B: inverse problem",
+    )
+    ax_m.legend(fontsize=8, loc="upper left")
+    meta: dict[str, object] = {
+        "target": target_text,
+        "E_sim_Pa": E_sim,
+        "n_sim_mean": n_sim,
+        "n_sim_sem": n_err,
+        "n_theory_at_E_sim": [solve_density(p) for p, _ in points],
+        "boxes_um": [L for _, L in points],
+        "seeds": seeds,
+        "E_inverse_Pa": E_inv,
+        "m_inverse_per_um3": m_inv,
+        "n_target_at_E_inverse": target(E_inv),
+        "unreachable_E_Pa": E_inv[~np.isfinite(m_inv)],
+        "eta_held": "eta = eta_over_m * m of fig6_breakage.with_stiffness(E), i.e. 18.75 E (Pa)",
+        "base_parameters": base.to_dict(),
+    }
+    if not quick:
+        ok = np.isfinite(m_inv)
+        pick = np.flatnonzero(ok)[:: max(1, ok.sum() // 3)][:3]
+        check_points = []
+        for i in pick:
+            p = base.with_stiffness(float(E_inv[i]))
+            p = p.replace(m=float(m_inv[i]), eta_over_m=p.eta / float(m_inv[i]))
+            check_points.append((p, box_for_density(target(E_inv[i]), 20, 4.0, 60.0, 160.0)))
+        check = run_simulations(check_points, [1, 2, 3], spacing=4.0, cache_dir=out / "cache")
+        n_check = [mean_and_error([r["n"] for r in rs]) for rs in check]
+        inset = ax_m.inset_axes([0.6, 0.12, 0.37, 0.37])
+        inset.plot(E_inv / 1e3, target(E_inv), "C0--")
+        inset.errorbar(
+            E_inv[pick] / 1e3, [a for a, _ in n_check], yerr=[b for _, b in n_check], fmt="ko"
+        )
+        inset.set_title("n(E) at m(E)", fontsize=7)
+        inset.tick_params(labelsize=6)
+        meta["check_3d"] = {"E_Pa": E_inv[pick], "n_sim": n_check}
+    png = save_figure(fig, out, "fig6")
+    plt.close(fig)
+    write_csv(
+        out / "fig6.csv",
+        {"E_Pa": E_inv, "m_per_um3": m_inv, "n_target": target(E_inv)},
+    )
+    write_json(out / "fig6.json", meta)
+    return png
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(main())
