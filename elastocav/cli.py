@@ -112,7 +112,8 @@ def _figures(args: argparse.Namespace) -> int:
     from elastocav.paper_figures import run_figures
 
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
-    for name, path in run_figures(quick=args.quick, only=only, out=args.out).items():
+    figures = run_figures(quick=args.quick, only=only, out=args.out, experiment=args.experiment)
+    for name, path in figures.items():
         print(f"{name}: {path}")
     return 0
 
@@ -145,6 +146,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     figures.add_argument(
         "--out", type=Path, default=Path("figures"), help="output folder (default: figures)"
+    )
+    figures.add_argument(
+        "--experiment",
+        type=Path,
+        default=None,
+        help="CSV with columns E_Pa,n_per_um3: the measured n(E) for fig6 (default: illustrative)",
     )
     figures.set_defaults(func=_figures)
     return parser

@@ -6,6 +6,7 @@ Run them all with ``elastocav figures [--quick] [--only fig1,...] [--out DIR]``.
 from __future__ import annotations
 
 import importlib
+import inspect
 from pathlib import Path
 
 __all__ = ["FIGURES", "run_figures"]
@@ -22,10 +23,23 @@ FIGURES: dict[str, str] = {
 }
 
 
-def run_figures(*, quick: bool, only: list[str] | None, out: Path) -> dict[str, Path]:
-    """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path."""
+def run_figures(
+    *, quick: bool, only: list[str] | None, out: Path, experiment: Path | None = None
+) -> dict[str, Path]:
+    """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path.
+
+    ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
+    takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
+    """
     names = list(FIGURES) if not only else only
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
-    return {n: importlib.import_module(FIGURES[n]).main(quick=quick, out=Path(out)) for n in names}
+    drawn = {}
+    for n in names:
+        main = importlib.import_module(FIGURES[n]).main
+        extra = (
+            {"experiment": experiment} if "experiment" in inspect.signature(main).parameters else {}
+        )
+        drawn[n] = main(quick=quick, out=Path(out), **extra)
+    return drawn

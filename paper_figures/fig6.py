@@ -166,6 +166,12 @@ def main(quick: bool = False, out: Path = Path("figures"), experiment: Path | No
         inset.set_title("n(E) at m(E)", fontsize=7)
         inset.tick_params(labelsize=6)
         meta["check_3d"] = {"E_Pa": E_inv[pick], "n_sim": n_check}
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+    for a in (ax, ax_m):
+        a.set_xticks([50, 100, 200, 500])
+        a.xaxis.set_major_formatter(ScalarFormatter())
+        a.xaxis.set_minor_formatter(NullFormatter())
     png = save_figure(fig, out, "fig6")
     plt.close(fig)
     write_csv(
