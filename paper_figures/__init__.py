@@ -20,6 +20,10 @@ FIGURES: dict[str, str] = {
     "fig4": "elastocav.paper_figures.fig4",
     "fig5": "elastocav.paper_figures.fig5",
     "fig6": "elastocav.paper_figures.fig6",
+    "si_cavitation_radius": "elastocav.paper_figures.si_cavitation_radius",
+    "si_polydispersity": "elastocav.paper_figures.si_polydispersity",
+    "si_double_quench": "elastocav.paper_figures.si_double_quench",
+    "si_triple_quench": "elastocav.paper_figures.si_triple_quench",
 }
 
 

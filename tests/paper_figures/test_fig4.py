@@ -7,7 +7,8 @@ import numpy as np
 from elastocav.paper_figures import fig4
 
 
-def test_fig4_quick(tmp_path):
+def test_fig4_quick(shared_out):
+    tmp_path = shared_out
     png = fig4.main(quick=True, out=tmp_path)
     assert png.stat().st_size > 10_000 and (tmp_path / "fig4.pdf").exists()
     meta = json.loads((tmp_path / "fig4.json").read_text())
