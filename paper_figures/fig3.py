@@ -46,8 +46,8 @@ def _settings(quick: bool) -> dict:
         return {
             "alpha_factor": [0.25, 1.0, 4.0],
             "seeds": [1, 2],
-            "count": 10.0,
-            "box_range": (60.0, 120.0),
+            "count": 8.0,
+            "box_range": (60.0, 110.0),
             "spacing": 5.0,
             "g_bins": 6,
         }

@@ -43,8 +43,8 @@ def _settings(quick: bool) -> dict:
             "eta_over_m_E": [1e4, 1e5, 1e6],
             "alpha_factor": [0.25, 1.0, 8.0],
             "seeds": [1, 2],
-            "count": 10.0,
-            "box_range": (60.0, 130.0),
+            "count": 8.0,
+            "box_range": (60.0, 115.0),
             "spacing": 5.0,
         }
     return {
