@@ -16,7 +16,7 @@ import numpy as np
 
 from elastocav import get_preset
 from elastocav.paper_figures._common import pyplot, save_figure, write_csv, write_json
-from elastocav.paper_figures.fig3 import neo_hookean_final_radius
+from elastocav.paper_figures.fig3 import neo_hookean_cavitation_time, neo_hookean_final_radius
 from elastocav.theory import first_cavitation_time, growth_law_volume
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
@@ -27,16 +27,9 @@ _SEED = 3
 
 
 def _growth_law_radius(t, n, params, model: str) -> np.ndarray:
+    """Growth-law radius at density n from the model's cavitation time (NaN before it)."""
     if model == "NH":
-        # the Neo-Hookean droplets all cavitate when c_eq(5E/6) reaches c0 (see fig3)
-        import math
-
-        from elastocav.protocols import CoolingProtocol
-
-        protocol = CoolingProtocol.from_parameters(params)
-        t_cav = float(
-            protocol.time_of(params.c0 * math.exp(-5.0 / 6.0 * params.E / params.c_in_kT))
-        )
+        t_cav = neo_hookean_cavitation_time(params)  # all NH droplets pass 5E/6 together
     else:
         t_cav = first_cavitation_time(params)
     V = growth_law_volume(t, n, params, t_cav=t_cav)

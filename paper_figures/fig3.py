@@ -36,7 +36,7 @@ from elastocav.protocols import CoolingProtocol
 from elastocav.theory import growth_law_volume, predict_density
 from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes, mean_distance
 
-__all__ = ["main", "neo_hookean_final_radius"]
+__all__ = ["main", "neo_hookean_cavitation_time", "neo_hookean_final_radius"]
 
 _ALPHA_FIG3 = 1.864e-5
 
@@ -61,11 +61,16 @@ def _settings(quick: bool) -> dict:
     }
 
 
+def neo_hookean_cavitation_time(params: Parameters) -> float:
+    """Time (s) at which c_eq at the Neo-Hookean limit pressure 5E/6 reaches c0: all droplets grow."""
+    protocol = CoolingProtocol.from_parameters(params)
+    return float(protocol.time_of(params.c0 * math.exp(-5.0 / 6.0 * params.E / params.c_in_kT)))
+
+
 def neo_hookean_final_radius(params: Parameters, n: float) -> float:
     """R at t_final by the growth law at density n, cavitation when c_eq(5E/6) reaches c0 (um)."""
-    protocol = CoolingProtocol.from_parameters(params)
-    t_cav = float(protocol.time_of(params.c0 * math.exp(-5.0 / 6.0 * params.E / params.c_in_kT)))
-    V = float(growth_law_volume(protocol.t_final, n, params, t_cav=t_cav))
+    t_cav = neo_hookean_cavitation_time(params)
+    V = float(growth_law_volume(params.t_final, n, params, t_cav=t_cav))
     return float(np.cbrt(3.0 * V / (4.0 * np.pi)))
 
 
