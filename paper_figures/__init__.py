@@ -6,6 +6,7 @@ Run them all with ``elastocav figures [--quick] [--only fig1,...] [--out DIR]``.
 from __future__ import annotations
 
 import importlib
+import inspect
 from pathlib import Path
 
 __all__ = ["FIGURES", "run_figures"]
@@ -14,13 +15,35 @@ __all__ = ["FIGURES", "run_figures"]
 FIGURES: dict[str, str] = {
     "fig1": "elastocav.paper_figures.fig1",
     "si_pressure_curve": "elastocav.paper_figures.si_pressure_curve",
+    "fig2": "elastocav.paper_figures.fig2",
+    "fig3": "elastocav.paper_figures.fig3",
+    "fig4": "elastocav.paper_figures.fig4",
+    "fig5": "elastocav.paper_figures.fig5",
+    "fig6": "elastocav.paper_figures.fig6",
+    "si_cavitation_radius": "elastocav.paper_figures.si_cavitation_radius",
+    "si_polydispersity": "elastocav.paper_figures.si_polydispersity",
+    "si_double_quench": "elastocav.paper_figures.si_double_quench",
+    "si_triple_quench": "elastocav.paper_figures.si_triple_quench",
 }
 
 
-def run_figures(*, quick: bool, only: list[str] | None, out: Path) -> dict[str, Path]:
-    """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path."""
+def run_figures(
+    *, quick: bool, only: list[str] | None, out: Path, experiment: Path | None = None
+) -> dict[str, Path]:
+    """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path.
+
+    ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
+    takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
+    """
     names = list(FIGURES) if not only else only
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
-    return {n: importlib.import_module(FIGURES[n]).main(quick=quick, out=Path(out)) for n in names}
+    drawn = {}
+    for n in names:
+        main = importlib.import_module(FIGURES[n]).main
+        extra = (
+            {"experiment": experiment} if "experiment" in inspect.signature(main).parameters else {}
+        )
+        drawn[n] = main(quick=quick, out=Path(out), **extra)
+    return drawn
