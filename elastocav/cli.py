@@ -112,7 +112,13 @@ def _figures(args: argparse.Namespace) -> int:
     from elastocav.paper_figures import run_figures
 
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
-    figures = run_figures(quick=args.quick, only=only, out=args.out, experiment=args.experiment)
+    figures = run_figures(
+        quick=args.quick,
+        only=only,
+        out=args.out,
+        experiment=args.experiment,
+        scheduler=args.scheduler,
+    )
     for name, path in figures.items():
         print(f"{name}: {path}")
     return 0
@@ -222,6 +228,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         default=None,
         help="CSV with columns E_Pa,n_per_um3: the measured n(E) for fig6 (default: illustrative)",
+    )
+    figures.add_argument(
+        "--scheduler",
+        default=None,
+        help="dask.distributed scheduler address (tcp://host:8786) for the 3D ensembles "
+        "(default: local processes)",
     )
     figures.set_defaults(func=_figures)
     return parser

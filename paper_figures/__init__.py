@@ -9,6 +9,8 @@ import importlib
 import inspect
 from pathlib import Path
 
+from elastocav.paper_figures._common import SCHEDULER
+
 __all__ = ["FIGURES", "run_figures"]
 
 #: Figure name -> module that draws it.
@@ -28,9 +30,17 @@ FIGURES: dict[str, str] = {
 
 
 def run_figures(
-    *, quick: bool, only: list[str] | None, out: Path, experiment: Path | None = None
+    *,
+    quick: bool,
+    only: list[str] | None,
+    out: Path,
+    experiment: Path | None = None,
+    scheduler: str | None = None,
 ) -> dict[str, Path]:
     """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path.
+
+    ``scheduler``: address of a dask.distributed scheduler (``tcp://host:8786``) that runs the 3D
+    ensembles; None runs them in local processes. Results are the same (cached per job).
 
     ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
     takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
@@ -40,10 +50,13 @@ def run_figures(
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
     drawn = {}
-    for n in names:
-        main = importlib.import_module(FIGURES[n]).main
-        extra = (
-            {"experiment": experiment} if "experiment" in inspect.signature(main).parameters else {}
-        )
-        drawn[n] = main(quick=quick, out=Path(out), **extra)
+    token = SCHEDULER.set(scheduler)
+    try:
+        for n in names:
+            main = importlib.import_module(FIGURES[n]).main
+            params = inspect.signature(main).parameters
+            extra = {"experiment": experiment} if "experiment" in params else {}
+            drawn[n] = main(quick=quick, out=Path(out), **extra)
+    finally:
+        SCHEDULER.reset(token)
     return drawn

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import contextvars
+import io
 import json
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from elastocav.parameters import Parameters
+from elastocav.storage import savefig_atomic, write_text_atomic
 from elastocav.sweep import Job, run_sweep
 
 __all__ = [
@@ -22,6 +24,10 @@ __all__ = [
     "write_csv",
     "write_json",
 ]
+
+#: Address of a dask.distributed scheduler for the 3D sweeps (None: local processes); set by
+#: :func:`elastocav.paper_figures.run_figures` for the figures it draws.
+SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler", default=None)
 
 #: Sweep task of one 3D run (see :func:`elastocav.paper_figures._tasks.simulate_density`).
 SIMULATE_TASK = "elastocav.paper_figures._tasks:simulate_density"
@@ -40,26 +46,21 @@ def pyplot():
 def save_figure(fig, out: Path, name: str, dpi: int = 100) -> Path:
     """Write ``name``.png and ``name``.pdf atomically (complete or absent); returns the PNG path."""
     for suffix in (".png", ".pdf"):
-        path = out / f"{name}{suffix}"
-        tmp = path.with_name(path.name + ".tmp" + suffix)
-        fig.savefig(tmp, dpi=dpi)
-        os.replace(tmp, path)
+        savefig_atomic(fig, out / f"{name}{suffix}", dpi=dpi)
     return out / f"{name}.png"
 
 
 def write_json(path: Path, data: dict) -> None:
     """Atomic JSON (NaN and infinities as JSON's NaN/Infinity)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1, default=_plain))
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1, default=_plain))
 
 
 def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
     """Atomic CSV of equal-length columns with a header line of their names."""
-    tmp = path.with_name(path.name + ".tmp")
     data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
-    np.savetxt(tmp, data, delimiter=",", header=",".join(columns), comments="")
-    os.replace(tmp, path)
+    buffer = io.StringIO()
+    np.savetxt(buffer, data, delimiter=",", header=",".join(columns), comments="")
+    write_text_atomic(path, buffer.getvalue())
 
 
 def _plain(value):
@@ -109,7 +110,13 @@ def run_simulations(
         for params, L in points
         for seed in seeds
     ]
-    outcomes = run_sweep(jobs, cache_dir=cache_dir, max_workers=max_workers, progress=False)
+    outcomes = run_sweep(
+        jobs,
+        cache_dir=cache_dir,
+        scheduler=SCHEDULER.get(),
+        max_workers=max_workers,
+        progress=False,
+    )
     failed = [o.error for o in outcomes if not o.ok]
     if failed:
         raise RuntimeError(f"{len(failed)} simulation(s) failed; first: {failed[0]}")

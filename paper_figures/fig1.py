@@ -9,13 +9,12 @@ all features are visible on one axis (values in the JSON written beside the figu
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from elastocav import Parameters, PressureLaw
+from elastocav.paper_figures._common import save_figure, write_csv, write_json
 from elastocav.theory.free_energy import cavitation_barrier, free_energy, stationary_states
 from elastocav.theory.pressure import make_pressure
 
@@ -76,23 +75,11 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             meta[f"stationary_{label}_um"] = [[s.R, s.stable] for s in states]
         meta[f"parameters_{label}"] = params.to_dict()
     axes[0, 0].legend(fontsize=8)
-    png = out / "fig1.png"
-    _save(fig, png)
-    _save(fig, out / "fig1.pdf")
+    png = save_figure(fig, out, "fig1", dpi=110)
     plt.close(fig)
-    header = ",".join(columns)
-    np.savetxt(
-        out / "fig1.csv", np.column_stack(list(columns.values())), delimiter=",", header=header
-    )
-    (out / "fig1.json").write_text(json.dumps(meta, indent=1))
+    write_csv(out / "fig1.csv", columns)
+    write_json(out / "fig1.json", meta)
     return png
-
-
-def _save(fig, path: Path) -> None:
-    """Write atomically: a figure is either complete or absent."""
-    tmp = path.with_name(path.name + ".tmp" + path.suffix)
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
 
 
 if __name__ == "__main__":  # pragma: no cover

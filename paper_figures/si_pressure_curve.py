@@ -7,13 +7,12 @@ band shows the lowest 5 % of the uniform threshold distribution (eta itself is 1
 
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 import numpy as np
 
 from elastocav import Parameters
+from elastocav.paper_figures._common import save_figure, write_csv, write_json
 from elastocav.theory.pressure import breakage_pressure
 
 __all__ = ["main"]
@@ -49,19 +48,8 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     ax.text(p.ell, 0.05, " ℓ", color="0.3")
     ax.text(p.R_cav, 0.05, " $R_\\mathrm{cav}$", color="0.3")
     ax.legend(fontsize=8, loc="lower right")
-    png = out / "si_pressure_curve.png"
-    for path in (png, out / "si_pressure_curve.pdf"):
-        tmp = path.with_name(path.name + ".tmp" + path.suffix)
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, path)
+    png = save_figure(fig, out, "si_pressure_curve", dpi=110)
     plt.close(fig)
-    np.savetxt(
-        out / "si_pressure_curve.csv",
-        np.column_stack([R, low, high]),
-        delimiter=",",
-        header="R_um,P_low_Pa,P_high_Pa",
-    )
-    (out / "si_pressure_curve.json").write_text(
-        json.dumps({"parameters": p.to_dict(), "window_Pa": window})
-    )
+    write_csv(out / "si_pressure_curve.csv", {"R_um": R, "P_low_Pa": low, "P_high_Pa": high})
+    write_json(out / "si_pressure_curve.json", {"parameters": p.to_dict(), "window_Pa": window})
     return png

@@ -17,5 +17,5 @@ def test_fig1_quick(tmp_path):
     assert meta["cavitation_barrier_Neo-Hookean_Pa_um3"] == float("inf")
     stable = [s for s in meta["stationary_Breakage_um"] if s[1]]
     assert len(stable) == 1 and 0.1 < stable[0][0] < 1.0
-    data = np.loadtxt(tmp_path / "fig1.csv", delimiter=",")
+    data = np.loadtxt(tmp_path / "fig1.csv", delimiter=",", skiprows=1)
     assert np.all(np.isfinite(data))

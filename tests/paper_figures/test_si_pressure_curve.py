@@ -9,7 +9,9 @@ from elastocav.paper_figures import si_pressure_curve
 def test_quick(tmp_path):
     png = si_pressure_curve.main(quick=True, out=tmp_path)
     assert png.stat().st_size > 5_000
-    R, low, high = np.loadtxt(tmp_path / "si_pressure_curve.csv", delimiter=",", unpack=True)
+    R, low, high = np.loadtxt(
+        tmp_path / "si_pressure_curve.csv", delimiter=",", skiprows=1, unpack=True
+    )
     p = Parameters()
     # quick grid spacing 0.01 um on a ramp of length 0.9 um: the largest sampled value is within
     # 1.2 % below the peak P_cav_min
