@@ -17,6 +17,7 @@ __all__ = ["FIGURES", "run_figures"]
 FIGURES: dict[str, str] = {
     "fig1": "elastocav.paper_figures.fig1",
     "si_pressure_curve": "elastocav.paper_figures.si_pressure_curve",
+    "si_nucleation": "elastocav.paper_figures.si_nucleation",
     "fig2": "elastocav.paper_figures.fig2",
     "fig3": "elastocav.paper_figures.fig3",
     "fig4": "elastocav.paper_figures.fig4",
