@@ -19,6 +19,9 @@ taken to be in the package unit of its key. Example::
     [protocol]
     rates = ["7.77e-6 1/s", "3.11e-5 1/s"]
     switch_times = ["960 s"]
+    # or a temperature table, with c_sat linear in T:
+    # temperatures = [["0 s", "300 K"], ["960 s", "296.3 K"], ["1232 s", "291.9 K"]]
+    # c_sat_per_kelvin = "0.002 1/K"
 
     [domain]                          # only for the 3D solver
     box = "200 um"
@@ -32,6 +35,7 @@ from __future__ import annotations
 
 import enum
 import functools
+import itertools
 import math
 import re
 import tomllib
@@ -129,7 +133,12 @@ _FIELDS: dict[str, dict[str, tuple[str, str | None]]] = {
         "eta_over_m": ("eta_over_m", "Pa*um**3"),
     },
 }
-_PROTOCOL_KEYS = {"rates": "1/s", "switch_times": "s"}
+_PROTOCOL_KEYS = {
+    "rates": "1/s",
+    "switch_times": "s",
+    "temperatures": None,
+    "c_sat_per_kelvin": "1/K",
+}
 _DOMAIN_KEYS = {"box": "um", "grid_spacing": "um", "boundaries": None}
 _TOP_KEYS = {
     "name",
@@ -191,6 +200,65 @@ def _check_keys(where: str, table: dict, allowed) -> None:
         )
 
 
+def _temperature(key: str, value: object) -> float:
+    """A temperature in K: a number (K) or a string such as '300 K' or '25 degC' (offset units)."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    match = re.fullmatch(r"\s*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*(\S.*)?", str(value))
+    try:
+        return float(
+            _units().Quantity(float(match.group(1)), match.group(2) or "K").to("K").magnitude
+        )
+    except Exception:
+        raise SceneError(
+            f"{key} = {value!r}: allowed is a temperature such as '300 K' or '25 degC'"
+        ) from None
+
+
+def _temperature_table(protocol: dict, changes: dict, origin: dict) -> None:
+    """A cooling protocol given as a table of (time, temperature) points.
+
+    c_sat is linear in T (the paper's assumption), c_sat = c0 - c_sat_per_kelvin (T_0 - T), so a
+    piecewise-linear T(t) gives the rates alpha_k = c_sat_per_kelvin * (T_k - T_{k+1}) / (t_{k+1} -
+    t_k), switch times t_k and delta_c = c_sat_per_kelvin (T_0 - T_last). Only cooling is allowed
+    (every rate > 0).
+    """
+    if "rates" in protocol or "switch_times" in protocol:
+        raise SceneError("protocol: give either rates and switch_times or temperatures, not both")
+    if "c_sat_per_kelvin" not in protocol:
+        raise SceneError(
+            "protocol.c_sat_per_kelvin is missing: allowed is dc_sat/dT in 1/(nu K), e.g. 0.002"
+        )
+    slope = _quantity("protocol.c_sat_per_kelvin", protocol["c_sat_per_kelvin"], "1/K")
+    table = protocol["temperatures"]
+    if (
+        not isinstance(table, list)
+        or len(table) < 2
+        or any(not isinstance(r, list) or len(r) != 2 for r in table)
+    ):
+        raise SceneError(
+            f"protocol.temperatures = {table!r}: allowed is a list of at least two [time, temperature] pairs"
+        )
+    times = [_quantity(f"protocol.temperatures[{k}][0]", r[0], "s") for k, r in enumerate(table)]
+    temps = [_temperature(f"protocol.temperatures[{k}][1]", r[1]) for k, r in enumerate(table)]
+    if times[0] != 0 or any(b <= a for a, b in itertools.pairwise(times)):
+        raise SceneError(f"protocol.temperatures: times {times} must start at 0 s and increase")
+    rates = [
+        slope * (ta - tb) / (sb - sa)
+        for sa, sb, ta, tb in zip(times, times[1:], temps, temps[1:], strict=False)
+    ]
+    if slope <= 0 or any(a <= 0 for a in rates):
+        raise SceneError(
+            f"protocol.temperatures = {table!r}: allowed is cooling only (every temperature below the one before) "
+            "with c_sat_per_kelvin > 0"
+        )
+    changes["alpha"] = rates[0]
+    changes["rate_changes"] = tuple(zip(times[1:-1], rates[1:], strict=True))
+    changes["delta_c"] = slope * (temps[0] - temps[-1])
+    for key in ("alpha", "rate_changes", "delta_c"):
+        origin[key] = "protocol.temperatures"
+
+
 def parse_scene(data: dict, *, name: str = "scene") -> Scene:
     """Validate a scene given as a dict (what TOML parses to)."""
     _check_keys("", data, _TOP_KEYS)
@@ -210,7 +278,9 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
             origin[field] = f"{section}.{key}"
     protocol = data.get("protocol", {})
     _check_keys("protocol", protocol, _PROTOCOL_KEYS)
-    if protocol:
+    if "temperatures" in protocol:
+        _temperature_table(protocol, changes, origin)
+    elif protocol:
         rates = [
             _quantity(f"protocol.rates[{k}]", v, "1/s")
             for k, v in enumerate(protocol.get("rates", []))

@@ -106,3 +106,29 @@ def test_invalid_toml(tmp_path):
     path.write_text("E = = 3")
     with pytest.raises(SceneError, match="not valid TOML"):
         load_scene(path)
+
+
+def test_temperature_table_gives_rates_switches_and_delta_c():
+    table = [["0 s", "300 K"], ["960 s", "296.27 K"], ["20 min", "291.8 K"]]
+    scene = parse_scene({"protocol": {"temperatures": table, "c_sat_per_kelvin": "0.002 1/K"}})
+    p = scene.params
+    assert p.alpha == pytest.approx(0.002 * 3.73 / 960, rel=1e-12)
+    assert p.rate_changes[0][0] == 960.0
+    assert p.rate_changes[0][1] == pytest.approx(0.002 * 4.47 / 240, rel=1e-12)
+    assert p.delta_c == pytest.approx(0.002 * 8.2, rel=1e-12)
+    # Celsius works through pint's offset units
+    celsius = parse_scene(
+        {
+            "protocol": {
+                "temperatures": [[0, "25 degC"], [100, "24 degC"]],
+                "c_sat_per_kelvin": 0.001,
+            }
+        }
+    )
+    assert celsius.params.alpha == pytest.approx(1e-5, rel=1e-9)
+    with pytest.raises(SceneError, match="cooling only"):
+        parse_scene(
+            {"protocol": {"temperatures": [[0, 290], [100, 300]], "c_sat_per_kelvin": 0.001}}
+        )
+    with pytest.raises(SceneError, match="c_sat_per_kelvin is missing"):
+        parse_scene({"protocol": {"temperatures": table}})
