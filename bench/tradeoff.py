@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
 
 
-def _run_3d(params, box_length, spacing, seed, coupling="sphere"):
+def _run_3d(params, box_length, spacing, seed, coupling="sphere", growth_tolerance=0.01):
     from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
     from elastocav.validation.analysis import DropletStatistics
 
@@ -48,7 +48,7 @@ def _run_3d(params, box_length, spacing, seed, coupling="sphere"):
         box,
         droplets,
         t_end=t_end,
-        config=SolverConfig(coupling=coupling),
+        config=SolverConfig(coupling=coupling, growth_tolerance=growth_tolerance),
         save_times=np.linspace(0, t_end, 41),
     )
     wall = time.perf_counter() - start
@@ -116,25 +116,32 @@ def measure(name, seeds, box_length, spacings, quick):
         row(
             "reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, float(run.R[-1]), None, growth, wall
         )
-    for coupling, hs in (("sphere", [*coarser, finest]), ("point", coarser)):
-        for h in hs:
-            runs = (
-                ref_runs
-                if (coupling == "sphere" and h == finest)
-                else [_run_3d(params, box_length, h, s, coupling) for s in seeds]
-            )
-            means = {k: float(np.mean([r[k] for r in runs])) for k in ("n", "R", "poly")}
-            R_t = np.nanmean([r["R_t"] for r in runs], axis=0)
-            growth = _growth_error(runs[0]["times"], R_t, ref_times, ref_R_t, t_final)
-            wall = float(np.mean([r["wall"] for r in runs]))
-            # seed-to-seed scatter of one run (one box): the statistical error of a single 3D run
-            spread = {
-                obs: float(np.std([r[k] for r in runs], ddof=1) / means[k])
-                for obs, k in (("density", "n"), ("final_radius", "R"), ("polydispersity", "poly"))
-            }
-            spread["size_distribution"] = spread["polydispersity"]
-            setting = {"grid_spacing": h, "coupling": coupling, "box": box_length}
-            row("3d", setting, means["n"], means["R"], means["poly"], growth, wall, spread)
+    # the knobs: grid spacing, coupling, and the fast integrator's step control (growth tolerance)
+    knobs = [("sphere", h, 0.01) for h in (*coarser, finest)]
+    knobs += [("sphere", coarser[0], 0.05), *(("point", h, 0.01) for h in coarser)]
+    for coupling, h, tol in knobs:
+        runs = (
+            ref_runs
+            if (coupling == "sphere" and h == finest and tol == 0.01)
+            else [_run_3d(params, box_length, h, s, coupling, tol) for s in seeds]
+        )
+        means = {k: float(np.mean([r[k] for r in runs])) for k in ("n", "R", "poly")}
+        R_t = np.nanmean([r["R_t"] for r in runs], axis=0)
+        growth = _growth_error(runs[0]["times"], R_t, ref_times, ref_R_t, t_final)
+        wall = float(np.mean([r["wall"] for r in runs]))
+        # seed-to-seed scatter of one run (one box): the statistical error of a single 3D run
+        spread = {
+            obs: float(np.std([r[k] for r in runs], ddof=1) / means[k])
+            for obs, k in (("density", "n"), ("final_radius", "R"), ("polydispersity", "poly"))
+        }
+        spread["size_distribution"] = spread["polydispersity"]
+        setting = {
+            "grid_spacing": h,
+            "coupling": coupling,
+            "box": box_length,
+            "growth_tolerance": tol,
+        }
+        row("3d", setting, means["n"], means["R"], means["poly"], growth, wall, spread)
     return rows, {
         "set": name,
         "reference": ref,

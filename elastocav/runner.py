@@ -94,16 +94,24 @@ class Choice:
     meets_target: bool
 
 
-def _expected_error(row: dict, observable: Observable) -> float:
-    """Systematic error plus the statistical scatter of one run; inf where nothing was measured."""
+def _expected_error(row: dict, observable: Observable, box: float | None = None) -> float:
+    """Systematic error plus the statistical scatter of one run; inf where nothing was measured.
+
+    The scatter of a 3D run was measured in the benchmark's box; in a box of side ``box`` it scales
+    like 1/sqrt(number of cavitated droplets), i.e. (box_benchmark / box)^(3/2).
+    """
     error = row["errors"].get(observable.value)
     if error is None:
         return math.inf
-    return abs(error) + row.get("scatter", {}).get(observable.value, 0.0)
+    scatter = row.get("scatter", {}).get(observable.value, 0.0)
+    measured_box = row["setting"].get("box")
+    if scatter and box is not None and measured_box is not None:
+        scatter *= (measured_box / box) ** 1.5
+    return abs(error) + scatter
 
 
-def _worst_error(row: dict, observables) -> float:
-    return max(_expected_error(row, o) for o in observables)
+def _worst_error(row: dict, observables, box: float | None = None) -> float:
+    return max(_expected_error(row, o, box) for o in observables)
 
 
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
@@ -129,7 +137,8 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
         raise SceneError(
             f"no measured setting in {table.source} for models {[m.value for m in candidates]}"
         )
-    scored = [(m, r, _worst_error(r, scene.observables)) for m, r in rows]
+    box = None if scene.domain is None else scene.domain.box
+    scored = [(m, r, _worst_error(r, scene.observables, box)) for m, r in rows]
     meeting = [s for s in scored if s[2] <= scene.accuracy]
     if meeting:
         model, row, worst = min(meeting, key=lambda s: s[1]["wall_time"])
@@ -148,7 +157,7 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
     if forced is not None:
         reason = f"forced with --model; {reason}"
     reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
-    errors = {o.value: _expected_error(row, o) for o in scene.observables}
+    errors = {o.value: _expected_error(row, o, box) for o in scene.observables}
     return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
 
 
@@ -269,7 +278,9 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params
+    # the chosen table setting fixes the resolution; the scene's own grid spacing is the fallback
     spacing = float(setting.get("grid_spacing", scene.domain.grid_spacing))
+    spacing = scene.domain.box / max(1, round(scene.domain.box / spacing))  # a whole number of cells
     box = Box(
         length=scene.domain.box,
         spacing=spacing,
@@ -277,7 +288,11 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
     )
     droplets = sample_droplets(params, box.length, rng=scene.seed)
     t_end = scene.t_end if scene.t_end is not None else params.t_final
-    result = simulate_droplets(params, box, droplets, t_end=t_end, config=SolverConfig())
+    config = SolverConfig(
+        coupling=setting.get("coupling", "sphere"),
+        growth_tolerance=float(setting.get("growth_tolerance", 0.01)),
+    )
+    result = simulate_droplets(params, box, droplets, t_end=t_end, config=config)
     R = result.radii[-1]
     stats = DropletStatistics(params.R_cav, box.length**3).compute(R)
     obs: dict[str, object] = {
