@@ -280,7 +280,8 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
     params = scene.params
     # the chosen table setting fixes the resolution; the scene's own grid spacing is the fallback
     spacing = float(setting.get("grid_spacing", scene.domain.grid_spacing))
-    spacing = scene.domain.box / max(1, round(scene.domain.box / spacing))  # a whole number of cells
+    # a whole number of cells along the box
+    spacing = scene.domain.box / max(1, round(scene.domain.box / spacing))
     box = Box(
         length=scene.domain.box,
         spacing=spacing,
