@@ -105,11 +105,9 @@ def first_cavitation_time(params: Parameters) -> float:
 
     It is :math:`\bar t` of Eq. [bar_t] at n = 0, evaluated for the full protocol.
     """
+    check_cavitation_possible(params)
     c_needed = params.c0 * math.exp(-params.P_cav_min / params.c_in_kT)
-    protocol = CoolingProtocol.from_parameters(params)
-    if c_needed < params.c_final:
-        raise NoCavitationError(_no_cavitation_message(params))
-    return float(protocol.time_of(c_needed))
+    return float(CoolingProtocol.from_parameters(params).time_of(c_needed))
 
 
 def steady_profile(r, t, n, params: Parameters):
@@ -122,7 +120,8 @@ def steady_profile(r, t, n, params: Parameters):
     """
     r = np.asarray(r, dtype=float)
     c_sat = params.c0 - params.alpha * np.asarray(t, dtype=float)
-    return math.exp(params.P_inf / params.c_in_kT) * (c_sat + _depletion(r, cell_radius(n), params))
+    depletion = _depletion(r, cell_radius(n), params.alpha / (6.0 * params.D), params.R_cav)
+    return math.exp(params.P_inf / params.c_in_kT) * (c_sat + depletion)
 
 
 def cumulative_threshold_distribution(c, c_sat, params: Parameters):
@@ -154,10 +153,12 @@ def growth_law_volume(t, n, params: Parameters, t_cav: float | None = None):
     )
 
 
-def _depletion(r, L, params: Parameters):
-    """Delta(r): the alpha-dependent part of Eq. [phi_of_r] (monotone increasing on [R_cav, L])."""
-    a = params.alpha / (6.0 * params.D)
-    return a * (params.R_cav**2 - r**2) + 2.0 * a * L**3 * (1.0 / params.R_cav - 1.0 / r)
+def _depletion(r, L, k, R_cav):
+    """Delta(r): the alpha-dependent part of Eq. [phi_of_r], k = alpha/(6D) (arrays broadcast).
+
+    Monotone increasing on [R_cav, L]: dDelta/dr = 2k (L^3/r^2 - r) >= 0.
+    """
+    return k * (R_cav**2 - r**2) + 2.0 * k * L**3 * (1.0 / R_cav - 1.0 / r)
 
 
 # --------------------------------------------------------------------------- residual, vectorised
@@ -238,8 +239,8 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
     R = a.R_cav + 0.0 * L
     L = np.maximum(L, R)
 
-    def delta(r, k=k, L=L, R=R):
-        return k * (R**2 - r**2) + 2.0 * k * L**3 * (1.0 / R - 1.0 / r)
+    def delta(r):
+        return _depletion(r, L, k, R)
 
     def ddelta(r):
         return 2.0 * k * (L**3 / r**2 - r)
@@ -253,7 +254,7 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
     r1 = np.where(capped, _increasing_root(delta, d_full, r0, L, ddelta), L)
     half = 0.5 * (r1 - r0)
     x = half[..., None] * (_GL_X + 1.0) + r0[..., None]
-    d_x = delta(x, k[..., None], L[..., None], R[..., None])
+    d_x = _depletion(x, L[..., None], k[..., None], R[..., None])
     F = (
         kT[..., None] * _log1p_ratio(d_x, c_sat[..., None], log_c_sat[..., None])
         - (a.P_cav_min - a.P_inf)[..., None]
