@@ -57,11 +57,12 @@ def _settings(quick: bool) -> dict:
     }
 
 
-def main(quick: bool = False, out: Path = Path("figures")) -> Path:
-    """Draw Fig. 4 into ``out`` (PNG, PDF, CSV of the points, JSON); returns the PNG path."""
-    plt = pyplot()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def compute_ensembles(quick: bool, out: Path) -> list[dict]:
+    """The 3D ensembles of both panels (cached in ``out/cache``; SI polydispersity reuses them).
+
+    Per panel: ``label``, ``base`` parameters, varied ``name`` and values ``xs``, the theory's
+    ``n_theory``, the (parameters, box) ``points`` and per point the ``runs`` (one dict per seed).
+    """
     s = _settings(quick)
     base_a, base_b = get_preset("fig4a_breakage"), get_preset("fig4b_breakage")
     E = base_a.E
@@ -69,12 +70,8 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         "A": (base_a, "eta_over_m", np.array(s["eta_over_m_E"]) * E),
         "B": (base_b, "alpha", np.array(s["alpha_factor"]) * _ALPHA_FIG3),
     }
-    meta: dict[str, object] = {"settings": s, "solver": "fast integrator, sphere coupling"}
-    columns: dict[str, list[float]] = {
-        k: [] for k in ("panel", "x", "n_sim", "n_sim_err", "n_theory", "n_dynamic", "box_um")
-    }
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
-    for ax, (label, (base, name, xs)) in zip(axes, panels.items(), strict=True):
+    out_panels = []
+    for label, (base, name, xs) in panels.items():
         n_th = solve_density_many(base, **{name: xs})
         points = [
             (
@@ -84,6 +81,35 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             for x, nt in zip(xs, n_th, strict=True)
         ]
         runs = run_simulations(points, s["seeds"], spacing=s["spacing"], cache_dir=out / "cache")
+        out_panels.append(
+            {
+                "label": label,
+                "base": base,
+                "name": name,
+                "xs": xs,
+                "E": E,
+                "n_theory": n_th,
+                "points": points,
+                "runs": runs,
+            }
+        )
+    return out_panels
+
+
+def main(quick: bool = False, out: Path = Path("figures")) -> Path:
+    """Draw Fig. 4 into ``out`` (PNG, PDF, CSV of the points, JSON); returns the PNG path."""
+    plt = pyplot()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    s = _settings(quick)
+    meta: dict[str, object] = {"settings": s, "solver": "fast integrator, sphere coupling"}
+    columns: dict[str, list[float]] = {
+        k: [] for k in ("panel", "x", "n_sim", "n_sim_err", "n_theory", "n_dynamic", "box_um")
+    }
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
+    for ax, panel in zip(axes, compute_ensembles(quick, out), strict=True):
+        label, base, name, xs = panel["label"], panel["base"], panel["name"], panel["xs"]
+        n_th, points, runs, E = panel["n_theory"], panel["points"], panel["runs"], panel["E"]
         dyn_jobs = [Job("elastocav.reduced.tasks:density_dynamic", p) for p, _ in points]
         dyn = run_sweep(dyn_jobs, cache_dir=out / "cache", max_workers=2, progress=False)
         n_dyn = np.array([o.result["n"] if o.ok else np.nan for o in dyn])

@@ -12,18 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from elastocav import get_preset
 from elastocav.paper_figures import fig4
 from elastocav.paper_figures._common import (
-    box_for_density,
     mean_and_error,
     pyplot,
-    run_simulations,
     save_figure,
     write_csv,
     write_json,
 )
-from elastocav.theory import solve_density_many
 
 __all__ = ["main"]
 
@@ -34,25 +30,17 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = fig4._settings(quick)
-    base_a, base_b = get_preset("fig4a_breakage"), get_preset("fig4b_breakage")
-    E = base_a.E
-    panels = {
-        "A": (base_a, "eta_over_m", np.array(s["eta_over_m_E"]) * E),
-        "B": (base_b, "alpha", np.array(s["alpha_factor"]) * fig4._ALPHA_FIG3),
-    }
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), constrained_layout=True)
     meta: dict[str, object] = {"settings": s}
     columns: dict[str, list[float]] = {"panel": [], "x": [], "n_sim": [], "pd": [], "pd_err": []}
-    for ax, (label, (base, name, xs)) in zip(axes, panels.items(), strict=True):
-        n_th = solve_density_many(base, **{name: xs})
-        points = [
-            (
-                base.replace(**{name: float(x)}),
-                box_for_density(nt, s["count"], s["spacing"], *s["box_range"]),
-            )
-            for x, nt in zip(xs, n_th, strict=True)
-        ]
-        runs = run_simulations(points, s["seeds"], spacing=s["spacing"], cache_dir=out / "cache")
+    for ax, panel in zip(axes, fig4.compute_ensembles(quick, out), strict=True):
+        label, name, xs, runs, E = (
+            panel["label"],
+            panel["name"],
+            panel["xs"],
+            panel["runs"],
+            panel["E"],
+        )
         pd = [mean_and_error([r["polydispersity"] for r in rs if r["count"] >= 2]) for rs in runs]
         n_sim = [float(np.mean([r["n"] for r in rs])) for rs in runs]
         scale = E if name == "eta_over_m" else 1.0
