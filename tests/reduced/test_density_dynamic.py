@@ -123,3 +123,18 @@ def test_small_cells_give_finite_results(L_over_R_cav, inner):
 def test_bad_resolution_is_refused(kwargs, name):
     with pytest.raises(ValueError, match=name):
         solve_density_dynamic(Parameters(), **kwargs)
+
+
+def test_mesh_size_barely_matters():
+    """SI: results do not depend on ell. In the cell model ell enters through the mesh-held radius
+    before cavitation only; measured: n = 3.863e-6 ... 3.838e-6 um^-3 for ell = 0.05 ... 0.6 um
+    (0.64 %). Same grid for every ell, so discretisation errors cancel; 2 % is three times that."""
+    from elastocav import get_preset
+    from elastocav.reduced import solve_density_dynamic
+
+    p = get_preset("fig3_breakage")
+    values = [
+        solve_density_dynamic(p.replace(ell=e, ell_max=e), n_cells=16, rtol=1e-2)
+        for e in (0.05, 0.6)
+    ]
+    assert abs(values[1] / values[0] - 1) < 0.02

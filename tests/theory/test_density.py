@@ -114,7 +114,8 @@ def test_uncapped_paper_relation_has_spurious_roots_near_small_cells():
 
 
 def test_independent_of_mesh_size():
-    """SI: results do not depend on ell; in the theory ell does not enter at all."""
+    """SI: results do not depend on ell. In the theory ell does not enter at all: this guards that;
+    the cell model, where it does enter, is checked in tests/reduced/test_density_dynamic.py."""
     p = get_preset("fig3_breakage")
     values = [solve_density(p.replace(ell=ell, ell_max=ell)) for ell in (0.01, 0.1, 0.5, 0.9)]
     assert values == [values[0]] * 4
