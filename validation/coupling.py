@@ -47,9 +47,13 @@ import enum
 import math
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
 
 from elastocav.validation import kernels
+from elastocav.validation.dynamics import compute_fluxes
 from elastocav.validation.grid import Box
+from elastocav.validation.overlap import PairTable
 
 __all__ = ["Coupling", "DropletCoupling"]
 
@@ -57,15 +61,41 @@ __all__ = ["Coupling", "DropletCoupling"]
 class Coupling(enum.Enum):
     """Droplet-grid coupling."""
 
-    SPHERE = "sphere"  #: background read + self-potential correction + kernel spreading (default)
+    SPHERE = "sphere"  #: background read, self and overlap (pair, wall image) corrections (default)
+    SPHERE_SELF = (
+        "sphere_self"  #: self-potential correction only (the default before the overlap fix)
+    )
     POINT = "point"  #: the paper's point sink in the containing cell (does not converge)
+
+
+#: wide kernel widths snap up to s_h * 2^(k / WIDTH_LADDER): pair potentials stay valid for many
+#: steps (the corrected result does not depend on the width, so rounding it up is harmless)
+WIDTH_LADDER = 16
+
+
+def _solve_coupled(diagonal: np.ndarray, C, b: np.ndarray, tol: float = 1e-13) -> np.ndarray:
+    """Solve (diag(a) - C) q = b: Jacobi iterations, sparse LU if they stall.
+
+    The pair corrections are small against the diagonal (measured spectral radius of
+    diag(a)^-1 C below 0.3 in the Fig. 3 scenes), so 10-30 iterations reach ``tol`` (relative);
+    a cluster that does not contract gets the direct solve.
+    """
+    q = b / diagonal
+    for _ in range(100):
+        new = (b + C @ q) / diagonal
+        change = float(np.max(np.abs(new - q)))
+        q = new
+        if change <= tol * float(np.max(np.abs(q))):
+            return q
+    A = (scipy.sparse.diags(diagonal) - C).tocsc()
+    return scipy.sparse.linalg.spsolve(A, b)
 
 
 class _Group:
     """Kernels of a subset of droplets: folded flat indices, weights, autocorrelations, g."""
 
-    def __init__(self, idx, flat, wprod, a, g):
-        self.idx, self.flat, self.wprod, self.a, self.g = idx, flat, wprod, a, g
+    def __init__(self, idx, flat, wprod, a, g, s):
+        self.idx, self.flat, self.wprod, self.a, self.g, self.s = idx, flat, wprod, a, g, s
 
 
 class DropletCoupling:
@@ -104,9 +134,12 @@ class DropletCoupling:
             )
             flat, wprod = kernels.compute_flat(*js, *ws, self.n, box.periodic)
             a = [np.ones((self.N, 1))] * 3
-            self._static = _Group(idx, flat, wprod, a, np.zeros(self.N))
+            self._static = _Group(idx, flat, wprod, a, np.zeros(self.N), np.zeros(self.N))
         else:
             self._static = self._build(idx, np.full(self.N, float(width_cells)))
+        self._pairs = (
+            PairTable(positions, box, cutoff, width_cells) if coupling is Coupling.SPHERE else None
+        )
 
     def _build(self, idx: np.ndarray, s: np.ndarray) -> _Group:
         K = max(1, math.ceil(self.cutoff * float(s.max(initial=0.0))))
@@ -116,13 +149,22 @@ class DropletCoupling:
         flat, wprod = kernels.compute_flat(*js, *ws, self.n, self.box.periodic)
         a = [kernels.autocorrelation(w) for w in ws]
         g = kernels.compute_self_potential(*a) if len(idx) else np.zeros(0)
-        return _Group(idx, flat, wprod, a, g)
+        return _Group(idx, flat, wprod, a, g, s)
+
+    def widths(self, radii: np.ndarray) -> np.ndarray:
+        """Kernel widths s in cells: max(s_h, s_R R / h), snapped up to the ladder (sphere)."""
+        s = np.maximum(self.width_cells, self.width_radii * radii / self.box.spacing)
+        if self.coupling is Coupling.SPHERE:
+            wide = s > self.width_cells * (1 + 1e-12)
+            k = np.ceil(WIDTH_LADDER * np.log2(s[wide] / self.width_cells) - 1e-9)
+            s[wide] = self.width_cells * 2.0 ** (k / WIDTH_LADDER)
+        return s
 
     def groups(self, radii: np.ndarray) -> list[_Group]:
         """Kernels for the current radii: one static group, plus groups of wider kernels."""
         if self.coupling is Coupling.POINT:
             return [self._static]
-        s = np.maximum(self.width_cells, self.width_radii * radii / self.box.spacing)
+        s = self.widths(radii)
         wide = s > self.width_cells * (1 + 1e-12)
         if not wide.any():
             return [self._static]
@@ -135,6 +177,7 @@ class DropletCoupling:
                 st.wprod[narrow],
                 [a[narrow] for a in st.a],
                 st.g[narrow],
+                st.s[narrow],
             )
         ]
         wide_idx = np.flatnonzero(wide)
@@ -188,3 +231,52 @@ class DropletCoupling:
             if len(gr.idx):
                 out += kernels.scatter(self.size, gr.flat, gr.wprod, amounts[gr.idx])
         return out.reshape(self.box.shape)
+
+    def fluxes(
+        self,
+        groups: list[_Group],
+        radii: np.ndarray,
+        c_read: np.ndarray,
+        c_eq: np.ndarray,
+        dc_dV: np.ndarray,
+        *,
+        tau: float,
+        scheme: str,
+        D: float,
+        c_in: float,
+        dt: float,
+        theta: float,
+        active: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Material fluxes q_i (material/s, > 0 into the droplet) of Eq. [radial_dynamics].
+
+        Self-potential correction for every coupling but ``point``; for ``sphere`` also the
+        overlap correction, solved as the sparse symmetric system of the module docstring.
+        ``active``: droplets taking part (padding droplets neither feel nor exert corrections).
+        """
+        h = self.box.spacing
+        g = self.self_potential(groups, tau, scheme)
+        if self._pairs is None:
+            return compute_fluxes(
+                radii, c_read, c_eq, dc_dV, g, D=D, c_in=c_in, h=h, dt=dt, theta=theta
+            )
+        s = np.empty(self.N)
+        for gr in groups:
+            s[gr.idx] = gr.s
+        i, j, op, g_lattice = self._pairs.potentials(s, tau if scheme == "exact" else None)
+        correction = g_lattice - self._pairs.point_potentials(i, j, op, radii)
+        if active is not None:
+            keep = active[i] & active[j]
+            i, j, correction = i[keep], j[keep], correction[keep]
+        own = i == j  # a droplet and its own wall images: a change of its self-potential
+        g = g + np.bincount(i[own], weights=correction[own], minlength=self.N)
+        q = compute_fluxes(radii, c_read, c_eq, dc_dV, g, D=D, c_in=c_in, h=h, dt=dt, theta=theta)
+        i, j, correction = i[~own], j[~own], correction[~own]
+        if len(i):
+            nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
+            li, lj = local[: len(i)], local[len(i) :]
+            R = radii[nodes]
+            diagonal = h / (4.0 * math.pi * R) - g[nodes] + theta * D * h * dt * dc_dV[nodes] / c_in
+            C = scipy.sparse.csr_matrix((correction, (li, lj)), shape=(len(nodes),) * 2)
+            q[nodes] = _solve_coupled(diagonal, C, D * h * (c_read[nodes] - c_eq[nodes]))
+        return q

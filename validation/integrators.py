@@ -30,7 +30,6 @@ from elastocav.parameters import Parameters
 from elastocav.validation.coupling import Coupling, DropletCoupling
 from elastocav.validation.dynamics import (
     compute_equilibrium,
-    compute_fluxes,
     radii_from_volumes,
     volumes_from_radii,
 )
@@ -134,18 +133,19 @@ class Stepper:
         c_read = self.coupling.read(field, groups)
         c_eq, dc_dV = compute_equilibrium(R, self.thresholds, float(self.protocol.c_sat(t_eq)), p)
         tau = p.D * (dt if dt_hist is None else dt_hist) / self.box.spacing**2
-        g_hist = self.coupling.self_potential(groups, tau, scheme)
-        q = compute_fluxes(
+        q = self.coupling.fluxes(
+            groups,
             R,
             c_read,
             c_eq,
             dc_dV,
-            g_hist,
+            tau=tau,
+            scheme=scheme,
             D=p.D,
             c_in=p.c_in,
-            h=self.box.spacing,
             dt=dt,
             theta=theta,
+            active=~pad if has_pad else None,
         )
         # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
         q = np.maximum(q, -p.c_in * (V - self.V_min) / dt)

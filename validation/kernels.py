@@ -33,6 +33,7 @@ __all__ = [
     "compute_history_potential",
     "compute_point_weights",
     "compute_self_potential",
+    "cross_correlation",
     "fold_indices",
     "gather",
     "scatter",
@@ -121,12 +122,51 @@ def autocorrelation(w: np.ndarray) -> np.ndarray:
     return a
 
 
+def cross_correlation(ja: np.ndarray, wa: np.ndarray, jb: np.ndarray, wb: np.ndarray) -> np.ndarray:
+    """Folded cross-correlation of 1D kernels a, b over the distance |m| between their cells.
+
+    ``ja``, ``jb`` (P,) are the unfolded indices of the first cells of the windows, ``wa`` (P, Wa)
+    and ``wb`` (P, Wb) the weights. Returns c (P, M) with c_m = sum over cell pairs x, y at
+    distance |x - y| = m of wa_x wb_y; for a = b this is :func:`autocorrelation` (padded). The
+    lattice potential of two kernels depends on their weights only through these folded arrays,
+    because the lattice heat kernel e^{-2 tau} I_m(2 tau) depends on |m| only.
+    """
+    P, Wa, Wb = wa.shape[0], wa.shape[1], wb.shape[1]
+    if P == 0:
+        return np.zeros((0, 1))
+    lag = np.abs(
+        (jb - ja)[:, None, None] + np.arange(Wb)[None, None, :] - np.arange(Wa)[None, :, None]
+    )
+    M = int(lag.max()) + 1
+    rows = np.arange(P)[:, None, None] * M + lag
+    outer = wa[:, :, None] * wb[:, None, :]
+    return np.bincount(rows.ravel(), weights=outer.ravel(), minlength=P * M).reshape(P, M)
+
+
+_TABLES: dict[tuple[float, float, int], np.ndarray] = {}
+
+
+def _heat_table(W: int, taus: np.ndarray) -> np.ndarray:
+    """Lattice heat kernels e^{-2 tau} I_m(2 tau), m < W (rows), at taus (columns); cached.
+
+    The quadratures reuse few tau grids, and Bessel evaluations dominate the cost otherwise.
+    """
+    key = (float(taus[0]), float(taus[-1]), taus.size)
+    table = _TABLES.get(key)
+    if table is None or table.shape[0] < W:
+        if len(_TABLES) > 256:
+            _TABLES.clear()
+        rows = max(W, 0 if table is None else table.shape[0])
+        table = _TABLES[key] = scipy.special.ive(np.arange(rows)[:, None], 2.0 * taus[None, :])
+    return table
+
+
 def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     """prod_d f_d(tau) for each droplet (rows) and time tau (columns)."""
     W = max(ax.shape[1], ay.shape[1], az.shape[1])
-    table = scipy.special.ive(np.arange(W)[:, None], 2.0 * taus[None, :])
-    out = np.ones((ax.shape[0], taus.size))
-    for a in (ax, ay, az):
+    table = _heat_table(W, taus)
+    out = ax @ table[: ax.shape[1]]
+    for a in (ay, az):
         out *= a @ table[: a.shape[1]]
     return out
 
@@ -140,16 +180,23 @@ def _integral(ax, ay, az, tau_end: float, points: int = _N_QUAD) -> np.ndarray:
     return head + np.trapezoid(vals, u, axis=1)
 
 
-def compute_self_potential(ax, ay, az) -> np.ndarray:
+def compute_self_potential(ax, ay, az, points: int = _N_QUAD) -> np.ndarray:
     """Dimensionless self-potential g = h G_ww of kernels with folded autocorrelations a (N, W).
 
+    The same integral with folded cross-correlations (:func:`cross_correlation`) of two kernels
+    a, b is their lattice pair potential h G_ab, the field that b's unit sink leaves in a's read.
+
     Adds the continuum tail int_T^inf (4 pi tau)^(-3/2) dtau = 2 / ((4 pi)^(3/2) sqrt(T)).
+    ``points``: quadrature nodes in log(tau); 480 give 1e-9 (Watson's integral), 120 give
+    1e-5 (measured on 400 pairs of Gaussians of widths 1-6 cells against 480).
     """
     tail = 2.0 / ((4.0 * math.pi) ** 1.5 * math.sqrt(_TAU_MAX))
-    return _integral(ax, ay, az, _TAU_MAX) + tail
+    return _integral(ax, ay, az, _TAU_MAX, points) + tail
 
 
-def compute_history_potential(ax, ay, az, tau: float, g_self: np.ndarray, terms: int = 24):
+def compute_history_potential(
+    ax, ay, az, tau: float, g_self: np.ndarray, terms: int = 24, points: int = _N_QUAD // 3
+):
     r"""Dimensionless self-field of a steady sink under exact stepping with step tau = D dt/h^2.
 
     Stepping (exchange, then exact diffusion over dt) with a constant sink q leaves at the next read
@@ -158,10 +205,11 @@ def compute_history_potential(ax, ay, az, tau: float, g_self: np.ndarray, terms:
               \equiv -\frac{q}{Dh}\,g_\mathrm{hist}(\tau),
 
     computed as :math:`g_\mathrm{self} - [\int_0^{(M+1/2)\tau} - \tau\sum_{n=1}^{M}]` (midpoint
-    rule for the smooth tail n > M). Tends to g_self as tau -> 0.
+    rule for the smooth tail n > M). Tends to g_self as tau -> 0. With cross-correlations and the
+    pair potential in place of g_self, the same sum is the pair's history field.
     """
     n = np.arange(1, terms + 1) * tau
     partial_sum = tau * _overlap(ax, ay, az, n).sum(axis=1)
     # fewer points suffice here: the result is a small correction to g_self
-    head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX), points=_N_QUAD // 3)
+    head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX), points=points)
     return g_self - (head - partial_sum)

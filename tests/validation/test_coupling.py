@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 import pytest
+import scipy.integrate
+import scipy.sparse
 
 from elastocav import Parameters, get_preset
 from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
@@ -123,3 +125,133 @@ def test_point_coupling_does_not_converge_on_a_scene(refinement):
     # (measured: mean R 7.00 -> 7.26 um, count 9 -> 8 -> 10 at h = 5, 4, 2.5; sphere: 8.19, 6)
     assert abs(p1 / p2 - 1) > 5 * abs(s1 / s2 - 1)
     assert abs(p1 / p2 - 1) > 0.02
+
+
+# ---------------------------------------------------------------- (b) against a resolved 1D radial
+def radial_reference(R0, b, D, c_in, c_eq, c_init, times, nodes=400, stretch=4.0):
+    """R(t) of an absorbing sphere (c = c_eq at r = R, c_in dR/dt = D dc/dr) in a reflecting
+    sphere of radius b: the sharp-interface limit of Eqs. [radial_dynamics]-[dilute_field_dynamics]
+    for one droplet. Landau transform r = R + (b - R) phi(x) with phi(x) = (e^(stretch x) - 1) /
+    (e^stretch - 1) (nodes 13x denser at the droplet), central differences, BDF.
+
+    Resolution (R0 = 2, b = 99.3, 300 s): 200 / 400 / 800 nodes give R(300 s) = 7.98762 / 7.98749
+    / 7.98746 um, second order: 400 nodes are converged to 4e-6 (relative).
+    """
+    x = np.linspace(0.0, 1.0, nodes + 1)
+    dx = x[1]
+    phi = np.expm1(stretch * x) / math.expm1(stretch)
+    d1 = stretch * np.exp(stretch * x) / math.expm1(stretch)
+    d2 = stretch * d1
+
+    def rhs(t, y):
+        R, c = y[0], np.concatenate([[c_eq], y[1:]])
+        s = b - R
+        cx, cxx = np.zeros_like(c), np.empty_like(c)
+        cx[1:-1] = (c[2:] - c[:-2]) / (2 * dx)
+        cxx[1:-1] = (c[2:] - 2 * c[1:-1] + c[:-2]) / dx**2
+        cxx[-1] = 2 * (c[-2] - c[-1]) / dx**2  # reflecting outer wall (ghost node)
+        cr = cx / (s * d1)
+        crr = (cxx - cx * d2 / d1) / (s * d1) ** 2
+        R_dot = D * (-3 * c[0] + 4 * c[1] - c[2]) / (2 * dx * s * d1[0]) / c_in
+        dc = D * (crr + 2.0 / (R + s * phi) * cr) + R_dot * (1 - phi) * cr
+        return np.concatenate([[R_dot], dc[1:]])
+
+    n = nodes + 1
+    sparsity = scipy.sparse.diags([1.0, 1.0, 1.0], [-1, 0, 1], shape=(n, n)).tolil()
+    sparsity[0, :4] = 1.0
+    sparsity[:, 0] = 1.0
+    y0 = np.concatenate([[R0], np.full(nodes, c_init)])
+    sol = scipy.integrate.solve_ivp(
+        rhs,
+        (0.0, times[-1]),
+        y0,
+        method="BDF",
+        t_eval=times,
+        jac_sparsity=sparsity,
+        rtol=1e-9,
+        atol=1e-13,
+    )
+    return sol.y[0]
+
+
+@pytest.mark.parametrize("h", [4.0, 8.0])
+def test_single_droplet_matches_resolved_radial_reference(h):
+    """R0 = 2 um in a 160 um no-flux box, c_eq fixed, 300 s (issue 10: within 0.5 %)."""
+    params = Parameters(R_cav=0.5)  # cavitated from the start: P = P_inf, c_eq constant
+    L, c_sat, excess = 160.0, 0.01, 0.002
+    c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
+    times = np.linspace(0.0, 300.0, 7)
+    res = simulate_droplets(
+        params,
+        Box(length=L, spacing=h),
+        Droplets(positions=[[L / 2] * 3], thresholds=[params.P_cav_min]),
+        t_end=300.0,
+        save_times=times,
+        protocol=ConstantSaturation(c_sat),
+        c_initial=c_eq + excess,
+        initial_radii=2.0,
+    )
+    # the sphere of the box's volume: its cell correction 9R/(5b) = 2.90 R/L differs from the
+    # cube's 2.84 R/L (Hasimoto) by 0.06 R/L <= 0.3 % in the flux at R = 8 um, < 0.1 % in R
+    b = L * (3.0 / (4.0 * math.pi)) ** (1.0 / 3.0)
+    R_ref = radial_reference(2.0, b, params.D, params.c_in, c_eq, c_eq + excess, times)
+    err = np.max(np.abs(res.radii[1:, 0] / R_ref[1:] - 1.0))
+    # 0.5 % (issue 10). c_eq/c_in = 0.01 keeps the point model's field inside the droplet volume
+    # (c_eq V, which the sharp reference excludes) below 0.05 % of the absorbed material.
+    assert err < 0.005, f"h = {h}: max |R/R_ref - 1| = {err:.2e}"
+
+
+# ---------------------------------------------------------------- (c) two droplets at close range
+def droplet_pair_error(coupling, width_radii, separation=8.0, h=4.0, L=64.0):
+    """Two equal droplets closer than their kernels' reach, centred in a no-flux cube.
+
+    By mirror symmetry the cube is a periodic array (period L) of the pair, so quasi-statically
+
+        q = 4 pi D R (cbar - c_eq) / (1 + R / r - 2 xi R / L)
+
+    (each droplet sees its partner's point field q / (4 pi D r) and the images of both,
+    -xi q / (4 pi D L) each; the neglected lattice terms are O(r^2 / L^3) ~ 1e-3 of the flux).
+    """
+    params = Parameters(R_cav=0.5)
+    c_sat, excess = 0.054, 0.002
+    c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
+    centre = np.array([L / 2, L / 2, L / 2 + 0.3])
+    offset = np.array([separation / 2, 0.0, 0.0])
+    droplets = Droplets(
+        positions=[centre - offset, centre + offset], thresholds=[params.P_cav_min] * 2
+    )
+    times = np.linspace(0.0, 5.0, 51)
+    res = simulate_droplets(
+        params,
+        Box(length=L, spacing=h),
+        droplets,
+        t_end=5.0,
+        save_times=times,
+        protocol=ConstantSaturation(c_sat),
+        c_initial=c_eq + excess,
+        initial_radii=2.0,
+        config=SolverConfig(coupling=coupling, kernel_width_radii=width_radii),
+    )
+    R = res.radii.mean(axis=1)
+    np.testing.assert_allclose(res.radii[:, 0], res.radii[:, 1], rtol=1e-9)  # symmetric pair
+    V = 4.0 * math.pi / 3.0 * R**3
+    q = params.c_in * np.gradient(V, times)
+    c_bar = c_eq + excess - 2 * params.c_in * (V - V[0]) / L**3
+    denom = 1.0 + R / separation - 2.0 * XI_CUBIC * R / L
+    predicted = 4.0 * math.pi * params.D * R * (c_bar - c_eq) / denom
+    late = times >= 3.0  # the box relaxes on L^2 / (4 pi^2 D) = 2 s
+    return np.max(np.abs(q[late] / predicted[late] - 1.0))
+
+
+@pytest.mark.parametrize("width_radii", [1.2, 3.0])
+def test_droplet_pair_follows_point_sink_pair(width_radii):
+    err = droplet_pair_error("sphere", width_radii)
+    # 2 %: the bound of the single-droplet law above (same splitting and differencing errors)
+    assert err < 0.02, f"width {width_radii} R: {err:.3f}"
+
+
+def test_droplet_pair_without_overlap_correction_misses_it():
+    # the self-only coupling reads the partner through the smoothed kernel-kernel potential,
+    # weaker than 1/(4 pi D r): the pair grows too fast (measured in the comment of the report)
+    errors = [droplet_pair_error("sphere_self", w) for w in (1.2, 3.0)]
+    assert min(errors) > 0.03
