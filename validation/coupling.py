@@ -31,14 +31,63 @@ diffusion in one update) it is exactly the steady value g, with exact diffusion 
 exact for a steady sink. Results then depend on h only through the resolution of the field between
 droplets, which converges.
 
-Walls and periodic images: kernels fold back into the box (mirror or wrap), so near a wall the read
-contains the droplet's image -- part of the background it physically sees; only the free-space
-self-part g is subtracted.
+**Overlap correction** (``sphere``; without it: ``sphere_self``). The read also contains the
+fields of all other sinks. The sharp-interface point-droplet problem that the model describes
+(Eqs. [radial_dynamics], [dilute_field_dynamics] with droplets as points of radius R) gives droplet
+i, quasi-statically near it, the background
+
+.. math:: c_\mathrm{bg,i} = c_\mathrm{far,i} - \sum_{j'} \frac{q_{j}}{4\pi D\,|x_i - x_{j'}|},
+
+summed over the neighbours j and the images j' of all droplets (i's own included) at the no-flux
+walls (the Neumann Green's function of the box is the free one plus its mirror images; in a
+periodic box the copies). The grid carries instead, for each source j', the lattice field of its
+smoothed sink, which the read of i's kernel sees as :math:`-q_j\,g_{ij'}/(Dh)`, with
+:math:`g_{ij'}` the lattice kernel-kernel potential (:mod:`elastocav.validation.overlap`; the
+self-potential integral with folded cross-correlations). Where the two kernels do not overlap,
+:math:`g_{ij'} = h/(4\pi r_{ij'})` up to O((sigma/r)^2, (h/r)^2) multipole and lattice terms, so
+nothing needs correcting: there the grid *is* the point-droplet field. Where they overlap,
+:math:`g_{ij'}` is smaller (smoothed): the droplets feel each other -- and a droplet its own
+wall image -- too weakly, by an amount that grows with the kernel width. So subtract what the
+grid holds and add the point-point value, for the pairs whose kernel windows overlap
+(:math:`r < (K_i + K_j) h`, found with ``scipy.spatial.cKDTree``, ``boxsize`` when periodic):
+
+.. math:: c_\mathrm{bg,i} = c_\mathrm{read,i} + \frac{1}{Dh}\Bigl[g_i q_i
+   + \sum_{j'} M_{ij'}\,q_j\Bigr],\qquad
+   M_{ij'} = g_{ij'} - \frac{h}{4\pi\,\max(r_{ij'}, R_i + R_j)}.
+
+With :math:`q_i = 4\pi D R_i (c_\mathrm{bg,i} - c_\mathrm{eq,i})` and the linearly implicit
+:math:`c_\mathrm{eq}` of the fast integrator this is the sparse symmetric system
+
+.. math:: \Bigl[\frac{h}{4\pi R_i} - g_i - M_{ii}
+   + \theta\,\frac{D h\,\Delta t\,c_\mathrm{eq,i}'}{c_\mathrm{in}}\Bigr] q_i
+   - \sum_{j\ne i} M_{ij}\,q_j = D h\,(c_\mathrm{read,i} - c_\mathrm{eq,i}),
+
+:math:`M_{ii}` the droplet's own wall images; solved by Jacobi iterations (sparse LU if they
+stall). Droplets without overlapping partners keep the closed form above. The bound
+:math:`r \ge R_i + R_j` (touching spheres) keeps the system positive definite; closer droplets are
+outside the point-droplet model anyway.
+
+Why this converges to the point-droplet problem and is independent of the kernel: after the
+correction every interaction at distance below the kernel reach is the exact point one, and every
+interaction beyond it is carried by the grid, which there equals the point field up to the
+lattice error of the discrete Laplacian (O(h^2), vanishing as h -> 0). What is left of the
+kernel is how the droplet samples the smooth far field -- a kernel average, exact to
+O(sigma^2 grad^2 c_far) = O(sigma^2 dc/dt / D), negligible at the quench rates here. The kernel
+width enters nowhere else, so it drops out; as h -> 0 the remaining error is that of the field
+between droplets, which converges.
+
+Time dependence: the pair field present at a read is, like the self-field, a history sum of the
+scheme; it is treated the same way (exact for a steady sink): the steady :math:`g_{ij'}` with
+forward Euler, the history sum with exact diffusion steps. The point-point term is the
+quasi-static one; pairs are at most 2 (K_i + K_j) h ~ 60 um apart, which diffusion crosses in
+r^2/(6D) <= 12 s, short against the growth time of the droplets (~100 s). Kernel widths wider
+than s_h snap up to a ladder s_h 2^(k/16), so pair potentials stay valid for many steps.
 
 Measured (tests/validation/test_coupling.py, bench/bench_validation.py): one droplet follows the
 quasi-static law within 1 % for h = 4R ... R/4 (point: 30-80 % too slow). Fig. 3 scene, 200 um box,
-seed 1, 1501 droplets: sphere gives 37 cavitated droplets and mean R = 9.016 um for h = 5, 4 and
-2.5 um; the point sink with forward Euler (the paper's method) gives 66, 73 and 96.
+seed 1, 1501 droplets: sphere_self gives 37 cavitated droplets and mean R = 9.016 um for h = 5, 4
+and 2.5 um; the point sink with forward Euler (the paper's method) gives 66, 73 and 96. The
+kernel-width and grid convergence of the corrected coupling: bench/bench_convergence.md.
 """
 
 from __future__ import annotations
