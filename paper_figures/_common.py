@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+from elastocav.app.sweep import Job, run_sweep
 from elastocav.parameters import Parameters
 from elastocav.storage import savefig_atomic, write_text_atomic
-from elastocav.sweep import Job, run_sweep
 
 __all__ = [
     "SIMULATE_TASK",

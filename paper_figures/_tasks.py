@@ -1,7 +1,7 @@
 """Sweep task of the figure scripts: one 3D run of the paper's protocol, reduced to a JSON-able dict.
 
 ``Job("elastocav.paper_figures._tasks:simulate_density", params, seed, options={"box": L,
-"grid_spacing": h})`` for :func:`elastocav.sweep.run_sweep`.
+"grid_spacing": h})`` for :func:`elastocav.app.sweep.run_sweep`.
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
+from elastocav.app.sweep import Job, run_sweep
 from elastocav.paper_figures._common import (
     box_for_density,
     mean_and_error,
@@ -29,7 +30,6 @@ from elastocav.paper_figures._common import (
     write_csv,
     write_json,
 )
-from elastocav.sweep import Job, run_sweep
 from elastocav.theory import solve_density_many
 
 __all__ = ["main"]

@@ -1,5 +1,5 @@
 """Sweep tasks of the reduced model: functions ``f(params, seed, **options) -> dict`` for
-:mod:`elastocav.sweep` (``Job("elastocav.reduced.tasks:density_dynamic", params)``,
+:mod:`elastocav.app.sweep` (``Job("elastocav.reduced.tasks:density_dynamic", params)``,
 ``Job("elastocav.reduced.tasks:generations", params)``)."""
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from elastocav import Parameters
-from elastocav.cli import main
+from elastocav.app.cli import main
 from elastocav.theory import solve_density
 
 

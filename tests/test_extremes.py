@@ -2,7 +2,7 @@
 
 import pytest
 
-from elastocav.extremes import CORNERS, MODELS, run_corner
+from elastocav.app.extremes import CORNERS, MODELS, run_corner
 
 # documented outcomes other than "ok" (docs/extremes.md): a 10 MPa matrix never cavitates
 # (P_cav_min above the largest driving of the quench); a quench of 1.6e6 s does not fit the 3D

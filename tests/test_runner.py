@@ -7,9 +7,9 @@ from pathlib import Path
 import h5py
 import pytest
 
-from elastocav.cli import main
-from elastocav.runner import Model, TradeoffTable, choose_model, run_scene
-from elastocav.scene import SceneError, load_scene, parse_scene
+from elastocav.app.cli import main
+from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
+from elastocav.app.scene import SceneError, load_scene, parse_scene
 from elastocav.theory import solve_density
 
 SCENES = sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml"))

@@ -3,7 +3,7 @@
 import pytest
 
 from elastocav import Parameters, get_preset
-from elastocav.scene import Boundaries, Observable, SceneError, load_scene, parse_scene
+from elastocav.app.scene import Boundaries, Observable, SceneError, load_scene, parse_scene
 
 
 def test_units_are_converted_at_load(tmp_path):

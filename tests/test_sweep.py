@@ -5,7 +5,7 @@ import json
 import pytest
 
 from elastocav import Parameters
-from elastocav.sweep import Job, ResultCache, run_sweep
+from elastocav.app.sweep import Job, ResultCache, run_sweep
 from elastocav.theory import predict_density
 
 TASK = "elastocav.theory.tasks:density"

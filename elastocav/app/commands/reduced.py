@@ -22,7 +22,7 @@ __all__ = ["add_parser", "run"]
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``reduced`` subcommand to an ``argparse`` subparsers object and return its parser."""
-    from elastocav.cli import add_parameter_options
+    from elastocav.app.cli import add_parameter_options
 
     parser = subparsers.add_parser(
         "reduced", help="radial cell model: dynamic density n of cavitated droplets, cell runs"
@@ -73,13 +73,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``elastocav reduced``; returns the exit status (0 on success)."""
-    from elastocav.cli import parameters_from_args
-
-    from .density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
-    from .generations import solve_generations
-    from .growth import SharingRule
-    from .simulate import simulate_cell
-    from .state import InnerBoundary
+    from elastocav.app.cli import parameters_from_args
+    from elastocav.reduced.density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
+    from elastocav.reduced.generations import solve_generations
+    from elastocav.reduced.growth import SharingRule
+    from elastocav.reduced.simulate import simulate_cell
+    from elastocav.reduced.state import InnerBoundary
 
     params = parameters_from_args(args)
     n_cells = DEFAULT_N_CELLS if args.n_cells is None else args.n_cells

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from elastocav.scene import Observable, Scene, SceneError
+from elastocav.app.scene import Observable, Scene, SceneError
 from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]

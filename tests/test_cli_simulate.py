@@ -3,8 +3,8 @@
 import argparse
 import json
 
+from elastocav.app.commands.simulate import add_parser, run
 from elastocav.validation import SimulationResult
-from elastocav.validation.cli import add_parser, run
 
 
 def parse(argv):

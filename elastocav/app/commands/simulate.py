@@ -13,7 +13,7 @@ import json
 import math
 import os
 
-from elastocav.cli import add_parameter_options, parameters_from_args
+from elastocav.app.cli import add_parameter_options, parameters_from_args
 from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.droplets import sample_droplets
 from elastocav.validation.grid import Box

@@ -125,8 +125,8 @@ def _figures(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from elastocav.runner import Model, run_scene
-    from elastocav.scene import SceneError, load_scene, parse_scene
+    from elastocav.app.runner import Model, run_scene
+    from elastocav.app.scene import SceneError, load_scene, parse_scene
 
     try:
         scene = (
@@ -186,10 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--plot", type=Path, default=None, help="save the profile and n(alpha) plot here (PNG/PDF)"
     )
     density.set_defaults(func=_density)
-    from elastocav.reduced.cli import add_parser as add_reduced
+    from elastocav.app.commands.reduced import add_parser as add_reduced
 
     add_reduced(sub)
-    from elastocav.validation.cli import add_parser as add_simulate
+    from elastocav.app.commands.simulate import add_parser as add_simulate
 
     add_simulate(sub)
     run = sub.add_parser(

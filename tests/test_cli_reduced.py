@@ -5,8 +5,8 @@ import json
 
 import pytest
 
+from elastocav.app.commands.reduced import add_parser
 from elastocav.reduced import CellResult
-from elastocav.reduced.cli import add_parser
 
 
 def _parse(argv):
