@@ -17,6 +17,8 @@ import enum
 import math
 from dataclasses import dataclass
 
+from elastocav.protocols import CoolingProtocol
+
 __all__ = [
     "C0_PAPER",
     "ELL_PAPER",
@@ -200,8 +202,6 @@ class Parameters:
     @property
     def t_final(self) -> float:
         """Time at which the quench reaches c0 - delta_c, in s (delta_c/alpha for a linear quench)."""
-        from elastocav.protocols import CoolingProtocol
-
         return CoolingProtocol.from_parameters(self).t_final
 
     def replace(self, **changes: object) -> Parameters:

@@ -9,6 +9,13 @@ import numpy as np
 
 from elastocav.parameters import Parameters
 from elastocav.storage import savefig_atomic
+from elastocav.theory.density import (
+    cell_radius,
+    predict_density,
+    solve_density_many,
+    steady_profile,
+)
+from elastocav.theory.kinetics import equilibrium_concentration
 
 __all__ = ["plot_density_prediction"]
 
@@ -21,18 +28,10 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     Right: n as a function of alpha (other parameters fixed) with this parameter set marked.
     The file is written atomically (temporary file, then rename).
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib takes a while to import and only plots need it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from elastocav.theory.density import (
-        cell_radius,
-        predict_density,
-        solve_density_many,
-        steady_profile,
-    )
-    from elastocav.theory.kinetics import equilibrium_concentration
 
     pred = predict_density(params)
     L = float(cell_radius(pred.n))

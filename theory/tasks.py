@@ -1,9 +1,9 @@
-"""Sweep tasks of the theory: functions ``f(params, seed, **options) -> dict`` for :mod:`elastocav.sweep`."""
+"""Sweep tasks of the theory: functions ``f(params, seed, **options) -> dict`` for :mod:`elastocav.app.sweep`."""
 
 from __future__ import annotations
 
 from elastocav.parameters import Parameters
-from elastocav.theory.density import predict_density
+from elastocav.theory.density import predict_density, solve_density
 
 __all__ = ["density"]
 
@@ -13,7 +13,5 @@ def density(
 ) -> dict:
     """The SI prediction for ``params`` as a dict (``seed`` is unused: the theory is deterministic)."""
     if linear_distribution:
-        from elastocav.theory.density import solve_density
-
         return {"n": solve_density(params, linear_distribution=True)}
     return predict_density(params).as_dict()

@@ -26,6 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from elastocav.parameters import Parameters
+from elastocav.reduced import simulate_cell, solve_density_dynamic
+from elastocav.theory import NoCavitationError, predict_density
+from elastocav.validation import Box, sample_droplets, simulate_droplets
+from elastocav.validation.analysis import DropletStatistics
 
 __all__ = ["CORNERS", "MODELS", "CornerOutcome", "check_ordering", "run_corner"]
 
@@ -80,8 +84,6 @@ def check_ordering(params: Parameters, n: float, radii=None, conservation_error=
 
 
 def _theory(params: Parameters):
-    from elastocav.theory import predict_density
-
     with warnings.catch_warnings():
         warnings.simplefilter(
             "ignore"
@@ -92,8 +94,6 @@ def _theory(params: Parameters):
 
 
 def _reduced(params: Parameters):
-    from elastocav.reduced import simulate_cell, solve_density_dynamic
-
     n = solve_density_dynamic(params, n_cells=12, rtol=1e-2)
     run = simulate_cell(params, n, n_cells=12, rtol=1e-2)
     check_ordering(params, n, run.R, run.balance_error)
@@ -101,9 +101,6 @@ def _reduced(params: Parameters):
 
 
 def _three_d(params: Parameters):
-    from elastocav.validation import Box, sample_droplets, simulate_droplets
-    from elastocav.validation.analysis import DropletStatistics
-
     box = Box(length=BOX_3D, spacing=SPACING_3D)
     droplets = sample_droplets(params, BOX_3D, rng=1)
     res = simulate_droplets(params, box, droplets, t_end=params.t_final, max_steps=STEPS_3D)
@@ -122,8 +119,6 @@ _RUN = {"theory": _theory, "reduced": _reduced, "3d": _three_d}
 
 def run_corner(corner: str, model: str) -> CornerOutcome:
     """Run ``model`` on ``corner`` and classify the outcome (see the module docstring)."""
-    from elastocav.theory import NoCavitationError
-
     start = time.perf_counter()
     try:
         params = CORNERS[corner]()

@@ -28,7 +28,11 @@ from pathlib import Path
 import numpy as np
 
 from elastocav.app.scene import Observable, Scene, SceneError
+from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
+from elastocav.theory.density import predict_density
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
 
@@ -194,7 +198,7 @@ class RunResult:
 
     def plot(self, path: str | os.PathLike) -> Path | None:
         """Save the plot a user wants to see for this run (growth curve, radii, g(r)); atomic."""
-        import matplotlib
+        import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
@@ -243,15 +247,11 @@ class RunResult:
 
 
 def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.theory.density import predict_density
-
     pred = predict_density(scene.params)
     return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
 
 
 def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
-
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
     details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol)
@@ -272,9 +272,6 @@ def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
 
 
 def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
-    from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
-
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params

@@ -11,7 +11,9 @@ set-up). Given a scheduler address the same jobs run on a ``dask.distributed`` c
 
     dask scheduler --port 8786 &            # on the head node
     dask worker tcp://HEAD:8786 --nworkers 4 &   # on each worker node (or dask-jobqueue on SLURM)
-    elastocav sweep ... --scheduler tcp://HEAD:8786
+    elastocav figures --scheduler tcp://HEAD:8786   # the figures' 3D ensembles on the cluster
+
+or from Python, ``run_sweep(jobs, cache_dir="cache", scheduler="tcp://HEAD:8786")``.
 
 A job that raises is reported with its parameters and does not stop the others.
 """
@@ -28,6 +30,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from elastocav import __version__
 from elastocav.parameters import Parameters
 from elastocav.storage import write_text_atomic
 
@@ -69,8 +72,6 @@ class Job:
 
     def key(self) -> str:
         """Cache key: SHA-256 of the job's identity and the package version."""
-        from elastocav import __version__
-
         text = json.dumps({**self.description(), "version": __version__}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -124,7 +125,7 @@ def _run_job(job: Job) -> dict:
 def _executor(scheduler: str | None, max_workers: int | None):
     if scheduler is None:
         return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers), None
-    from distributed import Client
+    from distributed import Client  # lazy: an optional extra (elastocav[sweep])
 
     client = Client(scheduler)
     return client.get_executor(), client
@@ -147,7 +148,7 @@ def run_sweep(
         max_workers: local worker processes (default: os.cpu_count()); ignored with a scheduler.
         progress: show a tqdm progress bar over jobs.
     """
-    from tqdm.auto import tqdm
+    from tqdm.auto import tqdm  # lazy: start-up time of the modules that only define jobs
 
     jobs = list(jobs)
     cache = ResultCache(cache_dir)

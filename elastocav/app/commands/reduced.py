@@ -1,6 +1,6 @@
-"""Command-line hook of the reduced model: ``elastocav reduced``.
+"""``elastocav reduced``: the radial cell model (:mod:`elastocav.reduced`) on the command line.
 
-The lead's :mod:`elastocav.cli` registers it with ``add_parser(subparsers)``; ``run(args)`` executes
+:mod:`elastocav.app.cli` registers it with ``add_parser(subparsers)``; ``run(args)`` executes
 it. Without ``--n`` it solves for the dynamic density of cavitated droplets
 (:func:`~elastocav.reduced.density_dynamic_details`) and then simulates the cell at that density;
 with ``--n`` it simulates the cell at the given density only. ``--generations`` adds the
@@ -17,13 +17,13 @@ import json
 import math
 from pathlib import Path
 
+from elastocav.app.options import DEFAULT_PRESET, add_parameter_options, parameters_from_args
+
 __all__ = ["add_parser", "run"]
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``reduced`` subcommand to an ``argparse`` subparsers object and return its parser."""
-    from elastocav.app.cli import add_parameter_options
-
     parser = subparsers.add_parser(
         "reduced", help="radial cell model: dynamic density n of cavitated droplets, cell runs"
     )
@@ -73,7 +73,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``elastocav reduced``; returns the exit status (0 on success)."""
-    from elastocav.app.cli import parameters_from_args
+    # lazy: the cell model loads only when this subcommand runs (start-up time of `elastocav --help`)
     from elastocav.reduced.density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
     from elastocav.reduced.generations import solve_generations
     from elastocav.reduced.growth import SharingRule
@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None and args.out.suffix not in (".h5", ".hdf5"):
         raise ValueError(f"parameter --out={str(args.out)!r}: must end in .h5 or .hdf5")
     summary: dict[str, object] = {
-        "preset": args.preset or "fig2_breakage",
+        "preset": args.preset or DEFAULT_PRESET,
         "inner": inner.value,
         "uptake": bool(args.uptake),
     }
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({**clean, "parameters": params.to_dict()}))
     else:
         print(
-            f"reduced cell model, preset {args.preset or 'fig2_breakage'!r} ({inner.value} absorber, "
+            f"reduced cell model, preset {args.preset or DEFAULT_PRESET!r} ({inner.value} absorber, "
             f"{'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
             f"rtol {rtol:g})"
         )

@@ -1,6 +1,6 @@
-"""Command-line hook of the 3D solver: the ``simulate`` subcommand.
+"""``elastocav simulate``: the 3D many-droplet solver (:mod:`elastocav.validation`) on the command line.
 
-The lead wires it into the ``elastocav`` command with ``add_parser(subparsers)``; ``run(args)``
+:mod:`elastocav.app.cli` registers it with ``add_parser(subparsers)``; ``run(args)``
 returns the exit status. Example::
 
     elastocav simulate --model breakage --box 100 --grid-spacing 4 --seed 1 --out run.h5 --json
@@ -13,13 +13,7 @@ import json
 import math
 import os
 
-from elastocav.app.cli import add_parameter_options, parameters_from_args
-from elastocav.validation.analysis import DropletStatistics
-from elastocav.validation.droplets import sample_droplets
-from elastocav.validation.grid import Box
-from elastocav.validation.integrators import SolverConfig
-from elastocav.validation.nucleation import sample_nucleation
-from elastocav.validation.simulate import simulate_droplets
+from elastocav.app.options import add_parameter_options, parameters_from_args
 
 __all__ = ["add_parser", "run"]
 
@@ -80,6 +74,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
+    # lazy: the 3D solver loads only when this subcommand runs (start-up time of `elastocav --help`)
+    from elastocav.validation.analysis import DropletStatistics
+    from elastocav.validation.droplets import sample_droplets
+    from elastocav.validation.grid import Box
+    from elastocav.validation.integrators import SolverConfig
+    from elastocav.validation.nucleation import sample_nucleation
+    from elastocav.validation.simulate import simulate_droplets
+
     params = parameters_from_args(args, default_preset=_MODEL_PRESETS[args.model])
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
     droplets = sample_droplets(

@@ -1,0 +1,67 @@
+"""``elastocav density``: the SI theory's prediction (density n of cavitated droplets and what follows)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from elastocav.app.options import DEFAULT_PRESET, add_parameter_options, parameters_from_args
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``density`` subcommand to an ``argparse`` subparsers object and return its parser."""
+    parser = subparsers.add_parser("density", help="SI theory: density n of cavitated droplets")
+    add_parameter_options(parser)
+    parser.add_argument(
+        "--json", action="store_true", help="print one JSON object instead of a table"
+    )
+    parser.add_argument(
+        "--plot", type=Path, default=None, help="save the profile and n(alpha) plot here (PNG/PDF)"
+    )
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute ``elastocav density``; returns the exit status (0 on success, 3: no cavitation)."""
+    # lazy: the theory loads only when this subcommand runs (start-up time of `elastocav --help`)
+    from elastocav.theory.density import NoCavitationError, predict_density
+    from elastocav.theory.plots import plot_density_prediction
+
+    params = parameters_from_args(args)
+    try:
+        prediction = predict_density(params)
+    except NoCavitationError as err:
+        if args.json:
+            print(json.dumps({"n": 0.0, "error": str(err), "parameters": params.to_dict()}))
+        else:
+            print(f"elastocav density: {err}", file=sys.stderr)
+        return 3
+    if args.json:
+        print(json.dumps({**prediction.as_dict(), "parameters": params.to_dict()}))
+    else:
+        rows = [
+            ("density of cavitated droplets n", f"{prediction.n:.4e}", "1/um^3"),
+            ("cell radius L", f"{prediction.L:.3f}", "um"),
+            ("first cavitation t_cav", f"{prediction.t_cav:.1f}", "s"),
+            ("constraint time t_bar (Eq. S bar_t)", f"{prediction.t_bar:.1f}", "s"),
+            ("end of quench t_final", f"{prediction.t_final:.1f}", "s"),
+            ("final radius R_final (Eq. 9)", f"{prediction.R_final:.3f}", "um"),
+            ("final radius, V = dc/(n c_in)", f"{prediction.R_final_approx:.3f}", "um"),
+            ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
+        ]
+        print(
+            f"SI theory for preset {args.preset or DEFAULT_PRESET!r}"
+            f" (alpha={params.alpha:g}, eta/m={params.eta_over_m:g} Pa um^3, E={params.E:g} Pa)"
+        )
+        for label, value, unit in rows:
+            print(f"  {label:<38s} {value:>12s} {unit}")
+    if args.plot is not None:
+        path = plot_density_prediction(params, args.plot)
+        if not args.json:
+            print(f"plot saved to {path}")
+    return 0
