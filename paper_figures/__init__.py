@@ -9,7 +9,7 @@ import importlib
 import inspect
 from pathlib import Path
 
-from elastocav.paper_figures._common import SCHEDULER
+from elastocav.paper_figures._common import PROGRESS, SCHEDULER
 
 __all__ = ["FIGURES", "run_figures"]
 
@@ -37,11 +37,13 @@ def run_figures(
     out: Path,
     experiment: Path | None = None,
     scheduler: str | None = None,
+    progress: bool | None = False,
 ) -> dict[str, Path]:
     """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path.
 
     ``scheduler``: address of a dask.distributed scheduler (``tcp://host:8786``) that runs the 3D
     ensembles; None runs them in local processes. Results are the same (cached per job).
+    ``progress``: progress bars of the 3D sweeps (None: when stderr is a terminal).
 
     ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
     takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
@@ -51,7 +53,7 @@ def run_figures(
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
     drawn = {}
-    token = SCHEDULER.set(scheduler)
+    token, progress_token = SCHEDULER.set(scheduler), PROGRESS.set(progress)
     try:
         for n in names:
             main = importlib.import_module(FIGURES[n]).main
@@ -60,4 +62,5 @@ def run_figures(
             drawn[n] = main(quick=quick, out=Path(out), **extra)
     finally:
         SCHEDULER.reset(token)
+        PROGRESS.reset(progress_token)
     return drawn

@@ -13,6 +13,7 @@ import numpy as np
 
 from elastocav.app.sweep import Job, run_sweep
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_enabled
 from elastocav.storage import savefig_atomic, write_text_atomic
 
 __all__ = [
@@ -28,6 +29,9 @@ __all__ = [
 #: Address of a dask.distributed scheduler for the 3D sweeps (None: local processes); set by
 #: :func:`elastocav.paper_figures.run_figures` for the figures it draws.
 SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler", default=None)
+#: Whether the 3D sweeps show a progress bar (True/False, None: when stderr is a terminal); set by
+#: :func:`elastocav.paper_figures.run_figures`.
+PROGRESS: contextvars.ContextVar[bool | None] = contextvars.ContextVar("progress", default=False)
 
 #: Sweep task of one 3D run (see :func:`elastocav.paper_figures._tasks.simulate_density`).
 SIMULATE_TASK = "elastocav.paper_figures._tasks:simulate_density"
@@ -115,7 +119,7 @@ def run_simulations(
         cache_dir=cache_dir,
         scheduler=SCHEDULER.get(),
         max_workers=max_workers,
-        progress=False,
+        progress=progress_enabled(PROGRESS.get()),
     )
     failed = [o.error for o in outcomes if not o.ok]
     if failed:

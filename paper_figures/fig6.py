@@ -59,6 +59,33 @@ def solve_nucleation_density(params, n_target: float) -> float:
     return math.exp(brentq(f, lo, hi, xtol=1e-10, rtol=1e-10))
 
 
+def read_experiment(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(E in Pa, n in 1/um^3) of a CSV with the columns ``E_Pa,n_per_um3``; ValueError if unusable.
+
+    Needs at least two rows (the target is a straight line fitted to them), finite values, E > 0
+    and n >= 0.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"experiment file {str(path)!r} does not exist (allowed: a CSV file)")
+    try:
+        data = np.genfromtxt(path, delimiter=",", names=True, invalid_raise=True)
+        E = np.atleast_1d(np.asarray(data["E_Pa"], float))
+        n = np.atleast_1d(np.asarray(data["n_per_um3"], float))
+    except (ValueError, TypeError, KeyError, IndexError, UnicodeDecodeError) as err:
+        raise ValueError(
+            f"experiment file {str(path)!r}: not a CSV with the columns E_Pa,n_per_um3 ({err})"
+        ) from None
+    if len(E) < 2 or not (np.all(np.isfinite(E)) and np.all(np.isfinite(n))):
+        raise ValueError(
+            f"experiment file {str(path)!r}: allowed are at least two rows of finite numbers "
+            "E_Pa,n_per_um3"
+        )
+    if np.any(E <= 0) or np.any(n < 0):
+        raise ValueError(f"experiment file {str(path)!r}: allowed are E_Pa > 0 and n_per_um3 >= 0")
+    return E, n
+
+
 def _target(experiment: Path | None, n0: float, E0: float):
     """(callable n_target(E), description, data points or None)."""
     if experiment is None:
@@ -67,8 +94,7 @@ def _target(experiment: Path | None, n0: float, E0: float):
             f"illustrative line n = n0 E/E0, n0 = {n0:.4g} um^-3 (theory at E0 = {E0:.0f} Pa)",
             None,
         )
-    data = np.genfromtxt(experiment, delimiter=",", names=True)
-    E, n = np.asarray(data["E_Pa"], float), np.asarray(data["n_per_um3"], float)
+    E, n = read_experiment(experiment)
     slope, offset = np.polyfit(E, n, 1)
     return (
         lambda x: slope * np.asarray(x) + offset,

@@ -48,7 +48,7 @@ def test_density_solve_prints_a_table(capsys):
     args = _parse(["--n-cells", "8", "--rtol", "3e-2"])
     assert args.func(args) == 0
     text = capsys.readouterr().out
-    assert "error_estimate" in text and "max_crossings" in text
+    assert "n_error" in text and "max_crossings" in text
 
 
 def test_bad_output_name_is_refused():

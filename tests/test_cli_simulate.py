@@ -38,8 +38,8 @@ def test_simulate_prints_json_and_saves(tmp_path, capsys):
     assert set(summary) >= {
         "n",
         "cavitated",
-        "mean_radius",
-        "std_radius",
+        "R_mean",
+        "R_std",
         "conservation_error",
         "steps",
         "wall_time",
@@ -54,7 +54,9 @@ def test_simulate_neo_hookean_explicit(capsys):
     args = parse(
         [
             "simulate",
-            "--model",
+            "--preset",
+            "fig3_neo_hookean",
+            "--law",
             "neo-hookean",
             "--box",
             "30",

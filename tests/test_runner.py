@@ -128,3 +128,9 @@ def test_cli_default_scene_and_json(tmp_path, capsys):
     bad.write_text('[material]\nE = "3 um"\n')
     assert main(["run", str(bad)]) == 2
     assert "material.E" in capsys.readouterr().err
+
+
+def test_run_command_lists_the_runner_models():
+    from elastocav.app.commands.run import MODELS
+
+    assert list(MODELS) == [m.value for m in Model]

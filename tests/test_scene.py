@@ -1,5 +1,8 @@
 """Scenes: units converted once at load, every bad scene fails with key, value and what is allowed."""
 
+import tomllib
+from pathlib import Path
+
 import pytest
 
 from elastocav import Parameters, get_preset
@@ -132,3 +135,28 @@ def test_temperature_table_gives_rates_switches_and_delta_c():
         )
     with pytest.raises(SceneError, match="c_sat_per_kelvin is missing"):
         parse_scene({"protocol": {"temperatures": table}})
+
+
+def test_E_alone_scales_the_pressures_an_explicit_pressure_wins():
+    """One rule for scene E and CLI --E (issue 9): E scales P_cav_min, P_inf and eta (via eta/m)."""
+    base = get_preset("fig2_breakage")
+    alone = parse_scene({"material": {"E": "80 kPa"}}).params
+    assert alone == base.with_stiffness(80e3)
+    assert alone.P_cav_min == pytest.approx(80e3) and alone.P_inf == pytest.approx(80e3 * 155 / 186)
+    assert alone.eta_over_m == pytest.approx(1e5 * 80e3)
+    explicit = parse_scene({"material": {"E": "80 kPa", "P_inf": "60 kPa"}}).params
+    assert explicit.P_inf == 60e3 and explicit.P_cav_min == pytest.approx(80e3)
+
+
+def test_shipped_scenes_keep_their_parameters():
+    """The shipped scenes that set E give P_cav_min and P_inf explicitly and E/eta consistent with
+    their preset, so the stiffness rule changes none of their numbers."""
+    for path in sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml")):
+        material = tomllib.loads(path.read_text()).get("material", {})
+        if "E" in material:
+            assert {"P_cav_min", "P_inf"} <= set(material), path.name
+            scene = load_scene(path)
+            explicit = {k: getattr(scene.params, k) for k in ("P_cav_min", "P_inf", "eta_over_m")}
+            preset = get_preset(tomllib.loads(path.read_text())["preset"])
+            old_rule = preset.replace(E=scene.params.E, **explicit)  # the rule before issue 9
+            assert scene.params == old_rule, path.name

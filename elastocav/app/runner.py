@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav.app.scene import Observable, Scene, SceneError
+from elastocav.progress import progress_enabled
 from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
 from elastocav.theory.density import predict_density
@@ -246,16 +247,27 @@ class RunResult:
         return write_hdf5_atomic(path, writer)
 
 
-def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:
+def _check_stop(stop_reason: str, complete: str, t: float) -> None:
+    """A model run that did not reach its end is no result: Ctrl-C propagates, others raise."""
+    if stop_reason == "interrupted":
+        raise KeyboardInterrupt(f"interrupted at t = {t:.1f} s")
+    if stop_reason != complete:
+        raise RuntimeError(f"the model run stopped at t = {t:.4g} s ({stop_reason})")
+
+
+def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     pred = predict_density(scene.params)
     return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
 
 
-def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
+def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
-    details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol)
-    run = simulate_cell(scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end)
+    details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol, progress=progress)
+    run = simulate_cell(
+        scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end, progress=progress
+    )
+    _check_stop(run.stop_reason, "t_end reached", float(run.times[-1]))
     obs: dict[str, object] = {
         "density": details.n,
         "final_radius": float(run.R[-1]),
@@ -271,7 +283,7 @@ def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
     return obs, arrays
 
 
-def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
+def _run_3d(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params
@@ -290,7 +302,8 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
         coupling=setting.get("coupling", "sphere"),
         growth_tolerance=float(setting.get("growth_tolerance", 0.01)),
     )
-    result = simulate_droplets(params, box, droplets, t_end=t_end, config=config)
+    result = simulate_droplets(params, box, droplets, t_end=t_end, config=config, progress=progress)
+    _check_stop(result.diagnostics["stop_reason"], "t_end", result.diagnostics["t"])
     R = result.radii[-1]
     stats = DropletStatistics(params.R_cav, box.length**3).compute(R)
     obs: dict[str, object] = {
@@ -322,11 +335,20 @@ _RUNNERS = {Model.THEORY: _run_theory, Model.REDUCED: _run_reduced, Model.FULL_3
 
 
 def run_scene(
-    scene: Scene, *, forced: Model | None = None, table: TradeoffTable | None = None
+    scene: Scene,
+    *,
+    forced: Model | None = None,
+    table: TradeoffTable | None = None,
+    progress: bool | None = False,
 ) -> RunResult:
-    """Choose the model for ``scene`` (or take ``forced``) and run it."""
+    """Choose the model for ``scene`` (or take ``forced``) and run it.
+
+    ``progress``: show the model's progress bars (None: when stderr is a terminal). A model run
+    interrupted by Ctrl-C raises ``KeyboardInterrupt``, one that stops early ``RuntimeError``:
+    neither returns a partial result as if it were final.
+    """
     table = TradeoffTable.load() if table is None else table
     choice = choose_model(scene, table, forced=forced)
     start = time.perf_counter()
-    observables, arrays = _RUNNERS[choice.model](scene, choice.setting)
+    observables, arrays = _RUNNERS[choice.model](scene, choice.setting, progress_enabled(progress))
     return RunResult(scene, choice, observables, time.perf_counter() - start, arrays)

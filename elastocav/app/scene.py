@@ -12,9 +12,8 @@ taken to be in the package unit of its key. Example::
 
     [material]
     pressure_law = "breakage"
-    E = "186 kPa"
-    P_cav_min = "186 kPa"
-    P_inf = "155 kPa"
+    E = "80 kPa"                      # alone: P_cav_min, P_inf and eta scale with E (see below)
+    P_inf = "60 kPa"                  # an explicit pressure wins over the scaling
 
     [protocol]
     rates = ["7.77e-6 1/s", "3.11e-5 1/s"]
@@ -27,6 +26,13 @@ taken to be in the package unit of its key. Example::
     box = "200 um"
     grid_spacing = "4 um"
     boundaries = "no-flux"
+
+The stiffness rule (the same as the command line's ``--E``, :func:`elastocav.app.options.apply_overrides`):
+``E`` alone scales the pressures the paper scales with E -- P_cav_min, P_inf and eta (through
+eta/m) -- by E/E_preset (:meth:`~elastocav.parameters.Parameters.with_stiffness`, the paper's
+Fig. 6A assumption); a pressure given explicitly in the scene wins over the scaling. So
+``E = "80 kPa"`` on the Fig. 2 preset gives P_cav_min = 80 kPa, P_inf = 66.7 kPa and
+eta/m = 1e5 E um^3 with E = 80 kPa, and the example above keeps P_inf = 60 kPa.
 
 Every error names the key, the value and what is allowed (:class:`SceneError`).
 """
@@ -42,10 +48,20 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from elastocav.app.options import apply_overrides
 from elastocav.parameters import Parameters
 from elastocav.presets import PRESETS
 
-__all__ = ["Boundaries", "Domain", "Observable", "Scene", "SceneError", "load_scene", "parse_scene"]
+__all__ = [
+    "Boundaries",
+    "Domain",
+    "Observable",
+    "Scene",
+    "SceneError",
+    "load_scene",
+    "parse_scene",
+    "read_scene_data",
+]
 
 
 class SceneError(ValueError):
@@ -277,6 +293,8 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
             changes[field] = value if unit is None else _quantity(f"{section}.{key}", value, unit)
             origin[field] = f"{section}.{key}"
     protocol = data.get("protocol", {})
+    if not isinstance(protocol, dict):
+        raise SceneError(f"protocol = {protocol!r}: allowed is a table ([protocol] with rates ...)")
     _check_keys("protocol", protocol, _PROTOCOL_KEYS)
     if "temperatures" in protocol:
         _temperature_table(protocol, changes, origin)
@@ -299,7 +317,7 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
         origin["alpha"] = "protocol.rates"
         origin["rate_changes"] = "protocol"
     try:
-        params = PRESETS[preset].replace(**changes)
+        params = apply_overrides(PRESETS[preset], changes)
     except ValueError as err:
         match = re.search(r"parameter (\w+)=", str(err))
         key = origin.get(match.group(1), match.group(1)) if match else "?"
@@ -328,6 +346,10 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
     domain = None
     if "domain" in data:
         table = data["domain"]
+        if not isinstance(table, dict):
+            raise SceneError(
+                f"domain = {table!r}: allowed is a table ([domain] with box and grid_spacing)"
+            )
         _check_keys("domain", table, _DOMAIN_KEYS)
         for key in ("box", "grid_spacing"):
             if key not in table:
@@ -358,9 +380,20 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
 
 def load_scene(path: str | Path) -> Scene:
     """Load and validate a scene TOML file."""
+    return parse_scene(read_scene_data(path), name=Path(path).stem)
+
+
+def read_scene_data(path: str | Path) -> dict:
+    """The dict a scene TOML file parses to (not yet validated: :func:`parse_scene` does that)."""
     path = Path(path)
+    if not path.exists():
+        raise SceneError(f"scene file {str(path)!r} does not exist: allowed is a TOML file")
+    if not path.is_file():
+        raise SceneError(f"scene file {str(path)!r} is not a file: allowed is a TOML file")
     try:
         data = tomllib.loads(path.read_text())
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text file (allowed is a TOML file)") from None
     except tomllib.TOMLDecodeError as err:
         raise SceneError(f"{path}: not valid TOML ({err})") from None
-    return parse_scene(data, name=path.stem)
+    return data

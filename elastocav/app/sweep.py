@@ -32,9 +32,10 @@ from pathlib import Path
 
 from elastocav import __version__
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_bar
 from elastocav.storage import write_text_atomic
 
-__all__ = ["Job", "JobOutcome", "ResultCache", "run_sweep"]
+__all__ = ["CONNECT_TIMEOUT", "Job", "JobOutcome", "ResultCache", "connect", "run_sweep"]
 
 
 @dataclass(frozen=True)
@@ -122,12 +123,35 @@ def _run_job(job: Job) -> dict:
     return result
 
 
+#: Seconds to wait for a dask scheduler before giving up (a wrong address fails fast).
+CONNECT_TIMEOUT = 10.0
+
+
+def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
+    """A ``distributed.Client`` of ``scheduler``; ConnectionError naming it if none answers in time."""
+    if not isinstance(scheduler, str) or "://" not in scheduler:
+        raise ValueError(
+            f"parameter scheduler={scheduler!r}: allowed is a dask scheduler address such as "
+            "tcp://host:8786"
+        )
+    try:
+        from distributed import Client  # lazy: an optional extra (elastocav[sweep])
+    except ImportError:
+        raise ConnectionError(
+            "a scheduler needs the optional dependency distributed: pip install 'elastocav[sweep]'"
+        ) from None
+    try:
+        return Client(scheduler, timeout=timeout)
+    except (OSError, TimeoutError) as err:
+        raise ConnectionError(
+            f"no dask scheduler answered at {scheduler} within {timeout:g} s ({type(err).__name__})"
+        ) from None
+
+
 def _executor(scheduler: str | None, max_workers: int | None):
     if scheduler is None:
         return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers), None
-    from distributed import Client  # lazy: an optional extra (elastocav[sweep])
-
-    client = Client(scheduler)
+    client = connect(scheduler)
     return client.get_executor(), client
 
 
@@ -148,8 +172,6 @@ def run_sweep(
         max_workers: local worker processes (default: os.cpu_count()); ignored with a scheduler.
         progress: show a tqdm progress bar over jobs.
     """
-    from tqdm.auto import tqdm  # lazy: start-up time of the modules that only define jobs
-
     jobs = list(jobs)
     cache = ResultCache(cache_dir)
     outcomes: dict[str, JobOutcome] = {}
@@ -163,7 +185,7 @@ def run_sweep(
             outcomes[key] = JobOutcome(job, cached, None, cached=True)
         else:
             todo[key] = job
-    bar = tqdm(total=len(todo), desc="sweep", unit="job", disable=not progress or not todo)
+    bar = progress_bar(len(todo), description="sweep", unit="job", enabled=progress and bool(todo))
     if todo:
         executor, client = _executor(scheduler, max_workers)
         try:

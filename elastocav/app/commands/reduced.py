@@ -13,19 +13,34 @@ completion time, final radius), ``segment_ends``, ``cumulative_densities``, ``sh
 from __future__ import annotations
 
 import argparse
-import json
-import math
 from pathlib import Path
 
-from elastocav.app.options import DEFAULT_PRESET, add_parameter_options, parameters_from_args
+from elastocav.app.options import (
+    DEFAULT_PRESET,
+    add_parameter_options,
+    add_progress_option,
+    parameters_from_args,
+)
+from elastocav.app.output import UsageError, check_output_file, dumps_json, json_summary
 
-__all__ = ["add_parser", "run"]
+__all__ = ["MAX_N_CELLS", "add_parser", "run"]
+
+#: Most radial cells the command accepts. Measured (Fig. 2 set, one cell run, loaded 2-core
+#: machine): 24 cells 0.23 s, 1000 cells 0.57 s, 4000 cells 1.5 s, 16000 cells 18 s -- the cost grows
+#: like n_cells^2 beyond a few thousand and the root search runs about 20 cells runs twice, so
+#: 4000 cells (about a minute) is the largest run that finishes in reasonable time; the density
+#: converges long before (bench/bench_reduced.py: 24 cells are within 1e-3).
+MAX_N_CELLS = 4000
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``reduced`` subcommand to an ``argparse`` subparsers object and return its parser."""
     parser = subparsers.add_parser(
-        "reduced", help="radial cell model: dynamic density n of cavitated droplets, cell runs"
+        "reduced",
+        help="radial cell model: dynamic density n of cavitated droplets, cell runs",
+        description="The radial cell model: the dynamic density n of cavitated droplets and a "
+        "cell run at it (or at --n).",
+        allow_abbrev=False,
     )
     add_parameter_options(parser)
     parser.add_argument(
@@ -35,7 +50,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="density of cavitated droplets in 1/um^3: simulate this cell only (default: solve "
         "for the density at which one further droplet cavitates per cell)",
     )
-    parser.add_argument("--n-cells", type=int, default=None, help="radial cells (default 24)")
+    parser.add_argument(
+        "--n-cells",
+        type=int,
+        default=None,
+        help=f"radial cells, 8 to {MAX_N_CELLS} (default 24)",
+    )
     parser.add_argument(
         "--rtol", type=float, default=None, help="local time-error tolerance (default 1e-3)"
     )
@@ -53,7 +73,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "--generations",
         action="store_true",
         help="also split the density into the generations that cavitate in the segments of a "
-        "multi-rate protocol (rate_changes) and predict their final radii",
+        "multi-rate protocol (--rate-changes) and predict their final radii",
     )
     parser.add_argument(
         "--sharing",
@@ -64,43 +84,56 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
-        "--out", type=Path, default=None, help="save the cell run to this HDF5 file (.h5)"
+        "--out", type=Path, default=None, metavar="FILE.h5", help="save the cell run (HDF5)"
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_progress_option(parser)
     parser.set_defaults(func=run)
     return parser
+
+
+def _check_run(result, what: str) -> None:
+    """A cell run that did not reach its end is not a result (Ctrl-C: exit 130; else exit 1)."""
+    if result.stop_reason == "interrupted":
+        raise KeyboardInterrupt(f"{what} interrupted at t = {result.times[-1]:.1f} s")
+    if result.stop_reason != "t_end reached":
+        raise RuntimeError(
+            f"{what} stopped at t = {result.times[-1]:.4g} of the quench ({result.stop_reason}); "
+            "try a larger --rtol (allowed up to 0.05) or fewer --n-cells"
+        )
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``elastocav reduced``; returns the exit status (0 on success)."""
     # lazy: the cell model loads only when this subcommand runs (start-up time of `elastocav --help`)
+    from elastocav.progress import progress_enabled
     from elastocav.reduced.density import DEFAULT_N_CELLS, DEFAULT_RTOL, density_dynamic_details
     from elastocav.reduced.generations import solve_generations
     from elastocav.reduced.growth import SharingRule
     from elastocav.reduced.simulate import simulate_cell
     from elastocav.reduced.state import InnerBoundary
 
-    params = parameters_from_args(args)
+    check_output_file(args.out, "--out", suffixes=(".h5", ".hdf5"))
     n_cells = DEFAULT_N_CELLS if args.n_cells is None else args.n_cells
+    if n_cells > MAX_N_CELLS:
+        raise UsageError(
+            f"--n-cells={n_cells}: allowed is 8 to {MAX_N_CELLS} (the cost grows like n_cells^2: "
+            f"16000 cells take about 18 s per cell run, {n_cells} about "
+            f"{18 * (n_cells / 16000) ** 2:.3g} s, times ~40 runs for the density)"
+        )
+    params = parameters_from_args(args)
     rtol = DEFAULT_RTOL if args.rtol is None else args.rtol
     inner = InnerBoundary.FIXED_AT_R_CAV if args.fixed_absorber else InnerBoundary.MOVING
-    progress = not args.no_progress
-    if args.out is not None and args.out.suffix not in (".h5", ".hdf5"):
-        raise ValueError(f"parameter --out={str(args.out)!r}: must end in .h5 or .hdf5")
-    summary: dict[str, object] = {
-        "preset": args.preset or DEFAULT_PRESET,
-        "inner": inner.value,
-        "uptake": bool(args.uptake),
-    }
+    progress = progress_enabled(args.progress)
+    preset = args.preset or DEFAULT_PRESET
+    extra: dict[str, object] = {"inner": inner.value, "uptake": bool(args.uptake)}
     if args.n is None:
         details = density_dynamic_details(
             params, n_cells=n_cells, rtol=rtol, inner=inner, uptake=args.uptake, progress=progress
         )
         n = details.n
-        summary.update(
-            n=n,
+        extra.update(
             n_coarse=details.n_coarse,
-            error_estimate=details.error_estimate,
+            n_error=details.error_estimate,
             t_bind=details.t_bind,
             R_bind=details.R_bind,
         )
@@ -115,18 +148,18 @@ def run(args: argparse.Namespace) -> int:
         uptake=args.uptake,
         progress=progress,
     )
-    summary.update(
-        n=n,
+    _check_run(result, "the cell run")
+    extra.update(
         L=result.L,
         n_cells=n_cells,
         rtol=rtol,
         t_cav=result.t_cav,
-        R_final=float(result.R[-1]),
         t_final=float(result.times[-1]),
         max_crossings=float(result.N_max[-1]),
         balance_error=result.balance_error,
         steps=result.steps,
         wall_time=result.wall_time,
+        stop_reason=result.stop_reason,
     )
     if args.generations:
         gen = solve_generations(
@@ -137,7 +170,7 @@ def run(args: argparse.Namespace) -> int:
             uptake=args.uptake,
             sharing=SharingRule(args.sharing),
         )
-        summary.update(
+        extra.update(
             sharing=gen.sharing,
             segment_ends=gen.segment_ends.tolist(),
             cumulative_densities=gen.cumulative_densities.tolist(),
@@ -151,27 +184,34 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.out is not None:
         result.save(args.out)
-        summary["out"] = str(args.out)
+        extra["out"] = str(args.out)
+    summary = json_summary(
+        "reduced",
+        model="reduced",
+        params=params,
+        preset=preset,
+        n=n,
+        R_mean=float(result.R[-1]),
+        **extra,
+    )
     if args.json:
-        clean = {
-            k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-            for k, v in summary.items()
-        }
-        print(json.dumps({**clean, "parameters": params.to_dict()}))
-    else:
-        print(
-            f"reduced cell model, preset {args.preset or DEFAULT_PRESET!r} ({inner.value} absorber, "
-            f"{'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
-            f"rtol {rtol:g})"
-        )
-        for key, value in summary.items():
-            if key in ("preset", "inner", "uptake", "n_cells", "rtol"):
-                continue
-            if isinstance(value, float):
-                text = f"{value:.6g}"
-            elif isinstance(value, list):
-                text = ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value)
-            else:
-                text = str(value)
-            print(f"  {key:<27s} {text}")
+        print(dumps_json(summary))
+        return 0
+    print(
+        f"reduced cell model, preset {preset!r} ({params.pressure_law.value}, {inner.value} "
+        f"absorber, {'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
+        f"rtol {rtol:g})"
+    )
+    skip = ("command", "version", "model", "law", "preset", "inner", "uptake", "n_cells", "rtol")
+    for key, value in summary.items():
+        if key in skip or key in ("units", "parameters"):
+            continue
+        if isinstance(value, float):
+            text = f"{value:.6g}"
+        elif isinstance(value, list):
+            text = ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value)
+        else:
+            text = str(value)
+        unit = summary["units"].get(key, "")
+        print(f"  {key:<27s} {text} {'' if unit == '1' else unit}".rstrip())
     return 0

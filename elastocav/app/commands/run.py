@@ -1,13 +1,20 @@
-"""``elastocav run``: run a scene (TOML) with the cheapest model that meets its accuracy."""
+"""``elastocav run``: run a scene (TOML) with the cheapest model that meets its accuracy.
+
+``--preset`` replaces the scene's preset (the scene's own values still apply on top of it) and the
+parameter overrides apply on top of the scene, by the same stiffness rule as the scene's ``E``.
+"""
 
 from __future__ import annotations
 
 import argparse
-import json
+import dataclasses
 import sys
 from pathlib import Path
 
-__all__ = ["DEFAULT_SCENE", "add_parser", "run"]
+from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
+from elastocav.app.output import check_output_file, dumps_json, json_summary
+
+__all__ = ["DEFAULT_SCENE", "MODELS", "add_parser", "run"]
 
 #: The built-in scene of ``elastocav run`` without a file: the paper's Fig. 2 Breakage parameters.
 DEFAULT_SCENE = {
@@ -16,11 +23,19 @@ DEFAULT_SCENE = {
     "accuracy": 0.3,
 }
 
+#: The values of :class:`elastocav.app.runner.Model` (spelled out so that ``--help`` does not load
+#: the models; tests/test_runner.py checks they agree).
+MODELS = ("theory", "reduced", "3d")
+
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``run`` subcommand to an ``argparse`` subparsers object and return its parser."""
     parser = subparsers.add_parser(
-        "run", help="run a scene (TOML) with the cheapest model that meets its accuracy"
+        "run",
+        help="run a scene (TOML) with the cheapest model that meets its accuracy",
+        description="Run a scene with the cheapest model that meets its accuracy. --preset "
+        "replaces the scene's preset; the parameter overrides apply on top of the scene.",
+        allow_abbrev=False,
     )
     parser.add_argument(
         "scene",
@@ -29,41 +44,61 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="scene file (default: the built-in Fig. 2 Breakage scene)",
     )
-    parser.add_argument(
-        "--model", choices=["theory", "reduced", "3d"], default=None, help="force a model"
-    )
+    add_parameter_options(parser)
+    parser.add_argument("--model", choices=MODELS, default=None, help="force a solver")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument(
         "--out",
         type=Path,
         default=Path("elastocav-run.h5"),
-        help="HDF5 output (default elastocav-run.h5)",
+        metavar="FILE.h5",
+        help="HDF5 output, the plot goes next to it as .png (default elastocav-run.h5)",
     )
+    add_progress_option(parser)
     parser.set_defaults(func=run)
     return parser
 
 
 def run(args: argparse.Namespace) -> int:
-    """Execute ``elastocav run``; returns the exit status (0 on success, 2: bad scene)."""
+    """Execute ``elastocav run``; returns the exit status (0 on success)."""
     # lazy: the runner (and through it the models) loads only when this subcommand runs
     from elastocav.app.runner import Model, run_scene
-    from elastocav.app.scene import SceneError, load_scene, parse_scene
+    from elastocav.app.scene import parse_scene, read_scene_data
 
-    try:
-        scene = (
-            load_scene(args.scene)
-            if args.scene is not None
-            else parse_scene(DEFAULT_SCENE, name="default")
-        )
-        result = run_scene(scene, forced=None if args.model is None else Model(args.model))
-    except SceneError as err:
-        print(f"elastocav run: {err}", file=sys.stderr)
-        return 2
+    check_output_file(args.out, "--out", suffixes=(".h5", ".hdf5"))
+    check_output_file(args.out.with_suffix(".png"), "--out (its plot)")
+    if args.scene is None:
+        data, name = dict(DEFAULT_SCENE), "default"
+    else:
+        data, name = read_scene_data(args.scene), args.scene.stem
+    if args.preset is not None:
+        data["preset"] = args.preset
+    scene = parse_scene(data, name=name)
+    scene = dataclasses.replace(scene, params=parameters_from_args(args, base=scene.params))
+    forced = None if args.model is None else Model(args.model)
+    result = run_scene(scene, forced=forced, progress=args.progress)
     h5 = result.save(args.out)
     png = result.plot(args.out.with_suffix(".png"))
     summary = result.summary()
     if args.json:
-        print(json.dumps({**summary, "output": str(h5), "plot": None if png is None else str(png)}))
+        obs = summary["observables"]
+        extra = {k: v for k, v in summary.items() if k not in ("model", "observables")}
+        print(
+            dumps_json(
+                json_summary(
+                    "run",
+                    model=summary["model"],
+                    params=scene.params,
+                    preset=data.get("preset", "fig2_breakage"),
+                    n=obs.get("density"),
+                    R_mean=obs.get("final_radius"),
+                    **extra,
+                    observables=obs,
+                    out=str(h5),
+                    plot=None if png is None else str(png),
+                )
+            )
+        )
         return 0
     print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
     for key, value in summary["observables"].items():
@@ -81,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {key:<28s} {text:>12s}{err}")
     print(
         f"  wall time {result.wall_time:.2f} s; results in {h5}"
-        + ("" if png is None else f", plot {png}")
+        + ("" if png is None else f", plot {png}"),
+        file=sys.stdout,
     )
     return 0

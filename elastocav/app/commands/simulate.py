@@ -1,23 +1,50 @@
 """``elastocav simulate``: the 3D many-droplet solver (:mod:`elastocav.validation`) on the command line.
 
-:mod:`elastocav.app.cli` registers it with ``add_parser(subparsers)``; ``run(args)``
-returns the exit status. Example::
+:mod:`elastocav.app.cli` registers it with ``add_parser(subparsers)``; ``run(args)`` returns the
+exit status. Example::
 
-    elastocav simulate --model breakage --box 100 --grid-spacing 4 --seed 1 --out run.h5 --json
+    elastocav simulate --law breakage --box 100 --grid-spacing 4 --seed 1 --out run.h5 --json
+
+Before anything is allocated the run's memory (:func:`elastocav.validation.budget.estimate_memory`)
+is compared with the machine's and its number of steps bounded from below; a run that cannot fit
+or finish is refused with the estimate. With ``--out FILE.h5`` the run checkpoints to
+``FILE.h5.checkpoint``; an interrupted run (Ctrl-C) writes nothing to ``FILE.h5`` and resumes with
+the same command plus ``--resume``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import os
+import sys
+from pathlib import Path
 
-from elastocav.app.options import add_parameter_options, parameters_from_args
+from elastocav.app.options import (
+    DEFAULT_PRESET,
+    add_parameter_options,
+    add_progress_option,
+    parameters_from_args,
+)
+from elastocav.app.output import UsageError, check_output_file, dumps_json, json_summary
 
-__all__ = ["add_parser", "run"]
+__all__ = ["MAX_STEPS", "add_parser", "available_memory", "run"]
 
-_MODEL_PRESETS = {"breakage": "fig3_breakage", "neo-hookean": "fig3_neo_hookean"}
+#: Most time steps a command-line run may need (a lower bound on them is checked before the run):
+#: a default 100 um run takes about 1000 steps, so this is a thousand such runs.
+MAX_STEPS = 1_000_000
+
+
+def available_memory() -> tuple[float, float]:
+    """(available, total) memory of the machine in bytes (Linux /proc/meminfo, else sysconf)."""
+    total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        with open("/proc/meminfo") as handle:
+            for line in handle:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024, float(total)
+    except OSError:
+        pass
+    return float(total), float(total)
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
@@ -25,27 +52,25 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "simulate",
         help="3D many-droplet simulation (validation solver)",
-        description="Immobile droplets growing in a cooled 3D box (elastocav.validation).",
+        description="Immobile droplets growing in a cooled 3D box (elastocav.validation). "
+        "Exit status 130 after Ctrl-C (resume with --resume), 1 if the run did not reach t_end.",
+        allow_abbrev=False,
     )
-    p.add_argument(
-        "--model",
-        choices=sorted(_MODEL_PRESETS),
-        default="breakage",
-        help="pressure law; parameters of the Fig. 3 preset of that model",
-    )
-    add_parameter_options(p, preset_help="the Fig. 3 set of --model")
+    add_parameter_options(p)
     p.add_argument("--box", type=float, default=100.0, metavar="UM", help="box side L in um")
     p.add_argument("--grid-spacing", type=float, default=4.0, metavar="UM", help="h in um")
     p.add_argument("--periodic", action="store_true", help="periodic box (default: no-flux walls)")
-    p.add_argument("--integrator", choices=["explicit", "fast"], default="fast")
-    p.add_argument("--coupling", choices=["sphere", "point"], default="sphere")
+    p.add_argument(
+        "--integrator", default="fast", help="time integrator: fast (default) or explicit"
+    )
+    p.add_argument("--coupling", default="sphere", help="droplet-field coupling (default sphere)")
     p.add_argument("--seed", type=int, default=None, help="seed of the droplet configuration")
     p.add_argument(
         "--t-end",
         type=float,
         default=None,
         metavar="S",
-        help="end time in s (default delta_c/alpha, the end of the quench)",
+        help="end time in s (default t_final, the end of the quench)",
     )
     p.add_argument(
         "--nucleation-rate",
@@ -60,80 +85,163 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         action="store_true",
         help="start without droplets (the SI nucleation runs)",
     )
-    p.add_argument("--out", default=None, metavar="FILE.h5", help="save the result (HDF5)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="FILE.h5",
+        help="save the result (HDF5); the run checkpoints to FILE.h5.checkpoint",
+    )
     p.add_argument(
         "--resume",
         action="store_true",
-        help="checkpoint to FILE.h5.checkpoint and resume from it if present",
+        help="continue from FILE.h5.checkpoint of an interrupted run with the same settings "
+        "(if there is one; else start)",
     )
-    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    add_progress_option(p)
     p.add_argument("--json", action="store_true", help="print a summary as one JSON object")
     p.set_defaults(func=run)
     return p
 
 
+def _check_budget(args, params, t_end: float) -> None:
+    """Refuse a run that would not fit in memory or not finish, before allocating anything."""
+    from elastocav.validation.budget import estimate_memory, minimum_steps  # lazy: as in run()
+
+    need = estimate_memory(
+        params,
+        args.box,
+        args.grid_spacing,
+        t_end=t_end,
+        nucleation_rate=args.nucleation_rate,
+        initial_droplets=not args.no_initial_droplets,
+    )
+    available, total = available_memory()
+    if need > available:
+        cells = args.box / args.grid_spacing
+        raise UsageError(
+            f"--box={args.box:g} um, --grid-spacing={args.grid_spacing:g} um"
+            + (
+                ""
+                if args.nucleation_rate is None
+                else f", --nucleation-rate={args.nucleation_rate:g}/s"
+            )
+            + f": the run needs about {need / 2**30:.3g} GiB ({cells:.3g}^3 cells"
+            f"{'' if args.nucleation_rate is None else f', {args.nucleation_rate * t_end:.3g} nucleated droplets'}), "
+            f"this machine has {available / 2**30:.3g} GiB available of {total / 2**30:.3g} GiB; "
+            "allowed: a smaller box, a coarser grid or a lower rate"
+        )
+    steps = minimum_steps(
+        params, args.grid_spacing, t_end=t_end, explicit=args.integrator == "explicit"
+    )
+    if steps > MAX_STEPS:
+        raise UsageError(
+            f"--t-end={t_end:g} s: the run needs at least {steps:.3g} time steps (allowed: at most "
+            f"{MAX_STEPS:.0e}; the quench ends at t_final = {params.t_final:.4g} s, after it "
+            "nothing grows but the run still steps)"
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
     # lazy: the 3D solver loads only when this subcommand runs (start-up time of `elastocav --help`)
+    from elastocav.progress import progress_enabled
+    from elastocav.validation import (
+        Box,
+        Coupling,
+        Integrator,
+        SolverConfig,
+        sample_droplets,
+        sample_nucleation,
+        simulate_droplets,
+    )
     from elastocav.validation.analysis import DropletStatistics
-    from elastocav.validation.droplets import sample_droplets
-    from elastocav.validation.grid import Box
-    from elastocav.validation.integrators import SolverConfig
-    from elastocav.validation.nucleation import sample_nucleation
-    from elastocav.validation.simulate import simulate_droplets
 
-    params = parameters_from_args(args, default_preset=_MODEL_PRESETS[args.model])
+    check_output_file(args.out, "--out", suffixes=(".h5", ".hdf5"))
+    if args.resume and args.out is None:
+        raise UsageError("--resume needs --out FILE.h5 (the checkpoint is FILE.h5.checkpoint)")
+    for option, value, enum in (
+        ("--integrator", args.integrator, Integrator),
+        ("--coupling", args.coupling, Coupling),
+    ):
+        if value not in [e.value for e in enum]:
+            allowed = ", ".join(e.value for e in enum)
+            raise UsageError(f"{option}={value!r}: allowed are {allowed}")
+    params = parameters_from_args(args)
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
+    t_end = params.t_final if args.t_end is None else args.t_end
+    if not t_end > 0:
+        raise UsageError(f"--t-end={t_end:g}: allowed is a time > 0 s")
+    _check_budget(args, params, t_end)
     droplets = sample_droplets(
         params, box.length, rng=args.seed, count=0 if args.no_initial_droplets else None
     )
-    t_end = params.t_final if args.t_end is None else args.t_end
     nucleation = None
     if args.nucleation_rate is not None:
         # a seed of its own, derived from the configuration's, so --seed fixes both
         nucleation = sample_nucleation(
             params, box.length, rate=args.nucleation_rate, t_end=t_end, rng=droplets.seed + 1
         )
-    checkpoint = None
-    if args.resume:
-        if not args.out:
-            raise SystemExit("--resume needs --out FILE.h5 (the checkpoint is FILE.h5.checkpoint)")
-        checkpoint = args.out + ".checkpoint"
+    checkpoint = None if args.out is None else str(args.out) + ".checkpoint"
+    if args.resume and os.path.exists(checkpoint) and args.seed is None:
+        raise UsageError("--resume needs the --seed of the interrupted run (see its message)")
     res = simulate_droplets(
         params,
         box,
         droplets,
         t_end=t_end,
-        progress=args.progress,
+        progress=progress_enabled(args.progress),
         checkpoint=checkpoint,
         resume=args.resume,
         config=SolverConfig(integrator=args.integrator, coupling=args.coupling),
         nucleation=nucleation,
     )
-    if args.out:
+    d = res.diagnostics
+    if d["stop_reason"] == "interrupted":
+        where = f"interrupted at t = {d['t']:.1f} of {t_end:.1f} s"
+        if checkpoint is None:
+            raise KeyboardInterrupt(f"{where}; nothing written (give --out FILE.h5 to resume)")
+        raise KeyboardInterrupt(
+            f"{where}; nothing written to {args.out}, the state is in {checkpoint}: resume with "
+            f"the same command plus --resume --seed {droplets.seed}"
+        )
+    if d["stop_reason"] != "t_end":
+        raise RuntimeError(
+            f"the run stopped at t = {d['t']:.4g} of {t_end:.4g} s ({d['stop_reason']}); "
+            "nothing written"
+        )
+    if args.out is not None:
         res.save(args.out)
-        if checkpoint and res.diagnostics["stop_reason"] == "t_end" and os.path.exists(checkpoint):
+        if os.path.exists(checkpoint):
             os.remove(checkpoint)
     stats = DropletStatistics(params.R_cav, box.volume).compute(res.final_radii)
-    d = res.diagnostics
-    summary = {
-        "droplets": len(res.thresholds),
-        "nucleated": d["nucleated"],
-        "n": stats.density,
-        "cavitated": stats.count,
-        "mean_radius": None if math.isnan(stats.mean_radius) else stats.mean_radius,
-        "std_radius": None if math.isnan(stats.std_radius) else stats.std_radius,
-        "conservation_error": d["conservation_error"],
-        "steps": d["steps"],
-        "wall_time": d["wall_time"],
-        "seed": d["seed"],
-        "stop_reason": d["stop_reason"],
-    }
+    summary = json_summary(
+        "simulate",
+        model="3d",
+        params=params,
+        preset=args.preset or DEFAULT_PRESET,
+        n=stats.density,
+        R_mean=stats.mean_radius,
+        R_std=stats.std_radius,
+        cavitated=stats.count,
+        droplets=len(res.thresholds),
+        nucleated=d["nucleated"],
+        t_end=t_end,
+        conservation_error=d["conservation_error"],
+        steps=d["steps"],
+        wall_time=d["wall_time"],
+        seed=d["seed"],
+        stop_reason=d["stop_reason"],
+        out=None if args.out is None else str(args.out),
+    )
     if args.json:
-        print(json.dumps(summary))
+        print(dumps_json(summary))
     else:
         print(
-            f"{stats.count} of {len(droplets)} droplets cavitated (n = {stats.density:.3g} um^-3), "
-            f"mean R = {stats.mean_radius:.3g} um, {d['steps']} steps, {d['wall_time']:.1f} s"
+            f"{stats.count} of {len(res.thresholds)} droplets cavitated "
+            f"(n = {stats.density:.3g} um^-3), mean R = {stats.mean_radius:.3g} um, "
+            f"{d['steps']} steps, {d['wall_time']:.1f} s"
+            + ("" if args.out is None else f"; saved to {args.out}"),
+            file=sys.stdout,
         )
-    return 0 if d["stop_reason"] == "t_end" else 1
+    return 0
