@@ -38,7 +38,6 @@ import tracemalloc
 import numpy as np
 
 from elastocav import CoolingProtocol, get_preset
-from elastocav.theory.pressure import make_pressure
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
@@ -92,8 +91,14 @@ def run_pypde_point(params, box, droplets, t_end, steps, backend="numba"):
     h, h3, D, c_in = box.spacing, box.cell_volume, params.D, params.c_in
     cell = np.minimum((droplets.positions / h).astype(int), box.cells - 1)
     flat = np.ravel_multi_index(cell.T, box.shape)
-    law = "P_cav" if params.pressure_law.value == "breakage" else "ell"
-    pressure, derivative = make_pressure(params, **{law: droplets.thresholds})
+    material, thresholds = params.material, droplets.thresholds
+
+    def pressure(R):
+        return material.pressure(R, thresholds)
+
+    def derivative(R):
+        return material.pressure_derivative(R, thresholds)
+
     protocol = CoolingProtocol.from_parameters(params)
     V = np.full(len(droplets), 4 * math.pi / 3 * params.ell**3)
     V_min = 4 * math.pi / 3 * (1e-3 * params.ell) ** 3

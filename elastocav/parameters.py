@@ -17,6 +17,8 @@ import enum
 import math
 from dataclasses import dataclass
 
+from elastocav.materials import Material, get_material, material_class
+
 __all__ = [
     "C0_PAPER",
     "ELL_PAPER",
@@ -50,8 +52,9 @@ C0_PAPER = _DELTA_C_PAPER / -math.expm1(-2.0 * GAMMA_MEASURED / (R_NUC_PAPER * _
 ELL_PAPER = 0.1
 
 
-class PressureLaw(enum.Enum):
-    """Which elastic pressure law P_E(R) the matrix exerts on a droplet."""
+class PressureLaw(enum.StrEnum):
+    """Names of the built-in pressure laws (``Parameters.pressure_law`` takes any registered law
+    name, see :mod:`elastocav.materials`; these members are equal to their strings)."""
 
     BREAKAGE = "breakage"  #: Eq. [Breakage_model]
     NEO_HOOKEAN = "neo-hookean"  #: Eq. [NeoHookean_model]
@@ -70,8 +73,9 @@ class Parameters:
     Use :meth:`replace` for variations (the object is immutable and validated on construction).
     """
 
-    pressure_law: PressureLaw = PressureLaw.BREAKAGE
-    """Elastic pressure law of the matrix (Breakage or Neo-Hookean)."""
+    pressure_law: str = PressureLaw.BREAKAGE.value
+    """Elastic pressure law of the matrix: the name of a registered law (:mod:`elastocav.materials`;
+    built in: ``"breakage"``, ``"neo-hookean"``). :attr:`material` is the law's object."""
 
     # --- mixture and cooling (Eqs. [Phi_eq], [quench]) ---
     alpha: float = 1.864e-5
@@ -116,12 +120,8 @@ class Parameters:
     (Fig. 2: 1e5 E um^3). Thresholds are P_cav uniform in [P_cav_min, P_cav_min + eta]."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.pressure_law, PressureLaw):
-            try:
-                object.__setattr__(self, "pressure_law", PressureLaw(self.pressure_law))
-            except ValueError:
-                allowed = ", ".join(repr(p.value) for p in PressureLaw)
-                _check("pressure_law", self.pressure_law, False, f"one of {allowed}")
+        law = material_class(self.pressure_law)  # ValueError naming the registered laws
+        object.__setattr__(self, "pressure_law", law.name)  # a plain str, also for enum members
         for f in dataclasses.fields(self):
             if f.name in ("pressure_law", "rate_changes"):
                 continue
@@ -142,24 +142,11 @@ class Parameters:
         )
         _check("c0", self.c0, self.c0 < self.c_in, f"< c_in = {self.c_in} (dilute phase)")
         _check("ell_max", self.ell_max, self.ell_max >= self.ell, f">= ell = {self.ell}")
-        _check(
-            "R_cav",
-            self.R_cav,
-            self.R_cav
-            > max(
-                self.ell, self.ell_max if self.pressure_law is PressureLaw.NEO_HOOKEAN else self.ell
-            ),
-            "> ell (mesh size)",
-        )
+        _check("R_cav", self.R_cav, self.R_cav > self.ell, "> ell (mesh size)")
         _check("P_cav_min", self.P_cav_min, self.P_cav_min > 0, "> 0")
         _check("P_inf", self.P_inf, self.P_inf >= 0, ">= 0")
-        if self.pressure_law is PressureLaw.BREAKAGE:
-            _check(
-                "P_inf",
-                self.P_inf,
-                self.P_inf < self.P_cav_min,
-                f"< P_cav_min = {self.P_cav_min} (a broken mesh resists less)",
-            )
+        for name, ok, allowed in law.parameter_constraints(self):
+            _check(name, getattr(self, name), ok, allowed)
         self._validate_rate_changes()
 
     def _validate_rate_changes(self) -> None:
@@ -187,6 +174,11 @@ class Parameters:
         object.__setattr__(self, "rate_changes", changes)
 
     # ------------------------------------------------------------------ derived values
+    @property
+    def material(self) -> Material:
+        """The pressure law of :attr:`pressure_law` bound to these parameters."""
+        return get_material(self)
+
     @property
     def eta(self) -> float:
         """eta: width of the cumulative threshold distribution, in Pa (eta/m times m)."""
@@ -229,9 +221,7 @@ class Parameters:
         out: dict[str, object] = {}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, PressureLaw):
-                value = value.value
-            elif f.name == "rate_changes":
+            if f.name == "rate_changes":
                 value = [list(pair) for pair in value]
             out[f.name] = value
         return out

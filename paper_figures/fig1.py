@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import Parameters, PressureLaw
+from elastocav.materials import laplace_pressure
 from elastocav.paper_figures._common import save_figure, write_csv, write_json
 from elastocav.theory.free_energy import cavitation_barrier, free_energy, stationary_states
-from elastocav.theory.pressure import make_pressure
 
 __all__ = ["main"]
 
@@ -51,8 +51,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         meta[f"g_{label}_Pa"] = g
         R = np.geomspace(R_max / 400, R_max, 200 if quick else 2000)
         columns[f"R_{label}_um"] = R
-        pressure, _ = make_pressure(params)
-        P = 2 * params.gamma / R if not with_mesh else pressure(R)
+        P = params.material.pressure(R) if with_mesh else laplace_pressure(R, params.gamma)
         F = free_energy(R, g, params, include_elastic=with_mesh)
         ax_p, ax_f = axes[0, k], axes[1, k]
         ax_p.plot(R, P / 1e3, "k-")

@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
+from elastocav.geometry import sphere_radius
 from elastocav.paper_figures._common import pyplot, save_figure, write_csv, write_json
-from elastocav.paper_figures.fig3 import neo_hookean_cavitation_time, neo_hookean_final_radius
-from elastocav.theory import first_cavitation_time, growth_law_volume
+from elastocav.theory import first_cavitation_time, growth_law_volume, predict_density
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
@@ -26,15 +26,12 @@ __all__ = ["main"]
 _SEED = 3
 
 
-def _growth_law_radius(t, n, params, model: str) -> np.ndarray:
-    """Growth-law radius at density n from the model's cavitation time (NaN before it)."""
-    if model == "NH":
-        t_cav = neo_hookean_cavitation_time(params)  # all NH droplets pass 5E/6 together
-    else:
-        t_cav = first_cavitation_time(params)
+def _growth_law_radius(t, n, params) -> np.ndarray:
+    """Growth-law radius at density n from the law's first cavitation (NaN before it); for
+    Neo-Hookean all droplets pass 5E/6 together (:mod:`elastocav.theory.neo_hookean`)."""
+    t_cav = first_cavitation_time(params)
     V = growth_law_volume(t, n, params, t_cav=t_cav)
-    R = np.cbrt(3.0 * V / (4.0 * np.pi))
-    return np.where(np.asarray(t) >= t_cav, R, np.nan)
+    return np.where(np.asarray(t) >= t_cav, sphere_radius(V), np.nan)
 
 
 def main(quick: bool = False, out: Path = Path("figures")) -> Path:
@@ -63,7 +60,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         stats = DropletStatistics(params.R_cav, L**3).compute(res.final_radii)
         i_final = int(np.argmin(abs(res.times - t_final)))
         big_final = res.radii[i_final] > params.R_cav
-        R_law_final = float(_growth_law_radius(t_final, stats.density, params, model))
+        R_law_final = float(_growth_law_radius(t_final, stats.density, params))
         for k, (tf, field) in enumerate(zip(res.field_times, res.fields, strict=True)):
             ax = fig.add_subplot(grid[k, 2 * col : 2 * col + 2])
             proj = field.mean(axis=2)
@@ -96,7 +93,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ax.plot(res.times, res.radii, color="0.3", lw=0.5)
         ax.plot(
             res.times,
-            _growth_law_radius(res.times, stats.density, params, model),
+            _growth_law_radius(res.times, stats.density, params),
             "C3--",
             lw=2,
             label="growth law at simulated n",
@@ -126,7 +123,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             "wall_time_s": res.diagnostics["wall_time"],
         }
         if model == "NH":
-            meta[model]["R_theory_n_equals_m"] = neo_hookean_final_radius(params, params.m)
+            meta[model]["R_theory_n_equals_m"] = predict_density(params).R_final
     png = save_figure(fig, out, "fig2", dpi=80)
     plt.close(fig)
     write_csv(out / "fig2.csv", columns)

@@ -2,11 +2,11 @@
 scaled pair correlation g(r) for three rates (C: NH, D: BR; inset of D: R vs Voronoi radius).
 
 Black symbols: 3D simulations (default solver), mean radius of the cavitated droplets (R > R_cav)
-at t_final, mean and standard error over seeds. Red lines: the theory. Breakage: R_final of
-:func:`elastocav.theory.predict_density`. Neo-Hookean: every nucleated droplet grows once the
-driving strength passes 5E/6, so n = m and the growth law (Eq. [Droplet_long_term_growth],
-:func:`elastocav.theory.growth_law_volume`) from t_cav = the time c_eq(5E/6) reaches c0 gives
-R_final. No experimental data are shipped, so the figure shows no blue dots.
+at t_final, mean and standard error over seeds. Red lines: the theory, R_final of
+:func:`elastocav.theory.predict_density` for the law: Breakage, the SI self-consistency;
+Neo-Hookean, every nucleated droplet grows once the driving strength passes 5E/6, so n = m and the
+growth law (Eq. [Droplet_long_term_growth]) from t_cav = the time c_eq(5E/6) reaches c0 gives
+R_final (:mod:`elastocav.theory.neo_hookean`). No experimental data are shipped, so the figure shows no blue dots.
 
 g(r) is the SI estimator with the wall correction (:class:`~elastocav.validation.analysis.PairCorrelation`),
 averaged over seeds, with r scaled by the mean distance 2 [3/(4 pi n)]^(1/3) of the simulated n.
@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import Parameters, get_preset
+from elastocav.geometry import mean_distance, sphere_radius
 from elastocav.paper_figures._common import (
     box_for_density,
     mean_and_error,
@@ -32,11 +33,10 @@ from elastocav.paper_figures._common import (
     write_csv,
     write_json,
 )
-from elastocav.protocols import CoolingProtocol
 from elastocav.theory import growth_law_volume, predict_density
-from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes, mean_distance
+from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes
 
-__all__ = ["main", "neo_hookean_cavitation_time", "neo_hookean_final_radius"]
+__all__ = ["main"]
 
 _ALPHA_FIG3 = 1.864e-5
 
@@ -61,23 +61,9 @@ def _settings(quick: bool) -> dict:
     }
 
 
-def neo_hookean_cavitation_time(params: Parameters) -> float:
-    """Time (s) at which c_eq at the Neo-Hookean limit pressure 5E/6 reaches c0: all droplets grow."""
-    protocol = CoolingProtocol.from_parameters(params)
-    return float(protocol.time_of(params.c0 * math.exp(-5.0 / 6.0 * params.E / params.c_in_kT)))
-
-
-def neo_hookean_final_radius(params: Parameters, n: float) -> float:
-    """R at t_final by the growth law at density n, cavitation when c_eq(5E/6) reaches c0 (um)."""
-    t_cav = neo_hookean_cavitation_time(params)
-    V = float(growth_law_volume(params.t_final, n, params, t_cav=t_cav))
-    return float(np.cbrt(3.0 * V / (4.0 * np.pi)))
-
-
 def _growth_law_radius(params: Parameters, n: float) -> float:
-    """Breakage: R at t_final by the growth law at density n from the first cavitation (um)."""
-    V = float(growth_law_volume(params.t_final, n, params))
-    return float(np.cbrt(3.0 * V / (4.0 * np.pi)))
+    """R at t_final by the growth law at density n from the law's first cavitation (um)."""
+    return float(sphere_radius(growth_law_volume(params.t_final, n, params)))
 
 
 def _pair_correlation(runs: list[dict], L: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
@@ -106,12 +92,9 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     a_line = np.geomspace(alphas[0] / 1.5, alphas[-1] * 1.5, 30 if quick else 80)
     for col, (model, base) in enumerate(models.items()):
-        if model == "BR":
-            n_th = np.array([predict_density(base.replace(alpha=a)).n for a in alphas])
-            R_line = [predict_density(base.replace(alpha=a)).R_final for a in a_line]
-        else:
-            n_th = np.full(len(alphas), base.m)
-            R_line = [neo_hookean_final_radius(base.replace(alpha=a), base.m) for a in a_line]
+        # the theory of the law: SI self-consistency (BR), n = m (NH, theory.neo_hookean)
+        n_th = np.array([predict_density(base.replace(alpha=a)).n for a in alphas])
+        R_line = [predict_density(base.replace(alpha=a)).R_final for a in a_line]
         points = [
             (
                 base.replace(alpha=float(a)),
@@ -134,16 +117,10 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             ylim=(0, 1.3 * max(np.nanmax(R_sim), max(R_line))),
         )
         ax.legend(fontsize=8)
-        R_theory = [
-            predict_density(p).R_final if model == "BR" else neo_hookean_final_radius(p, base.m)
-            for p, _ in points
-        ]
+        R_theory = [predict_density(p).R_final for p, _ in points]
         # the growth law at the simulated density: material balance only, no cavitation theory
         n_sim = np.array([np.mean([r["n"] for r in rs]) for rs in runs])
-        R_balance = [
-            _growth_law_radius(p, ns) if model == "BR" else neo_hookean_final_radius(p, ns)
-            for (p, _), ns in zip(points, n_sim, strict=True)
-        ]
+        R_balance = [_growth_law_radius(p, ns) for (p, _), ns in zip(points, n_sim, strict=True)]
         ax_g = axes[1, col]
         g_data = {}
         for k, ((p, L), rs) in enumerate(zip(points, runs, strict=True)):

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import Parameters
+from elastocav.materials.breakage import breakage_pressure
 from elastocav.paper_figures._common import save_figure, write_csv, write_json
-from elastocav.theory.pressure import breakage_pressure
 
 __all__ = ["main"]
 

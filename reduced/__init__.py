@@ -22,7 +22,7 @@ from .density import DensityDetails, density_dynamic_details, solve_density_dyna
 from .generations import GenerationsResult, solve_generations
 from .growth import SharingRule, compute_generation_volumes
 from .result import CellResult
-from .simulate import cell_radius, max_density, simulate_cell
+from .simulate import max_density, simulate_cell
 from .state import InnerBoundary
 
 __all__ = [
@@ -31,7 +31,6 @@ __all__ = [
     "GenerationsResult",
     "InnerBoundary",
     "SharingRule",
-    "cell_radius",
     "compute_generation_volumes",
     "density_dynamic_details",
     "max_density",

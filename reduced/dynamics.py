@@ -15,8 +15,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import get_lapack_funcs
 
+from elastocav.geometry import FOUR_PI_OVER_3, shell_volume
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
-from elastocav.theory.kinetics import equilibrium_concentration, pressure_from_concentration
+from elastocav.theory.density import cumulative_threshold_distribution
 
 from .grid import compute_centres, compute_shell_volumes
 
@@ -30,7 +32,6 @@ __all__ = [
     "solve_field_step",
 ]
 
-_FOUR_PI_OVER_3 = 4.0 * np.pi / 3.0
 _GTTRF, _GTTRS = get_lapack_funcs(("gttrf", "gttrs"), dtype=np.float64)  # tridiagonal LU, LAPACK
 
 
@@ -64,10 +65,8 @@ def boundary_concentration(
     declares cavitation when the radius passes R_cav. After cavitation the pressure is
     :math:`P_\infty` (Eq. [Breakage_model], R > R_cav).
     """
-    if cavitated:
-        P = params.P_inf
-    else:
-        P = P_cav * max(R - params.ell, 0.0) / (params.R_cav - params.ell)
+    material = params.material
+    P = material.cavitated_pressure() if cavitated else material.intact_pressure(R, P_cav)
     return float(equilibrium_concentration(P, c_sat, params.c_in_kT))
 
 
@@ -251,8 +250,7 @@ def _solve_with_uptake(rhs0, vol_lhs, Gdt, sp, sm, c_b, held, c_guess, removed_l
 
 def _swept(faces_from: np.ndarray, faces_to: np.ndarray) -> np.ndarray:
     """Volume 4 pi/3 (b^3 - a^3) swept by each face moving from a to b, without cancellation."""
-    a, b = faces_from, faces_to
-    return _FOUR_PI_OVER_3 * (b - a) * (a * a + a * b + b * b)
+    return shell_volume(faces_from, faces_to)
 
 
 def compute_held_material(c, c_sat: float, params: Parameters) -> tuple[np.ndarray, np.ndarray]:
@@ -279,7 +277,8 @@ def compute_held_material(c, c_sat: float, params: Parameters) -> tuple[np.ndarr
     """
     c = np.asarray(c, dtype=float)
     ell, a, kT = params.ell, params.R_cav - params.ell, params.c_in_kT
-    P1, P2 = params.P_cav_min, params.P_cav_min + params.eta
+    thresholds = params.material.thresholds()
+    P1, P2 = thresholds.low, thresholds.high
     P_star = np.maximum(kT * np.log(np.maximum(c, np.finfo(float).tiny) / c_sat), 0.0)
     b = a * P_star
     lo = np.clip(P_star, P1, P2)
@@ -290,11 +289,11 @@ def compute_held_material(c, c_sat: float, params: Parameters) -> tuple[np.ndarr
     def dG_db(P):
         return 3 * ell**2 * np.log(P) - 6 * ell * b / P - 3 * b**2 / (2 * P**2)
 
-    mean_R3 = (params.R_cav**3 * (lo - P1) + G(P2) - G(lo)) / params.eta
-    scale = params.m * params.c_in * _FOUR_PI_OVER_3
+    mean_R3 = (params.R_cav**3 * (lo - P1) + G(P2) - G(lo)) / thresholds.width
+    scale = params.m * params.c_in * FOUR_PI_OVER_3
     h = scale * (mean_R3 - ell**3)
     # d mean_R3 / dP*: the terms from the moving limit lo cancel (R(lo) = R_cav on both sides)
-    dmean = a * (dG_db(P2) - dG_db(lo)) / params.eta
+    dmean = a * (dG_db(P2) - dG_db(lo)) / thresholds.width
     dh = np.where(P_star > 0.0, scale * dmean * kT / np.maximum(c, np.finfo(float).tiny), 0.0)
     return h, dh
 
@@ -321,8 +320,8 @@ def compute_crossing_density(c: np.ndarray, c_sat: float, params: Parameters) ->
         m\,\mathcal F = m \min\!\left(1, \max\!\left(0,
         \frac{P^*(c) - P^\mathrm{min}_\mathrm{cav}}{\eta}\right)\right)
     """
-    P_star = pressure_from_concentration(np.maximum(c, np.finfo(float).tiny), c_sat, params.c_in_kT)
-    return params.m * np.clip((P_star - params.P_cav_min) / params.eta, 0.0, 1.0)
+    c = np.maximum(c, np.finfo(float).tiny)
+    return params.m * cumulative_threshold_distribution(c, c_sat, params)
 
 
 def compute_crossings(

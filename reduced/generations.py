@@ -60,6 +60,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 import elastocav
+from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
 
@@ -278,7 +279,7 @@ def solve_generations(
         density_errors=np.asarray(dens_err, dtype=float),
         onset_times=np.asarray(onsets, dtype=float),
         completion_times=np.asarray(completions, dtype=float),
-        final_radii=(np.asarray(volumes) / (4.0 * math.pi / 3.0)) ** (1.0 / 3.0),
+        final_radii=sphere_radius(volumes),
         balance_error=float(balance_error),
         t_final=protocol.t_final,
         evaluations=fine.calls + coarse.calls,

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["compute_centres", "compute_faces", "compute_shell_volumes"]
+from elastocav.geometry import shell_volume
 
-_FOUR_PI_OVER_3 = 4.0 * np.pi / 3.0
+__all__ = ["compute_centres", "compute_faces", "compute_shell_volumes"]
 
 
 def compute_faces(r_in: float, L: float, n_cells: int) -> np.ndarray:
@@ -32,8 +32,7 @@ def compute_shell_volumes(faces: np.ndarray) -> np.ndarray:
     Written as (b - a)(a^2 + ab + b^2) so thin shells far from the origin keep their relative
     precision.
     """
-    a, b = faces[:-1], faces[1:]
-    return _FOUR_PI_OVER_3 * (b - a) * (a * a + a * b + b * b)
+    return shell_volume(faces[:-1], faces[1:])
 
 
 def compute_centres(faces: np.ndarray) -> np.ndarray:

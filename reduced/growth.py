@@ -41,9 +41,9 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-__all__ = ["SharingRule", "compute_generation_volumes"]
+from elastocav.geometry import FOUR_PI_OVER_3
 
-_FOUR_PI_OVER_3 = 4.0 * math.pi / 3.0
+__all__ = ["SharingRule", "compute_generation_volumes"]
 
 
 class SharingRule(enum.Enum):
@@ -59,8 +59,8 @@ def _volumes(s: float, s_start: np.ndarray, R_cav: float, rule: SharingRule) -> 
     """Volumes (um^3) of generations that started at shared coordinates ``s_start``, now at ``s``."""
     grown = np.maximum(s - s_start, 0.0)
     if rule is SharingRule.EQUAL_VOLUME_RATE:
-        return _FOUR_PI_OVER_3 * R_cav**3 + grown
-    return _FOUR_PI_OVER_3 * (R_cav**2 + grown) ** 1.5
+        return FOUR_PI_OVER_3 * R_cav**3 + grown
+    return FOUR_PI_OVER_3 * (R_cav**2 + grown) ** 1.5
 
 
 def _solve_shared(
@@ -72,7 +72,7 @@ def _solve_shared(
     rule: SharingRule,
 ) -> float:
     """The shared coordinate s at which the present generations hold ``target`` (1/nu)."""
-    V_cav = _FOUR_PI_OVER_3 * R_cav**3
+    V_cav = FOUR_PI_OVER_3 * R_cav**3
 
     def excess(s: float) -> float:
         return float(np.sum(densities * c_in * (_volumes(s, s_start, R_cav, rule) - V_cav)))
@@ -139,8 +139,8 @@ def compute_generation_volumes(
     present = np.isfinite(s_start)
     target = c1 - float(c_sat(t_end))
     s_end = _solve_shared(target, n[present], s_start[present], c_in, R_cav, rule)
-    volumes = np.full(n.size, _FOUR_PI_OVER_3 * R_cav**3)
+    volumes = np.full(n.size, FOUR_PI_OVER_3 * R_cav**3)
     volumes[present] = _volumes(s_end, s_start[present], R_cav, rule)
-    held = float(np.sum(n * c_in * (volumes - _FOUR_PI_OVER_3 * R_cav**3)))
+    held = float(np.sum(n * c_in * (volumes - FOUR_PI_OVER_3 * R_cav**3)))
     balance_error = abs(held - target) / target if target > 0.0 else 0.0
     return volumes, balance_error

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from elastocav.geometry import sphere_volume
+
 from .dynamics import compute_crossings
 from .grid import compute_centres, compute_shell_volumes
 
@@ -29,7 +31,7 @@ class TraceObserver:
         self.R.append(state.R)
         self.N.append(compute_crossings(state.c, volumes, c_sat, p))
         self.material.append(stepper.field_material(state) + state.droplet_material)
-        geometric = p.c_in * 4.0 * np.pi / 3.0 * state.R**3
+        geometric = p.c_in * float(sphere_volume(state.R))
         self.droplet_mismatch.append(state.droplet_material - geometric)
 
 

@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 import elastocav
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.geometry import cell_density, cell_radius
+from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
 
 from .loop import LoopSettings, run_time_loop
@@ -16,21 +17,16 @@ from .result import CellResult
 from .state import CellGeometry, InnerBoundary
 from .stepper import CellStepper
 
-__all__ = ["MIN_CELL_OVER_R_CAV", "cell_radius", "max_density", "simulate_cell"]
+__all__ = ["MIN_CELL_OVER_R_CAV", "max_density", "simulate_cell"]
 
 #: Smallest allowed cell radius, in units of R_cav: the droplet must fit into the cell with room for
 #: the depleted shell around it.
 MIN_CELL_OVER_R_CAV = 1.5
 
 
-def cell_radius(n: float) -> float:
-    """Radius L = (3/(4 pi n))^(1/3) (um) of the sphere of volume 1/n (n in 1/um^3)."""
-    return (3.0 / (4.0 * math.pi * n)) ** (1.0 / 3.0)
-
-
 def max_density(params: Parameters) -> float:
     """Largest density n (1/um^3) the cell model accepts: L = MIN_CELL_OVER_R_CAV * R_cav."""
-    return 3.0 / (4.0 * math.pi * (MIN_CELL_OVER_R_CAV * params.R_cav) ** 3)
+    return float(cell_density(MIN_CELL_OVER_R_CAV * params.R_cav))
 
 
 def simulate_cell(
@@ -59,7 +55,9 @@ def simulate_cell(
     ``uptake`` is set. Initially c = c0 and R = ell.
 
     Args:
-        params: physical parameters (Breakage pressure law); any cooling protocol.
+        params: physical parameters; any cooling protocol. The law (``params.material``) must
+            support the ``"reduced"`` model (Breakage does; Neo-Hookean is refused, see
+            :data:`elastocav.materials.NeoHookean.supports`).
         n: density of cavitated droplets (1/um^3), 0 < n <= :func:`max_density`.
         n_cells: radial cells (>= 4) of the geometric grid.
         inner: inner-boundary mode.
@@ -83,10 +81,7 @@ def simulate_cell(
     Raises:
         ValueError: for arguments outside their ranges (the message names the argument).
     """
-    if params.pressure_law is not PressureLaw.BREAKAGE:
-        raise ValueError(
-            f"parameter pressure_law={params.pressure_law.value!r}: the cell model needs 'breakage'"
-        )
+    params.material.require("reduced")  # UnsupportedModelError naming the models that can
     n_hi = max_density(params)
     if not (isinstance(n, (int, float)) and math.isfinite(n) and 0.0 < n <= n_hi):
         raise ValueError(
@@ -114,7 +109,7 @@ def simulate_cell(
     if not (math.isfinite(rtol) and 0.0 < rtol <= 0.1):
         raise ValueError(f"parameter rtol={rtol!r} outside the allowed range (0, 0.1]")
 
-    L = cell_radius(n)
+    L = float(cell_radius(n))
     geometry = CellGeometry(L=L, n_cells=int(n_cells), inner=inner, R_cav=params.R_cav)
     stepper = CellStepper(
         params, protocol, geometry, P_cav, held=bool(held_before_cavitation), uptake=bool(uptake)

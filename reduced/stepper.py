@@ -24,6 +24,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from elastocav.geometry import FOUR_PI_OVER_3
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
 
@@ -38,8 +40,6 @@ from .grid import compute_shell_volumes
 from .state import CellGeometry, CellState, InnerBoundary
 
 __all__ = ["CellStepper", "StepOutcome"]
-
-_FOUR_PI_OVER_3 = 4.0 * np.pi / 3.0
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ class CellStepper:
         """c = c0 everywhere, the droplet at R = ell (in equilibrium with c0 at t = 0)."""
         p = self.params
         c = np.full(self.geometry.n_cells, p.c0)
-        return CellState(t=0.0, c=c, R=p.ell, droplet_material=p.c_in * _FOUR_PI_OVER_3 * p.ell**3)
+        return CellState(t=0.0, c=c, R=p.ell, droplet_material=p.c_in * FOUR_PI_OVER_3 * p.ell**3)
 
     def faces(self, state: CellState) -> np.ndarray:
         """Face radii (um) of the grid carrying ``state.c``."""
@@ -141,7 +141,7 @@ class CellStepper:
         a0, a1, a2 = coefficients
         M_n = state.droplet_material
         moving = geo.inner is InnerBoundary.MOVING
-        vol = _FOUR_PI_OVER_3 * p.c_in
+        vol = FOUR_PI_OVER_3 * p.c_in
         held_material = make_held_material(p, c_sat) if self.uptake else None
 
         if self.held and not state.cavitated:
@@ -165,8 +165,9 @@ class CellStepper:
 
             R0 = state.R
             g0, c, loss = residual(R0)
+            # first guess: dc_eq/dR on the intact-mesh ramp at the droplet's threshold
             slope = (
-                float(c_sat * np.exp(self.P_cav / p.c_in_kT))
+                float(equilibrium_concentration(self.P_cav, c_sat, p.c_in_kT))
                 * self.P_cav
                 / ((p.R_cav - p.ell) * p.c_in_kT)
             )

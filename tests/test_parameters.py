@@ -10,7 +10,7 @@ from elastocav.theory.estimates import nucleation_driving_strength, nucleation_r
 
 def test_default_is_the_fig2_breakage_caption():
     p = Parameters()
-    assert p.pressure_law is PressureLaw.BREAKAGE
+    assert p.pressure_law == PressureLaw.BREAKAGE == "breakage"
     assert (p.alpha, p.E, p.delta_c, p.D, p.c_in, p.c_in_kT) == (
         1.864e-5,
         186e3,
@@ -78,7 +78,7 @@ def test_immutable_and_replace_validates():
 def test_neo_hookean_does_not_need_breakage_pressures():
     # P_inf >= P_cav_min is meaningless only for the Breakage law
     p = Parameters(pressure_law="neo-hookean", P_inf=3e5)
-    assert p.pressure_law is PressureLaw.NEO_HOOKEAN
+    assert p.pressure_law == PressureLaw.NEO_HOOKEAN
 
 
 def test_with_stiffness_scales_all_pressures():
@@ -102,7 +102,7 @@ def test_presets_follow_the_captions():
     assert fig5.eta_over_m == pytest.approx(3e5 * 80e3)
     assert get_preset("fig3_breakage").eta_over_m == pytest.approx(3e5 * 186e3)
     nh = get_preset("fig2_neo_hookean")
-    assert nh.pressure_law is PressureLaw.NEO_HOOKEAN and (nh.m, nh.ell, nh.ell_max) == (
+    assert nh.pressure_law == PressureLaw.NEO_HOOKEAN and (nh.m, nh.ell, nh.ell_max) == (
         7e-6,
         0.1,
         0.102,

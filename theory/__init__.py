@@ -1,13 +1,16 @@
 """Mean-field analytic theory of cavitating droplets (main text and SI of the paper).
 
-The symbolic derivations live in :mod:`elastocav.theory.symbolic` (imported on demand: sympy is
+Pressure laws and their closed forms live in :mod:`elastocav.materials`, c_eq in
+:mod:`elastocav.kinetics`, sphere and cell geometry in :mod:`elastocav.geometry`. The density theory
+follows the material: the SI self-consistency (:mod:`elastocav.theory.density`) for thresholds
+spread over droplets (Breakage), every nucleated droplet growing (:mod:`elastocav.theory.neo_hookean`)
+for one common growth pressure (Neo-Hookean). The symbolic derivations live in :mod:`elastocav.theory.symbolic` (imported on demand: sympy is
 slow to import) and the SI estimates in :mod:`elastocav.theory.estimates`.
 """
 
 from elastocav.theory.density import (
     DensityPrediction,
     NoCavitationError,
-    cell_radius,
     check_cavitation_possible,
     cumulative_threshold_distribution,
     density_residual,
@@ -27,46 +30,31 @@ from elastocav.theory.free_energy import (
     is_stable,
     stationary_states,
 )
-from elastocav.theory.kinetics import (
-    equilibrium_concentration,
-    growth_rate,
-    pressure_from_concentration,
-)
-from elastocav.theory.pressure import (
-    breakage_pressure,
-    breakage_pressure_derivative,
-    laplace_pressure,
-    laplace_pressure_derivative,
-    make_pressure,
-    neo_hookean_pressure,
-    neo_hookean_pressure_derivative,
+from elastocav.theory.neo_hookean import (
+    common_growth_pressure,
+    common_threshold_density,
+    has_common_threshold,
+    quasi_static_final_radius,
 )
 
 __all__ = [
     "DensityPrediction",
     "NoCavitationError",
     "StationaryState",
-    "breakage_pressure",
-    "breakage_pressure_derivative",
     "cavitation_barrier",
-    "cell_radius",
     "check_cavitation_possible",
+    "common_growth_pressure",
+    "common_threshold_density",
     "cumulative_threshold_distribution",
     "density_residual",
     "elastic_energy",
-    "equilibrium_concentration",
     "first_cavitation_time",
     "free_energy",
     "growth_law_volume",
-    "growth_rate",
+    "has_common_threshold",
     "is_stable",
-    "laplace_pressure",
-    "laplace_pressure_derivative",
-    "make_pressure",
-    "neo_hookean_pressure",
-    "neo_hookean_pressure_derivative",
     "predict_density",
-    "pressure_from_concentration",
+    "quasi_static_final_radius",
     "solve_density",
     "solve_density_many",
     "stationary_states",

@@ -43,14 +43,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from elastocav.geometry import cell_radius, sphere_radius, sphere_volume
+from elastocav.kinetics import pressure_from_concentration, saturation_for_equilibrium
+from elastocav.materials import UnsupportedModelError
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
 from elastocav.theory.estimates import nucleation_driving_strength
+from elastocav.theory.neo_hookean import common_threshold_density, has_common_threshold
 
 __all__ = [
     "DensityPrediction",
     "NoCavitationError",
-    "cell_radius",
     "check_cavitation_possible",
     "cumulative_threshold_distribution",
     "density_residual",
@@ -82,31 +85,29 @@ class NoCavitationError(ValueError):
 
 
 # ------------------------------------------------------------------------------------- equations
-def cell_radius(n):
-    r"""Radius of the cell of volume 1/n around each cavitated droplet, :math:`L = (3/(4\pi n))^{1/3}`."""
-    return np.cbrt(3.0 / (4.0 * np.pi * np.asarray(n, dtype=float)))
-
-
 def t_bar(n, params: Parameters):
     r"""Time at which the n-th droplet's equilibrium concentration reaches c0, SI Eq. [bar_t]:
 
     .. math:: \bar t = \frac{c_0}{\alpha}\left[1-\exp\left(\frac{-P_\mathrm{cav}^\mathrm{min}-\eta n/m}{c_\mathrm{in}k_BT}\right)\right]
     """
     n = np.asarray(n, dtype=float)
+    law = params.material.self_consistency_inputs()
     return (
         -params.c0
         / params.alpha
-        * np.expm1(-(params.P_cav_min + params.eta_over_m * n) / params.c_in_kT)
+        * np.expm1(-(law["P_cav_min"] + law["eta_over_m"] * n) / params.c_in_kT)
     )
 
 
 def first_cavitation_time(params: Parameters) -> float:
-    r"""Time t_cav at which the softest droplet (P_cav^min) cavitates: c_eq(P_cav^min, c_sat(t)) = c0.
+    r"""Time t_cav at which the softest droplet cavitates: c_eq(P_g^min, c_sat(t)) = c0, for the full protocol.
 
-    It is :math:`\bar t` of Eq. [bar_t] at n = 0, evaluated for the full protocol.
+    P_g^min is the lowest growth threshold of the law (Breakage: P_cav^min, where this is
+    :math:`\bar t` of Eq. [bar_t] at n = 0; Neo-Hookean: 5E/6, when all droplets start to grow).
     """
     check_cavitation_possible(params)
-    c_needed = params.c0 * math.exp(-params.P_cav_min / params.c_in_kT)
+    P_min = params.material.growth_thresholds().low
+    c_needed = saturation_for_equilibrium(params.c0, P_min, params.c_in_kT)
     return float(CoolingProtocol.from_parameters(params).time_of(c_needed))
 
 
@@ -129,10 +130,12 @@ def cumulative_threshold_distribution(c, c_sat, params: Parameters):
 
     .. math:: \mathcal F(c,t) = \left[\frac{c_\mathrm{in}k_BT}{\eta}\log\frac{c}{c_\mathrm{sat}(t)} - \frac{P_\mathrm{cav}^\mathrm{min}}{\eta}\right]\Theta(\cdot)
 
-    capped at 1 (thresholds uniform in :math:`[P_\mathrm{cav}^\mathrm{min}, P_\mathrm{cav}^\mathrm{min}+\eta]`).
+    capped at 1 (thresholds uniform in :math:`[P_\mathrm{cav}^\mathrm{min}, P_\mathrm{cav}^\mathrm{min}+\eta]`):
+    the CDF :meth:`~elastocav.materials.Material.threshold_cdf` of the law's growth thresholds at
+    the driving strength c_in kT log(c/c_sat) (a step at 5E/6 for Neo-Hookean).
     """
-    P = params.c_in_kT * np.log(np.asarray(c, dtype=float) / np.asarray(c_sat, dtype=float))
-    return np.clip((P - params.P_cav_min) / params.eta, 0.0, 1.0)
+    P = pressure_from_concentration(np.asarray(c, dtype=float), c_sat, params.c_in_kT)
+    return params.material.threshold_cdf(P)
 
 
 def growth_law_volume(t, n, params: Parameters, t_cav: float | None = None):
@@ -147,7 +150,7 @@ def growth_law_volume(t, n, params: Parameters, t_cav: float | None = None):
     protocol = CoolingProtocol.from_parameters(params)
     t_cav = first_cavitation_time(params) if t_cav is None else t_cav
     t = np.maximum(np.asarray(t, dtype=float), t_cav)
-    v_cav = 4.0 * np.pi / 3.0 * params.R_cav**3
+    v_cav = sphere_volume(params.R_cav)
     return v_cav + (protocol.c_sat(t_cav) - protocol.c_sat(t)) / (
         np.asarray(n, dtype=float) * params.c_in
     )
@@ -229,7 +232,7 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
 
     ``linear_distribution=True`` uses the paper's uncapped linear F (for comparison only).
     """
-    L = np.cbrt(3.0 / (4.0 * np.pi * n))
+    L = cell_radius(n)
     kT = a.c_in_kT
     eta = a.eta_over_m * a.m
     log_c_sat = np.log(a.c0) - (a.P_cav_min + a.eta_over_m * n) / kT  # c_sat(t_bar), Eq. [bar_t]
@@ -255,6 +258,8 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
     half = 0.5 * (r1 - r0)
     x = half[..., None] * (_GL_X + 1.0) + r0[..., None]
     d_x = _depletion(x, L[..., None], k[..., None], R[..., None])
+    # Eq. [Cummulative_distribution] on [r0, r1], where it lies in [0, 1] (the cap of
+    # cumulative_threshold_distribution does not bite), in the log1p form that keeps its precision
     F = (
         kT[..., None] * _log1p_ratio(d_x, c_sat[..., None], log_c_sat[..., None])
         - (a.P_cav_min - a.P_inf)[..., None]
@@ -274,14 +279,18 @@ def check_cavitation_possible(params: Parameters) -> None:
     estimate, :func:`~elastocav.theory.estimates.nucleation_driving_strength`); a droplet cavitates
     only if its threshold is below it.
     """
-    if params.P_cav_min >= nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT):
+    P_min = params.material.growth_thresholds().low
+    if P_min >= nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT):
         raise NoCavitationError(_no_cavitation_message(params))
 
 
 def _no_cavitation_message(params: Parameters) -> str:
     g_max = nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT)
+    material = params.material
+    P_min = material.growth_thresholds().low
     return (
-        f"no droplet cavitates: P_cav_min={params.P_cav_min:g} Pa must be below the largest driving "
+        f"no droplet cavitates: {material.lowest_growth_threshold}={P_min:g} Pa ({material.title}) "
+        "must be below the largest driving "
         f"c_in_kT*log(c0/(c0-delta_c)) = {g_max:g} Pa reached at the end of the quench; n = 0"
     )
 
@@ -348,7 +357,15 @@ def solve_density(params: Parameters, *, linear_distribution: bool = False) -> f
     Converges to a relative tolerance of 1e-12 on n. Raises :class:`NoCavitationError` when no
     droplet reaches its threshold during the quench, and ``RuntimeError`` if the scan finds no
     sign change (not observed for any valid parameters; it would indicate a bug).
+
+    The law comes from ``params.material``: a law that supports no ``"theory"`` raises
+    :class:`~elastocav.materials.UnsupportedModelError`; one whose growth threshold is the same for
+    every droplet (Neo-Hookean: 5E/6) gives n = m (:mod:`elastocav.theory.neo_hookean`).
     """
+    params.material.require("theory")
+    if has_common_threshold(params):
+        check_cavitation_possible(params)
+        return common_threshold_density(params)
     return _solve_cached(params, linear_distribution)
 
 
@@ -363,7 +380,7 @@ def _solve_cached(params: Parameters, linear_distribution: bool) -> float:
 
 
 def _flat(params: Parameters, **arrays) -> _Arrays:
-    a = _Arrays.of(params, **arrays)
+    a = _Arrays.of(params, **{**params.material.self_consistency_inputs(), **arrays})
     return _Arrays(**{k: np.ravel(getattr(a, k)).copy() for k in _Arrays.__annotations__})
 
 
@@ -379,13 +396,21 @@ def solve_density_many(
     broadcast against each other; other values come from ``params``. Returns n with the broadcast
     shape; points where no droplet cavitates give exactly 0.0 (see :class:`NoCavitationError`).
     Inputs are not validated pointwise beyond finiteness and positivity; use Parameters for that.
+    Only for laws with spread thresholds (the SI self-consistency; Breakage).
     """
+    material = params.material
+    material.require("theory")
+    if has_common_threshold(params):
+        raise UnsupportedModelError(
+            f"parameter pressure_law={material.name!r}: solve_density_many sweeps the SI "
+            f"self-consistency; the {material.title} law has one growth threshold and n = m"
+        )
     unknown = set(arrays) - set(_Arrays.__annotations__)
     if unknown:
         raise ValueError(
             f"unknown sweep parameter(s) {sorted(unknown)}; allowed: {sorted(_Arrays.__annotations__)}"
         )
-    a = _Arrays.of(params, **arrays)
+    a = _Arrays.of(params, **{**material.self_consistency_inputs(), **arrays})
     shape = a.alpha.shape
     flat = _flat(params, **arrays)
     for k in _Arrays.__annotations__:
@@ -447,11 +472,15 @@ def predict_density(params: Parameters) -> DensityPrediction:
     Uses the linear quench with rate ``params.alpha`` for the density (as the SI does); with
     ``rate_changes`` the final volume follows the whole protocol and a warning is issued when
     t_bar falls after the first rate change.
+
+    The theory follows ``params.material``: the SI self-consistency for thresholds spread over the
+    droplets (Breakage); n = m for one growth threshold shared by all droplets (Neo-Hookean, see
+    :mod:`elastocav.theory.neo_hookean`), where n is set at t_cav (reported as ``t_bar``).
     """
     n = solve_density(params)
     protocol = CoolingProtocol.from_parameters(params)
-    tb = float(t_bar(n, params))
     t_cav = first_cavitation_time(params)
+    tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
     v_final = float(growth_law_volume(protocol.t_final, n, params, t_cav=t_cav))
     after_end = tb > params.delta_c / params.alpha
     if after_end:
@@ -474,8 +503,8 @@ def predict_density(params: Parameters) -> DensityPrediction:
         t_cav=t_cav,
         t_final=protocol.t_final,
         V_final=v_final,
-        R_final=float(np.cbrt(3.0 * v_final / (4.0 * np.pi))),
-        R_final_approx=float(np.cbrt(3.0 * params.delta_c / (4.0 * np.pi * n * params.c_in))),
+        R_final=float(sphere_radius(v_final)),
+        R_final_approx=float(sphere_radius(params.delta_c / (n * params.c_in))),
         material_fraction=n * params.c_in * v_final / params.c0,
         mean_distance=2.0 * L,
         t_bar_after_quench_end=bool(after_end),

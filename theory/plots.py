@@ -26,13 +26,9 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from elastocav.theory.density import (
-        cell_radius,
-        predict_density,
-        solve_density_many,
-        steady_profile,
-    )
-    from elastocav.theory.kinetics import equilibrium_concentration
+    from elastocav.geometry import cell_radius
+    from elastocav.kinetics import equilibrium_concentration
+    from elastocav.theory.density import predict_density, solve_density_many, steady_profile
 
     pred = predict_density(params)
     L = float(cell_radius(pred.n))

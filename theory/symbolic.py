@@ -12,7 +12,10 @@ r"""Symbolic derivations (sympy) of the SI theory: they derive, they do not type
   :math:`1 = 4\pi\int m\,\mathcal F(c(r),\bar t)\,r^2 dr`;
 * :func:`derive_growth_law` -- :math:`V(t)` from the balance :math:`n c_\mathrm{in}\,dV/dt = \alpha`
   (Eq. [Droplet_long_term_growth]) and the final volume at :math:`t = \Delta c/\alpha`;
-* :func:`derive_elastic_energy` -- :math:`F_E = \int P_E\, dV` for both pressure laws.
+* :func:`derive_elastic_energy` -- :math:`F_E = \int P_E\, dV` for both pressure laws;
+* :func:`derive_common_threshold_theory` -- the Neo-Hookean theory: t_cav from
+  :math:`c_\mathrm{eq}(5E/6, c_\mathrm{sat}(t_\mathrm{cav})) = c_0`, n = m and the final volume by the
+  growth law (:mod:`elastocav.theory.neo_hookean`).
 
 The numerical functions in :mod:`elastocav.theory.density` and :mod:`elastocav.theory.free_energy`
 are checked against these expressions in ``tests/theory/test_symbolic.py``.
@@ -24,6 +27,7 @@ import sympy as sp
 
 __all__ = [
     "SYMBOLS",
+    "derive_common_threshold_theory",
     "derive_elastic_energy",
     "derive_growth_law",
     "derive_steady_profile",
@@ -57,6 +61,7 @@ class _Symbols:
     ell = sp.Symbol("ell", positive=True)
     R = sp.Symbol("R", positive=True)
     P_cav = sp.Symbol("P_cav", positive=True)
+    P_g = sp.Symbol("P_g", positive=True)
 
 
 #: The symbols used by every derivation (names as in the paper).
@@ -170,4 +175,25 @@ def derive_elastic_energy() -> dict[str, sp.Expr]:
         "neo_hookean": sp.simplify(nh),
         "breakage_ramp": sp.simplify(ramp),
         "breakage_broken": sp.simplify(broken),
+    }
+
+
+def derive_common_threshold_theory() -> dict[str, sp.Expr]:
+    r"""Theory for one growth threshold :math:`P_g` shared by all droplets (Neo-Hookean: 5E/6).
+
+    The dilute phase stays at c0 until :math:`c_\mathrm{eq}(P_g, c_\mathrm{sat}(t_\mathrm{cav})) = c_0`
+    (Eq. [Phi_eq], linear quench), solved for ``t_cav``; then every nucleated droplet grows, ``n`` = m,
+    and the growth law (:func:`derive_growth_law`) at that n and t_cav gives ``V_final``; its
+    large-droplet limit is ``V_final_approx`` = :math:`\Delta c/(m c_\mathrm{in})`.
+    """
+    s = SYMBOLS
+    t = sp.Symbol("t", positive=True)
+    (t_cav,) = sp.solve(sp.Eq((s.c0 - s.alpha * t) * sp.exp(s.P_g / s.c_in_kT), s.c0), t)
+    growth = derive_growth_law()
+    final = growth["V_final"].subs({s.n: s.m, s.t_cav: t_cav})
+    return {
+        "t_cav": sp.simplify(t_cav),
+        "n": s.m,
+        "V_final": sp.simplify(final),
+        "V_final_approx": growth["V_final_approx"].subs(s.n, s.m),
     }

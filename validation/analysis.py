@@ -18,6 +18,8 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
+from elastocav.geometry import mean_distance, sphere_radius
+
 __all__ = [
     "DropletStatistics",
     "PairCorrelation",
@@ -31,13 +33,6 @@ __all__ = [
 def cavitated_mask(radii, R_cav: float) -> np.ndarray:
     """Boolean mask of cavitated droplets, R > R_cav."""
     return np.asarray(radii, dtype=float) > R_cav
-
-
-def mean_distance(density: float) -> float:
-    """The SI's mean droplet distance 2 [3/(4 pi n)]^(1/3) (NaN for n <= 0)."""
-    if not density > 0:
-        return math.nan
-    return 2.0 * (3.0 / (4.0 * math.pi * density)) ** (1.0 / 3.0)
 
 
 class DropletStatistics:
@@ -215,7 +210,7 @@ class VoronoiVolumes:
             region = vor.regions[vor.point_region[i]]
             vols[i] = ConvexHull(vor.vertices[region]).volume
         self.volumes = vols
-        self.voronoi_radii = np.cbrt(3.0 * vols / (4.0 * math.pi))
+        self.voronoi_radii = sphere_radius(vols)
         if radii is not None and N >= 2:
             R = np.asarray(radii, dtype=float).reshape(-1)
             if np.std(R) > 0 and np.std(self.voronoi_radii) > 0:

@@ -4,9 +4,9 @@ Schema: ``positions`` (N, 3) in um, ``thresholds`` (N,) -- the per-droplet param
 law: the cavitation pressure P_cav^(i) in Pa (Breakage) or the mesh size ell_i in um (Neo-Hookean).
 All droplets start at R_i(0) = ell (the paper's initial condition).
 
-Thresholds of the Breakage model are uniform in [P_cav_min, P_cav_min + eta]: the distribution whose
-cumulative function is Eq. [Cummulative_distribution], F(P) = (P - P_cav_min)/eta, over its whole
-range. Neo-Hookean mesh sizes are uniform in [ell, ell_max] (Fig. 2 caption).
+The thresholds come from the law, :meth:`elastocav.materials.Material.sample_thresholds`: Breakage
+P_cav^(i) uniform in [P_cav_min, P_cav_min + eta] (the distribution whose cumulative function is
+Eq. [Cummulative_distribution]), Neo-Hookean ell_i uniform in [ell, ell_max] (Fig. 2 caption).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.parameters import Parameters
 
 __all__ = ["Droplets", "resolve_seed", "sample_droplets"]
 
@@ -70,8 +70,5 @@ def sample_droplets(
     if n < 0:
         raise ValueError(f"parameter count={count!r} outside the allowed range: >= 0")
     positions = gen.uniform(0.0, box_length, size=(n, 3))
-    if params.pressure_law is PressureLaw.BREAKAGE:
-        thresholds = gen.uniform(params.P_cav_min, params.P_cav_min + params.eta, size=n)
-    else:
-        thresholds = gen.uniform(params.ell, params.ell_max, size=n)
+    thresholds = params.material.sample_thresholds(gen, n)
     return Droplets(positions=positions, thresholds=thresholds, seed=seed)

@@ -21,32 +21,29 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from elastocav.parameters import Parameters, PressureLaw
-from elastocav.theory.pressure import make_pressure
+from elastocav.geometry import sphere_radius, sphere_volume
+from elastocav.kinetics import equilibrium_concentration
+from elastocav.parameters import Parameters
 
 __all__ = ["compute_equilibrium", "compute_fluxes", "radii_from_volumes", "volumes_from_radii"]
 
-
-def radii_from_volumes(V: np.ndarray) -> np.ndarray:
-    """R = (3 V / (4 pi))^(1/3)."""
-    return np.cbrt(3.0 * V / (4.0 * math.pi))
-
-
-def volumes_from_radii(R: np.ndarray) -> np.ndarray:
-    """V = 4 pi R^3 / 3."""
-    return 4.0 * math.pi / 3.0 * np.asarray(R, dtype=float) ** 3
+#: R = (3 V / (4 pi))^(1/3) (:func:`elastocav.geometry.sphere_radius`; this name stays for the
+#: callers in validation/).
+radii_from_volumes = sphere_radius
+#: V = 4 pi R^3 / 3 (:func:`elastocav.geometry.sphere_volume`).
+volumes_from_radii = sphere_volume
 
 
 def compute_equilibrium(R, thresholds, c_sat: float, params: Parameters):
-    """``(c_eq, dc_eq/dV)`` of each droplet, Eq. [Phi_eq] with the droplet's own pressure law."""
-    if params.pressure_law is PressureLaw.BREAKAGE:
-        pressure, derivative = make_pressure(params, P_cav=thresholds)
-    else:
-        pressure, derivative = make_pressure(params, ell=thresholds)
-    c_eq = c_sat * np.exp(pressure(R) / params.c_in_kT)
-    dc_dV = c_eq * derivative(R) / (params.c_in_kT * 4.0 * math.pi * R**2)
+    """``(c_eq, dc_eq/dV)`` of each droplet, Eq. [Phi_eq] with the droplet's own pressure law.
+
+    ``thresholds`` are the per-droplet parameters of ``params.material`` (P_cav^(i) or ell_i).
+    """
+    material = params.material
+    c_eq = equilibrium_concentration(material.pressure(R, thresholds), c_sat, params.c_in_kT)
+    dc_dV = (
+        c_eq * material.pressure_derivative(R, thresholds) / (params.c_in_kT * 4.0 * math.pi * R**2)
+    )
     return c_eq, dc_dV
 
 

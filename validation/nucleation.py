@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.parameters import Parameters
 from elastocav.validation.droplets import resolve_seed
 
 __all__ = ["NucleationEvents", "sample_nucleation"]
@@ -91,19 +91,13 @@ def sample_nucleation(
         raise ValueError(f"parameter t_end={t_end!r} outside the allowed range: finite >= 0")
     seed = resolve_seed(rng)
     gen = np.random.default_rng(seed)
-    breakage = params.pressure_law is PressureLaw.BREAKAGE
-    lo, hi = (
-        (params.P_cav_min, params.P_cav_min + params.eta)
-        if breakage
-        else (params.ell, params.ell_max)
-    )
     times, positions, thresholds = [], [], []
     t_last = 0.0
     while rate > 0 and t_last <= t_end:
         gaps = gen.exponential(1.0 / rate, size=_BLOCK)
         block_t = t_last + np.cumsum(gaps)
         block_x = gen.uniform(0.0, box_length, size=(_BLOCK, 3))
-        block_thr = gen.uniform(lo, hi, size=_BLOCK)
+        block_thr = params.material.sample_thresholds(gen, _BLOCK)
         keep = block_t <= t_end
         times.append(block_t[keep])
         positions.append(block_x[keep])

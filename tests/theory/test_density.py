@@ -11,16 +11,16 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from elastocav import Parameters, get_preset
+from elastocav.geometry import cell_radius
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.theory import density as dens
 from elastocav.theory.density import (
     NoCavitationError,
-    cell_radius,
     density_residual,
     predict_density,
     solve_density,
     solve_density_many,
 )
-from elastocav.theory.kinetics import equilibrium_concentration
 
 BREAKAGE_PRESETS = ["fig2_breakage", "fig3_breakage", "fig5_double_quench", "fig6_breakage"]
 

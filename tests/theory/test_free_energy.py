@@ -13,13 +13,12 @@ from elastocav.theory.free_energy import (
     is_stable,
     stationary_states,
 )
-from elastocav.theory.pressure import make_pressure
 
 
 @pytest.mark.parametrize("name", ["fig2_breakage", "fig2_neo_hookean"])
 def test_elastic_energy_is_the_integral_of_pressure(name):
     p = get_preset(name)
-    pressure, _ = make_pressure(p)
+    pressure = p.material.pressure
     for R in [0.05, 0.3, 0.99, 1.7, 12.0]:
         ref, _ = quad(
             lambda x: float(pressure(x)) * 4 * np.pi * x**2,
@@ -72,6 +71,6 @@ def test_neo_hookean_holds_droplets_below_five_sixth_E():
     p = get_preset("fig2_neo_hookean")
     held = stationary_states(0.5 * p.E, p, R_max=1e3)
     assert len(held) == 1 and held[0].stable
-    pressure, _ = make_pressure(p)
+    pressure = p.material.pressure
     assert float(pressure(held[0].R)) == pytest.approx(0.5 * p.E, rel=1e-10)
     assert stationary_states(0.9 * p.E, p, R_max=1e3) == []  # above 5E/6: grows without bound

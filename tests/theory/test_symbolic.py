@@ -5,9 +5,10 @@ import pytest
 import sympy as sp
 
 from elastocav import Parameters, get_preset
+from elastocav.materials.breakage import breakage_elastic_energy
+from elastocav.materials.neo_hookean import neo_hookean_elastic_energy
 from elastocav.theory import symbolic as sy
 from elastocav.theory.density import density_residual, growth_law_volume, steady_profile, t_bar
-from elastocav.theory.free_energy import breakage_elastic_energy, neo_hookean_elastic_energy
 
 S = sy.SYMBOLS
 

@@ -4,14 +4,9 @@ import numpy as np
 import pytest
 
 from elastocav import Parameters, get_preset
-from elastocav.theory.pressure import (
-    breakage_pressure,
-    breakage_pressure_derivative,
-    laplace_pressure,
-    make_pressure,
-    neo_hookean_pressure,
-    neo_hookean_pressure_derivative,
-)
+from elastocav.materials import laplace_pressure
+from elastocav.materials.breakage import breakage_pressure, breakage_pressure_derivative
+from elastocav.materials.neo_hookean import neo_hookean_pressure, neo_hookean_pressure_derivative
 
 
 def test_neo_hookean_limits():
@@ -42,7 +37,7 @@ def test_derivatives_match_finite_differences(R):
     fd = (neo_hookean_pressure(R + h, E, ell) - neo_hookean_pressure(R - h, E, ell)) / (2 * h)
     assert neo_hookean_pressure_derivative(R, E, ell) == pytest.approx(fd, rel=1e-6)
     p = Parameters(gamma=4.4)
-    pressure, derivative = make_pressure(p)
+    pressure, derivative = p.material.pressure, p.material.pressure_derivative
     if abs(R - p.R_cav) > 2 * h:
         # plus round-off of the difference quotient: ~eps P / h
         roundoff = 10 * np.finfo(float).eps * float(pressure(R)) / h
@@ -53,20 +48,17 @@ def test_derivatives_match_finite_differences(R):
 def test_per_droplet_parameters_broadcast(rng):
     p = Parameters()
     thresholds = p.P_cav_min + p.eta * rng.random(50)
-    pressure, _ = make_pressure(p, P_cav=thresholds)
     R = np.full(50, 0.5)
-    assert pressure(R) == pytest.approx(thresholds * 0.4 / 0.9, rel=1e-14)
+    assert p.material.pressure(R, thresholds) == pytest.approx(thresholds * 0.4 / 0.9, rel=1e-14)
     nh = get_preset("fig2_neo_hookean")
     ells = rng.uniform(nh.ell, nh.ell_max, 50)
-    pressure_nh, _ = make_pressure(nh, ell=ells)
-    assert pressure_nh(np.full(50, 0.2)) == pytest.approx(
+    assert nh.material.pressure(np.full(50, 0.2), ells) == pytest.approx(
         neo_hookean_pressure(0.2, nh.E, ells), rel=1e-14
     )
 
 
 def test_laplace_is_added_when_gamma_is_set():
     p = Parameters(gamma=4.4e3)
-    pressure, _ = make_pressure(p)
-    assert pressure(0.5) == pytest.approx(
+    assert p.material.pressure(0.5) == pytest.approx(
         breakage_pressure(0.5, 0.1, 1.0, 186e3, 155e3) + laplace_pressure(0.5, 4.4e3)
     )
