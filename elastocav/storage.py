@@ -9,8 +9,10 @@ attribute per parameter in the group ``parameters`` (readable with any HDF5 tool
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import os
+import re
 import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -20,6 +22,7 @@ from elastocav.parameters import Parameters
 __all__ = [
     "atomic_path",
     "read_parameters",
+    "remove_stale_temporaries",
     "savefig_atomic",
     "write_hdf5_atomic",
     "write_parameters",
@@ -38,8 +41,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     """Yield a temporary path next to ``path``; on success rename it to ``path``, else delete it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    # the writer's pid in the name lets remove_stale_temporaries tell a killed writer's leftovers
     fd, tmp = tempfile.mkstemp(
-        dir=path.parent, prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}"
+        dir=path.parent, prefix=f".{path.stem}.{os.getpid()}.", suffix=f".tmp{path.suffix}"
     )
     os.close(fd)
     os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; results get the usual permissions
@@ -49,6 +53,42 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Delete the temporaries of :func:`atomic_path` for ``path`` whose writer no longer runs.
+
+    A writer killed mid-write (SIGKILL, power loss) cannot remove its temporary; the next run that
+    writes ``path`` (e.g. a resumed simulation) calls this. A temporary is stale when the process
+    named in it has ended, or when its name carries no pid (written before pids were recorded).
+
+    Returns:
+        The paths removed.
+    """
+    path = Path(path)
+    removed = []
+    # mkstemp's random part has no dots, so a temporary of another target never matches
+    name = re.compile(
+        rf"\.{re.escape(path.stem)}\.(?:(?P<pid>\d+)\.)?[^.]+\.tmp{re.escape(path.suffix)}"
+    )
+    for tmp in path.parent.glob(f".{glob.escape(path.stem)}.*.tmp{glob.escape(path.suffix)}"):
+        match = name.fullmatch(tmp.name)
+        if match is None or (match["pid"] and _process_alive(int(match["pid"]))):
+            continue
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+            removed.append(tmp)
+    return removed
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:

@@ -4,10 +4,10 @@ Build droplets with :func:`sample_droplets`, a :class:`Box`, and call :func:`sim
 analyse the result with :mod:`elastocav.validation.analysis`.
 """
 
+from elastocav.validation.config import Integrator, SolverConfig
 from elastocav.validation.coupling import Coupling
 from elastocav.validation.droplets import Droplets, sample_droplets
 from elastocav.validation.grid import Box
-from elastocav.validation.integrators import Integrator, SolverConfig
 from elastocav.validation.nucleation import NucleationEvents, sample_nucleation
 from elastocav.validation.results import SimulationResult
 from elastocav.validation.simulate import compute_material, simulate_droplets

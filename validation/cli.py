@@ -15,9 +15,9 @@ import os
 
 from elastocav.cli import add_parameter_options, parameters_from_args
 from elastocav.validation.analysis import DropletStatistics
+from elastocav.validation.config import SolverConfig
 from elastocav.validation.droplets import sample_droplets
 from elastocav.validation.grid import Box
-from elastocav.validation.integrators import SolverConfig
 from elastocav.validation.nucleation import sample_nucleation
 from elastocav.validation.simulate import simulate_droplets
 

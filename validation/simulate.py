@@ -1,47 +1,38 @@
-"""The time loop of the 3D solver: stepping, output times, stopping, checkpoints and progress.
+"""Run the 3D solver: build the problem, the stepper, the events and observers, call the loop.
 
-The state is (t, field c on the grid, droplet volumes V_i); the dynamics live in
-:mod:`~elastocav.validation.integrators`; observers (progress bar, radius and field recorders,
-checkpoint writer) are called by the loop. Ctrl-C stops the loop cleanly: the result keeps the last
-state, stop reason ``"interrupted"``, and a checkpoint is written if one was requested.
-
-Droplets that nucleate during the run (:mod:`~elastocav.validation.nucleation`) occupy
-fixed-capacity arrays: until its time a droplet is padding with V = 0; the loop lands a step on
-each nucleation time, gives the droplet its radius and takes that material from the field through
-the droplet's kernel, so the total material stays conserved.
+The pieces: :mod:`~elastocav.validation.state` (what evolves), :mod:`~elastocav.validation.exchange`
+(droplet-field fluxes), :mod:`~elastocav.validation.steppers` (one class per scheme),
+:mod:`~elastocav.validation.loop` (the controller), :mod:`~elastocav.validation.events`
+(nucleation, cavitation times) and :mod:`~elastocav.validation.observers` (progress, recorder,
+checkpointer).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 import os
-import time
 
-import h5py
 import numpy as np
-from tqdm.auto import tqdm
 
 import elastocav
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
-from elastocav.storage import write_hdf5_atomic
+from elastocav.storage import remove_stale_temporaries
+from elastocav.validation.config import SolverConfig
 from elastocav.validation.droplets import Droplets
-from elastocav.validation.dynamics import radii_from_volumes, volumes_from_radii
+from elastocav.validation.events import CavitationClock, NucleationEvent
 from elastocav.validation.grid import Box
-from elastocav.validation.integrators import Integrator, SolverConfig, Stepper
+from elastocav.validation.loop import LoopStatistics, run_time_loop
 from elastocav.validation.nucleation import NucleationEvents
+from elastocav.validation.observers import Checkpointer, ProgressObserver, Recorder, read_checkpoint
 from elastocav.validation.results import SimulationResult
+from elastocav.validation.state import DropletProblem, compute_material
+from elastocav.validation.steppers import make_stepper
 
 __all__ = ["compute_material", "simulate_droplets"]
-
-_LADDER = 8  # fast dt snaps to dt_max * 2^(-k/8): caches of propagators and self-sums hit
-
-
-def compute_material(field: np.ndarray, volumes: np.ndarray, box: Box, c_in: float) -> float:
-    """Total droplet material: sum_j c_j h^3 + c_in sum_i V_i (in units of nu^-1 um^3)."""
-    return float(np.sum(field) * box.cell_volume + c_in * np.sum(volumes))
 
 
 def _config_dict(config: SolverConfig) -> dict:
@@ -50,11 +41,6 @@ def _config_dict(config: SolverConfig) -> dict:
         v = getattr(config, f.name)
         out[f.name] = v.value if isinstance(v, enum.Enum) else v
     return out
-
-
-def _snap(dt: float, dt_max: float) -> float:
-    k = math.ceil(-_LADDER * math.log2(dt / dt_max) - 1e-9)
-    return dt_max * 2.0 ** (-max(k, 0) / _LADDER)
 
 
 def simulate_droplets(
@@ -72,6 +58,7 @@ def simulate_droplets(
     progress: bool = False,
     checkpoint: str | os.PathLike | None = None,
     checkpoint_every: int = 1000,
+    checkpoint_seconds: float | None = 60.0,
     resume: bool = False,
     max_steps: int | None = None,
     nucleation: NucleationEvents | None = None,
@@ -90,11 +77,12 @@ def simulate_droplets(
         c_initial: uniform initial concentration (1/nu); default c0 (the paper's c(x, 0) = c0).
         initial_radii: R_i(0) in um; default ell for all droplets (the paper's initial condition).
         progress: show a tqdm progress bar.
-        checkpoint: HDF5 path of a checkpoint written every ``checkpoint_every``
-            steps and at the end.
+        checkpoint: HDF5 path of a checkpoint written every ``checkpoint_every`` steps, every
+            ``checkpoint_seconds`` of wall time and at the end (also after Ctrl-C).
         checkpoint_every: steps between checkpoints.
+        checkpoint_seconds: wall-time seconds between checkpoints (None: by steps only).
         resume: continue from ``checkpoint`` if the file exists (same answer as
-            an uninterrupted run).
+            an uninterrupted run). Temporaries left by a writer that was killed are removed.
         max_steps: stop after this many steps (stop reason ``"max_steps"``).
         nucleation: droplets that appear during the run
             (:func:`~elastocav.validation.nucleation.sample_nucleation`); those after t_end are
@@ -113,167 +101,80 @@ def simulate_droplets(
         save_times = np.linspace(0.0, t_end, 51)
     save_times = np.unique(np.clip(np.asarray(save_times, dtype=float), 0.0, t_end))
     field_times = np.unique(np.clip(np.asarray(field_times, dtype=float), 0.0, t_end))
-    N0 = len(droplets)
-    if nucleation is not None:
-        late = nucleation.times <= t_end
-        nuc_times = np.concatenate([np.full(N0, np.nan), nucleation.times[late]])
-        positions = np.concatenate([droplets.positions, nucleation.positions[late]])
-        thresholds = np.concatenate([droplets.thresholds, nucleation.thresholds[late]])
-        V_nuc = float(volumes_from_radii(nucleation.radius))
-    else:
-        nuc_times, positions, thresholds = (
-            np.full(N0, np.nan),
-            droplets.positions,
-            droplets.thresholds,
-        )
-        V_nuc = 0.0
-    N = len(thresholds)
-    stops = np.unique(np.concatenate([save_times, field_times, [t_end], nuc_times[N0:]]))
-    stepper = Stepper(params, box, positions, thresholds, protocol, config)
-
-    # ---- initial state (or the checkpointed one)
-    c_init = params.c0 if c_initial is None else float(c_initial)
-    field = np.full(box.shape, c_init)
-    V = np.zeros(N)  # padding (V = 0) until a nucleated droplet appears
-    if initial_radii is None:
-        V[:N0] = float(volumes_from_radii(params.ell))
-    else:
-        V[:N0] = volumes_from_radii(np.broadcast_to(np.asarray(initial_radii, float), (N0,)))
-    pending = np.flatnonzero(~np.isnan(nuc_times))  # not yet nucleated (times increase)
-    t, steps, dt_last, q_last, dt_prev = 0.0, 0, None, None, None
-    dt_lo, dt_hi, wall_before = math.inf, 0.0, 0.0
-    rec_t, rec_R, rec_ft, rec_f = [], [], [], []
-    t_cav = np.full(N, np.nan)
-    material0 = compute_material(field, V, box, params.c_in)
-    if resume and checkpoint is not None and os.path.exists(checkpoint):
-        with h5py.File(checkpoint, "r") as h5:
-            old = SimulationResult.read(h5)
-            st = h5["state"]
-            field, V = np.array(st["field"]), np.array(st["volumes"])
-            q_last = np.array(st["q_last"]) if "q_last" in st else None
-            t, steps = float(st.attrs["t"]), int(st.attrs["steps"])
-            dt_last = float(st.attrs["dt_last"]) if st.attrs["dt_last"] >= 0 else None
-            dt_prev = float(st.attrs["dt_prev"]) if st.attrs["dt_prev"] >= 0 else None
-        d = old.diagnostics
-        dt_lo, dt_hi, wall_before = d["dt_min"] or math.inf, d["dt_max"] or 0.0, d["wall_time"]
-        material0 = d["material_initial"]
-        rec_t, rec_R = list(old.times), list(old.radii)
-        rec_ft, rec_f = list(old.field_times), list(old.fields)
-        t_cav = old.cavitation_times.copy()
-        pending = pending[nuc_times[pending] > t * (1 + 1e-12)]
-
-    def record(t_now):
-        if np.any(np.isclose(save_times, t_now, rtol=0, atol=1e-9 * max(1.0, t_end))) and (
-            not rec_t or t_now > rec_t[-1]
-        ):
-            rec_t.append(t_now)
-            rec_R.append(radii_from_volumes(V))
-        if np.any(np.isclose(field_times, t_now, rtol=0, atol=1e-9 * max(1.0, t_end))) and (
-            not rec_ft or t_now > rec_ft[-1]
-        ):
-            rec_ft.append(t_now)
-            rec_f.append(field.copy())
-
-    def result(stop_reason, wall):
-        material = compute_material(field, V, box, params.c_in)
-        diag = {
-            "steps": steps,
-            "dt_min": dt_lo if math.isfinite(dt_lo) else None,
-            "dt_max": dt_hi if dt_hi > 0 else None,
-            "wall_time": wall,
-            "seed": droplets.seed,
-            "stop_reason": stop_reason,
-            "t": t,
-            "material_initial": material0,
-            "material_final": material,
-            "conservation_error": abs(material - material0) / abs(material0) if material0 else 0.0,
-            "integrator": config.integrator.value,
-            "coupling": config.coupling.value,
-            "version": elastocav.__version__,
-            "nucleation_seed": None if nucleation is None else nucleation.seed,
-            "nucleation_rate": None if nucleation is None else nucleation.rate,
-            "nucleated": int(N - N0 - len(pending)),
-        }
-        n = box.cells
-        return SimulationResult(
-            params=params,
-            box=box,
-            config=_config_dict(config),
-            positions=positions,
-            thresholds=thresholds,
-            times=np.array(rec_t, dtype=float),
-            radii=np.array(rec_R, dtype=float).reshape(len(rec_t), N),
-            cavitation_times=t_cav.copy(),
-            nucleation_times=nuc_times.copy(),
-            field_times=np.array(rec_ft, dtype=float),
-            fields=np.array(rec_f, dtype=float).reshape(len(rec_ft), n, n, n),
-            diagnostics=diag,
-        )
-
-    def write_checkpoint(stop_reason, wall):
-        res = result(stop_reason, wall)
-
-        def writer(h5):
-            res.write(h5)
-            st = h5.create_group("state")
-            st.create_dataset("field", data=field)
-            st.create_dataset("volumes", data=V)
-            if q_last is not None:
-                st.create_dataset("q_last", data=q_last)
-            st.attrs["t"] = t
-            st.attrs["steps"] = steps
-            st.attrs["dt_last"] = -1.0 if dt_last is None else dt_last
-            st.attrs["dt_prev"] = -1.0 if dt_prev is None else dt_prev
-
-        write_hdf5_atomic(checkpoint, writer)
-
-    if steps == 0:
-        record(0.0)
-    start = time.perf_counter()
-    stop_reason = "t_end"
-    bar = tqdm(total=t_end, initial=t, disable=not progress, unit="s", desc="simulate")
-    try:
-        while t < t_end * (1 - 1e-12):
-            if max_steps is not None and steps >= max_steps:
-                stop_reason = "max_steps"
-                break
-            dt = stepper.next_dt(field, V, t, q_last, dt_last)
-            if config.integrator is Integrator.FAST:
-                dt = _snap(dt, config.dt_max)
-            next_stop = float(stops[np.searchsorted(stops, t * (1 + 1e-12) + 1e-12, side="right")])
-            hit = t + dt >= next_stop * (1 - 1e-12)
-            step_dt = next_stop - t if hit else dt
-            # the self-field history sum uses the step size of the steps before (the last real one)
-            field, V, q_last = stepper.step(field, V, t, step_dt, dt_history=dt_prev or step_dt)
-            dt_prev, dt_last = step_dt, dt  # only after a completed step (Ctrl-C safe)
-            t_new = next_stop if hit else t + step_dt
-            bar.update(t_new - t)
-            t = t_new
-            steps += 1
-            dt_lo, dt_hi = min(dt_lo, step_dt), max(dt_hi, step_dt)
-            if len(pending) and nuc_times[pending[0]] <= t * (1 + 1e-12):
-                born = pending[nuc_times[pending] <= t * (1 + 1e-12)]
-                pending = pending[len(born) :]
-                amounts = np.zeros(N)
-                amounts[born] = params.c_in * V_nuc
-                field = stepper.remove_material(field, amounts)
-                V[born] = V_nuc
-                dt_last = None  # restart the step control: the new droplet has no flux history
-            new_cav = np.isnan(t_cav) & (V > volumes_from_radii(params.R_cav))
-            t_cav[new_cav] = t
-            if not (
-                np.isfinite(V).all() and np.isfinite(field.flat[:: max(1, field.size // 97)]).all()
-            ):
-                stop_reason = "nonfinite"
-                break
-            record(t)
-            if checkpoint is not None and steps % checkpoint_every == 0:
-                write_checkpoint("checkpoint", wall_before + time.perf_counter() - start)
-    except KeyboardInterrupt:
-        stop_reason = "interrupted"
-    finally:
-        bar.close()
-    wall = wall_before + time.perf_counter() - start
+    problem = DropletProblem.build(params, box, droplets, protocol, t_end, nucleation)
+    stepper = make_stepper(problem, config)
+    recorder = Recorder(save_times, field_times, t_end)
+    state = problem.initial_state(c_initial, initial_radii)
+    stats = LoopStatistics()
+    material0 = state.material(problem)
     if checkpoint is not None:
-        write_checkpoint(stop_reason, wall)
-    return result(stop_reason, wall)
+        remove_stale_temporaries(checkpoint)
+    if resume and checkpoint is not None and os.path.exists(checkpoint):
+        old, state, memory, stats = read_checkpoint(checkpoint)
+        stepper.restore(memory)
+        recorder.restore(old)
+        material0 = old.diagnostics["material_initial"]
+    nucleating = NucleationEvent(problem, state.t)
+    # (state, stats, stop_reason) -> result: for the checkpointer and the end of the run
+    result_of = functools.partial(_result, problem, config, recorder, nucleating, material0)
+
+    observers = [ProgressObserver(t_end, enabled=progress), recorder]
+    if checkpoint is not None:
+        observers.append(
+            Checkpointer(
+                checkpoint,
+                result_of,
+                stepper,
+                every_steps=checkpoint_every,
+                every_seconds=checkpoint_seconds,
+            )
+        )
+    outcome = run_time_loop(
+        stepper,
+        state,
+        t_end=t_end,
+        events=[nucleating, CavitationClock(params.R_cav)],
+        observers=observers,
+        max_steps=max_steps,
+        statistics=stats,
+    )
+    return result_of(outcome.state, outcome.statistics, outcome.stop_reason)
+
+
+def _result(problem, config, recorder, nucleating, material0, state, stats, stop_reason):
+    """The :class:`SimulationResult` of a run (or of a checkpoint) at ``state``."""
+    nucleation = problem.nucleation
+    material = state.material(problem)
+    diag = {
+        "steps": stats.steps,
+        "dt_min": stats.dt_min if math.isfinite(stats.dt_min) else None,
+        "dt_max": stats.dt_max if stats.dt_max > 0 else None,
+        "wall_time": stats.wall_time(),
+        "seed": problem.seed,
+        "stop_reason": stop_reason,
+        "t": state.t,
+        "material_initial": material0,
+        "material_final": material,
+        "conservation_error": abs(material - material0) / abs(material0) if material0 else 0.0,
+        "integrator": config.integrator.value,
+        "coupling": config.coupling.value,
+        "version": elastocav.__version__,
+        "nucleation_seed": None if nucleation is None else nucleation.seed,
+        "nucleation_rate": None if nucleation is None else nucleation.rate,
+        "nucleated": nucleating.nucleated,
+    }
+    n, N, T, F = problem.box.cells, problem.size, len(recorder.radii), len(recorder.fields)
+    return SimulationResult(
+        params=problem.params,
+        box=problem.box,
+        config=_config_dict(config),
+        positions=problem.positions,
+        thresholds=problem.thresholds,
+        times=np.array(recorder.times_recorded, dtype=float),
+        radii=np.array(recorder.radii, dtype=float).reshape(T, N),
+        cavitation_times=state.cavitation_times.copy(),
+        nucleation_times=problem.nucleation_times.copy(),
+        field_times=np.array(recorder.field_times_recorded, dtype=float),
+        fields=np.array(recorder.fields, dtype=float).reshape(F, n, n, n),
+        diagnostics=diag,
+    )

@@ -1,0 +1,100 @@
+r"""Droplet-field exchange of the semi-discrete system, as functions of the state.
+
+The 3D model on the grid (7-point Laplacian, droplets through the coupling of
+:mod:`~elastocav.validation.coupling`) is
+
+.. math:: \partial_t c = D\nabla_h^2 c - \sum_i q_i\,w_i/h^3,\qquad c_\mathrm{in}\,\dot V_i = q_i,
+
+with the fluxes q_i of :func:`~elastocav.validation.dynamics.compute_fluxes` (Eqs. [Phi_eq],
+[radial_dynamics]). :func:`compute_exchange` evaluates q for a state; :func:`exchange_field`
+turns amounts of material into the field the kernels take them from. Every stepper
+(:mod:`~elastocav.validation.steppers`) is built from these two and a diffusion update.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from elastocav.parameters import Parameters
+from elastocav.validation.coupling import DropletCoupling
+from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes, radii_from_volumes
+
+__all__ = ["Exchange", "compute_exchange", "exchange_field"]
+
+
+@dataclass(frozen=True, eq=False)
+class Exchange:
+    """Fluxes of one evaluation and what they were computed from."""
+
+    q: np.ndarray
+    """(N,) material flux into each droplet (material/s); 0 for padding."""
+    groups: list
+    """The coupling's kernel groups for these radii (reuse them to scatter q)."""
+    radii: np.ndarray
+    """(N,) radii used (padding at the stand-in radius ell)."""
+    dc_dV: np.ndarray
+    """(N,) dc_eq/dV of each droplet."""
+
+
+def compute_exchange(
+    coupling: DropletCoupling,
+    params: Parameters,
+    thresholds: np.ndarray,
+    field: np.ndarray,
+    volumes: np.ndarray,
+    c_sat: float,
+    *,
+    dt: float,
+    scheme: str,
+    theta: float,
+    tau: float,
+    V_pad: float,
+    V_min: float,
+) -> Exchange:
+    """Fluxes q_i for the field and volumes given (see the module docstring).
+
+    Args:
+        coupling: kernels of the droplets.
+        params: physical parameters.
+        thresholds: (N,) pressure-law thresholds.
+        field, volumes: the state.
+        c_sat: c_sat at the time the equilibrium concentrations are taken.
+        dt: the step (the implicit part and the cap on a shrinking droplet use it).
+        scheme: the coupling's self-field history rule, ``"euler"`` or ``"exact"``.
+        theta: 0 (explicit exchange) or 1 (droplet's own c_eq linearly implicit).
+        tau: D dt_history / h^2 for the history sum.
+        V_pad: stand-in volume of padding droplets (V = 0).
+        V_min: smallest volume an active droplet keeps.
+    """
+    pad = volumes <= 0.0
+    has_pad = bool(pad.any())
+    V = np.where(pad, V_pad, volumes) if has_pad else volumes
+    R = radii_from_volumes(V)
+    groups = coupling.groups(R)
+    c_read = coupling.read(field, groups)
+    c_eq, dc_dV = compute_equilibrium(R, thresholds, c_sat, params)
+    g_hist = coupling.self_potential(groups, tau, scheme)
+    q = compute_fluxes(
+        R,
+        c_read,
+        c_eq,
+        dc_dV,
+        g_hist,
+        D=params.D,
+        c_in=params.c_in,
+        h=coupling.box.spacing,
+        dt=dt,
+        theta=theta,
+    )
+    # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
+    q = np.maximum(q, -params.c_in * (V - V_min) / dt)
+    if has_pad:
+        q[pad] = 0.0
+    return Exchange(q=q, groups=groups, radii=R, dc_dV=dc_dV)
+
+
+def exchange_field(coupling: DropletCoupling, amounts: np.ndarray, groups: list) -> np.ndarray:
+    """Concentration change (grid shape) that removes ``amounts[i]`` through droplet i's kernel."""
+    return coupling.scatter(amounts, groups) / coupling.box.cell_volume

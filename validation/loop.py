@@ -1,0 +1,108 @@
+"""The time loop of the 3D solver: a controller that knows no scheme.
+
+Modelled on py-pde's ``Controller``: the loop asks the stepper (:mod:`~elastocav.validation.steppers`)
+for a step, shortens it to land exactly on the next time that an observer or an event asks for,
+advances, applies the events due (droplets nucleating, cavitation clocks), checks the state is
+finite and calls the observers whose schedule is due (:mod:`~elastocav.validation.observers`). It
+stops at t_end, after ``max_steps`` or on a non-finite state; Ctrl-C (KeyboardInterrupt) stops it
+cleanly with the last completed state and stop reason ``"interrupted"``. The observers' ``finish``
+runs in every case (a checkpointer writes the final state there).
+
+Events are objects with ``times()`` (times to land on) and ``apply(state, stepper) -> state``,
+called after every completed step; observers derive from
+:class:`~elastocav.validation.observers.Observer`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from elastocav.validation.state import DropletState
+
+__all__ = ["LoopOutcome", "LoopStatistics", "run_time_loop"]
+
+
+@dataclass
+class LoopStatistics:
+    """Step count, step-size range and wall time of a run (carried over on resume)."""
+
+    steps: int = 0
+    dt_min: float = math.inf
+    dt_max: float = 0.0
+    wall_before: float = 0.0
+    """Wall time (s) of the runs before a resume."""
+    started: float = field(default_factory=time.perf_counter)
+
+    def wall_time(self) -> float:
+        """Wall time (s) of the run so far, earlier parts included."""
+        return self.wall_before + time.perf_counter() - self.started
+
+
+@dataclass(frozen=True)
+class LoopOutcome:
+    """Final state, why the loop stopped and its statistics."""
+
+    state: DropletState
+    stop_reason: str
+    """``"t_end"``, ``"max_steps"``, ``"nonfinite"`` or ``"interrupted"``."""
+    statistics: LoopStatistics
+
+
+def _landing_times(t_end: float, sources) -> np.ndarray:
+    parts = [np.asarray(s.times(), dtype=float) for s in sources if hasattr(s, "times")]
+    return np.unique(np.concatenate([*parts, [t_end]]))
+
+
+def run_time_loop(
+    stepper,
+    state: DropletState,
+    *,
+    t_end: float,
+    events=(),
+    observers=(),
+    max_steps: int | None = None,
+    statistics: LoopStatistics | None = None,
+) -> LoopOutcome:
+    """Advance ``state`` to ``t_end`` (see the module docstring)."""
+    stats = LoopStatistics() if statistics is None else statistics
+    stops = _landing_times(t_end, [*events, *observers])
+    for obs in observers:
+        obs.start(state, stats)
+    stats.started = time.perf_counter()
+    stop_reason = "t_end"
+    try:
+        while state.t < t_end * (1 - 1e-12):
+            if max_steps is not None and stats.steps >= max_steps:
+                stop_reason = "max_steps"
+                break
+            t = state.t
+            dt = stepper.propose_dt(state)
+            next_stop = float(stops[np.searchsorted(stops, t * (1 + 1e-12) + 1e-12, side="right")])
+            hit = t + dt >= next_stop * (1 - 1e-12)
+            step_dt = next_stop - t if hit else dt
+            new_field, new_volumes = stepper.advance(state, step_dt)
+            state = DropletState(
+                t=next_stop if hit else t + step_dt,
+                field=new_field,
+                volumes=new_volumes,
+                cavitation_times=state.cavitation_times,
+            )
+            stats.steps += 1
+            stats.dt_min, stats.dt_max = min(stats.dt_min, step_dt), max(stats.dt_max, step_dt)
+            for event in events:
+                state = event.apply(state, stepper)
+            if not state.is_finite():
+                stop_reason = "nonfinite"
+                break
+            for obs in observers:
+                if obs.is_due(state, stats):
+                    obs.observe(state, stats)
+    except KeyboardInterrupt:
+        stop_reason = "interrupted"
+    for obs in observers:
+        obs.finish(state, stats, stop_reason)
+    return LoopOutcome(state, stop_reason, stats)
