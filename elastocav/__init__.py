@@ -8,6 +8,7 @@ media": the mean-field analytic theory (:mod:`elastocav.theory`), a reduced radi
 from elastocav.parameters import C0_PAPER, ELL_PAPER, Parameters, PressureLaw
 from elastocav.presets import PRESETS, get_preset
 from elastocav.protocols import CoolingProtocol
+from elastocav.results import load  # reads any result file (run, reduced, simulate): ground only
 
 __version__ = "0.1.0"
 
@@ -20,4 +21,5 @@ __all__ = [
     "PressureLaw",
     "__version__",
     "get_preset",
+    "load",
 ]

@@ -4,24 +4,39 @@ Every writer here writes to a temporary file in the target's folder and renames 
 ``os.replace`` (atomic on POSIX and Windows), so a reader sees either the old file or the complete
 new one. HDF5 files carry the parameters both as one JSON attribute (exact round trip) and as one
 attribute per parameter in the group ``parameters`` (readable with any HDF5 tool).
+
+JSON is written standards-compliant (RFC 8259): :func:`to_json_compatible` turns numpy values into
+Python ones and NaN/infinities into ``null`` (Python's ``json`` would write the non-standard tokens
+``NaN``/``Infinity``, which other readers reject); :func:`dumps_json` and :func:`write_json_atomic`
+use it and refuse anything else that is not JSON (``allow_nan=False``). Every JSON writer and
+``--json`` printer of the package goes through them.
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import enum
 import json
+import math
 import os
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
+
+import numpy as np
 
 from elastocav.parameters import Parameters
 
 __all__ = [
+    "PARAMETER_UNITS",
     "atomic_path",
+    "dumps_json",
     "read_parameters",
     "savefig_atomic",
+    "to_json_compatible",
     "write_hdf5_atomic",
+    "write_json_atomic",
     "write_parameters",
     "write_text_atomic",
 ]
@@ -58,6 +73,53 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     return Path(path)
 
 
+def to_json_compatible(value):
+    """``value`` with only JSON types: NaN and infinities become ``None`` (JSON ``null``).
+
+    Converts recursively: mappings (keys to ``str``), lists/tuples/arrays (to lists), numpy scalars,
+    enums (their value), paths (``str``), dataclass instances (their fields) and objects with a
+    ``to_dict()`` method (e.g. :class:`~elastocav.parameters.Parameters`).
+
+    Raises:
+        TypeError: for anything else (naming its type), so that nothing is written half-converted.
+    """
+    if value is None or isinstance(value, (str, bool)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {str(k): to_json_compatible(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_json_compatible(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_json_compatible(value.tolist())
+    if isinstance(value, enum.Enum):
+        return to_json_compatible(value.value)
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if hasattr(value, "to_dict"):
+        return to_json_compatible(value.to_dict())
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return to_json_compatible(
+            {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
+        )
+    raise TypeError(f"not JSON-able: {type(value).__name__} ({value!r:.80})")
+
+
+def dumps_json(value, **kwargs) -> str:
+    """``json.dumps`` of :func:`to_json_compatible` (``value``); never writes NaN or Infinity."""
+    return json.dumps(to_json_compatible(value), allow_nan=False, **kwargs)
+
+
+def write_json_atomic(path: str | os.PathLike, value, *, indent: int | None = 1, **kwargs) -> Path:
+    """Write ``value`` as standards-compliant JSON (see :func:`dumps_json`) to ``path`` atomically."""
+    return write_text_atomic(path, dumps_json(value, indent=indent, **kwargs))
+
+
 def write_hdf5_atomic(path: str | os.PathLike, writer: Callable) -> Path:
     """Call ``writer(h5file)`` on a new HDF5 file and put it at ``path`` atomically."""
     import h5py
@@ -76,13 +138,38 @@ def savefig_atomic(fig, path: str | os.PathLike, **kwargs) -> Path:
     return Path(path)
 
 
+#: Units of the parameters (the docstrings of :class:`~elastocav.parameters.Parameters`), written
+#: as the JSON attribute ``units`` of the HDF5 group ``parameters``; ``rate_changes`` holds pairs
+#: (switch time in s, rate in 1/(s nu)).
+PARAMETER_UNITS = {
+    "alpha": "1/(s nu)",
+    "delta_c": "1/nu",
+    "c0": "1/nu",
+    "rate_changes": "[s, 1/(s nu)]",
+    "D": "um^2/s",
+    "c_in": "1/nu",
+    "c_in_kT": "Pa",
+    "gamma": "Pa um",
+    "E": "Pa",
+    "ell": "um",
+    "ell_max": "um",
+    "R_cav": "um",
+    "P_cav_min": "Pa",
+    "P_inf": "Pa",
+    "m": "1/um^3",
+    "eta_over_m": "Pa um^3",
+}
+
+
 def write_parameters(h5obj, params: Parameters) -> None:
-    """Store ``params`` on an HDF5 file or group: JSON attribute plus a ``parameters`` group."""
+    """Store ``params`` on an HDF5 file or group: JSON attribute plus a ``parameters`` group
+    (one attribute per parameter and the JSON attribute ``units``, see :data:`PARAMETER_UNITS`)."""
     data = params.to_dict()
-    h5obj.attrs["parameters_json"] = json.dumps(data)
+    h5obj.attrs["parameters_json"] = dumps_json(data)
     group = h5obj.create_group("parameters")
     for key, value in data.items():
-        group.attrs[key] = json.dumps(value) if isinstance(value, list) else value
+        group.attrs[key] = dumps_json(value) if isinstance(value, list) else value
+    group.attrs["units"] = dumps_json({k: u for k, u in PARAMETER_UNITS.items() if k in data})
 
 
 def read_parameters(h5obj) -> Parameters:

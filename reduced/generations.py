@@ -55,6 +55,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from scipy.optimize import brentq
@@ -62,20 +63,34 @@ from scipy.optimize import brentq
 import elastocav
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
+from elastocav.results import Diagnostics, Record, Result
+from elastocav.storage import to_json_compatible
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
 from .growth import SharingRule, compute_generation_volumes
 from .simulate import max_density, simulate_cell
 from .state import InnerBoundary
 
-__all__ = ["GenerationsResult", "solve_generations"]
+__all__ = ["GenerationsDiagnostics", "GenerationsResult", "solve_generations"]
 
 _FLOOR_DECADES = 12  # search the cumulative density down to 1e-12 of the largest cell's
 
 
 @dataclass(frozen=True, eq=False)
-class GenerationsResult:
-    """Result of :func:`solve_generations`.
+class GenerationsDiagnostics(Diagnostics):
+    """Cost of :func:`solve_generations` (the same-named fields of :class:`GenerationsResult`)."""
+
+    evaluations: int
+    """Cell runs (both resolutions)."""
+    wall_time: float
+    """Wall-clock time, s."""
+
+    UNITS: ClassVar[dict[str, str]] = {"evaluations": "1", "wall_time": "s"}
+
+
+@dataclass(frozen=True, eq=False)
+class GenerationsResult(Result):
+    """Result of :func:`solve_generations` (a :class:`~elastocav.results.Result`).
 
     Per protocol segment k (rate alpha_k up to ``segment_ends[k]``), arrays ``(K,)``:
         segment_ends: T_k in s (the last is t_final).
@@ -92,8 +107,30 @@ class GenerationsResult:
         params: the physical parameters; sharing: the :class:`SharingRule` value;
             n_cells, rtol, inner, uptake: options of every cell run.
         balance_error: relative residual of the material balance of the final radii.
-        t_final: end of the protocol (s); evaluations: cell runs; wall_time (s); version.
+        t_final: end of the protocol (s); evaluations: cell runs; wall_time (s) (both also as
+            the typed :attr:`diagnostics`); version.
     """
+
+    kind = "elastocav.reduced.GenerationsResult"
+    diagnostics_type = GenerationsDiagnostics
+    UNITS: ClassVar[dict[str, str]] = {
+        "n_cells": "1",
+        "rtol": "1",
+        "segment_ends": "s",
+        "cumulative_densities": "1/um^3",
+        "cumulative_densities_coarse": "1/um^3",
+        "segments": "1",
+        "densities": "1/um^3",
+        "density_errors": "1/um^3",
+        "onset_times": "s",
+        "completion_times": "s",
+        "final_radii": "um",
+        "balance_error": "1",
+        "t_final": "s",
+        "evaluations": "1",
+        "wall_time": "s",
+        "n_generations": "1",
+    }
 
     params: Parameters
     sharing: str
@@ -121,18 +158,30 @@ class GenerationsResult:
         """Number of generations that exist (G)."""
         return int(self.densities.size)
 
+    @property
+    def diagnostics(self) -> GenerationsDiagnostics:
+        """The cost of the solve as one typed object."""
+        return GenerationsDiagnostics(evaluations=self.evaluations, wall_time=self.wall_time)
+
+    def _to_record(self) -> Record:
+        record = super()._to_record()
+        for key in ("evaluations", "wall_time"):
+            del record.scalars[key]
+        record.diagnostics = self.diagnostics
+        return record
+
+    @classmethod
+    def _from_record(cls, record: Record) -> GenerationsResult:
+        diagnostics, record.diagnostics = record.diagnostics, None
+        record.scalars.update(diagnostics.to_dict())
+        return super()._from_record(record)
+
     def to_dict(self) -> dict[str, object]:
-        """JSON-able dict (arrays as lists, NaN as None; ``params`` as :meth:`Parameters.to_dict`)."""
-
-        def clean(value):
-            if isinstance(value, np.ndarray):
-                return [clean(v) for v in value.tolist()]
-            if isinstance(value, float) and not math.isfinite(value):
-                return None
-            return value
-
-        out = {k: clean(getattr(self, k)) for k in self.__dataclass_fields__ if k != "params"}
-        return {**out, "n_generations": self.n_generations, "parameters": self.params.to_dict()}
+        """JSON-able dict: the fields (arrays as lists, NaN as None), ``n_generations``,
+        ``parameters`` (:meth:`Parameters.to_dict`) and ``units`` (unit of each quantity)."""
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "params"}
+        out = {**out, "n_generations": self.n_generations, "parameters": self.params}
+        return to_json_compatible({**out, "units": self._units_of(out)})
 
 
 class _CellRuns:

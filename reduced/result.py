@@ -1,43 +1,50 @@
-"""Result of :func:`~elastocav.reduced.simulate_cell`, with HDF5 storage."""
+"""Result of :func:`~elastocav.reduced.simulate_cell`, stored in the layout of :mod:`elastocav.results`."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
 from elastocav.parameters import Parameters
-from elastocav.storage import read_parameters, write_hdf5_atomic, write_parameters
+from elastocav.results import Diagnostics, Record, Result
 
-__all__ = ["CellResult"]
-
-_ARRAYS = ("times", "R", "N", "N_max", "material", "snapshot_times", "snapshot_r", "snapshot_c")
-_SCALARS = (
-    "held_before_cavitation",
-    "uptake",
-    "n",
-    "L",
-    "n_cells",
-    "inner",
-    "P_cav",
-    "rtol",
-    "t_cav",
-    "balance_error",
-    "droplet_mismatch",
-    "steps",
-    "rejected",
-    "dt_min",
-    "dt_max",
-    "wall_time",
-    "stop_reason",
-    "version",
-)
+__all__ = ["CellDiagnostics", "CellResult"]
 
 
 @dataclass(frozen=True, eq=False)
-class CellResult:
-    """One cell run.
+class CellDiagnostics(Diagnostics):
+    """Diagnostics of the cell model's time loop (the same-named fields of :class:`CellResult`)."""
+
+    steps: int
+    """Accepted time steps."""
+    rejected: int
+    """Rejected time steps (error above the tolerance)."""
+    dt_min: float
+    """Smallest accepted step, s."""
+    dt_max: float
+    """Largest accepted step, s."""
+    wall_time: float
+    """Wall-clock time of the run, s."""
+    stop_reason: str
+    """Why the loop stopped (e.g. ``"t_end"``)."""
+
+    UNITS: ClassVar[dict[str, str]] = {
+        "steps": "1",
+        "rejected": "1",
+        "dt_min": "s",
+        "dt_max": "s",
+        "wall_time": "s",
+    }
+
+
+_DIAGNOSTICS = tuple(f.name for f in fields(CellDiagnostics))
+
+
+@dataclass(frozen=True, eq=False)
+class CellResult(Result):
+    """One cell run (a :class:`~elastocav.results.Result`: ``save``, ``elastocav.load``, equality).
 
     Attributes:
         params: the physical parameters.
@@ -55,8 +62,30 @@ class CellResult:
         t_cav: time the central droplet cavitated (s), NaN if it never did.
         balance_error: max over time of |material - material(0)| / material(0).
         droplet_mismatch: max over time of |droplet material - c_in 4 pi R^3 / 3| / material(0).
-        steps, rejected, dt_min, dt_max, wall_time, stop_reason, version: diagnostics of the loop.
+        steps, rejected, dt_min, dt_max, wall_time, stop_reason: diagnostics of the loop (also
+            as the typed :attr:`diagnostics`); version: package version of the run.
     """
+
+    kind = "elastocav.reduced.CellResult"
+    diagnostics_type = CellDiagnostics
+    UNITS: ClassVar[dict[str, str]] = {
+        "n": "1/um^3",
+        "L": "um",
+        "n_cells": "1",
+        "P_cav": "Pa",
+        "rtol": "1",
+        "times": "s",
+        "R": "um",
+        "N": "1",
+        "N_max": "1",
+        "material": "um^3/nu",
+        "snapshot_times": "s",
+        "snapshot_r": "um",
+        "snapshot_c": "1/nu",
+        "t_cav": "s",
+        "balance_error": "1",
+        "droplet_mismatch": "1",
+    }
 
     params: Parameters
     n: float
@@ -86,62 +115,20 @@ class CellResult:
     stop_reason: str
     version: str
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, CellResult):
-            return NotImplemented
-        for f in fields(self):
-            a, b = getattr(self, f.name), getattr(other, f.name)
-            if isinstance(a, np.ndarray):
-                if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
-                    return False
-            elif isinstance(a, float) and np.isnan(a):
-                if not (isinstance(b, float) and np.isnan(b)):
-                    return False
-            elif a != b:
-                return False
-        return True
+    @property
+    def diagnostics(self) -> CellDiagnostics:
+        """The loop's diagnostics as one typed object."""
+        return CellDiagnostics(**{k: getattr(self, k) for k in _DIAGNOSTICS})
 
-    def save(self, path: str | os.PathLike) -> None:
-        """Write to HDF5 atomically (temporary file in the same folder, then ``os.replace``)."""
-
-        def writer(f):
-            f.attrs["kind"] = "elastocav.reduced.CellResult"
-            write_parameters(f, self.params)
-            for key in _SCALARS:
-                f.attrs[key] = getattr(self, key)
-            for key in _ARRAYS:
-                f.create_dataset(key, data=getattr(self, key))
-
-        write_hdf5_atomic(path, writer)
+    def _to_record(self) -> Record:
+        record = super()._to_record()
+        for key in _DIAGNOSTICS:
+            del record.scalars[key]
+        record.diagnostics = self.diagnostics
+        return record
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> CellResult:
-        """Read a file written by :meth:`save`; gives back an equal object."""
-        import h5py
-
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("kind") != "elastocav.reduced.CellResult":
-                raise ValueError(f"parameter path={os.fspath(path)!r}: not a CellResult file")
-            params = read_parameters(f)
-            kwargs = {key: f[key][()] for key in _ARRAYS}
-            for key in _SCALARS:
-                value = f.attrs[key]
-                kwargs[key] = value.item() if isinstance(value, np.generic) else value
-        for key in ("n_cells", "steps", "rejected"):
-            kwargs[key] = int(kwargs[key])
-        for key in ("held_before_cavitation", "uptake"):
-            kwargs[key] = bool(kwargs[key])
-        for key in ("inner", "stop_reason", "version"):
-            kwargs[key] = str(kwargs[key])
-        for key in set(_SCALARS) - {
-            "held_before_cavitation",
-            "uptake",
-            "n_cells",
-            "steps",
-            "rejected",
-            "inner",
-            "stop_reason",
-            "version",
-        }:
-            kwargs[key] = float(kwargs[key])
-        return cls(params=params, **kwargs)
+    def _from_record(cls, record: Record) -> CellResult:
+        diagnostics, record.diagnostics = record.diagnostics, None
+        record.scalars.update(diagnostics.to_dict())
+        return super()._from_record(record)

@@ -40,11 +40,13 @@ import functools
 import math
 import warnings
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
+from elastocav.results import Result
 from elastocav.theory.estimates import nucleation_driving_strength
 
 __all__ = [
@@ -410,9 +412,26 @@ def solve_density_many(
 
 
 # ------------------------------------------------------------------------------- full prediction
-@dataclass(frozen=True)
-class DensityPrediction:
-    """What the SI theory predicts for a parameter set (all in the package units)."""
+@dataclass(frozen=True, eq=False)
+class DensityPrediction(Result):
+    """What the SI theory predicts for a parameter set (all in the package units).
+
+    A :class:`~elastocav.results.Result`: ``save``, ``elastocav.load``, ``summary()``.
+    """
+
+    kind = "elastocav.theory.DensityPrediction"
+    UNITS: ClassVar[dict[str, str]] = {
+        "n": "1/um^3",
+        "L": "um",
+        "t_bar": "s",
+        "t_cav": "s",
+        "t_final": "s",
+        "V_final": "um^3",
+        "R_final": "um",
+        "R_final_approx": "um",
+        "material_fraction": "1",
+        "mean_distance": "um",
+    }
 
     n: float
     """Density of cavitated droplets, 1/um^3."""
@@ -436,9 +455,12 @@ class DensityPrediction:
     """Mean distance between cavitated droplets 2 L (the SI's scale of g(r)), um."""
     t_bar_after_quench_end: bool
     """True where t_bar > t_final: the theory's constant-rate profile is then an extrapolation."""
+    params: Parameters | None = None
+    """The parameters of the prediction (None where built by hand)."""
 
     def as_dict(self) -> dict[str, float | bool]:
-        return dict(self.__dict__)
+        """The predicted quantities (not ``params``) as a plain dict; units in :attr:`UNITS`."""
+        return {k: v for k, v in self.__dict__.items() if k != "params"}
 
 
 def predict_density(params: Parameters) -> DensityPrediction:
@@ -479,4 +501,5 @@ def predict_density(params: Parameters) -> DensityPrediction:
         material_fraction=n * params.c_in * v_final / params.c0,
         mean_distance=2.0 * L,
         t_bar_after_quench_end=bool(after_end),
+        params=params,
     )

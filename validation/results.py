@@ -1,43 +1,114 @@
-"""Result of a 3D run and its HDF5 storage (atomic writes; loading gives back an equal object).
+"""Result of a 3D run, stored in the layout of :mod:`elastocav.results` (atomic; loads back equal).
 
-Layout of the file: attributes ``params`` (JSON of ``Parameters.to_dict()``), ``box``, ``config``
-and ``diagnostics`` (JSON); the group ``parameters`` with one attribute per parameter; datasets
-``positions`` (N, 3), ``thresholds`` (N,), ``times`` (T,), ``radii`` (T, N), ``cavitation_times``
-(N,), ``field_times`` (F,), ``fields`` (F, n, n, n), ``nucleation_times`` (N,) (NaN: present from
-the start; files without it read as all NaN). A checkpoint adds the group ``state`` (the
-solver's state to resume from).
+The file holds the datasets ``positions`` (N, 3), ``thresholds`` (N,), ``times`` (T,), ``radii``
+(T, N), ``cavitation_times`` (N,), ``field_times`` (F,), ``fields`` (F, n, n, n),
+``nucleation_times`` (N,) (NaN: present from the start), each with its ``units``; the groups
+``box`` and ``config`` (attributes) and ``diagnostics`` (:class:`SimulationDiagnostics`). A
+checkpoint adds the group ``state`` (the solver's state to resume from).
 """
 
 from __future__ import annotations
 
-import json
-import os
+import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
-import h5py
 import numpy as np
 
-from elastocav.parameters import Parameters
-from elastocav.storage import read_parameters, write_hdf5_atomic, write_parameters
+import elastocav
+from elastocav.parameters import Parameters, PressureLaw
+from elastocav.results import Diagnostics, Record, Result
 from elastocav.validation.grid import Box
 
-__all__ = ["SimulationResult"]
+__all__ = ["SimulationDiagnostics", "SimulationResult"]
 
-_ARRAYS = (
-    "positions",
-    "thresholds",
-    "times",
-    "radii",
-    "cavitation_times",
-    "field_times",
-    "fields",
-    "nucleation_times",
-)
+
+#: Unit of the per-droplet threshold: P_cav^(i) (Breakage) or the mesh size ell_i (Neo-Hookean).
+_THRESHOLD_UNITS = {PressureLaw.BREAKAGE: "Pa", PressureLaw.NEO_HOOKEAN: "um"}
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationDiagnostics(Diagnostics):
+    """Diagnostics of one 3D run (``result.diagnostics.steps``; ``result.diagnostics["steps"]`` too)."""
+
+    steps: int = 0
+    """Time steps taken."""
+    dt_min: float | None = None
+    """Smallest step, s (None before the first step)."""
+    dt_max: float | None = None
+    """Largest step, s (None before the first step)."""
+    wall_time: float = 0.0
+    """Wall-clock time, s (summed over resumed parts)."""
+    seed: int | None = None
+    """Seed of the droplet sample."""
+    stop_reason: str = ""
+    """Why the loop stopped: ``"t_end"``, ``"max_steps"``, ``"interrupted"``, ``"nonfinite"``,
+    ``"checkpoint"`` (a checkpoint written during the run)."""
+    t: float = 0.0
+    """Time reached, s."""
+    material_initial: float = math.nan
+    """Total droplet material at t = 0, um^3/nu."""
+    material_final: float = math.nan
+    """Total droplet material at the end, um^3/nu."""
+    conservation_error: float = math.nan
+    """|material_final - material_initial| / material_initial."""
+    integrator: str = ""
+    """Integrator (SolverConfig.integrator value)."""
+    coupling: str = ""
+    """Coupling of droplets and field (SolverConfig.coupling value)."""
+    version: str = field(default_factory=lambda: elastocav.__version__)
+    """Package version of the run."""
+    nucleation_seed: int | None = None
+    """Seed of the nucleation events (None: no nucleation during the run)."""
+    nucleation_rate: float | None = None
+    """Nucleation rate, 1/s (None: no nucleation during the run)."""
+    nucleated: int = 0
+    """Droplets nucleated during the run."""
+
+    UNITS: ClassVar[dict[str, str]] = {
+        "steps": "1",
+        "dt_min": "s",
+        "dt_max": "s",
+        "wall_time": "s",
+        "t": "s",
+        "material_initial": "um^3/nu",
+        "material_final": "um^3/nu",
+        "conservation_error": "1",
+        "seed": "1",
+        "nucleation_seed": "1",
+        "nucleation_rate": "1/s",
+        "nucleated": "1",
+    }
 
 
 @dataclass(eq=False)
-class SimulationResult:
-    """Droplet radii over time (and optional field snapshots) of one 3D run."""
+class SimulationResult(Result):
+    """Droplet radii over time (and optional field snapshots) of one 3D run.
+
+    A :class:`~elastocav.results.Result`: ``save``, ``elastocav.load``, array-aware equality.
+    """
+
+    kind = "elastocav.validation.SimulationResult"
+    diagnostics_type = SimulationDiagnostics
+    UNITS: ClassVar[dict[str, str]] = {
+        "positions": "um",
+        "thresholds": "Pa",  # Breakage: P_cav^(i); per law in _THRESHOLD_UNITS
+        "times": "s",
+        "radii": "um",
+        "cavitation_times": "s",
+        "field_times": "s",
+        "fields": "1/nu",
+        "nucleation_times": "s",
+        "box.length": "um",
+        "box.spacing": "um",
+        "config.dt_max": "s",
+        "config.dt_initial": "s",
+        "config.growth_tolerance": "1",
+        "config.explicit_safety": "1",
+        "config.kernel_width_cells": "1",
+        "config.kernel_width_radii": "1",
+        "config.kernel_cutoff": "1",
+    }
 
     params: Parameters
     """The physical parameters."""
@@ -59,10 +130,8 @@ class SimulationResult:
     """(F,) times of the field snapshots in s."""
     fields: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 0, 0)))
     """(F, n, n, n) concentration snapshots in 1/nu."""
-    diagnostics: dict = field(default_factory=dict)
-    """steps, dt_min, dt_max, wall_time (s), seed, stop_reason, material_initial, material_final,
-    conservation_error (relative), integrator, coupling, version, nucleation_seed,
-    nucleation_rate (1/s), nucleated (count)."""
+    diagnostics: SimulationDiagnostics = field(default_factory=SimulationDiagnostics)
+    """Typed diagnostics (:class:`SimulationDiagnostics`; a plain dict of its fields is converted)."""
     nucleation_times: np.ndarray | None = None
     """(N,) time (s) at which droplet i appeared; NaN if present from the start (default: all NaN).
     Before that time its radius is 0 (padding of the fixed-capacity arrays)."""
@@ -70,19 +139,7 @@ class SimulationResult:
     def __post_init__(self) -> None:
         if self.nucleation_times is None:
             self.nucleation_times = np.full(len(self.thresholds), np.nan)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, SimulationResult):
-            return NotImplemented
-        same = (
-            self.params == other.params
-            and self.box == other.box
-            and self.config == other.config
-            and self.diagnostics == other.diagnostics
-        )
-        return same and all(
-            np.array_equal(getattr(self, a), getattr(other, a), equal_nan=True) for a in _ARRAYS
-        )
+        self.diagnostics = SimulationDiagnostics.from_dict(self.diagnostics)
 
     @property
     def final_radii(self) -> np.ndarray:
@@ -121,35 +178,10 @@ class SimulationResult:
         )
 
     # ------------------------------------------------------------------ storage
-    def write(self, h5: h5py.File) -> None:
-        """Write into an open HDF5 file (root group)."""
-        write_parameters(h5, self.params)
-        h5.attrs["box"] = json.dumps(
-            {"length": self.box.length, "spacing": self.box.spacing, "periodic": self.box.periodic}
-        )
-        h5.attrs["config"] = json.dumps(self.config)
-        h5.attrs["diagnostics"] = json.dumps(self.diagnostics)
-        for name in _ARRAYS:
-            h5.create_dataset(name, data=np.asarray(getattr(self, name), dtype=float))
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Save to HDF5 at ``path`` (written to a temporary file, then renamed: atomic)."""
-        write_hdf5_atomic(path, self.write)
+    def _units(self) -> dict[str, str]:
+        return {**self.UNITS, "thresholds": _THRESHOLD_UNITS[self.params.pressure_law]}
 
     @classmethod
-    def read(cls, h5: h5py.File) -> SimulationResult:
-        """Read from an open HDF5 file (the inverse of :meth:`write`)."""
-        arrays = {name: np.array(h5[name]) for name in _ARRAYS if name in h5}
-        return cls(
-            params=read_parameters(h5),
-            box=Box(**json.loads(h5.attrs["box"])),
-            config=json.loads(h5.attrs["config"]),
-            diagnostics=json.loads(h5.attrs["diagnostics"]),
-            **arrays,
-        )
-
-    @classmethod
-    def load(cls, path: str | os.PathLike) -> SimulationResult:
-        """Load a result saved with :meth:`save` (or a checkpoint)."""
-        with h5py.File(path, "r") as h5:
-            return cls.read(h5)
+    def _from_record(cls, record: Record) -> SimulationResult:
+        record.groups["box"] = Box(**record.groups["box"])
+        return super()._from_record(record)
