@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 
 from elastocav.materials import Material, get_material, material_class
+from elastocav.protocols import CoolingProtocol
 
 __all__ = [
     "C0_PAPER",
@@ -192,8 +193,6 @@ class Parameters:
     @property
     def t_final(self) -> float:
         """Time at which the quench reaches c0 - delta_c, in s (delta_c/alpha for a linear quench)."""
-        from elastocav.protocols import CoolingProtocol
-
         return CoolingProtocol.from_parameters(self).t_final
 
     def replace(self, **changes: object) -> Parameters:

@@ -7,8 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from elastocav.geometry import cell_radius
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
 from elastocav.storage import savefig_atomic
+from elastocav.theory.density import predict_density, solve_density_many, steady_profile
 
 __all__ = ["plot_density_prediction"]
 
@@ -21,14 +24,10 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     Right: n as a function of alpha (other parameters fixed) with this parameter set marked.
     The file is written atomically (temporary file, then rename).
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib takes a while to import and only plots need it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from elastocav.geometry import cell_radius
-    from elastocav.kinetics import equilibrium_concentration
-    from elastocav.theory.density import predict_density, solve_density_many, steady_profile
 
     pred = predict_density(params)
     L = float(cell_radius(pred.n))
