@@ -16,15 +16,11 @@ from typing import ClassVar
 import numpy as np
 
 import elastocav
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.parameters import Parameters
 from elastocav.results import Diagnostics, Record, Result
 from elastocav.validation.grid import Box
 
 __all__ = ["SimulationDiagnostics", "SimulationResult"]
-
-
-#: Unit of the per-droplet threshold: P_cav^(i) (Breakage) or the mesh size ell_i (Neo-Hookean).
-_THRESHOLD_UNITS = {PressureLaw.BREAKAGE: "Pa", PressureLaw.NEO_HOOKEAN: "um"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,7 +175,7 @@ class SimulationResult(Result):
 
     # ------------------------------------------------------------------ storage
     def _units(self) -> dict[str, str]:
-        return {**self.UNITS, "thresholds": _THRESHOLD_UNITS[self.params.pressure_law]}
+        return {**self.UNITS, "thresholds": self.params.material.threshold_unit}
 
     @classmethod
     def _from_record(cls, record: Record) -> SimulationResult:

@@ -119,19 +119,37 @@ def _worst_error(row: dict, observables, box: float | None = None) -> float:
 
 
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
-    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable."""
+    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
+
+    Only models that can run the scene's pressure law are candidates (``params.material.supports``:
+    the cell model runs Breakage only, so a Neo-Hookean scene goes to the theory or the 3D solver).
+    """
     wanted = set(scene.observables)
+    material = scene.params.material
+    law_models = [m for m in Model if m.value in material.supports]
     if forced is not None:
+        if forced not in law_models:
+            material.require(forced.value)  # UnsupportedModelError naming the law and who can run it
         missing = wanted - CAPABILITIES[forced]
         if missing:
             names = ", ".join(sorted(o.value for o in missing))
             raise SceneError(
                 f"model = {forced.value!r} cannot deliver observables {names}; allowed models for "
-                f"them: {', '.join(m.value for m in Model if wanted <= CAPABILITIES[m])}"
+                f"them: {', '.join(m.value for m in law_models if wanted <= CAPABILITIES[m])}"
             )
         candidates = [forced]
     else:
-        candidates = [m for m in Model if wanted <= CAPABILITIES[m]]
+        candidates = [m for m in law_models if wanted <= CAPABILITIES[m]]
+        if not candidates:
+            raise SceneError(
+                f"no model delivers {', '.join(sorted(o.value for o in wanted))} for "
+                f"pressure_law = {material.name!r}; the models that run it "
+                f"({', '.join(m.value for m in law_models)}) deliver "
+                + "; ".join(
+                    f"{m.value}: {', '.join(sorted(o.value for o in CAPABILITIES[m]))}"
+                    for m in law_models
+                )
+            )
     if Model.FULL_3D in candidates and scene.domain is None and forced is None:
         # a 3D run needs a box; without one the 3D solver is only chosen if nothing else can deliver
         if len(candidates) > 1:
