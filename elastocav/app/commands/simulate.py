@@ -61,9 +61,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--grid-spacing", type=float, default=4.0, metavar="UM", help="h in um")
     p.add_argument("--periodic", action="store_true", help="periodic box (default: no-flux walls)")
     p.add_argument(
-        "--integrator", default="fast", help="time integrator: fast (default) or explicit"
+        "--integrator",
+        default=None,
+        help="time integrator, e.g. fast or explicit (default: the solver's choice for the coupling)",
     )
-    p.add_argument("--coupling", default="sphere", help="droplet-field coupling (default sphere)")
+    p.add_argument(
+        "--coupling",
+        default=None,
+        help="droplet-field coupling, e.g. sphere or point (default: sphere)",
+    )
     p.add_argument("--seed", type=int, default=None, help="seed of the droplet configuration")
     p.add_argument(
         "--t-end",
@@ -104,7 +110,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _check_budget(args, params, t_end: float) -> None:
+def _check_budget(args, params, t_end: float, *, explicit: bool) -> None:
     """Refuse a run that would not fit in memory or not finish, before allocating anything."""
     from elastocav.validation.budget import estimate_memory, minimum_steps  # lazy: as in run()
 
@@ -131,9 +137,7 @@ def _check_budget(args, params, t_end: float) -> None:
             f"this machine has {available / 2**30:.3g} GiB available of {total / 2**30:.3g} GiB; "
             "allowed: a smaller box, a coarser grid or a lower rate"
         )
-    steps = minimum_steps(
-        params, args.grid_spacing, t_end=t_end, explicit=args.integrator == "explicit"
-    )
+    steps = minimum_steps(params, args.grid_spacing, t_end=t_end, explicit=explicit)
     if steps > MAX_STEPS:
         raise UsageError(
             f"--t-end={t_end:g} s: the run needs at least {steps:.3g} time steps (allowed: at most "
@@ -160,19 +164,23 @@ def run(args: argparse.Namespace) -> int:
     check_output_file(args.out, "--out", suffixes=(".h5", ".hdf5"))
     if args.resume and args.out is None:
         raise UsageError("--resume needs --out FILE.h5 (the checkpoint is FILE.h5.checkpoint)")
+    settings = {}
     for option, value, enum in (
         ("--integrator", args.integrator, Integrator),
         ("--coupling", args.coupling, Coupling),
     ):
-        if value not in [e.value for e in enum]:
+        if value is not None and value not in [e.value for e in enum]:
             allowed = ", ".join(e.value for e in enum)
             raise UsageError(f"{option}={value!r}: allowed are {allowed}")
+        if value is not None:
+            settings[option.strip("-")] = value
+    config = SolverConfig(**settings)
     params = parameters_from_args(args)
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
     t_end = params.t_final if args.t_end is None else args.t_end
     if not t_end > 0:
         raise UsageError(f"--t-end={t_end:g}: allowed is a time > 0 s")
-    _check_budget(args, params, t_end)
+    _check_budget(args, params, t_end, explicit=config.integrator is Integrator.EXPLICIT)
     droplets = sample_droplets(
         params, box.length, rng=args.seed, count=0 if args.no_initial_droplets else None
     )
@@ -193,7 +201,7 @@ def run(args: argparse.Namespace) -> int:
         progress=progress_enabled(args.progress),
         checkpoint=checkpoint,
         resume=args.resume,
-        config=SolverConfig(integrator=args.integrator, coupling=args.coupling),
+        config=config,
         nucleation=nucleation,
     )
     d = res.diagnostics
