@@ -131,6 +131,6 @@ def test_cli_default_scene_and_json(tmp_path, capsys):
 
 
 def test_run_command_lists_the_runner_models():
-    from elastocav.app.commands.run import MODELS
+    from elastocav.materials import MODELS
 
     assert list(MODELS) == [m.value for m in Model]

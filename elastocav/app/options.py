@@ -20,7 +20,8 @@ import argparse
 import math
 
 from elastocav.app.output import UsageError
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.materials import MATERIALS
+from elastocav.parameters import Parameters
 from elastocav.presets import PRESETS, get_preset
 
 __all__ = [
@@ -87,7 +88,7 @@ def add_parameter_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument(
         "--law",
         default=None,
-        choices=[law.value for law in PressureLaw],
+        choices=sorted(MATERIALS),
         help="pressure law of the matrix (default: the preset's)",
     )
     group.add_argument(
@@ -130,7 +131,7 @@ def override_changes(args: argparse.Namespace) -> dict[str, object]:
         if isinstance(value, float) and not math.isfinite(value):
             raise UsageError(f"--{key.replace('_', '-')}={value}: allowed is a finite number")
     if getattr(args, "law", None) is not None:
-        changes["pressure_law"] = PressureLaw(args.law)
+        changes["pressure_law"] = args.law
     if getattr(args, "rate_changes", None) is not None:
         changes["rate_changes"] = parse_rate_changes(args.rate_changes)
     return changes

@@ -142,7 +142,7 @@ def json_summary(
         "command": command,
         "version": __version__,
         "model": model,
-        "law": params.pressure_law.value,
+        "law": params.pressure_law,
         "preset": preset,
         "n": n,
         "R_mean": R_mean,

@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
     ]
     print(
-        f"SI theory for preset {preset!r} ({params.pressure_law.value},"
+        f"SI theory for preset {preset!r} ({params.pressure_law},"
         f" alpha={params.alpha:g}, eta/m={params.eta_over_m:g} Pa um^3, E={params.E:g} Pa)"
     )
     for label, value, unit in rows:

@@ -198,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
         print(dumps_json(summary))
         return 0
     print(
-        f"reduced cell model, preset {preset!r} ({params.pressure_law.value}, {inner.value} "
+        f"reduced cell model, preset {preset!r} ({params.pressure_law}, {inner.value} "
         f"absorber, {'with' if args.uptake else 'no'} uptake by small droplets, {n_cells} cells, "
         f"rtol {rtol:g})"
     )

@@ -13,8 +13,9 @@ from pathlib import Path
 
 from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
 from elastocav.app.output import check_output_file, dumps_json, json_summary
+from elastocav.materials import MODELS
 
-__all__ = ["DEFAULT_SCENE", "MODELS", "add_parser", "run"]
+__all__ = ["DEFAULT_SCENE", "add_parser", "run"]
 
 #: The built-in scene of ``elastocav run`` without a file: the paper's Fig. 2 Breakage parameters.
 DEFAULT_SCENE = {
@@ -22,10 +23,6 @@ DEFAULT_SCENE = {
     "observables": ["density", "final_radius"],
     "accuracy": 0.3,
 }
-
-#: The values of :class:`elastocav.app.runner.Model` (spelled out so that ``--help`` does not load
-#: the models; tests/test_runner.py checks they agree).
-MODELS = ("theory", "reduced", "3d")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
