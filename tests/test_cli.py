@@ -117,25 +117,20 @@ def test_no_cavitation_is_reported(capsys):
 
 
 def test_version(capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["--version"])
-    assert (
-        exit_info.value.code == 0 and capsys.readouterr().out.strip() == f"elastocav {__version__}"
-    )
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"elastocav {__version__}"
 
 
 @pytest.mark.parametrize("command", ["density", "reduced", "simulate", "run"])
 def test_help_names_the_default_preset(command, capsys):
-    with pytest.raises(SystemExit):
-        main([command, "--help"])
+    assert main([command, "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert f"(default: {DEFAULT_PRESET})" in text and "--law" in text and "--rate-changes" in text
 
 
 @pytest.mark.parametrize("command", ["reduced", "simulate", "run", "figures"])
 def test_long_commands_take_no_progress(command, capsys):
-    with pytest.raises(SystemExit):
-        main([command, "--help"])
+    assert main([command, "--help"]) == 0
     assert "--no-progress" in capsys.readouterr().out
 
 

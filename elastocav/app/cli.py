@@ -62,7 +62,10 @@ def main(argv: list[str] | None = None) -> int:
     exit 2; KeyboardInterrupt -> exit 130; any other exception of a computation -> exit 1.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as done:  # --help, --version (0) or a usage error (2, already printed)
+        return int(done.code or 0)
     prog = f"elastocav {args.command}"
     try:
         # a model's warnings are one line each after a result, and dropped after an error

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -153,6 +154,16 @@ def json_summary(
     return data
 
 
+def _can_create_in(folder: Path) -> bool:
+    """Whether a file can be created in ``folder`` (tried: permissions alone mislead for root and
+    for read-only or virtual file systems)."""
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
 def check_output_file(
     path: Path | None, option: str, *, suffixes: tuple[str, ...] | None = None
 ) -> None:
@@ -176,7 +187,7 @@ def check_output_file(
             f"{option}={str(path)!r}: folder {str(folder)!r} does not exist (allowed: a file in an "
             "existing folder; create the folder first)"
         )
-    if not os.access(folder, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+    if not _can_create_in(folder) or (path.exists() and not os.access(path, os.W_OK)):
         raise UsageError(f"{option}={str(path)!r}: not writable (allowed: a writable file path)")
 
 
@@ -192,5 +203,5 @@ def check_output_dir(path: Path, option: str) -> None:
             f"{option}={str(path)!r}: folder {str(target)!r} does not exist (allowed: an existing "
             "folder or a new one in an existing folder)"
         )
-    if not os.access(target, os.W_OK | os.X_OK):
+    if not _can_create_in(target):
         raise UsageError(f"{option}={str(path)!r}: not writable (allowed: a writable folder)")

@@ -127,8 +127,10 @@ def _run_job(job: Job) -> dict:
 CONNECT_TIMEOUT = 10.0
 
 
-def connect(scheduler: str, timeout: float = CONNECT_TIMEOUT):
-    """A ``distributed.Client`` of ``scheduler``; ConnectionError naming it if none answers in time."""
+def connect(scheduler: str, timeout: float | None = None):
+    """A ``distributed.Client`` of ``scheduler``; ConnectionError naming it if none answers within
+    ``timeout`` seconds (default :data:`CONNECT_TIMEOUT`)."""
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
     if not isinstance(scheduler, str) or "://" not in scheduler:
         raise ValueError(
             f"parameter scheduler={scheduler!r}: allowed is a dask scheduler address such as "

@@ -91,14 +91,15 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return parser
 
 
-def _check_run(result, what: str) -> None:
+def _check_run(result, t_end: float) -> None:
     """A cell run that did not reach its end is not a result (Ctrl-C: exit 130; else exit 1)."""
+    where = f"the cell run stopped at t = {result.times[-1]:.4g} s of {t_end:.4g} s"
     if result.stop_reason == "interrupted":
-        raise KeyboardInterrupt(f"{what} interrupted at t = {result.times[-1]:.1f} s")
+        raise KeyboardInterrupt(f"interrupted: {where}; nothing written (rerun to start again)")
     if result.stop_reason != "t_end reached":
         raise RuntimeError(
-            f"{what} stopped at t = {result.times[-1]:.4g} of the quench ({result.stop_reason}); "
-            "try a larger --rtol (allowed up to 0.05) or fewer --n-cells"
+            f"{where} ({result.stop_reason}); nothing written; allowed: a larger --rtol "
+            "(up to 0.05)"
         )
 
 
@@ -148,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         uptake=args.uptake,
         progress=progress,
     )
-    _check_run(result, "the cell run")
+    _check_run(result, params.t_final)
     extra.update(
         L=result.L,
         n_cells=n_cells,
