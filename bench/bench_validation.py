@@ -30,7 +30,6 @@ our explicit agree to 5e-15 um in R. (At load about 5: 347.7 s, 102.7 s, 562 s.)
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 import tracemalloc
@@ -38,6 +37,7 @@ import tracemalloc
 import numpy as np
 
 from elastocav import CoolingProtocol, get_preset
+from elastocav.storage import write_json_atomic
 from elastocav.theory.pressure import make_pressure
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
@@ -229,8 +229,7 @@ def main(argv=None) -> int:
             f"polydispersity {_rel(f['polydispersity'], e['polydispersity']):+.2%}"
         )
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+        write_json_atomic(args.json, rows)  # standard JSON (NaN -> null)
     return 0
 
 

@@ -21,7 +21,6 @@ Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--quick]``. Default: ab
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -29,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.storage import savefig_atomic, write_text_atomic
+from elastocav.storage import dumps_json, savefig_atomic, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
@@ -156,7 +155,7 @@ def combine(rows):
     """One row per (model, setting): the larger |error| of the parameter sets, the mean time."""
     out = {}
     for r in rows:
-        key = (r["model"], json.dumps(r["setting"], sort_keys=True))
+        key = (r["model"], dumps_json(r["setting"], sort_keys=True))
         entry = out.setdefault(
             key,
             {
@@ -210,9 +209,15 @@ def main() -> None:
         "the larger |error| of the Fig. 2 and Fig. 3 sets; wall times on the benchmark machine",
         "rows": table,
         "per_set": rows,
+        "units": {
+            "errors": "1 (relative)",
+            "scatter": "1 (relative)",
+            "wall_time": "s",
+            "setting.grid_spacing": "um",
+            "setting.box": "um",
+        },
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(args.out, json.dumps(payload, indent=1))
+    write_json_atomic(args.out, payload)  # standard JSON: an unmeasured value is null
     lines = [
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",

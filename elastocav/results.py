@@ -55,6 +55,7 @@ import numpy as np
 import elastocav
 from elastocav.parameters import Parameters
 from elastocav.storage import (
+    PARAMETER_UNITS,
     dumps_json,
     read_parameters,
     to_json_compatible,
@@ -64,6 +65,7 @@ from elastocav.storage import (
 
 __all__ = [
     "SCHEMA_VERSION",
+    "SUMMARY_UNITS",
     "Diagnostics",
     "Record",
     "Result",
@@ -82,6 +84,27 @@ _RESERVED = frozenset(
 )
 
 _REGISTRY: dict[str, type[Result]] = {}
+
+#: The ``--json`` / :meth:`Result.summary` vocabulary: the same key means the same quantity in
+#: every model's summary (agreed with the CLI, issue 9 item 7), with its unit.
+SUMMARY_UNITS: dict[str, str] = {
+    "n": "1/um^3",  # density of cavitated droplets
+    "R_mean": "um",  # mean radius of the cavitated droplets at the end
+    "R_std": "um",  # their standard deviation (3D)
+    "L": "um",  # cell radius (3/(4 pi n))^(1/3)
+    "t_cav": "s",  # first cavitation
+    "t_bar": "s",  # the theory's evaluation time, Eq. [bar_t]
+    "t_final": "s",  # end of the run / quench
+    "cavitated": "1",
+    "droplets": "1",
+    "nucleated": "1",
+    "n_error": "1",  # relative error estimate of n
+    "balance_error": "1",
+    "conservation_error": "1",
+    "steps": "1",
+    "wall_time": "s",
+    "seed": "1",
+}
 
 
 class ResultFileError(ValueError):
@@ -229,6 +252,7 @@ class Result:
     Class attributes a subclass sets:
         kind: its dotted public name, e.g. ``"elastocav.reduced.CellResult"``; registers the class
             with :func:`load` (the module part is imported by :func:`load` if needed).
+        model: ``"theory"``, ``"reduced"`` or ``"3d"`` (the ``model`` key of :meth:`summary`).
         UNITS: unit of every array field and numeric scalar field (``"1"``: dimensionless), and
             ``"field.key"`` for the entries of a mapping or dataclass field (stored as a group).
         diagnostics_type: its :class:`Diagnostics` subclass (None if it has none).
@@ -238,6 +262,7 @@ class Result:
     """
 
     kind: ClassVar[str] = ""
+    model: ClassVar[str] = ""
     UNITS: ClassVar[Mapping[str, str]] = {}
     diagnostics_type: ClassVar[type[Diagnostics] | None] = None
 
@@ -262,8 +287,32 @@ class Result:
 
     # ------------------------------------------------------------------------------- JSON
     def summary(self) -> dict[str, object]:
-        """JSON-able summary for ``--json`` output (see :meth:`to_json_dict` for everything)."""
-        return self.to_json_dict()
+        """Standard-JSON summary for ``--json`` output in the common vocabulary (:data:`SUMMARY_UNITS`).
+
+        Keys: ``model``, ``law`` (the pressure law), ``version``, the quantities of
+        :meth:`_summary_quantities` (``n``, ``R_mean`` and the model's extras), ``units`` (unit of
+        every quantity key present; ``units["parameters"]``: unit of every parameter) and
+        ``parameters``. :meth:`to_json_dict` has everything.
+        """
+        params: Parameters | None = getattr(self, "params", None)
+        out: dict[str, object] = {
+            "model": self.model,
+            "law": None if params is None else params.to_dict()["pressure_law"],
+            "version": self._version(),
+            **self._summary_quantities(),
+        }
+        known = {**self._units(), **SUMMARY_UNITS}
+        units: dict[str, object] = {k: known[k] for k in out if k in known}
+        if params is not None:
+            data = params.to_dict()
+            units["parameters"] = {k: u for k, u in PARAMETER_UNITS.items() if k in data}
+            out["parameters"] = data
+        out["units"] = units
+        return to_json_compatible(out)
+
+    def _summary_quantities(self) -> dict[str, object]:
+        """``n``, ``R_mean`` and the model's extras (keys of :data:`SUMMARY_UNITS` where they fit)."""
+        raise NotImplementedError(f"{type(self).__name__} has no summary")
 
     def to_json_dict(self) -> dict[str, object]:
         """Everything as standards-compliant JSON data: fields, ``parameters``, ``units``, ``kind``."""
@@ -330,7 +379,9 @@ class Result:
     def _from_record(cls, record: Record) -> Result:
         """Inverse of :meth:`_to_record`."""
         names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-        kwargs: dict[str, object] = {**record.scalars, **record.arrays, **record.groups}
+        # groups that are no field (a checkpoint's solver state) are extras for other readers
+        groups = {k: v for k, v in record.groups.items() if k in names}
+        kwargs: dict[str, object] = {**record.scalars, **record.arrays, **groups}
         if "params" in names:
             kwargs["params"] = record.params
         if "version" in names:
@@ -371,13 +422,12 @@ class Result:
                 f"{h5.filename}: holds a {found!r} result; expected kind {cls.kind!r} "
                 f"(elastocav.load reads any kind)"
             )
-        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
         groups, arrays = {}, {}
         for name, item in h5.items():
             if hasattr(item, "shape"):
                 arrays[name] = np.array(item)
-            elif name in names and name not in ("params", "diagnostics"):
-                groups[name] = _read_attrs(item)  # other groups (a checkpoint's state) are extras
+            elif name not in ("parameters", "diagnostics"):
+                groups[name] = _read_attrs(item)
         diagnostics = None
         if "diagnostics" in h5 and cls.diagnostics_type is not None:
             diagnostics = cls.diagnostics_type.from_dict(_read_attrs(h5["diagnostics"]))

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextvars
 import io
-import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -13,7 +12,13 @@ import numpy as np
 
 from elastocav.app.sweep import Job, run_sweep
 from elastocav.parameters import Parameters
-from elastocav.storage import savefig_atomic, write_text_atomic
+from elastocav.storage import (
+    PARAMETER_UNITS,
+    savefig_atomic,
+    to_json_compatible,
+    write_json_atomic,
+    write_text_atomic,
+)
 
 __all__ = [
     "SIMULATE_TASK",
@@ -50,9 +55,133 @@ def save_figure(fig, out: Path, name: str, dpi: int = 100) -> Path:
     return out / f"{name}.png"
 
 
+#: Unit of each quantity key of the figure JSON files: the same key means the same quantity in
+#: every file and at any depth. Keys ending in a unit (``box_um``, ``g_Breakage_Pa``, ...) carry it
+#: in their name (:data:`_SUFFIX_UNITS`); ``x`` has the unit of the parameter its dict ``varied``;
+#: parameter dicts (``parameters``, ``base_parameters``, ``parameters_<label>``) have
+#: :data:`~elastocav.storage.PARAMETER_UNITS`, listed as ``units["parameters"]``.
+JSON_UNITS: dict[str, str] = {
+    # densities of cavitated droplets
+    **dict.fromkeys(
+        (
+            "n_sim",
+            "n_theory",
+            "n_dynamic",
+            "n_sim_mean",
+            "n_sim_sem",
+            "n_theory_at_E_sim",
+            "n_target_at_E_inverse",
+            "density",
+            "densities",
+        ),
+        "1/um^3",
+    ),
+    # radii
+    **dict.fromkeys(
+        (
+            "R_mean",
+            "R_std",
+            "R_mean_at_t_final",
+            "R_std_at_t_final",
+            "R_growth_law_at_t_final",
+            "R_max_small",
+            "R_theory_n_equals_m",
+            "R_sim_mean",
+            "R_sim_sem",
+            "R_theory",
+            "R_growth_law_at_sim_density",
+            "final_radii",
+            "spacing",
+            "box_range",
+        ),
+        "um",
+    ),
+    **dict.fromkeys(("snapshot_times", "onset_times"), "s"),
+    **dict.fromkeys(("alpha", "voronoi_alpha"), "1/(s nu)"),
+    "eta_over_m_E": "um^3",  # eta/m in units of E
+    # dimensionless numbers and counts
+    **dict.fromkeys(
+        (
+            "conservation_error",
+            "conservation_error_max",
+            "nucleated",
+            "cavitated",
+            "count",
+            "counts_per_seed",
+            "cavitated_at_snapshots",
+            "first_generation",
+            "second_generation",
+            "grew_past_5_ell",
+            "segments",
+            "seed",
+            "seeds",
+            "nucleation_seed",
+            "alpha_factor",
+            "g_bins",
+            "r_scaled",
+            "g",
+            "ratio_theory_over_sim",
+            "ratio_dynamic_over_sim",
+            "ratio_theory_over_sim_median",
+            "polydispersity_mean",
+            "polydispersity_sem",
+            "voronoi_correlation",
+            "slope_log_n_log_Rcav_sim",
+            "slope_log_n_log_Rcav_theory",
+        ),
+        "1",
+    ),
+}
+#: Unit suffixes of key names (longest first).
+_SUFFIX_UNITS = (
+    ("_Pa_um3", "Pa um^3"),
+    ("_per_um3", "1/um^3"),
+    ("_per_s", "1/s"),
+    ("_um", "um"),
+    ("_Pa", "Pa"),
+    ("_s", "s"),
+)
+
+
+def _key_unit(key: str) -> str | None:
+    if key in JSON_UNITS:
+        return JSON_UNITS[key]
+    return next((u for suffix, u in _SUFFIX_UNITS if key.endswith(suffix)), None)
+
+
+def json_units(data: dict) -> dict[str, object]:
+    """Unit of every quantity key in ``data`` (at any depth; rules at :data:`JSON_UNITS`).
+
+    Keys by name; ``x`` by dotted path (``"A.x"``: its unit depends on the panel); parameter dicts
+    as ``units["parameters"]``.
+    """
+    units: dict[str, object] = {}
+
+    def walk(value, path: str) -> None:
+        if isinstance(value, dict):
+            for key, item in value.items():
+                key = str(key)
+                if "parameters" in key and isinstance(item, dict):
+                    units["parameters"] = dict(PARAMETER_UNITS)
+                    continue
+                if key == "x" and value.get("varied") in PARAMETER_UNITS:
+                    units[f"{path}{key}"] = PARAMETER_UNITS[value["varied"]]
+                elif (unit := _key_unit(key)) is not None:
+                    units[key] = unit
+                walk(item, f"{path}{key}.")
+        elif isinstance(value, (list, tuple)):
+            for item in value:
+                walk(item, path)
+
+    walk(data, "")
+    return units
+
+
 def write_json(path: Path, data: dict) -> None:
-    """Atomic JSON (NaN and infinities as JSON's NaN/Infinity)."""
-    write_text_atomic(path, json.dumps(data, indent=1, default=_plain))
+    """Atomic, standards-compliant JSON (NaN and infinities as ``null``) with the key ``"units"``
+    (:func:`json_units`)."""
+    data = to_json_compatible(data)
+    write_json_atomic(path, {**data, "units": json_units(data)})
 
 
 def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
@@ -61,16 +190,6 @@ def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
     buffer = io.StringIO()
     np.savetxt(buffer, data, delimiter=",", header=",".join(columns), comments="")
     write_text_atomic(path, buffer.getvalue())
-
-
-def _plain(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"not JSON-able: {type(value).__name__}")
 
 
 def box_for_density(n_expected: float, count: float, spacing: float, lo: float, hi: float) -> float:

@@ -112,6 +112,7 @@ class GenerationsResult(Result):
     """
 
     kind = "elastocav.reduced.GenerationsResult"
+    model = "reduced"
     diagnostics_type = GenerationsDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "n_cells": "1",
@@ -162,6 +163,21 @@ class GenerationsResult(Result):
     def diagnostics(self) -> GenerationsDiagnostics:
         """The cost of the solve as one typed object."""
         return GenerationsDiagnostics(evaluations=self.evaluations, wall_time=self.wall_time)
+
+    def _summary_quantities(self) -> dict[str, object]:
+        total = float(self.densities.sum())
+        mean = float(self.densities @ self.final_radii / total) if total > 0 else None
+        return {
+            "n": total,
+            "R_mean": mean,  # mean radius over all generations' droplets
+            "t_final": self.t_final,
+            "balance_error": self.balance_error,
+            "wall_time": self.wall_time,
+            "n_generations": self.n_generations,
+            "densities": self.densities,
+            "final_radii": self.final_radii,
+            "onset_times": self.onset_times,
+        }
 
     def _to_record(self) -> Record:
         record = super()._to_record()

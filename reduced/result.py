@@ -67,6 +67,7 @@ class CellResult(Result):
     """
 
     kind = "elastocav.reduced.CellResult"
+    model = "reduced"
     diagnostics_type = CellDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "n": "1/um^3",
@@ -119,6 +120,19 @@ class CellResult(Result):
     def diagnostics(self) -> CellDiagnostics:
         """The loop's diagnostics as one typed object."""
         return CellDiagnostics(**{k: getattr(self, k) for k in _DIAGNOSTICS})
+
+    def _summary_quantities(self) -> dict[str, object]:
+        return {
+            "n": self.n,
+            "R_mean": float(self.R[-1]) if self.R.size else None,
+            "L": self.L,
+            "t_cav": self.t_cav,
+            "t_final": float(self.times[-1]) if self.times.size else None,
+            "balance_error": self.balance_error,
+            "steps": self.steps,
+            "wall_time": self.wall_time,
+            "stop_reason": self.stop_reason,
+        }
 
     def _to_record(self) -> Record:
         record = super()._to_record()

@@ -10,6 +10,8 @@ import pytest
 
 import elastocav
 from elastocav import Parameters, get_preset
+from elastocav.app.runner import Model, RunResult, run_scene
+from elastocav.app.scene import parse_scene
 from elastocav.reduced import CellResult, GenerationsResult, simulate_cell
 from elastocav.reduced.generations import GenerationsDiagnostics
 from elastocav.results import SCHEMA_VERSION, Result, ResultFileError, values_equal
@@ -57,7 +59,13 @@ def _generations() -> GenerationsResult:
     )
 
 
+def _run() -> RunResult:
+    # a scene run on the theory (cheap); tests/test_runner.py round-trips every example scene
+    return run_scene(parse_scene({"name": "round trip", "seed": 5}), forced=Model.THEORY)
+
+
 KINDS = {
+    "run": _run,
     "theory": lambda: predict_density(Parameters()),
     "reduced": _cell,
     "generations": _generations,
@@ -92,7 +100,7 @@ def test_every_dataset_has_units_and_the_root_names_kind_version_schema(result, 
         assert h5.attrs["schema_version"] == SCHEMA_VERSION
         assert h5.attrs["version"] == elastocav.__version__
         datasets = [(n, o) for n, o in _walk(h5) if isinstance(o, h5py.Dataset)]
-        assert datasets or isinstance(result, DensityPrediction)  # the theory has only scalars
+        assert datasets or result.model in ("theory", "")  # the theory has only scalars
         for name, obj in datasets:
             assert isinstance(obj.attrs.get("units"), str) and obj.attrs["units"], name
         # every numeric scalar attribute (root, diagnostics, other groups) has a unit in the map
@@ -203,3 +211,40 @@ def test_density_prediction_keeps_its_dict_and_adds_units():
     assert data["units"]["n"] == "1/um^3" and data["units"]["R_final"] == "um"
     assert data["parameters"] == Parameters().to_dict()
     assert isinstance(pred, DensityPrediction)
+
+
+def _strict_json(text: str):
+    """json.loads that refuses the non-standard tokens NaN, Infinity, -Infinity."""
+
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+# the run's summary is the CLI's report (tests/test_runner.py, tests/test_cli*.py)
+@pytest.mark.parametrize("name", sorted(set(KINDS) - {"run"}))
+def test_summary_speaks_the_common_vocabulary_in_standard_json(name):
+    summary = KINDS[name]().summary()
+    data = _strict_json(json.dumps(summary))
+    assert {"model", "law", "version", "n", "R_mean", "units", "parameters"} <= set(data)
+    assert data["model"] in ("theory", "reduced", "3d") and data["law"] == "breakage"
+    units = data["units"]
+    assert units["n"] == "1/um^3" and units["R_mean"] == "um"
+    quantities = {k for k, v in data["parameters"].items() if not isinstance(v, str)}
+    assert quantities <= set(units["parameters"])  # every numeric parameter has its unit
+    for key, value in data.items():
+        values = value if isinstance(value, list) else [value]
+        if any(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+            assert key in units, f"summary quantity {key!r} has no unit"
+
+
+def test_json_helpers_write_null_for_nan_and_infinities(tmp_path):
+    from elastocav.storage import dumps_json, write_json_atomic
+
+    data = {"a": math.inf, "b": [np.float64("nan"), np.int64(3)], "c": np.array([-math.inf, 1.0])}
+    assert _strict_json(dumps_json(data)) == {"a": None, "b": [None, 3], "c": [None, 1.0]}
+    path = write_json_atomic(tmp_path / "x.json", {"p": Parameters(), "flag": np.bool_(True)})
+    assert _strict_json(path.read_text()) == {"p": Parameters().to_dict(), "flag": True}
+    with pytest.raises(TypeError, match="not JSON-able: object"):
+        dumps_json({"x": object()})

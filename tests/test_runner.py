@@ -7,6 +7,7 @@ from pathlib import Path
 import h5py
 import pytest
 
+import elastocav
 from elastocav.app.cli import main
 from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
 from elastocav.app.scene import SceneError, load_scene, parse_scene
@@ -93,8 +94,8 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
     assert result.observables["density"] == solve_density(result.scene.params)
     path = result.save(tmp_path / "run.h5")
     with h5py.File(path) as h5:
-        summary = json.loads(h5.attrs["summary"])
-        assert summary["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
+        assert h5.attrs["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
+    assert elastocav.load(path) == result
 
 
 def test_shipped_table_is_from_the_benchmark():
@@ -115,7 +116,7 @@ def test_every_example_scene_runs(path, tmp_path):
     }
     if "conservation_error" in result.observables:
         assert result.observables["conservation_error"] < 1e-10
-    assert result.save(tmp_path / "r.h5").exists()
+    assert elastocav.load(result.save(tmp_path / "r.h5")) == result
 
 
 def test_cli_default_scene_and_json(tmp_path, capsys):

@@ -420,6 +420,7 @@ class DensityPrediction(Result):
     """
 
     kind = "elastocav.theory.DensityPrediction"
+    model = "theory"
     UNITS: ClassVar[dict[str, str]] = {
         "n": "1/um^3",
         "L": "um",
@@ -461,6 +462,9 @@ class DensityPrediction(Result):
     def as_dict(self) -> dict[str, float | bool]:
         """The predicted quantities (not ``params``) as a plain dict; units in :attr:`UNITS`."""
         return {k: v for k, v in self.__dict__.items() if k != "params"}
+
+    def _summary_quantities(self) -> dict[str, object]:
+        return {"n": self.n, "R_mean": self.R_final, **self.as_dict()}
 
 
 def predict_density(params: Parameters) -> DensityPrediction:

@@ -18,6 +18,7 @@ import numpy as np
 import elastocav
 from elastocav.parameters import Parameters, PressureLaw
 from elastocav.results import Diagnostics, Record, Result
+from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.grid import Box
 
 __all__ = ["SimulationDiagnostics", "SimulationResult"]
@@ -89,6 +90,7 @@ class SimulationResult(Result):
     """
 
     kind = "elastocav.validation.SimulationResult"
+    model = "3d"
     diagnostics_type = SimulationDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "positions": "um",
@@ -178,6 +180,24 @@ class SimulationResult(Result):
         )
 
     # ------------------------------------------------------------------ storage
+    def _summary_quantities(self) -> dict[str, object]:
+        stats = DropletStatistics(self.params.R_cav, self.box.volume).compute(self.final_radii)
+        d = self.diagnostics
+        return {
+            "n": stats.density,
+            "R_mean": stats.mean_radius,
+            "R_std": stats.std_radius,
+            "t_final": d.t,
+            "cavitated": stats.count,
+            "droplets": len(self.thresholds),
+            "nucleated": d.nucleated,
+            "conservation_error": d.conservation_error,
+            "steps": d.steps,
+            "wall_time": d.wall_time,
+            "stop_reason": d.stop_reason,
+            "seed": d.seed,
+        }
+
     def _units(self) -> dict[str, str]:
         return {**self.UNITS, "thresholds": _THRESHOLD_UNITS[self.params.pressure_law]}
 

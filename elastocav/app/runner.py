@@ -24,12 +24,14 @@ import time
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
-from elastocav.app.scene import Observable, Scene, SceneError
+from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
-from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
+from elastocav.results import Record, Result
+from elastocav.storage import savefig_atomic, to_json_compatible
 from elastocav.theory.density import predict_density
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
@@ -107,7 +109,7 @@ def _expected_error(row: dict, observable: Observable, box: float | None = None)
     error = row["errors"].get(observable.value)
     if error is None:
         return math.inf
-    scatter = row.get("scatter", {}).get(observable.value, 0.0)
+    scatter = row.get("scatter", {}).get(observable.value) or 0.0  # null: not measured
     measured_box = row["setting"].get("box")
     if scatter and box is not None and measured_box is not None:
         scatter *= (measured_box / box) ** 1.5
@@ -165,9 +167,53 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
     return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
 
 
-@dataclass(frozen=True)
-class RunResult:
-    """What a scene run produced."""
+@dataclass(frozen=True, eq=False)
+class RunResult(Result):
+    """What a scene run produced (a :class:`~elastocav.results.Result`: ``save``,
+    ``elastocav.load``, array-aware equality).
+
+    In the file (layout of :mod:`elastocav.results`): the scene's parameters; the root attributes
+    ``scene``, ``accuracy``, ``seed``, ``t_end``, ``scene_observables``, ``domain``, ``model``,
+    ``reason``, ``meets_target``, ``expected_time``, ``wall_time``; the groups ``setting``,
+    ``expected_errors`` and ``observables``; one dataset per entry of ``arrays``.
+    """
+
+    kind = "elastocav.app.runner.RunResult"
+    UNITS: ClassVar[dict[str, str]] = {
+        "accuracy": "1",
+        "t_end": "s",
+        "seed": "1",
+        "expected_time": "s",
+        "wall_time": "s",
+        # arrays (one dataset each)
+        "times": "s",
+        "radius": "um",
+        "radii": "um",
+        "positions": "um",
+        "g_r": "1",
+        "g_r_scaled_distance": "1",
+        "voronoi_volumes": "um^3",
+        "generation_densities": "1/um^3",
+        "generation_final_radii": "um",
+        # observables
+        "observables.density": "1/um^3",
+        "observables.final_radius": "um",
+        "observables.t_cav": "s",
+        "observables.density_error_estimate": "1",
+        "observables.polydispersity": "1",
+        "observables.cavitated": "1",
+        "observables.droplets": "1",
+        "observables.seed": "1",
+        "observables.conservation_error": "1",
+        "observables.generations": "1",
+        "observables.voronoi_radius_correlation": "1",
+        # model settings of the tradeoff table
+        "setting.n_cells": "1",
+        "setting.rtol": "1",
+        "setting.grid_spacing": "um",
+        "setting.box": "um",
+        "setting.growth_tolerance": "1",
+    }
 
     scene: Scene
     choice: Choice
@@ -176,25 +222,25 @@ class RunResult:
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
     def summary(self) -> dict:
-        """JSON-able summary: model, reason, expected errors, scalar observables."""
+        """Standard-JSON summary: model, reason, expected errors, scalar observables."""
         scalars = {
             k: v
             for k, v in self.observables.items()
             if isinstance(v, (int, float, str, type(None)))
         }
-        return {
-            "scene": self.scene.name,
-            "model": self.choice.model.value,
-            "setting": self.choice.setting,
-            "reason": self.choice.reason,
-            "meets_target": self.choice.meets_target,
-            "expected_errors": {
-                k: (v if math.isfinite(v) else None) for k, v in self.choice.expected_errors.items()
-            },
-            "expected_time": self.choice.expected_time,
-            "observables": scalars,
-            "wall_time": self.wall_time,
-        }
+        return to_json_compatible(
+            {
+                "scene": self.scene.name,
+                "model": self.choice.model.value,
+                "setting": self.choice.setting,
+                "reason": self.choice.reason,
+                "meets_target": self.choice.meets_target,
+                "expected_errors": self.choice.expected_errors,  # inf (unmeasured) -> null
+                "expected_time": self.choice.expected_time,
+                "observables": scalars,
+                "wall_time": self.wall_time,
+            }
+        )
 
     def plot(self, path: str | os.PathLike) -> Path | None:
         """Save the plot a user wants to see for this run (growth curve, radii, g(r)); atomic."""
@@ -234,16 +280,72 @@ class RunResult:
         finally:
             plt.close(fig)
 
-    def save(self, path: str | os.PathLike) -> Path:
-        """One HDF5 file: the summary and parameters as attributes, arrays as datasets (atomic)."""
+    def _units(self) -> dict[str, str]:
+        errors = {f"expected_errors.{k}": "1" for k in self.choice.expected_errors}
+        return {**self.UNITS, **errors}
 
-        def writer(h5):
-            h5.attrs["summary"] = json.dumps(self.summary())
-            write_parameters(h5, self.scene.params)
-            for name, array in self.arrays.items():
-                h5.create_dataset(name, data=np.asarray(array))
+    def _to_record(self) -> Record:
+        scene, choice = self.scene, self.choice
+        domain = scene.domain
+        return Record(
+            params=scene.params,
+            version=self._version(),
+            scalars={
+                "scene": scene.name,
+                "accuracy": scene.accuracy,
+                "seed": scene.seed,
+                "t_end": scene.t_end,
+                "scene_observables": [o.value for o in scene.observables],
+                "domain": None
+                if domain is None
+                else {
+                    "box": domain.box,
+                    "grid_spacing": domain.grid_spacing,
+                    "boundaries": domain.boundaries.value,
+                },
+                "model": choice.model.value,
+                "reason": choice.reason,
+                "meets_target": choice.meets_target,
+                "expected_time": choice.expected_time,
+                "wall_time": self.wall_time,
+            },
+            arrays={k: np.asarray(v) for k, v in self.arrays.items()},
+            groups={
+                "setting": dict(choice.setting),
+                "expected_errors": dict(choice.expected_errors),
+                "observables": dict(self.observables),
+            },
+            diagnostics=None,
+        )
 
-        return write_hdf5_atomic(path, writer)
+    @classmethod
+    def _from_record(cls, record: Record) -> RunResult:
+        s, g = record.scalars, record.groups
+        domain = s["domain"]
+        scene = Scene(
+            name=s["scene"],
+            params=record.params,
+            observables=tuple(Observable(o) for o in s["scene_observables"]),
+            accuracy=s["accuracy"],
+            domain=None
+            if domain is None
+            else Domain(
+                box=domain["box"],
+                grid_spacing=domain["grid_spacing"],
+                boundaries=Boundaries(domain["boundaries"]),
+            ),
+            seed=s["seed"],
+            t_end=s["t_end"],
+        )
+        choice = Choice(
+            model=Model(s["model"]),
+            setting=g["setting"],
+            reason=s["reason"],
+            expected_errors=g["expected_errors"],
+            expected_time=s["expected_time"],
+            meets_target=s["meets_target"],
+        )
+        return cls(scene, choice, g["observables"], s["wall_time"], record.arrays)
 
 
 def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from elastocav import __version__
 from elastocav.parameters import Parameters
-from elastocav.storage import write_text_atomic
+from elastocav.storage import dumps_json, to_json_compatible, write_text_atomic
 
 __all__ = ["Job", "JobOutcome", "ResultCache", "run_sweep"]
 
@@ -72,7 +72,7 @@ class Job:
 
     def key(self) -> str:
         """Cache key: SHA-256 of the job's identity and the package version."""
-        text = json.dumps({**self.description(), "version": __version__}, sort_keys=True)
+        text = dumps_json({**self.description(), "version": __version__}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -107,7 +107,7 @@ class ResultCache:
         return json.loads(path.read_text())["result"]
 
     def put(self, job: Job, result: dict) -> None:
-        payload = json.dumps({"job": job.description(), "result": result}, sort_keys=True)
+        payload = dumps_json({"job": job.description(), "result": result}, sort_keys=True)
         write_text_atomic(self._path(job.key()), payload)
 
 
@@ -118,8 +118,9 @@ def _run_job(job: Job) -> dict:
     result = function(job.params, job.seed, **job.options)
     if not isinstance(result, dict):
         raise TypeError(f"task {job.task} returned {type(result).__name__}, expected a dict")
-    json.dumps(result)  # fail here, not in the cache, if the result is not JSON-able
-    return result
+    # standard JSON (NaN/inf -> null) here, so that a fresh result equals the cached one; fails
+    # here, not in the cache, if the result is not JSON-able
+    return to_json_compatible(result)
 
 
 def _executor(scheduler: str | None, max_workers: int | None):

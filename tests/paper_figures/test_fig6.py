@@ -21,7 +21,7 @@ def test_fig6_quick(shared_out):
     # must show at least x2 (two seeds, ~10 droplets per point: ~25 % error per point)
     th, sim = meta["n_theory_at_E_sim"], meta["n_sim_mean"]
     assert th[0] > 2.5 * th[-1] and sim[0] > 2 * sim[-1]
-    m = np.array(meta["m_inverse_per_um3"])
+    m = np.array(meta["m_inverse_per_um3"], dtype=float)  # null (unreachable) -> NaN
     ok = np.isfinite(m)
     assert ok.sum() >= 8 and np.all(np.diff(m[ok]) > 0)  # stiffer needs more nucleation sites
     # the root reproduces the target: brentq's tolerance is 1e-10 in log m, the theory's own
