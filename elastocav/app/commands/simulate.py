@@ -76,9 +76,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the ``simulate`` subcommand; returns the exit status (0: reached t_end)."""
     # lazy: the 3D solver loads only when this subcommand runs (start-up time of `elastocav --help`)
     from elastocav.validation.analysis import DropletStatistics
+    from elastocav.validation.config import SolverConfig
     from elastocav.validation.droplets import sample_droplets
     from elastocav.validation.grid import Box
-    from elastocav.validation.integrators import SolverConfig
     from elastocav.validation.nucleation import sample_nucleation
     from elastocav.validation.simulate import simulate_droplets
 
