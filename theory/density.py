@@ -37,7 +37,6 @@ regula falsi (Illinois) on log n.
 from __future__ import annotations
 
 import functools
-import math
 import warnings
 from dataclasses import dataclass
 from typing import ClassVar
@@ -45,7 +44,11 @@ from typing import ClassVar
 import numpy as np
 
 from elastocav.geometry import cell_radius, sphere_radius, sphere_volume
-from elastocav.kinetics import pressure_from_concentration, saturation_for_equilibrium
+from elastocav.kinetics import (
+    equilibrium_concentration,
+    pressure_from_concentration,
+    saturation_for_equilibrium,
+)
 from elastocav.materials import UnsupportedModelError
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
@@ -124,7 +127,7 @@ def steady_profile(r, t, n, params: Parameters):
     r = np.asarray(r, dtype=float)
     c_sat = params.c0 - params.alpha * np.asarray(t, dtype=float)
     depletion = _depletion(r, cell_radius(n), params.alpha / (6.0 * params.D), params.R_cav)
-    return math.exp(params.P_inf / params.c_in_kT) * (c_sat + depletion)
+    return equilibrium_concentration(params.P_inf, c_sat + depletion, params.c_in_kT)
 
 
 def cumulative_threshold_distribution(c, c_sat, params: Parameters):

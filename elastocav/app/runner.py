@@ -129,7 +129,9 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
     law_models = [m for m in Model if m.value in material.supports]
     if forced is not None:
         if forced not in law_models:
-            material.require(forced.value)  # UnsupportedModelError naming the law and who can run it
+            material.require(
+                forced.value
+            )  # UnsupportedModelError naming the law and who can run it
         missing = wanted - CAPABILITIES[forced]
         if missing:
             names = ", ".join(sorted(o.value for o in missing))
