@@ -7,15 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from elastocav.geometry import cell_radius
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
 from elastocav.storage import savefig_atomic
-from elastocav.theory.density import (
-    cell_radius,
-    predict_density,
-    solve_density_many,
-    steady_profile,
-)
-from elastocav.theory.kinetics import equilibrium_concentration
+from elastocav.theory.density import predict_density, solve_density_many, steady_profile
 
 __all__ = ["plot_density_prediction"]
 

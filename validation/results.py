@@ -16,16 +16,12 @@ from typing import ClassVar
 import numpy as np
 
 import elastocav
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.parameters import Parameters
 from elastocav.results import Diagnostics, Record, Result
 from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.grid import Box
 
 __all__ = ["SimulationDiagnostics", "SimulationResult"]
-
-
-#: Unit of the per-droplet threshold: P_cav^(i) (Breakage) or the mesh size ell_i (Neo-Hookean).
-_THRESHOLD_UNITS = {PressureLaw.BREAKAGE: "Pa", PressureLaw.NEO_HOOKEAN: "um"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +90,7 @@ class SimulationResult(Result):
     diagnostics_type = SimulationDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "positions": "um",
-        "thresholds": "Pa",  # Breakage: P_cav^(i); per law in _THRESHOLD_UNITS
+        "thresholds": "Pa",  # per law: material.threshold_unit (see _units)
         "times": "s",
         "radii": "um",
         "cavitation_times": "s",
@@ -199,7 +195,7 @@ class SimulationResult(Result):
         }
 
     def _units(self) -> dict[str, str]:
-        return {**self.UNITS, "thresholds": _THRESHOLD_UNITS[self.params.pressure_law]}
+        return {**self.UNITS, "thresholds": self.params.material.threshold_unit}
 
     @classmethod
     def _from_record(cls, record: Record) -> SimulationResult:
