@@ -7,7 +7,8 @@ import pytest
 from elastocav import Parameters, __version__, get_preset
 from elastocav.app.cli import main
 from elastocav.app.options import DEFAULT_PRESET, apply_overrides, parse_rate_changes
-from elastocav.app.output import UsageError, dumps_json
+from elastocav.app.output import UsageError
+from elastocav.storage import dumps_json
 from elastocav.theory import solve_density
 
 

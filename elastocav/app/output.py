@@ -8,8 +8,9 @@ JSON (``--json``): one object per command with the same keys for the same quanti
 * ``units`` -- the unit of every quantity in the object (``units["parameters"]``: of the parameters);
 * ``parameters`` -- :meth:`~elastocav.parameters.Parameters.to_dict`;
 
-plus what the model adds (names in :data:`UNITS`). The text is standards-compliant JSON: NaN and
-infinities are written as ``null`` (Python's ``json`` would write the non-standard ``NaN``).
+plus what the model adds (names in :data:`UNITS`). The results provide most of it
+(:meth:`elastocav.results.Result.summary`); printed with :func:`elastocav.storage.dumps_json`, the
+text is standards-compliant JSON: NaN and infinities are written as ``null``.
 
 Output files (``--out``, ``--plot``, ``--out-dir``) are checked *before* any computation
 (:func:`check_output_file`), so a bad path costs nothing and leaves no file.
@@ -17,24 +18,21 @@ Output files (``--out``, ``--plot``, ``--out-dir``) are checked *before* any com
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from elastocav import __version__
 from elastocav.parameters import Parameters
+from elastocav.results import SUMMARY_UNITS
+from elastocav.storage import PARAMETER_UNITS, to_json_compatible
 
 __all__ = [
-    "PARAMETER_UNITS",
     "UNITS",
     "UsageError",
+    "bare_summary",
     "check_output_dir",
     "check_output_file",
-    "dumps_json",
     "json_summary",
 ]
 
@@ -43,37 +41,17 @@ class UsageError(ValueError):
     """A bad command-line value (exit status 2): the message names the option and what is allowed."""
 
 
-#: Unit of every quantity key the subcommands print (``"1"``: dimensionless).
+#: Unit of every quantity key the subcommands print beyond the results' own (``"1"``: dimensionless).
 UNITS: dict[str, str] = {
-    "n": "1/um^3",
-    "R_mean": "um",
-    "R_std": "um",
-    "L": "um",
-    "t_cav": "s",
-    "t_bar": "s",
-    "t_final": "s",
+    **SUMMARY_UNITS,
     "t_end": "s",
-    "t": "s",
-    "R_final_approx": "um",
-    "V_final": "um^3",
-    "mean_distance": "um",
-    "material_fraction": "1",
     "n_coarse": "1/um^3",
-    "n_error": "1",
     "t_bind": "s",
     "R_bind": "um",
     "max_crossings": "1",
-    "balance_error": "1",
-    "conservation_error": "1",
-    "cavitated": "1",
-    "droplets": "1",
-    "nucleated": "1",
-    "polydispersity": "1",
-    "steps": "1",
-    "wall_time": "s",
-    "expected_time": "s",
     "n_cells": "1",
     "rtol": "1",
+    "expected_time": "s",
     "segment_ends": "s",
     "cumulative_densities": "1/um^3",
     "generation_densities": "1/um^3",
@@ -84,74 +62,49 @@ UNITS: dict[str, str] = {
     "generations_balance_error": "1",
 }
 
-#: Unit of every field of :class:`~elastocav.parameters.Parameters`.
-PARAMETER_UNITS: dict[str, str] = {
-    "pressure_law": "",
-    "alpha": "1/(s nu)",
-    "delta_c": "1/nu",
-    "c0": "1/nu",
-    "rate_changes": "[s, 1/(s nu)]",
-    "D": "um^2/s",
-    "c_in": "1/nu",
-    "c_in_kT": "Pa",
-    "gamma": "Pa um",
-    "E": "Pa",
-    "ell": "um",
-    "ell_max": "um",
-    "R_cav": "um",
-    "P_cav_min": "Pa",
-    "P_inf": "Pa",
-    "m": "1/um^3",
-    "eta_over_m": "Pa um^3",
-}
 
+def json_summary(command: str, summary: dict, *, preset: str | None, **extra) -> dict:
+    """The ``--json`` object of a computing subcommand.
 
-def _compatible(value):
-    """``value`` with NaN/inf -> None and numpy scalars/arrays -> Python (for strict JSON)."""
-    if isinstance(value, dict):
-        return {str(k): _compatible(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_compatible(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _compatible(value.tolist())
-    if isinstance(value, np.generic):
-        return _compatible(value.item())
-    if isinstance(value, Path):
-        return str(value)
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
-def dumps_json(data: dict) -> str:
-    """Standards-compliant JSON text of ``data`` (NaN and infinities become ``null``)."""
-    return json.dumps(_compatible(data), allow_nan=False)
-
-
-def json_summary(
-    command: str,
-    *,
-    model: str,
-    params: Parameters,
-    preset: str | None,
-    n: float | None,
-    R_mean: float | None,
-    **extra,
-) -> dict:
-    """The ``--json`` object of a computing subcommand (the common keys first, then ``extra``)."""
+    ``summary`` is a result's :meth:`~elastocav.results.Result.summary` (``model``, ``law``,
+    ``version``, ``n``, ``R_mean``, extras, ``units``, ``parameters``); the command adds its name,
+    the preset and ``extra`` (with their units from :data:`UNITS`), so the common keys come first.
+    """
+    summary = dict(summary)
+    units = dict(summary.pop("units", {}))
+    parameters = summary.pop("parameters")
     data = {
         "command": command,
-        "version": __version__,
-        "model": model,
-        "law": params.pressure_law,
+        "version": summary.pop("version", __version__),
+        "model": summary.pop("model"),
+        "law": summary.pop("law"),
         "preset": preset,
-        "n": n,
-        "R_mean": R_mean,
+        "n": summary.pop("n", None),
+        "R_mean": summary.pop("R_mean", None),
+        **summary,
         **extra,
     }
-    data["units"] = {k: UNITS[k] for k in data if k in UNITS} | {"parameters": PARAMETER_UNITS}
-    data["parameters"] = params.to_dict()
-    return data
+    for key in data:
+        if key not in units and key in UNITS:
+            units[key] = UNITS[key]
+    if "parameters" not in units:
+        units["parameters"] = dict(PARAMETER_UNITS)
+    data["units"] = units
+    data["parameters"] = parameters
+    return to_json_compatible(data)
+
+
+def bare_summary(model: str, params: Parameters, **quantities) -> dict:
+    """A summary in the :meth:`~elastocav.results.Result.summary` shape for a command without a
+    result object (the theory's n = 0 when nothing cavitates, a scene run)."""
+    return {
+        "model": model,
+        "law": params.pressure_law,
+        "version": __version__,
+        **quantities,
+        "units": {"parameters": dict(PARAMETER_UNITS)},
+        "parameters": params.to_dict(),
+    }
 
 
 def _can_create_in(folder: Path) -> bool:

@@ -33,7 +33,7 @@ from pathlib import Path
 from elastocav import __version__
 from elastocav.parameters import Parameters
 from elastocav.progress import progress_bar
-from elastocav.storage import write_text_atomic
+from elastocav.storage import dumps_json, to_json_compatible, write_text_atomic
 
 __all__ = ["CONNECT_TIMEOUT", "Job", "JobOutcome", "ResultCache", "connect", "run_sweep"]
 
@@ -73,7 +73,7 @@ class Job:
 
     def key(self) -> str:
         """Cache key: SHA-256 of the job's identity and the package version."""
-        text = json.dumps({**self.description(), "version": __version__}, sort_keys=True)
+        text = dumps_json({**self.description(), "version": __version__}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -108,7 +108,7 @@ class ResultCache:
         return json.loads(path.read_text())["result"]
 
     def put(self, job: Job, result: dict) -> None:
-        payload = json.dumps({"job": job.description(), "result": result}, sort_keys=True)
+        payload = dumps_json({"job": job.description(), "result": result}, sort_keys=True)
         write_text_atomic(self._path(job.key()), payload)
 
 
@@ -119,8 +119,9 @@ def _run_job(job: Job) -> dict:
     result = function(job.params, job.seed, **job.options)
     if not isinstance(result, dict):
         raise TypeError(f"task {job.task} returned {type(result).__name__}, expected a dict")
-    json.dumps(result)  # fail here, not in the cache, if the result is not JSON-able
-    return result
+    # standard JSON (NaN/inf -> null) here, so that a fresh result equals the cached one; fails
+    # here, not in the cache, if the result is not JSON-able
+    return to_json_compatible(result)
 
 
 #: Seconds to wait for a dask scheduler before giving up (a wrong address fails fast).

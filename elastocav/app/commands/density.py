@@ -12,7 +12,8 @@ from elastocav.app.options import (
     add_progress_option,
     parameters_from_args,
 )
-from elastocav.app.output import check_output_file, dumps_json, json_summary
+from elastocav.app.output import bare_summary, check_output_file, json_summary
+from elastocav.storage import dumps_json
 
 __all__ = ["PLOT_SUFFIXES", "add_parser", "run"]
 
@@ -58,27 +59,14 @@ def run(args: argparse.Namespace) -> int:
         prediction = predict_density(params)
     except NoCavitationError as err:
         if args.json:
-            summary = json_summary(
-                "density", model="theory", params=params, preset=preset, n=0.0, R_mean=None
-            )
-            print(dumps_json({**summary, "error": str(err)}))
+            bare = bare_summary("theory", params, n=0.0, R_mean=None)
+            print(dumps_json(json_summary("density", bare, preset=preset, error=str(err))))
         else:
             print(f"elastocav density: {err}", file=sys.stderr)
         return 3
     plot = None if args.plot is None else plot_density_prediction(params, args.plot)
     if args.json:
-        values = prediction.as_dict()
-        summary = json_summary(
-            "density",
-            model="theory",
-            params=params,
-            preset=preset,
-            n=values.pop("n"),
-            R_mean=values.pop("R_final"),
-            **values,
-            plot=plot,
-        )
-        print(dumps_json(summary))
+        print(dumps_json(json_summary("density", prediction.summary(), preset=preset, plot=plot)))
         return 0
     rows = [
         ("density of cavitated droplets n", f"{prediction.n:.4e}", "1/um^3"),

@@ -7,8 +7,9 @@ import sys
 from pathlib import Path
 
 from elastocav.app.options import add_progress_option
-from elastocav.app.output import UsageError, check_output_dir, dumps_json
+from elastocav.app.output import UsageError, check_output_dir
 from elastocav.progress import progress_bar, progress_enabled
+from elastocav.storage import dumps_json
 
 __all__ = ["add_parser", "run"]
 

@@ -21,7 +21,8 @@ from elastocav.app.options import (
     add_progress_option,
     parameters_from_args,
 )
-from elastocav.app.output import UsageError, check_output_file, dumps_json, json_summary
+from elastocav.app.output import UsageError, check_output_file, json_summary
+from elastocav.storage import dumps_json
 
 __all__ = ["MAX_N_CELLS", "add_parser", "run"]
 
@@ -150,18 +151,7 @@ def run(args: argparse.Namespace) -> int:
         progress=progress,
     )
     _check_run(result, params.t_final)
-    extra.update(
-        L=result.L,
-        n_cells=n_cells,
-        rtol=rtol,
-        t_cav=result.t_cav,
-        t_final=float(result.times[-1]),
-        max_crossings=float(result.N_max[-1]),
-        balance_error=result.balance_error,
-        steps=result.steps,
-        wall_time=result.wall_time,
-        stop_reason=result.stop_reason,
-    )
+    extra.update(n_cells=n_cells, rtol=rtol, max_crossings=float(result.N_max[-1]))
     if args.generations:
         gen = solve_generations(
             params,
@@ -186,15 +176,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         result.save(args.out)
         extra["out"] = str(args.out)
-    summary = json_summary(
-        "reduced",
-        model="reduced",
-        params=params,
-        preset=preset,
-        n=n,
-        R_mean=float(result.R[-1]),
-        **extra,
-    )
+    summary = json_summary("reduced", result.summary(), preset=preset, **extra)
     if args.json:
         print(dumps_json(summary))
         return 0

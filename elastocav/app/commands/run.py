@@ -12,8 +12,9 @@ import sys
 from pathlib import Path
 
 from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
-from elastocav.app.output import check_output_file, dumps_json, json_summary
+from elastocav.app.output import bare_summary, check_output_file, json_summary
 from elastocav.materials import MODELS
+from elastocav.storage import dumps_json
 
 __all__ = ["DEFAULT_SCENE", "add_parser", "run"]
 
@@ -79,23 +80,13 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary()
     if args.json:
         obs = summary["observables"]
-        extra = {k: v for k, v in summary.items() if k not in ("model", "observables")}
-        print(
-            dumps_json(
-                json_summary(
-                    "run",
-                    model=summary["model"],
-                    params=scene.params,
-                    preset=data.get("preset", "fig2_breakage"),
-                    n=obs.get("density"),
-                    R_mean=obs.get("final_radius"),
-                    **extra,
-                    observables=obs,
-                    out=str(h5),
-                    plot=None if png is None else str(png),
-                )
-            )
+        bare = bare_summary(
+            summary["model"], scene.params, n=obs.get("density"), R_mean=obs.get("final_radius")
         )
+        extra = {k: v for k, v in summary.items() if k != "model"}
+        preset = data.get("preset", DEFAULT_SCENE["preset"])
+        out = json_summary("run", bare, preset=preset, **extra, out=h5, plot=png)
+        print(dumps_json(out))
         return 0
     print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
     for key, value in summary["observables"].items():

@@ -15,6 +15,7 @@ the same command plus ``--resume``.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -25,7 +26,8 @@ from elastocav.app.options import (
     add_progress_option,
     parameters_from_args,
 )
-from elastocav.app.output import UsageError, check_output_file, dumps_json, json_summary
+from elastocav.app.output import UsageError, check_output_file, json_summary
+from elastocav.storage import dumps_json
 
 __all__ = ["MAX_STEPS", "add_parser", "available_memory", "run"]
 
@@ -159,7 +161,6 @@ def run(args: argparse.Namespace) -> int:
         sample_nucleation,
         simulate_droplets,
     )
-    from elastocav.validation.analysis import DropletStatistics
 
     check_output_file(args.out, "--out", suffixes=(".h5", ".hdf5"))
     if args.resume and args.out is None:
@@ -222,32 +223,19 @@ def run(args: argparse.Namespace) -> int:
         res.save(args.out)
         if os.path.exists(checkpoint):
             os.remove(checkpoint)
-    stats = DropletStatistics(params.R_cav, box.volume).compute(res.final_radii)
     summary = json_summary(
         "simulate",
-        model="3d",
-        params=params,
+        res.summary(),
         preset=args.preset or DEFAULT_PRESET,
-        n=stats.density,
-        R_mean=stats.mean_radius,
-        R_std=stats.std_radius,
-        cavitated=stats.count,
-        droplets=len(res.thresholds),
-        nucleated=d["nucleated"],
         t_end=t_end,
-        conservation_error=d["conservation_error"],
-        steps=d["steps"],
-        wall_time=d["wall_time"],
-        seed=d["seed"],
-        stop_reason=d["stop_reason"],
         out=None if args.out is None else str(args.out),
     )
     if args.json:
         print(dumps_json(summary))
     else:
         print(
-            f"{stats.count} of {len(res.thresholds)} droplets cavitated "
-            f"(n = {stats.density:.3g} um^-3), mean R = {stats.mean_radius:.3g} um, "
+            f"{summary['cavitated']} of {summary['droplets']} droplets cavitated "
+            f"(n = {summary['n']:.3g} um^-3), mean R = {summary['R_mean'] or math.nan:.3g} um, "
             f"{d['steps']} steps, {d['wall_time']:.1f} s"
             + ("" if args.out is None else f"; saved to {args.out}"),
             file=sys.stdout,
