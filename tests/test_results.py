@@ -3,6 +3,7 @@
 import dataclasses
 import json
 import math
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -248,3 +249,10 @@ def test_json_helpers_write_null_for_nan_and_infinities(tmp_path):
     assert _strict_json(path.read_text()) == {"p": Parameters().to_dict(), "flag": True}
     with pytest.raises(TypeError, match="not JSON-able: object"):
         dumps_json({"x": object()})
+
+
+@pytest.mark.parametrize(
+    "relative", ["elastocav/data/tradeoff.json", "docs/figures/fig4_full.json"]
+)
+def test_shipped_json_is_standard(relative):
+    _strict_json((Path(__file__).resolve().parents[1] / relative).read_text())
