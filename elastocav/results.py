@@ -70,6 +70,7 @@ __all__ = [
     "Record",
     "Result",
     "ResultFileError",
+    "check_layout",
     "load",
     "result_class",
     "values_equal",
@@ -255,7 +256,9 @@ class Result:
         model: ``"theory"``, ``"reduced"`` or ``"3d"`` (the ``model`` key of :meth:`summary`).
         UNITS: unit of every array field and numeric scalar field (``"1"``: dimensionless), and
             ``"field.key"`` for the entries of a mapping or dataclass field (stored as a group).
-        diagnostics_type: its :class:`Diagnostics` subclass (None if it has none).
+        diagnostics_type: its :class:`Diagnostics` subclass (None if it has none); either the
+            type of a field ``diagnostics``, or (flat diagnostics) the names of its fields are
+            scalar fields of the result, stored together in the group ``diagnostics``.
 
     Subclasses whose fields are not plain scalars, arrays, mappings, ``params`` and ``diagnostics``
     override :meth:`_to_record` / :meth:`_from_record`.
@@ -373,6 +376,10 @@ class Result:
                     f"{type(self).__name__}.{f.name}: {type(value).__name__} has no storage rule; "
                     "override _to_record/_from_record"
                 )
+        if record.diagnostics is None and self.diagnostics_type is not None:
+            # flat diagnostics: fields of the result itself, gathered into the typed group
+            names = [f.name for f in dataclasses.fields(self.diagnostics_type)]
+            record.diagnostics = self.diagnostics_type(**{k: record.scalars.pop(k) for k in names})
         return record
 
     @classmethod
@@ -386,8 +393,11 @@ class Result:
             kwargs["params"] = record.params
         if "version" in names:
             kwargs["version"] = record.version
-        if record.diagnostics is not None and "diagnostics" in names:
-            kwargs["diagnostics"] = record.diagnostics
+        if record.diagnostics is not None:
+            if "diagnostics" in names:
+                kwargs["diagnostics"] = record.diagnostics
+            else:  # flat diagnostics (see _to_record)
+                kwargs.update(record.diagnostics.to_dict())
         return cls(**kwargs)
 
     def write(self, h5) -> None:

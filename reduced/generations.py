@@ -64,7 +64,7 @@ import elastocav
 from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
-from elastocav.results import Diagnostics, Record, Result
+from elastocav.results import Diagnostics, Result
 from elastocav.storage import to_json_compatible
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
@@ -179,19 +179,6 @@ class GenerationsResult(Result):
             "final_radii": self.final_radii,
             "onset_times": self.onset_times,
         }
-
-    def _to_record(self) -> Record:
-        record = super()._to_record()
-        for key in ("evaluations", "wall_time"):
-            del record.scalars[key]
-        record.diagnostics = self.diagnostics
-        return record
-
-    @classmethod
-    def _from_record(cls, record: Record) -> GenerationsResult:
-        diagnostics, record.diagnostics = record.diagnostics, None
-        record.scalars.update(diagnostics.to_dict())
-        return super()._from_record(record)
 
     def to_dict(self) -> dict[str, object]:
         """JSON-able dict: the fields (arrays as lists, NaN as None), ``n_generations``,

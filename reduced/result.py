@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from elastocav.parameters import Parameters
-from elastocav.results import Diagnostics, Record, Result
+from elastocav.results import Diagnostics, Result
 
 __all__ = ["CellDiagnostics", "CellResult"]
 
@@ -133,16 +133,3 @@ class CellResult(Result):
             "wall_time": self.wall_time,
             "stop_reason": self.stop_reason,
         }
-
-    def _to_record(self) -> Record:
-        record = super()._to_record()
-        for key in _DIAGNOSTICS:
-            del record.scalars[key]
-        record.diagnostics = self.diagnostics
-        return record
-
-    @classmethod
-    def _from_record(cls, record: Record) -> CellResult:
-        diagnostics, record.diagnostics = record.diagnostics, None
-        record.scalars.update(diagnostics.to_dict())
-        return super()._from_record(record)
