@@ -1,7 +1,7 @@
 """Physics of the cell model as pure functions of state, time and parameters.
 
-* :func:`boundary_concentration` -- c at the droplet interface, Eq. [Phi_eq] with the Breakage
-  pressure (Eq. [Breakage_model]) before cavitation and P_inf after;
+* :func:`boundary_concentration` -- c at the droplet interface, Eq. [Phi_eq] with the law's
+  pressure before cavitation (Breakage: the ramp of Eq. [Breakage_model]) and after (P_inf);
 * :func:`solve_field_step` -- one implicit (BDF2 or backward-Euler) step of radial diffusion
   (Eq. [dilute_field_dynamics] in spherical symmetry) on a grid whose faces may move, finite volume
   and conservative;
@@ -59,14 +59,16 @@ def boundary_concentration(
 ) -> float:
     r"""Concentration at the surface of the central droplet of radius ``R`` (um), Eq. [Phi_eq].
 
-    Before cavitation the pressure is the Breakage ramp
+    The pressures are the law's (``params.material``: ``intact_pressure`` before cavitation,
+    ``broken_pressure`` after; ``P_cav`` is the droplet's per-droplet parameter); for Neo-Hookean
+    both are Eq. [NeoHookean_model]. For Breakage, before cavitation the pressure is the ramp
     :math:`P_\mathrm{cav}(R-\ell)/(R_\mathrm{cav}-\ell)` (0 below ell), *continued* beyond R_cav so
     that the droplet's equation stays smooth while the step solver looks for its radius; the caller
     declares cavitation when the radius passes R_cav. After cavitation the pressure is
     :math:`P_\infty` (Eq. [Breakage_model], R > R_cav).
     """
     material = params.material
-    P = material.cavitated_pressure() if cavitated else material.intact_pressure(R, P_cav)
+    P = material.broken_pressure(R, P_cav) if cavitated else material.intact_pressure(R, P_cav)
     return float(equilibrium_concentration(P, c_sat, params.c_in_kT))
 
 

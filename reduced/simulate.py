@@ -56,12 +56,16 @@ def simulate_cell(
 
     Args:
         params: physical parameters; any cooling protocol. The law (``params.material``) must
-            support the ``"reduced"`` model (Breakage does; Neo-Hookean is refused, see
-            :data:`elastocav.materials.NeoHookean.supports`).
+            support the ``"reduced"`` model (Breakage and Neo-Hookean do). Neo-Hookean: nothing
+            breaks, the boundary follows Eq. [NeoHookean_model] before and after R passes R_cav,
+            and every nucleated droplet grows (n = m, :mod:`elastocav.theory.neo_hookean`), so the
+            cell of a Neo-Hookean run is the share 1/m of one droplet.
         n: density of cavitated droplets (1/um^3), 0 < n <= :func:`max_density`.
         n_cells: radial cells (>= 4) of the geometric grid.
         inner: inner-boundary mode.
-        P_cav: threshold of the central droplet (Pa), default P_cav_min; must exceed P_inf.
+        P_cav: the law's per-droplet parameter of the central droplet, default the lowest
+            (Breakage: its threshold P_cav in Pa, above P_inf; Neo-Hookean: its mesh size ell_i
+            in um).
         t_end: final time (s), default the end of the quench.
         snapshot_times: times (s) in [0, t_end] at which to store the profile c(r).
         rtol: local error per time step, relative to c and R, in (0, 0.1].
@@ -69,7 +73,7 @@ def simulate_cell(
             equilibrium with the adjacent concentration and cavitates as soon as that concentration
             exceeds c_eq(P_cav) (default); ``False``: it follows Eq. [radial_dynamics] with the
             Breakage ramp (it lags behind by its relaxation time and cavitates later).
-        uptake: the sub-cavitation droplets take up material: each sits at its mesh-held radius
+        uptake: (Breakage only) the sub-cavitation droplets take up material: each sits at its mesh-held radius
             in equilibrium with the local c, so the cell contents are c + h(c) with h from
             :func:`~elastocav.reduced.dynamics.compute_held_material` (default: they hold none,
             as in the SI theory).
@@ -81,7 +85,8 @@ def simulate_cell(
     Raises:
         ValueError: for arguments outside their ranges (the message names the argument).
     """
-    params.material.require("reduced")  # UnsupportedModelError naming the models that can
+    material = params.material
+    material.require("reduced")  # UnsupportedModelError naming the models that can
     n_hi = max_density(params)
     if not (isinstance(n, (int, float)) and math.isfinite(n) and 0.0 < n <= n_hi):
         raise ValueError(
@@ -92,10 +97,14 @@ def simulate_cell(
         raise ValueError(f"parameter n_cells={n_cells!r} outside the allowed range: integer >= 4")
     if not isinstance(inner, InnerBoundary):
         raise ValueError(f"parameter inner={inner!r}: must be an InnerBoundary member")
-    P_cav = params.P_cav_min if P_cav is None else float(P_cav)
-    if not (math.isfinite(P_cav) and P_cav > params.P_inf):
+    P_cav = material.default_threshold() if P_cav is None else float(P_cav)
+    allowed = material.threshold_error(P_cav)
+    if allowed is not None:
+        raise ValueError(f"parameter P_cav={P_cav!r} outside the allowed range {allowed}")
+    if uptake and not material.cell_uptake:
         raise ValueError(
-            f"parameter P_cav={P_cav!r} outside the allowed range (P_inf={params.P_inf}, inf)"
+            f"parameter uptake=True: the held-material closed form is the Breakage ramp's; "
+            f"pressure_law={material.name!r} has none (run with uptake=False)"
         )
     protocol = CoolingProtocol.from_parameters(params)
     t_end = protocol.t_final if t_end is None else float(t_end)

@@ -165,10 +165,12 @@ class CellStepper:
 
             R0 = state.R
             g0, c, loss = residual(R0)
-            # first guess: dc_eq/dR on the intact-mesh ramp at the droplet's threshold
+            # first guess: dc_eq/dR of a ramp from ell to the growth pressure at R_cav (the
+            # Breakage law itself)
+            P_top = float(p.material.growth_pressure(self.P_cav))
             slope = (
-                float(equilibrium_concentration(self.P_cav, c_sat, p.c_in_kT))
-                * self.P_cav
+                float(equilibrium_concentration(P_top, c_sat, p.c_in_kT))
+                * P_top
                 / ((p.R_cav - p.ell) * p.c_in_kT)
             )
             slope += a0 * p.c_in * 4.0 * np.pi * R0**2 / compute_shell_volumes(faces_n)[0]

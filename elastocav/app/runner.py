@@ -121,8 +121,8 @@ def _worst_error(row: dict, observables, box: float | None = None) -> float:
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
     """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
 
-    Only models that can run the scene's pressure law are candidates (``params.material.supports``:
-    the cell model runs Breakage only, so a Neo-Hookean scene goes to the theory or the 3D solver).
+    Only models that can run the scene's pressure law are candidates (``params.material.supports``;
+    a law that the cell model cannot run goes to the theory or the 3D solver).
     """
     wanted = set(scene.observables)
     material = scene.params.material

@@ -109,6 +109,10 @@ class Material(abc.ABC):
     """Unit of the per-droplet parameter (``"Pa"``, ``"um"``)."""
     lowest_growth_threshold: ClassVar[str]
     """Symbol of the lowest growth threshold in messages (``"P_cav_min"``, ``"5E/6"``)."""
+    cell_uptake: ClassVar[bool] = False
+    """Whether the cell model's uptake by held sub-threshold droplets
+    (:func:`elastocav.reduced.dynamics.compute_held_material`, a closed form over a linear ramp
+    with uniform thresholds) describes this law."""
 
     def __init__(self, params: Parameters) -> None:
         self.params = params
@@ -183,9 +187,17 @@ class Material(abc.ABC):
         """Distribution of :meth:`growth_pressure` over the nucleated droplets."""
 
     def intact_pressure(self, R, threshold=None):
-        """The pressure before cavitation, continued smoothly beyond R_cav (needed by the
+        """The elastic pressure before cavitation, continued smoothly beyond R_cav (for the
         ``"reduced"`` cell model, which declares cavitation itself when R passes R_cav)."""
         raise NotImplementedError(f"the {self.title} law defines no intact-mesh branch")
+
+    def broken_pressure(self, R, threshold=None):
+        """The elastic pressure on a droplet after cavitation (for the ``"reduced"`` cell model)."""
+        raise NotImplementedError(f"the {self.title} law defines no pressure after cavitation")
+
+    def threshold_error(self, threshold: float) -> str | None:
+        """None if ``threshold`` is a valid per-droplet parameter, else its allowed range (text)."""
+        return None if np.isfinite(threshold) else "a finite number"
 
     @abc.abstractmethod
     def cavitated_pressure(self) -> float:

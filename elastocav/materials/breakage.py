@@ -69,6 +69,7 @@ class Breakage(Material):
     threshold_name = "P_cav"
     threshold_unit = "Pa"
     lowest_growth_threshold = "P_cav_min"
+    cell_uptake = True
 
     @classmethod
     def parameter_constraints(cls, params):
@@ -101,6 +102,15 @@ class Breakage(Material):
         """The ramp, 0 below ell and continued beyond R_cav (the cell model's pre-cavitation law)."""
         p = self.params
         return breakage_ramp(np.maximum(R, p.ell), p.ell, p.R_cav, self._threshold(threshold))
+
+    def broken_pressure(self, R, threshold=None):
+        """P_inf: the broken mesh, whatever the radius."""
+        return self.params.P_inf
+
+    def threshold_error(self, threshold: float) -> str | None:
+        if np.isfinite(threshold) and threshold > self.params.P_inf:
+            return None
+        return f"(P_inf={self.params.P_inf}, inf)"
 
     def growth_pressure(self, threshold=None):
         """The droplet's own threshold: the ramp's top at R_cav, above P_inf beyond it."""

@@ -62,7 +62,7 @@ class NeoHookean(Material):
 
     name = "neo-hookean"
     title = "Neo-Hookean"
-    supports = frozenset({"theory", "3d"})
+    supports = frozenset({"theory", "reduced", "3d"})
     threshold_name = "ell"
     threshold_unit = "um"
     lowest_growth_threshold = "5E/6"
@@ -89,6 +89,19 @@ class NeoHookean(Material):
 
     def elastic_energy(self, R, threshold=None):
         return neo_hookean_elastic_energy(R, self.params.E, self._threshold(threshold))
+
+    def intact_pressure(self, R, threshold=None):
+        """Eq. [NeoHookean_model] itself: nothing breaks."""
+        return self.elastic_pressure(R, threshold)
+
+    def broken_pressure(self, R, threshold=None):
+        """Eq. [NeoHookean_model] itself: nothing breaks."""
+        return self.elastic_pressure(R, threshold)
+
+    def threshold_error(self, threshold: float) -> str | None:
+        if np.isfinite(threshold) and 0.0 < threshold < self.params.R_cav:
+            return None
+        return f"(0, R_cav={self.params.R_cav}) um (a mesh size ell_i)"
 
     def growth_pressure(self, threshold=None):
         """5E/6 for every ell_i: the supremum of Eq. [NeoHookean_model]."""

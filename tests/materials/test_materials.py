@@ -21,7 +21,7 @@ BR, NH = get_preset("fig2_breakage"), get_preset("fig2_neo_hookean")
 def test_registry_resolves_the_parameter_field():
     assert type(BR.material) is Breakage and type(get_material(NH)) is NeoHookean
     assert Breakage.supports == {"theory", "reduced", "3d"}
-    assert NeoHookean.supports == {"theory", "3d"}
+    assert NeoHookean.supports == {"theory", "reduced", "3d"}
 
 
 def test_thresholds_are_the_paper_ranges():

@@ -7,7 +7,8 @@ import pytest
 from elastocav.app.cli import main
 from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
 from elastocav.app.scene import SceneError, parse_scene
-from elastocav.materials import UnsupportedModelError
+from elastocav.materials import MATERIALS, UnsupportedModelError
+from tests.materials.test_toy_law import NoMesh
 
 
 def _table():
@@ -37,24 +38,37 @@ def _scene(observables, **extra):
     )
 
 
-def test_neo_hookean_scene_never_goes_to_the_cell_model():
-    # Breakage: the 25 % target picks the reduced model; Neo-Hookean: it cannot run the law
-    br = parse_scene({"preset": "fig3_breakage", "observables": ["density"], "accuracy": 0.25})
-    assert choose_model(br, _table()).model is Model.REDUCED
-    choice = choose_model(_scene(["density", "final_radius"]), _table())
-    assert choice.model is Model.THEORY
-    domain = {"domain": {"box": "100 um", "grid_spacing": "5 um"}}
-    assert choose_model(_scene(["growth_curve"], **domain), _table()).model is Model.FULL_3D
+def test_a_law_the_cell_model_cannot_run_never_goes_to_it(monkeypatch):
+    monkeypatch.setitem(MATERIALS, NoMesh.name, NoMesh)
+    scene = parse_scene({"preset": "fig3_breakage", "observables": ["density"], "accuracy": 0.25})
+    # Breakage: the 25 % target picks the reduced model; the toy law: it cannot run there
+    assert choose_model(scene, _table()).model is Model.REDUCED
+    toy = parse_scene(
+        {
+            "preset": "fig3_breakage",
+            "material": {"pressure_law": "no-mesh"},
+            "observables": ["density"],
+            "accuracy": 0.25,
+        }
+    )
+    assert choose_model(toy, _table()).model is Model.THEORY
+    with pytest.raises(UnsupportedModelError, match=r"'no-mesh'.*'reduced'.*'theory', '3d'"):
+        choose_model(toy, _table(), forced=Model.REDUCED)
+    growth = parse_scene({**_toy_dict(), "observables": ["growth_curve"]})
+    with pytest.raises(SceneError, match=r"domain"):
+        # only the 3D solver delivers it for this law, and it needs a box
+        run_scene(growth, table=_table())
+    with pytest.raises(SceneError, match=r"generations.*'no-mesh'"):
+        choose_model(parse_scene({**_toy_dict(), "observables": ["generations"]}), _table())
 
 
-def test_forcing_a_model_that_cannot_run_the_law_names_the_law_and_who_can():
-    with pytest.raises(UnsupportedModelError, match=r"'neo-hookean'.*'reduced'.*'theory', '3d'"):
-        choose_model(_scene(["density"]), _table(), forced=Model.REDUCED)
+def _toy_dict():
+    return {"preset": "fig3_breakage", "material": {"pressure_law": "no-mesh"}, "accuracy": 0.25}
 
 
-def test_no_model_for_the_observables_of_this_law_is_a_scene_error():
-    with pytest.raises(SceneError, match=r"generations.*'neo-hookean'"):
-        choose_model(_scene(["generations"]), _table())
+def test_neo_hookean_scene_can_use_the_cell_model():
+    choice = choose_model(_scene(["growth_curve"]), _table())
+    assert choice.model is Model.REDUCED
 
 
 def test_run_and_density_give_the_neo_hookean_theory(capsys):

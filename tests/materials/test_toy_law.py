@@ -109,10 +109,3 @@ def test_models_that_do_not_support_the_law_say_so_and_name_those_that_do(no_mes
         simulate_cell(no_mesh, 7e-6)
     message = str(info.value)
     assert "'no-mesh'" in message and "'reduced'" in message and "'theory', '3d'" in message
-
-
-def test_neo_hookean_is_refused_by_the_cell_model_by_name():
-    with pytest.raises(
-        UnsupportedModelError, match=r"'neo-hookean'.*models that can: 'theory', '3d'"
-    ):
-        simulate_cell(get_preset("fig2_neo_hookean"), 1e-5)

@@ -154,9 +154,12 @@ def test_bad_arguments_name_the_parameter(kwargs, name):
         simulate_cell(Parameters(), **kwargs)
 
 
-def test_neo_hookean_parameters_are_refused():
-    with pytest.raises(ValueError, match="pressure_law"):
-        simulate_cell(get_preset("fig2_neo_hookean"), 1e-5)
+def test_neo_hookean_cell_refuses_the_breakage_uptake_and_foreign_thresholds():
+    nh = get_preset("fig2_neo_hookean")
+    with pytest.raises(ValueError, match=r"uptake=True.*'neo-hookean'"):
+        simulate_cell(nh, 1e-5, uptake=True)
+    with pytest.raises(ValueError, match=r"P_cav=186000.0.*R_cav"):  # a pressure is no mesh size
+        simulate_cell(nh, 1e-5, P_cav=186e3)
 
 
 def test_moving_grid_self_converges_at_second_order():
