@@ -22,6 +22,7 @@ import traceback
 import warnings
 
 from elastocav import __version__
+from elastocav.app import interrupts
 from elastocav.app.commands import COMMANDS
 
 __all__ = ["EXIT_FAILURE", "EXIT_INTERRUPTED", "EXIT_USAGE", "build_parser", "main"]
@@ -70,9 +71,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         # a model's warnings are one line each after a result, and dropped after an error
         # (whose one line says what went wrong)
-        with warnings.catch_warnings(record=True) as caught:
+        with warnings.catch_warnings(record=True) as caught, interrupts.watching():
             warnings.simplefilter("default")
             status = args.func(args)
+            interrupts.raise_if_interrupted()  # a model swallowed Ctrl-C: its result is not final
         for message in dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught):
             print(f"{prog}: warning: {' '.join(message.split())}", file=sys.stderr)
         return status

@@ -25,6 +25,7 @@ import hashlib
 import importlib
 import json
 import os
+import signal
 import traceback
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -151,9 +152,23 @@ def connect(scheduler: str, timeout: float | None = None):
         ) from None
 
 
+def _ignore_sigint() -> None:
+    """Worker processes leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(executor) -> None:
+    """Terminate the worker processes of a local pool at once (after Ctrl-C)."""
+    for process in list(getattr(executor, "_processes", {}).values()):
+        process.terminate()
+
+
 def _executor(scheduler: str | None, max_workers: int | None):
     if scheduler is None:
-        return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers), None
+        pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=max_workers, initializer=_ignore_sigint
+        )
+        return pool, None
     client = connect(scheduler)
     return client.get_executor(), client
 
@@ -191,6 +206,7 @@ def run_sweep(
     bar = progress_bar(len(todo), description="sweep", unit="job", enabled=progress and bool(todo))
     if todo:
         executor, client = _executor(scheduler, max_workers)
+        futures: dict = {}
         try:
             futures = {executor.submit(_run_job, job): key for key, job in todo.items()}
             for future in concurrent.futures.as_completed(futures):
@@ -207,6 +223,13 @@ def run_sweep(
                     cache.put(job, result)
                     outcomes[key] = JobOutcome(job, result, None, cached=False)
                 bar.update()
+        except KeyboardInterrupt:
+            # finished jobs are in the cache (a rerun resumes); the running ones are dropped
+            for future in futures:
+                future.cancel()
+            if client is None:
+                _stop_workers(executor)
+            raise
         finally:
             executor.shutdown(
                 wait=True, cancel_futures=True

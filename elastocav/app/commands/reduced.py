@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from elastocav.app.interrupts import raise_if_interrupted
 from elastocav.app.options import (
     DEFAULT_PRESET,
     add_parameter_options,
@@ -173,6 +174,7 @@ def run(args: argparse.Namespace) -> int:
             generation_final_radii=gen.final_radii.tolist(),
             generations_balance_error=gen.balance_error,
         )
+    raise_if_interrupted("interrupted; nothing written (rerun to start again)")
     if args.out is not None:
         result.save(args.out)
         extra["out"] = str(args.out)

@@ -11,6 +11,7 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from elastocav.app.interrupts import raise_if_interrupted
 from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
 from elastocav.app.output import bare_summary, check_output_file, json_summary
 from elastocav.materials import MODELS
@@ -75,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     scene = dataclasses.replace(scene, params=parameters_from_args(args, base=scene.params))
     forced = None if args.model is None else Model(args.model)
     result = run_scene(scene, forced=forced, progress=args.progress)
+    raise_if_interrupted("interrupted; nothing written (rerun to start again)")
     h5 = result.save(args.out)
     png = result.plot(args.out.with_suffix(".png"))
     summary = result.summary()

@@ -20,6 +20,7 @@ import os
 import sys
 from pathlib import Path
 
+from elastocav.app import interrupts
 from elastocav.app.options import (
     DEFAULT_PRESET,
     add_parameter_options,
@@ -206,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
         nucleation=nucleation,
     )
     d = res.diagnostics
-    if d["stop_reason"] == "interrupted":
+    if d["stop_reason"] == "interrupted" or interrupts.interrupted():
         where = f"interrupted at t = {d['t']:.1f} of {t_end:.1f} s"
         if checkpoint is None:
             raise KeyboardInterrupt(f"{where}; nothing written (give --out FILE.h5 to resume)")
@@ -214,7 +215,7 @@ def run(args: argparse.Namespace) -> int:
             f"{where}; nothing written to {args.out}, the state is in {checkpoint}: resume with "
             f"the same command plus --resume --seed {droplets.seed}"
         )
-    if d["stop_reason"] != "t_end":
+    if d["stop_reason"] != "t_end" or interrupts.interrupted():
         raise RuntimeError(
             f"the run stopped at t = {d['t']:.4g} of {t_end:.4g} s ({d['stop_reason']}); "
             "nothing written"
