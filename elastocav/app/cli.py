@@ -86,23 +86,30 @@ def main(argv: list[str] | None = None) -> int:
         detail = _one_line(err) if str(err) else "interrupted; no result was written"
         print(f"{prog}: {detail}", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except ValueError as err:
-        if os.environ.get("ELASTOCAV_DEBUG"):
-            traceback.print_exc()
+    except Exception as err:
+        if not interrupts.interrupted():
+            return _failure(prog, err)
+        # a model swallowed Ctrl-C and then failed because of it: the interrupt is the cause
+        print(f"{prog}: interrupted; no result was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _failure(prog: str, err: Exception) -> int:
+    """Print the one line of a failed command and return its exit status."""
+    if os.environ.get("ELASTOCAV_DEBUG"):
+        traceback.print_exception(err)
+    if isinstance(err, ValueError):  # bad parameters, scenes, options: a usage error
         print(f"{prog}: error: {_one_line(err)}", file=sys.stderr)
         return EXIT_USAGE
-    except MemoryError:
+    if isinstance(err, MemoryError):
         print(f"{prog}: error: out of memory; allowed: a smaller problem", file=sys.stderr)
         return EXIT_FAILURE
-    except Exception as err:
-        if os.environ.get("ELASTOCAV_DEBUG"):
-            traceback.print_exc()
-        print(
-            f"{prog}: error: {type(err).__name__}: {_one_line(err)}"
-            " (ELASTOCAV_DEBUG=1 shows the traceback)",
-            file=sys.stderr,
-        )
-        return EXIT_FAILURE
+    print(
+        f"{prog}: error: {type(err).__name__}: {_one_line(err)}"
+        " (ELASTOCAV_DEBUG=1 shows the traceback)",
+        file=sys.stderr,
+    )
+    return EXIT_FAILURE
 
 
 if __name__ == "__main__":  # pragma: no cover
