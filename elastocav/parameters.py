@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import sys
 from dataclasses import dataclass
 
 __all__ = [
@@ -137,6 +138,28 @@ class Parameters:
         for name in ("alpha", "delta_c", "D", "c_in", "c_in_kT", "E", "ell", "m", "eta_over_m"):
             _check(name, getattr(self, name), getattr(self, name) > 0, "> 0")
         _check("gamma", self.gamma, self.gamma >= 0, ">= 0")
+        # a nucleated droplet is at least a mesh cell: m such droplets cannot fill more than the volume
+        m_max = 3.0 / (4.0 * math.pi * self.ell**3)
+        _check(
+            "m",
+            self.m,
+            self.m < m_max,
+            f"< 3/(4 pi ell^3) = {m_max:.4g} 1/um^3 (nucleated droplets of radius ell = {self.ell} um "
+            "must fit in the volume)",
+        )
+        # derived scales must be numbers too: eta = eta_over_m m and the quench time delta_c/alpha
+        _check(
+            "eta_over_m",
+            self.eta_over_m,
+            math.isfinite(self.eta_over_m * self.m),
+            f"eta_over_m * m = eta finite (< {sys.float_info.max:.3g} Pa) with m = {self.m!r}",
+        )
+        _check(
+            "alpha",
+            self.alpha,
+            math.isfinite(self.delta_c / self.alpha),
+            f"> delta_c / {sys.float_info.max:.3g} (the quench delta_c/alpha must take a finite time)",
+        )
         _check(
             "c0", self.c0, self.c0 > self.delta_c, f"> delta_c = {self.delta_c} (c_sat stays > 0)"
         )
@@ -180,8 +203,8 @@ class Parameters:
             _check(
                 "rate_changes",
                 self.rate_changes,
-                math.isfinite(a) and a > 0,
-                "rates finite and > 0",
+                math.isfinite(a) and a > 0 and math.isfinite(self.delta_c / a),
+                "rates finite and > delta_c / 1.8e308 (each segment takes a finite time)",
             )
             previous = t
         object.__setattr__(self, "rate_changes", changes)

@@ -3,6 +3,7 @@
 import pytest
 
 from elastocav.extremes import CORNERS, MODELS, run_corner
+from elastocav.theory.density import density_upper_bound
 
 # documented outcomes other than "ok" (docs/extremes.md): a 10 MPa matrix never cavitates
 # (P_cav_min above the largest driving of the quench); a quench of 1.6e6 s does not fit the 3D
@@ -19,3 +20,11 @@ EXPECTED = {
 def test_corner(corner, model):
     outcome = run_corner(corner, model)  # ordering and conservation are asserted inside
     assert outcome.status == EXPECTED.get((corner, model), "ok"), outcome.detail
+    if outcome.status != "ok" or model == "3d":
+        # the 3D count is a sample: its bound is the sampled thresholds below g_max, not n_hi
+        return
+    bound = density_upper_bound(CORNERS[corner]())
+    # physical bound (theory/density.py): at most min(m, m (g_max - P_cav_min)/eta) droplets per
+    # volume can cavitate -- only droplets whose threshold the quench reaches; the reduced model
+    # obeys it by construction of its thresholds, the theory by its root search (1e-12: root tolerance)
+    assert 0 < outcome.n <= bound * (1 + 1e-12), (outcome.n, bound)

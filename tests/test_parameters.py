@@ -58,6 +58,13 @@ def test_c0_reproduces_the_si_nucleation_radius_and_ostwald_input():
         ({"rate_changes": ((960.0, 1e-5), (900.0, 1e-5))}, "rate_changes"),
         ({"pressure_law": "rubber"}, "pressure_law"),
         ({"alpha": "fast"}, "alpha"),
+        # derived scales (issue 12): eta = eta_over_m m would be inf, t_final = delta_c/alpha inf,
+        # more nucleated droplets of radius ell than fit in the volume
+        ({"m": 10.0, "eta_over_m": 1e308}, "eta_over_m"),
+        ({"alpha": 5e-324}, "alpha"),
+        ({"rate_changes": ((960.0, 5e-324),)}, "rate_changes"),
+        ({"m": 1e300}, "m"),
+        ({"m": 240.0}, "m"),
     ],
 )
 def test_meaningless_values_raise_naming_parameter_and_range(changes, name):

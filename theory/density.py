@@ -26,12 +26,35 @@ the paper's linear form is its expansion and agrees wherever :math:`\mathcal F<1
 :math:`r_0` and at the radius :math:`r_1` of the cap leaves a smooth integrand, integrated by
 Gauss-Legendre quadrature to round-off.
 
-Roots. The residual :math:`G(n)` is :math:`+\infty` for :math:`n\to 0` and negative at :math:`n = m`
-(a cell of volume 1/m holds one nucleated droplet on average, so at most :math:`n=m` can cavitate).
-Since :math:`\bar t` grows with n, :math:`G` can turn positive again close to :math:`L\to R_\mathrm{cav}`:
-those roots are spurious. The physical root is the smallest n with :math:`G=0` -- the lowest density
-at which no more droplets cavitate (main text) -- found by a log-spaced scan from below followed by
-regula falsi (Illinois) on log n.
+Roots and the physical bound. Eq. [bar_t] defines :math:`\bar t` as the time at which the n-th
+weakest droplet (threshold :math:`P_\mathrm{cav}^\mathrm{min}+\eta n/m`) would cavitate in
+undepleted solution (:math:`c = c_0`). That time lies inside the quench only while this threshold is
+below the largest driving :math:`g_\mathrm{max} = c_\mathrm{in}k_BT\log(c_0/(c_0-\Delta c))` of the
+quench; a droplet with a higher threshold never cavitates, whatever the depletion (the dilute
+concentration never exceeds c0). Hence at most
+
+.. math:: n_\mathrm{thr} = m\,\frac{g_\mathrm{max}-P_\mathrm{cav}^\mathrm{min}}{\eta}
+
+droplets per volume can cavitate, besides :math:`n\le m` (there are no more droplets) and
+:math:`L\ge R_\mathrm{cav}`. The self-consistency relation is therefore solved on
+:math:`(0, n_\mathrm{hi}]`, :math:`n_\mathrm{hi} = \min(m, n_\mathrm{thr}, n_\mathrm{cell})`; beyond it
+:math:`\bar t` would fall after the end of the quench and the relation extrapolates a profile that
+never exists. (Without this bound the residual of heterogeneous meshes, eta/m >~ 1e7 E for the Fig. 2
+set, has its root at such extrapolated times and levels off at n ~ 4e-7 1/um^3 for any eta, and
+above 1e11 E the capped F even puts the root at n ~ m: n was not monotone in eta.)
+
+The residual :math:`G(n)` is :math:`+\infty` for :math:`n\to 0`. The physical root is the smallest
+n with :math:`G=0` -- the lowest density at which no more droplets cavitate (main text) -- found by a
+log-spaced scan from below followed by regula falsi (Illinois) on log n. Since :math:`\bar t` grows
+with n, :math:`G` can turn positive again close to :math:`L\to R_\mathrm{cav}`: those roots are
+spurious. When :math:`G > 0` on the whole of :math:`(0, n_\mathrm{hi}]` the depletion cannot stop
+cavitation before the quench ends; cavitation is then limited by the thresholds and the answer is the
+bound :math:`n = n_\mathrm{hi}` ("every droplet whose threshold the quench reaches cavitates"). This
+is the limit of vanishing depletion (fast quench, slow diffusion, or cells much wider than the
+diffusion length sqrt(D t_final)); the dynamic cell model approaches it from below (1.34e-8 vs
+n_thr = 1.43e-8 1/um^3 at eta/m = 1e9 E, tests/theory/test_density.py), and n is continuous and
+monotone across the switch because both branches decrease with eta/m and meet where
+:math:`G(n_\mathrm{thr}) = 0`.
 """
 
 from __future__ import annotations
@@ -52,8 +75,10 @@ __all__ = [
     "NoCavitationError",
     "cell_radius",
     "check_cavitation_possible",
+    "check_numeric_range",
     "cumulative_threshold_distribution",
     "density_residual",
+    "density_upper_bound",
     "first_cavitation_time",
     "growth_law_volume",
     "predict_density",
@@ -70,6 +95,8 @@ QUADRATURE_NODES = 48
 SCAN_POINTS = 64
 #: Relative tolerance on n of :func:`solve_density` (the issue asks for 1e-10).
 RTOL = 1e-12
+#: The scan spans 12 decades below the bound n_hi; keep it (and L^3 ~ 1/n) within normal floats.
+_N_HI_MIN = 1e-280
 
 
 class NoCavitationError(ValueError):
@@ -156,9 +183,12 @@ def growth_law_volume(t, n, params: Parameters, t_cav: float | None = None):
 def _depletion(r, L, k, R_cav):
     """Delta(r): the alpha-dependent part of Eq. [phi_of_r], k = alpha/(6D) (arrays broadcast).
 
-    Monotone increasing on [R_cav, L]: dDelta/dr = 2k (L^3/r^2 - r) >= 0.
+    Monotone increasing on [R_cav, L]: dDelta/dr = 2k (L^3/r^2 - r) >= 0. k multiplies the bracket
+    (not each term), so that for an extreme quench (k -> inf) Delta overflows to +inf, not to inf - inf.
     """
-    return k * (R_cav**2 - r**2) + 2.0 * k * L**3 * (1.0 / R_cav - 1.0 / r)
+    shape = (R_cav**2 - r**2) + 2.0 * L**3 * (1.0 / R_cav - 1.0 / r)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.where(shape > 0, k * shape, 0.0)
 
 
 # --------------------------------------------------------------------------- residual, vectorised
@@ -207,9 +237,10 @@ def _increasing_root(f, target, lo, hi, dfdx):
     x = lo
     for _ in range(6):
         slope = dfdx(x)
-        with np.errstate(over="ignore"):  # a vanishing slope (root at L) sends the step to hi
+        with np.errstate(over="ignore", invalid="ignore"):  # a vanishing slope sends the step to hi
             step = np.where(slope > 0, (target - f(x)) / np.where(slope > 0, slope, 1.0), 0.0)
-        x = np.clip(x + step, lo, hi)
+        # an overflowed Delta (k -> inf) leaves the bisection's bracket, which is already that tight
+        x = np.clip(x + np.where(np.isfinite(step), step, 0.0), lo, hi)
     return x
 
 
@@ -243,7 +274,8 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
         return _depletion(r, L, k, R)
 
     def ddelta(r):
-        return 2.0 * k * (L**3 / r**2 - r)
+        with np.errstate(over="ignore"):
+            return 2.0 * k * (L**3 / r**2 - r)
 
     d_on = c_sat * np.expm1(gap)  # F turns positive here
     # F reaches its cap 1 here; beyond exp(700) no Delta can reach it (and expm1 would overflow)
@@ -255,16 +287,21 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
     half = 0.5 * (r1 - r0)
     x = half[..., None] * (_GL_X + 1.0) + r0[..., None]
     d_x = _depletion(x, L[..., None], k[..., None], R[..., None])
-    F = (
-        kT[..., None] * _log1p_ratio(d_x, c_sat[..., None], log_c_sat[..., None])
-        - (a.P_cav_min - a.P_inf)[..., None]
-    ) / eta[..., None]
+    with np.errstate(over="ignore"):
+        F = (
+            kT[..., None] * _log1p_ratio(d_x, c_sat[..., None], log_c_sat[..., None])
+            - (a.P_cav_min - a.P_inf)[..., None]
+        ) / eta[..., None]
+    if not linear_distribution:
+        # between r0 and r1, 0 <= F <= 1 exactly; the clip removes round-off that a tiny eta amplifies
+        F = np.clip(F, 0.0, 1.0)
     integral = half * np.sum(_GL_W * F * x**2, axis=-1) + (L**3 - r1**3) / 3.0
-    return 4.0 * np.pi * a.m * integral - 1.0
+    with np.errstate(over="ignore"):  # +inf: a huge cell, still "more than one droplet"
+        return 4.0 * np.pi * a.m * integral - 1.0
 
 
 # ------------------------------------------------------------------------------------ root finding
-_OK, _NO_CAVITATION, _UNBRACKETED = 0, 1, 2
+_OK, _NO_CAVITATION, _UNBRACKETED, _AT_BOUND, _OUT_OF_RANGE = 0, 1, 2, 3, 4
 
 
 def check_cavitation_possible(params: Parameters) -> None:
@@ -286,6 +323,49 @@ def _no_cavitation_message(params: Parameters) -> str:
     )
 
 
+def _upper_bound(a: _Arrays, linear_distribution: bool) -> np.ndarray:
+    """n_hi = min(m, n_thr, n_cell) of the module docstring, elementwise (the uncapped linear F is
+    not bounded by m)."""
+    g_max = a.c_in_kT * np.log(a.c0 / (a.c0 - a.delta_c))
+    n_threshold = (g_max - a.P_cav_min) / a.eta_over_m
+    n_cell = (1.0 - 1e-12) * 3.0 / (4.0 * np.pi * a.R_cav**3)
+    n_hi = np.minimum(n_threshold, n_cell)
+    return n_hi if linear_distribution else np.minimum(a.m, n_hi)
+
+
+def density_upper_bound(params: Parameters, *, linear_distribution: bool = False) -> float:
+    r"""Largest density the self-consistency relation is solved for, 1/um^3 (module docstring):
+
+    .. math:: n_\mathrm{hi} = \min\Bigl(m,\ m\frac{g_\mathrm{max}-P_\mathrm{cav}^\mathrm{min}}{\eta},\ \frac{3}{4\pi R_\mathrm{cav}^3}\Bigr)
+
+    At most this many droplets per volume can cavitate: there are m, only those with thresholds below
+    the quench's largest driving g_max can cavitate at all, and a cell must hold its droplet.
+    :func:`solve_density` returns it when depletion does not stop cavitation before the quench ends.
+    """
+    check_cavitation_possible(params)
+    return float(_upper_bound(_flat(params), linear_distribution)[0])
+
+
+def _scan(log_hi: np.ndarray, b: _Arrays, linear_distribution: bool):
+    """Log-spaced scan of G over 12 decades below the bound, moved down by 12 decades for the rows
+    where G <= 0 at its lower end (the smallest root is lower still: very slow quenches), until
+    n = 1e-280 1/um^3 (beyond which the row is unbracketed)."""
+    window = np.linspace(-12.0 * np.log(10.0), 0.0, SCAN_POINTS)
+    u = log_hi[:, None] + window
+    G = _residual(np.exp(u), b.expand(), linear_distribution)
+    low = np.flatnonzero(G[:, 0] <= 0)
+    while low.size:
+        u_low = u[low, 0][:, None] + window - window[-1]
+        keep = u_low[:, 0] >= np.log(_N_HI_MIN)
+        low, u_low = low[keep], u_low[keep]
+        if not low.size:
+            break
+        u[low] = u_low
+        G[low] = _residual(np.exp(u_low), b[low].expand(), linear_distribution)
+        low = low[G[low, 0] <= 0]
+    return u, G
+
+
 def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """Physical roots n (1/um^3) and status codes for every parameter point of ``a`` (1D arrays)."""
     size = a.alpha.size
@@ -297,14 +377,18 @@ def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, n
     if todo.size == 0:
         return n_out, status
     b = a[todo]
-    # at most n = m can cavitate, and L >= R_cav; scan 12 decades below that (the paper's linear
-    # form is not bounded by m, so it is scanned up to L = R_cav)
-    n_cell = (1.0 - 1e-12) * 3.0 / (4.0 * np.pi * b.R_cav**3)
-    log_hi = np.log(n_cell if linear_distribution else np.minimum(b.m, n_cell))
-    u = log_hi[:, None] + np.linspace(-12.0 * np.log(10.0), 0.0, SCAN_POINTS)
-    G = _residual(np.exp(u), b.expand(), linear_distribution)
+    with np.errstate(over="ignore", under="ignore"):
+        n_hi = _upper_bound(b, linear_distribution)
+    out_of_range = ~(np.isfinite(n_hi) & (n_hi > _N_HI_MIN))
+    n_hi = np.where(out_of_range, 1.0, n_hi)
+    log_hi = np.log(n_hi)
+    u, G = _scan(log_hi, b, linear_distribution)
+    # G = +inf (a huge cell holds more droplets than floats count) is still positive; NaN is not
+    out_of_range |= np.any(np.isnan(G), axis=1)
     crossing = (G[:, :-1] > 0) & (G[:, 1:] <= 0)
-    bracketed = crossing.any(axis=1) & (G[:, 0] > 0)
+    bracketed = crossing.any(axis=1) & (G[:, 0] > 0) & ~out_of_range
+    # G > 0 up to the bound: depletion does not stop cavitation before the quench ends
+    at_bound = ~crossing.any(axis=1) & np.all(G > 0, axis=1) & ~out_of_range
     j = np.argmax(crossing, axis=1)
     rows = np.arange(todo.size)
     lo, hi = u[rows, j], u[rows, j + 1]
@@ -315,14 +399,20 @@ def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, n
         if not active.any():
             break
         idx = np.flatnonzero(active)
-        c = hi[idx] - f_hi[idx] * (hi[idx] - lo[idx]) / (f_hi[idx] - f_lo[idx])
+        with np.errstate(invalid="ignore"):
+            c = hi[idx] - f_hi[idx] * (hi[idx] - lo[idx]) / (f_hi[idx] - f_lo[idx])
+        # bisect while the left end's residual has overflowed
+        c = np.where(np.isfinite(f_lo[idx]), c, 0.5 * (lo[idx] + hi[idx]))
         f_c = _residual(np.exp(c), b[idx], linear_distribution)
         flip = f_c * f_hi[idx] < 0
         lo[idx] = np.where(flip, hi[idx], lo[idx])
         f_lo[idx] = np.where(flip, f_hi[idx], 0.5 * f_lo[idx])
         hi[idx], f_hi[idx] = c, f_c
-    n_out[todo] = np.exp(hi)
-    status[todo[~bracketed]] = _UNBRACKETED
+    n_out[todo] = np.where(at_bound, n_hi, np.exp(hi))
+    status[todo[~bracketed & ~at_bound]] = _UNBRACKETED
+    status[todo[at_bound]] = _AT_BOUND
+    status[todo[out_of_range]] = _OUT_OF_RANGE
+    n_out[status == _OUT_OF_RANGE] = np.nan
     return n_out, status
 
 
@@ -340,26 +430,79 @@ def density_residual(n, params: Parameters, *, linear_distribution: bool = False
 def solve_density(params: Parameters, *, linear_distribution: bool = False) -> float:
     """Density n (1/um^3) of cavitated droplets: the physical root of the SI self-consistency relation.
 
-    By default the threshold distribution is the capped CDF of uniform thresholds, so n <= m.
+    The smallest root in (0, n_hi], or n_hi (:func:`density_upper_bound`) when the residual stays
+    positive up to it (module docstring: depletion then does not stop cavitation, the thresholds
+    do). n is therefore at most m and at most m (g_max - P_cav_min)/eta.
+
+    By default the threshold distribution is the capped CDF of uniform thresholds.
     ``linear_distribution=True`` solves the paper's relation with the uncapped linear F, for
     comparison: it agrees where F < 1 in the whole cell and can exceed m (more cavitated droplets
     than nucleated ones) for fast quenches of homogeneous meshes (tests/theory/test_density.py).
 
     Converges to a relative tolerance of 1e-12 on n. Raises :class:`NoCavitationError` when no
-    droplet reaches its threshold during the quench, and ``RuntimeError`` if the scan finds no
-    sign change (not observed for any valid parameters; it would indicate a bug).
+    droplet reaches its threshold during the quench, and ``ValueError`` naming the parameter when
+    the parameters leave the floating-point range of the theory (:func:`check_numeric_range`, or a
+    root below 1e-280 1/um^3: n ~ alpha/D for slow quenches, e.g. alpha = 1e-300).
     """
     return _solve_cached(params, linear_distribution)
 
 
 @functools.lru_cache(maxsize=4096)
 def _solve_cached(params: Parameters, linear_distribution: bool) -> float:
+    check_numeric_range(params)
     n, status = _solve(_flat(params), linear_distribution)
     if status[0] == _NO_CAVITATION:
         raise NoCavitationError(_no_cavitation_message(params))
+    if status[0] == _OUT_OF_RANGE:
+        raise ValueError(
+            "parameters outside the floating-point range of the density theory (the residual is "
+            f"not finite between 1e-12 n_hi and n_hi): {params!r}"
+        )
     if status[0] == _UNBRACKETED:
-        raise RuntimeError(f"solve_density: no sign change of the residual found for {params!r}")
+        raise ValueError(_below_range_message(params))
     return float(n[0])
+
+
+def _below_range_message(params: Parameters) -> str:
+    return (
+        f"parameter alpha={params.alpha!r} is outside the allowed range of the density theory: "
+        f"the root lies below n = {_N_HI_MIN:g} 1/um^3 (the residual is <= 0 down to there); n falls "
+        "as alpha/D for slow quenches, so alpha/D must be larger "
+        f"(here alpha/D = {params.alpha / params.D:.3g})"
+    )
+
+
+def check_numeric_range(params: Parameters) -> None:
+    """Raise ``ValueError`` naming the parameter when the theory cannot be evaluated in floating point.
+
+    The scan of :func:`solve_density` runs over 12 decades below n_hi = min(m, n_thr, n_cell)
+    (:func:`density_upper_bound`), so each of the three must exceed 1e-280 1/um^3: m > 1e-280,
+    R_cav < (3/(4 pi 1e-280))^(1/3) = 1.3e93 um, and eta_over_m < (g_max - P_cav_min) * 1e280.
+    These are limits of the number format, not of the physics (which has no length or density
+    scale there); every parameter set of the paper is 80 decades or more inside them.
+    """
+    if params.P_cav_min >= nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT):
+        return  # NoCavitationError is the answer, whatever the scales
+    g_max = nucleation_driving_strength(params.c0, params.delta_c, params.c_in_kT)
+    limits = [
+        ("m", params.m, params.m > _N_HI_MIN, f"> {_N_HI_MIN:g} 1/um^3 for the density theory"),
+        (
+            "R_cav",
+            params.R_cav,
+            3.0 / (4.0 * math.pi) / params.R_cav**3 > _N_HI_MIN if params.R_cav < 1e100 else False,
+            f"< {(3.0 / (4.0 * math.pi * _N_HI_MIN)) ** (1 / 3):.3g} um for the density theory",
+        ),
+        (
+            "eta_over_m",
+            params.eta_over_m,
+            (g_max - params.P_cav_min) / params.eta_over_m > _N_HI_MIN,
+            f"< (g_max - P_cav_min) / {_N_HI_MIN:g} = {(g_max - params.P_cav_min) / _N_HI_MIN:.3g} "
+            "Pa um^3 for the density theory",
+        ),
+    ]
+    for name, value, ok, allowed in limits:
+        if not ok:
+            raise ValueError(f"parameter {name}={value!r} is outside the allowed range: {allowed}")
 
 
 def _flat(params: Parameters, **arrays) -> _Arrays:
@@ -395,6 +538,8 @@ def solve_density_many(
             raise ValueError(f"parameter {k} has values outside the allowed range: finite and > 0")
     if np.any(flat.P_inf >= flat.P_cav_min):
         raise ValueError("parameter P_inf outside the allowed range: P_inf < P_cav_min")
+    if flat.alpha.size == 0:
+        return np.zeros(shape)
     # chunks keep the (points, scan, quadrature) work arrays small (~5 MB) and in cache
     chunks = [
         _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution)
@@ -402,9 +547,16 @@ def solve_density_many(
     ]
     n = np.concatenate([c[0] for c in chunks])
     status = np.concatenate([c[1] for c in chunks])
+    if np.any(status == _OUT_OF_RANGE):
+        raise ValueError(
+            "parameters outside the floating-point range of the density theory at points "
+            f"{np.flatnonzero(status == _OUT_OF_RANGE)} (see check_numeric_range)"
+        )
     if np.any(status == _UNBRACKETED):
-        raise RuntimeError(
-            f"solve_density_many: no sign change at points {np.flatnonzero(status == _UNBRACKETED)}"
+        raise ValueError(
+            "parameter alpha outside the allowed range of the density theory at points "
+            f"{np.flatnonzero(status == _UNBRACKETED)}: the root lies below n = {_N_HI_MIN:g} 1/um^3 "
+            "(alpha/D too small)"
         )
     return n.reshape(shape)
 
@@ -434,8 +586,9 @@ class DensityPrediction:
     """Fraction of all droplet material (c0 per volume) inside cavitated droplets at t_final."""
     mean_distance: float
     """Mean distance between cavitated droplets 2 L (the SI's scale of g(r)), um."""
-    t_bar_after_quench_end: bool
-    """True where t_bar > t_final: the theory's constant-rate profile is then an extrapolation."""
+    threshold_limited: bool
+    """True where n is the bound :func:`density_upper_bound` (depletion does not stop cavitation
+    before the quench ends; every droplet whose threshold the quench reaches cavitates)."""
 
     def as_dict(self) -> dict[str, float | bool]:
         return dict(self.__dict__)
@@ -453,13 +606,8 @@ def predict_density(params: Parameters) -> DensityPrediction:
     tb = float(t_bar(n, params))
     t_cav = first_cavitation_time(params)
     v_final = float(growth_law_volume(protocol.t_final, n, params, t_cav=t_cav))
-    after_end = tb > params.delta_c / params.alpha
-    if after_end:
-        warnings.warn(
-            f"t_bar = {tb:.4g} s is after the end of the linear quench ({params.delta_c / params.alpha:.4g} s): "
-            "the SI theory extrapolates its constant-rate profile there",
-            stacklevel=2,
-        )
+    # t_bar <= delta_c/alpha by the bound n <= n_thr (module docstring)
+    limited = n == density_upper_bound(params)
     if params.rate_changes and tb > params.rate_changes[0][0]:
         warnings.warn(
             f"t_bar = {tb:.4g} s is after the first rate change at {params.rate_changes[0][0]:.4g} s; "
@@ -478,5 +626,5 @@ def predict_density(params: Parameters) -> DensityPrediction:
         R_final_approx=float(np.cbrt(3.0 * params.delta_c / (4.0 * np.pi * n * params.c_in))),
         material_fraction=n * params.c_in * v_final / params.c0,
         mean_distance=2.0 * L,
-        t_bar_after_quench_end=bool(after_end),
+        threshold_limited=bool(limited),
     )

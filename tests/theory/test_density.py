@@ -16,10 +16,12 @@ from elastocav.theory.density import (
     NoCavitationError,
     cell_radius,
     density_residual,
+    density_upper_bound,
     predict_density,
     solve_density,
     solve_density_many,
 )
+from elastocav.theory.estimates import nucleation_driving_strength
 from elastocav.theory.kinetics import equilibrium_concentration
 
 BREAKAGE_PRESETS = ["fig2_breakage", "fig3_breakage", "fig5_double_quench", "fig6_breakage"]
@@ -160,19 +162,92 @@ def test_sweep_agrees_with_scalar_calls():
 @settings(max_examples=25, deadline=None)
 @given(log_alpha=st.floats(-8, -2.5), factor=st.floats(1.05, 10.0))
 def test_density_increases_with_alpha(log_alpha, factor):
+    """n grows with the rate until it reaches the bound n_hi (no depletion: fast quenches), then stays."""
     p = get_preset("fig3_breakage")
     a = 10.0**log_alpha
     n1, n2 = solve_density_many(p, alpha=[a, a * factor])
-    assert n2 > n1
+    bound = density_upper_bound(p)  # independent of alpha
+    assert n1 <= n2 <= bound
+    assert n2 > n1 or n1 == bound
 
 
-@settings(max_examples=25, deadline=None)
-@given(log_eta=st.floats(2, 8.5), factor=st.floats(1.05, 10.0))
-def test_density_decreases_with_heterogeneity(log_eta, factor):
+@settings(max_examples=40, deadline=None)
+@given(log_eta=st.floats(2, 12), factor=st.floats(1.05, 10.0))
+def test_density_decreases_with_heterogeneity_up_to_1e12_E(log_eta, factor):
+    """Monotone in eta/m over 10 decades, and never above the physical bound m (g_max - P_cav_min)/eta
+    (issue 12: before the bound, 3e10 E gave 4.2e-7 and 1e11 E gave 1.87e-4 ~ m)."""
     p = get_preset("fig2_breakage")
     e = 10.0**log_eta * p.E
     n1, n2 = solve_density_many(p, eta_over_m=[e, e * factor])
     assert n2 < n1
+    for eta_over_m, n in ((e, n1), (e * factor, n2)):
+        q = p.replace(eta_over_m=eta_over_m)
+        g_max = nucleation_driving_strength(q.c0, q.delta_c, q.c_in_kT)
+        assert n <= min(q.m, q.m * (g_max - q.P_cav_min) / q.eta) * (1 + 1e-12)
+
+
+def test_bound_is_the_no_depletion_limit():
+    """A quench too fast (or diffusion too slow) for any depletion: every droplet whose threshold the
+    quench reaches cavitates, n = m (g_max - P_cav_min)/eta exactly (analytic limit)."""
+    p = Parameters()
+    g_max = nucleation_driving_strength(p.c0, p.delta_c, p.c_in_kT)
+    n_thr = p.m * (g_max - p.P_cav_min) / p.eta
+    for q in (p.replace(alpha=1e308), p.replace(D=1e-300), p.replace(alpha=1e10)):
+        assert solve_density(q) == pytest.approx(n_thr, rel=1e-14)
+        assert predict_density(q).threshold_limited
+    assert not predict_density(p).threshold_limited
+
+
+def test_dynamic_cell_model_approaches_the_bound_from_below():
+    """Peer computation: the dynamic cell model (reduced/) at very heterogeneous meshes, where cells
+    are wider than the diffusion length, obeys the same bound and tends to it. Its deficit 1 - n/n_thr
+    is the depleted volume fraction, proportional to n: measured 0.064, 0.0070, 0.0007 at eta/m = 1e9,
+    1e10, 1e11 E (12 cells, rtol 1e-2; 24 cells, 1e-3 give the same to 3e-4), so it falls tenfold
+    per decade; allowed: a factor 8-12 per decade."""
+    from elastocav.reduced import solve_density_dynamic
+
+    p = Parameters()
+    deficits = []
+    for factor in (1e10, 1e11):
+        q = p.replace(eta_over_m=factor * p.E)
+        bound = density_upper_bound(q)
+        assert solve_density(q) == bound  # the theory is at its bound there
+        n_dyn = solve_density_dynamic(q, n_cells=12, rtol=1e-2)
+        assert n_dyn <= bound
+        deficits.append(1 - n_dyn / bound)
+    assert 8 < deficits[0] / deficits[1] < 12
+
+
+def test_homogeneous_limit_matches_the_step_distribution():
+    """eta -> 0: all thresholds equal P_cav_min and F is a step at the radius r0 where the profile
+    reaches the threshold, so G = 4 pi m (L^3 - r0^3)/3 - 1 (analytic limit, solved here by brentq)."""
+    p = Parameters(eta_over_m=1e-300)
+
+    def G(n):
+        F, L = _paper_F(n, p)  # huge where positive (eta ~ 1e-304 Pa), but its sign is all we use
+        r0 = brentq(F, p.R_cav, L, xtol=1e-15) if F(L) > 0 else L
+        return 4 * math.pi * p.m * (L**3 - r0**3) / 3 - 1
+
+    ref = brentq(G, 1e-9, p.m * (1 - 1e-12), rtol=1e-13)
+    assert solve_density(p) == pytest.approx(ref, rel=1e-9)
+
+
+def test_floating_point_range_is_named():
+    """Parameters the float format cannot carry through the theory give the parameter and its range
+    (issue 12: 'no sign change' RuntimeError before)."""
+    p = Parameters()
+    with pytest.raises(ValueError, match=r"parameter R_cav=1e\+300 .*allowed range"):
+        solve_density(p.replace(R_cav=1e300))
+    with pytest.raises(ValueError, match=r"parameter alpha=1e-300 .*allowed range"):
+        solve_density(p.replace(alpha=1e-300))
+    # slow quenches far below the paper's rates still solve: n ~ alpha/D
+    n_slow = [solve_density(p.replace(alpha=a)) for a in (1e-30, 1e-20)]
+    assert n_slow[1] / n_slow[0] == pytest.approx(1e10, rel=0.02)
+
+
+def test_empty_sweep_gives_empty_result():
+    assert solve_density_many(Parameters(), alpha=[]).shape == (0,)
+    assert solve_density_many(Parameters(), alpha=np.zeros((0, 3))).shape == (0, 3)
 
 
 def _finite_or_documented(p: Parameters):
@@ -182,7 +257,7 @@ def _finite_or_documented(p: Parameters):
             pred = predict_density(p)
         except NoCavitationError:
             return None
-    assert 0 < pred.n <= p.m and math.isfinite(pred.R_final) and pred.L > p.R_cav
+    assert 0 < pred.n <= density_upper_bound(p) and math.isfinite(pred.R_final) and pred.L > p.R_cav
     return pred
 
 
