@@ -39,7 +39,7 @@ droplets per volume can cavitate, besides :math:`n\le m` (there are no more drop
 :math:`L\ge R_\mathrm{cav}`. The self-consistency relation is therefore solved on
 :math:`(0, n_\mathrm{hi}]`, :math:`n_\mathrm{hi} = \min(m, n_\mathrm{thr}, n_\mathrm{cell})`; beyond it
 :math:`\bar t` would fall after the end of the quench and the relation extrapolates a profile that
-never exists. (Without this bound the residual of heterogeneous meshes, eta/m >~ 1e7 E for the Fig. 2
+never exists. (Without this bound the residual of heterogeneous meshes, eta/m >~ 7e6 E for the Fig. 2
 set, has its root at such extrapolated times and levels off at n ~ 4e-7 1/um^3 for any eta, and
 above 1e11 E the capped F even puts the root at n ~ m: n was not monotone in eta.)
 
