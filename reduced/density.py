@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from elastocav.errors import RunIncomplete, RunInterrupted
 from elastocav.parameters import Parameters
 from elastocav.theory.density import check_cavitation_possible
 
@@ -111,6 +112,18 @@ def _root(
 
     try:
         return _bracket_and_solve(params, f), calls
+    except KeyboardInterrupt as err:  # RunInterrupted from a cell run, or Ctrl-C between runs
+        raise RunInterrupted(
+            f"dynamic density search interrupted after {calls} cell runs; no density was found "
+            f"({err})"
+        ) from err
+    except RunIncomplete as err:
+        raise RunIncomplete(
+            f"dynamic density search: a cell run did not finish, so no density was found: {err}",
+            partial=err.partial,
+            t=err.t,
+            t_end=err.t_end,
+        ) from err
     finally:
         if bar is not None:
             bar.close()
@@ -168,6 +181,9 @@ def solve_density_dynamic(
         NoCavitationError: when even the softest droplet never cavitates (n = 0).
         ValueError: for arguments outside their ranges, or when no density in (0, min(m, n_max)]
             gives exactly one crossing.
+        RunInterrupted: on Ctrl-C during the search (no density is returned).
+        RunIncomplete: when a cell run stops before the end of the quench (no density is
+            returned; ``.partial`` is that run).
     """
     _check(params, n_cells, rtol)
     return _root(params, n_cells, rtol, inner, uptake, progress)[0]

@@ -55,6 +55,12 @@ class LoopOutcome:
     dt_max: float
     wall_time: float
 
+    @property
+    def finished(self) -> bool:
+        """True when the loop reached t_end; otherwise ``state`` is the last accepted state of an
+        unfinished run ("interrupted" or "step size underflow") and no final answer."""
+        return self.stop_reason == "t_end reached"
+
 
 def run_time_loop(
     stepper: CellStepper,
@@ -68,7 +74,10 @@ def run_time_loop(
 
     Observers are objects with ``observe(state, stepper)``; ``times()`` (optional) lists times the
     loop must land on. On ``KeyboardInterrupt`` the loop stops and returns the last accepted state
-    with stop reason ``"interrupted"``.
+    with stop reason ``"interrupted"`` (after the observers' ``finish``); when the step size
+    underflows, with ``"step size underflow"``. Callers must check :attr:`LoopOutcome.finished`:
+    :func:`~elastocav.reduced.simulate_cell` raises :class:`~elastocav.errors.RunInterrupted` or
+    :class:`~elastocav.errors.RunIncomplete` for an unfinished run.
     """
     start = time.perf_counter()
     targets = [np.asarray(stop_times if stop_times is not None else [], dtype=float)]

@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 import elastocav
+from elastocav.errors import RunIncomplete, RunInterrupted
 from elastocav.parameters import Parameters, PressureLaw
 from elastocav.protocols import CoolingProtocol
 
@@ -82,6 +83,9 @@ def simulate_cell(
 
     Raises:
         ValueError: for arguments outside their ranges (the message names the argument).
+        RunInterrupted: on Ctrl-C (a KeyboardInterrupt); ``.partial`` holds the run until then.
+        RunIncomplete: when the time loop stops before t_end (step size underflow, e.g. for a
+            ``rtol`` below round-off); ``.partial`` holds the run until then.
     """
     if params.pressure_law is not PressureLaw.BREAKAGE:
         raise ValueError(
@@ -136,7 +140,7 @@ def simulate_cell(
     material = np.asarray(trace.material)
     N = np.asarray(trace.N)
     S = len(snapshots.t)
-    return CellResult(
+    result = CellResult(
         params=params,
         n=float(n),
         L=L,
@@ -164,4 +168,27 @@ def simulate_cell(
         wall_time=outcome.wall_time,
         stop_reason=outcome.stop_reason,
         version=elastocav.__version__,
+    )
+    if not outcome.finished:
+        _raise_unfinished(outcome, result, t_end, rtol)
+    return result
+
+
+def _raise_unfinished(outcome, result: CellResult, t_end: float, rtol: float) -> None:
+    """An unfinished run is never returned as a result: raise with the partial one attached."""
+    where = f"at t = {outcome.state.t:.6g} of {t_end:.6g} s (n = {result.n:.6g} 1/um^3)"
+    if outcome.stop_reason == "interrupted":
+        raise RunInterrupted(
+            f"cell model interrupted {where}; the partial run is no result",
+            partial=result,
+            t=outcome.state.t,
+            t_end=t_end,
+        )
+    raise RunIncomplete(
+        f"cell model stopped {where}: {outcome.stop_reason}; parameter rtol={rtol!r} is probably "
+        "below the round-off floor of this run (allowed range: (0, 0.1], and rtol >= 1e-11 finishes "
+        "the paper's sets)",
+        partial=result,
+        t=outcome.state.t,
+        t_end=t_end,
     )
