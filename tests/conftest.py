@@ -1,4 +1,5 @@
-"""Shared test set-up: seeded rng, floating-point errors raised, non-interactive plotting."""
+"""Shared test set-up: seeded rng, derandomised hypothesis, floating-point errors raised, non-interactive
+plotting."""
 
 import os
 
@@ -6,6 +7,13 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import numpy as np
 import pytest
+from hypothesis import settings
+
+# Hypothesis draws the same examples on every run (derandomize), so a CI failure reproduces and a
+# pass means the same inputs passed; HYPOTHESIS_PROFILE=explore draws fresh ones locally.
+settings.register_profile("derandomized", derandomize=True, print_blob=True)
+settings.register_profile("explore", derandomize=False, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "derandomized"))
 
 
 @pytest.fixture

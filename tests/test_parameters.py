@@ -27,7 +27,8 @@ def test_default_is_the_fig2_breakage_caption():
 def test_c0_reproduces_the_si_nucleation_radius_and_ostwald_input():
     p = Parameters()
     g = nucleation_driving_strength(p.c0, p.delta_c, p.c_in_kT)
-    # C0_PAPER is defined by R_nuc = 3.09 nm: the round trip holds to round-off
+    # circular by construction: C0_PAPER is defined by R_nuc = 3.09 nm, so this is only the round
+    # trip (to round-off); the next check is the independent one
     assert nucleation_radius(g) == pytest.approx(3.09e-3, rel=1e-12)
     # independent check: the SI's Ostwald estimate uses c_sat(300 K)/c_in = 0.054 = c0 - delta_c,
     # printed to two digits, so agreement within half a unit of the last digit (0.0005)

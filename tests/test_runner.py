@@ -98,9 +98,44 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
 
 
 def test_shipped_table_is_from_the_benchmark():
+    """Provenance of elastocav/data/tradeoff.json (written by ``python bench/tradeoff.py``): its
+    rows are the benchmark's combine() of its per-set rows, the 3D references are whole droplet
+    counts, and the theory's errors recompute from the stored references with today's theory (so a
+    change of the theory that moves them requires regenerating the table)."""
+    from importlib import resources
+
+    from elastocav import get_preset
+    from elastocav.theory import predict_density
+
     table = TradeoffTable.load()
     assert {r["model"] for r in table.rows} == {"theory", "reduced", "3d"}
     assert all(r["wall_time"] > 0 for r in table.rows)
+    data = json.loads(resources.files("elastocav").joinpath("data/tradeoff.json").read_text())
+    assert data["generated_by"] == "python bench/tradeoff.py"
+    tradeoff = _load_bench("tradeoff")
+    assert tradeoff.combine(data["per_set"]) == data["rows"]
+    errors = {"density": [], "final_radius": []}
+    for ref in data["reference"]:
+        # the reference density is the mean count of cavitated droplets over the seeds' boxes
+        count = ref["reference"]["n"] * ref["box"] ** 3 * len(ref["seeds"])
+        assert count == pytest.approx(round(count), abs=1e-6)
+        pred = predict_density(get_preset(ref["set"]))
+        errors["density"].append(pred.n / ref["reference"]["n"] - 1)
+        errors["final_radius"].append(pred.R_final / ref["reference"]["R"] - 1)
+    (theory_row,) = [r for r in data["rows"] if r["model"] == "theory"]
+    for obs, values in errors.items():
+        # combine() keeps the larger |error| of the two sets; same arithmetic, so to round-off
+        assert theory_row["errors"][obs] == pytest.approx(max(values, key=abs), rel=1e-9)
+
+
+def _load_bench(name):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "bench" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])

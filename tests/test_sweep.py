@@ -7,6 +7,7 @@ import pytest
 from elastocav import Parameters
 from elastocav.sweep import Job, ResultCache, run_sweep
 from elastocav.theory import predict_density
+from tests.extras import require
 
 TASK = "elastocav.theory.tasks:density"
 
@@ -49,7 +50,7 @@ def test_a_failing_job_is_reported_and_does_not_stop_the_others(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_results(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    distributed = require("distributed")
     jobs = _jobs(3)
     local = run_sweep(jobs, cache_dir=tmp_path / "local", max_workers=2, progress=False)
     with distributed.LocalCluster(

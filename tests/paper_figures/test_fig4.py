@@ -19,10 +19,23 @@ def test_fig4_quick(shared_out):
     assert A["n_sim_mean"][0] > 3 * A["n_sim_mean"][-1]
     assert B["n_sim_mean"][-1] > 3 * B["n_sim_mean"][0]
     assert np.all(np.diff(A["n_theory"]) < 0) and np.all(np.diff(B["n_theory"]) > 0)
-    # the paper: the theory overestimates n "by roughly a factor of 2"; we measure 1.2-2.5 per
-    # point (median ~1.4); a ratio below 1 or above 4 would be a different result, not noise
+    # the paper: the theory overestimates n "by roughly a factor of 2". Pooled over the six points
+    # (expected theory count sum n_theory V per seed, over the simulated count) we measure 1.76 with
+    # 56 cavitated droplets, whose Poisson error is 1/sqrt(56) = 13 %: the paper's 2 within 3 sigma
+    # is 1.2-2.8. Per point (6-14 droplets, 27-41 % Poisson error each) we measure 1.25-2.51; 3
+    # sigma there spans more than 1-4, so per point we keep only the paper's ordering (> 1) and
+    # twice its factor (< 4); the pooled ratio is the quantitative test.
     ratios = np.array(A["ratio_theory_over_sim"] + B["ratio_theory_over_sim"])
     assert np.all((ratios > 1.0) & (ratios < 4.0)), ratios
+    expected = simulated = 0.0
+    for panel in (A, B):
+        for n_th, box, counts in zip(
+            panel["n_theory"], panel["boxes_um"], panel["counts_per_seed"], strict=True
+        ):
+            expected += n_th * box**3 * len(counts)
+            simulated += sum(counts)
+    pooled = expected / simulated
+    assert 2 * (1 - 3 / np.sqrt(simulated)) < pooled < 2 * (1 + 3 / np.sqrt(simulated)), pooled
     # the dynamic reduced model lies below the theory everywhere (the absorber grows)
     assert np.all(np.array(A["n_dynamic"]) < np.array(A["n_theory"]))
     assert meta["A"]["conservation_error_max"] < 1e-6

@@ -170,3 +170,19 @@ def test_moving_grid_self_converges_at_second_order():
         orders = np.log2(diffs[:-1] / diffs[1:])
         # measured 2.01, 2.01 (R at t_final) and 2.10, 1.96 (max crossings)
         assert np.all(np.abs(orders - 2.0) < 0.3), orders
+
+
+@pytest.mark.parametrize("held", [True, False])
+def test_mesh_breaks_when_the_droplet_reaches_R_cav(held):
+    """Eq. [Breakage_model]: the mesh breaks at R = R_cav. The last state before the break is within
+    the event resolution of R_cav: the event is located to dt_event = 1e-5 t_final = 8.5 ms, and
+    the held droplet grows by ~0.015 um/s there ((R_cav - ell) c_in kT/P_cav d log(c/c_sat)/dt
+    ~ 0.9 * 59 * 2.8e-4 /s), so it is short of R_cav by ~1e-4 um (measured 1.1e-5 um); allowed
+    1e-3 um. From the break on the radius only grows (P drops to P_inf)."""
+    params = get_preset("fig2_breakage")
+    res = simulate_cell(params, 1e-5, n_cells=12, rtol=1e-3, held_before_cavitation=held)
+    before = res.R[res.times <= res.t_cav]
+    after = res.R[res.times > res.t_cav]
+    assert params.R_cav - 1e-3 < before[-1] <= params.R_cav
+    assert np.all(before < params.R_cav * (1 + 1e-12)) and after[0] > before[-1]
+    assert np.all(np.diff(after) > 0) and after[-1] > 2 * params.R_cav

@@ -11,6 +11,7 @@ from elastocav.reduced import (
     simulate_cell,
     solve_density_dynamic,
 )
+from elastocav.theory import solve_density
 
 # Coarse settings for trend and extreme tests: 16 cells and rtol 1e-2 are within 1% of the converged
 # density on the paper's presets (bench/bench_reduced.py), far below the factor-1.4 steps of the trends.
@@ -18,10 +19,7 @@ COARSE = {"n_cells": 16, "rtol": 1e-2}
 
 
 def _theory_density(params: Parameters) -> float:
-    theory = pytest.importorskip("elastocav.theory")
-    if not hasattr(theory, "solve_density"):
-        pytest.skip("elastocav.theory.solve_density is not available on this branch")
-    return theory.solve_density(params)
+    return solve_density(params)
 
 
 def test_root_gives_one_expected_crossing_and_details_are_consistent():

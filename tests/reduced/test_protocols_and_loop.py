@@ -26,7 +26,8 @@ def test_rate_increase_after_cavitation_triggers_a_second_wave_of_crossings():
 
 
 def test_held_droplet_cavitates_after_the_uniform_estimate_and_before_the_lagging_one():
-    theory = pytest.importorskip("elastocav.theory.density")
+    from elastocav.theory import density as theory
+
     params = get_preset("fig2_breakage")
     held = simulate_cell(params, 1e-5, n_cells=24, rtol=1e-3)
     lagging = simulate_cell(params, 1e-5, n_cells=24, rtol=1e-3, held_before_cavitation=False)

@@ -15,6 +15,7 @@ from elastocav.theory import density as dens
 from elastocav.theory.density import (
     NoCavitationError,
     cell_radius,
+    cumulative_threshold_distribution,
     density_residual,
     density_upper_bound,
     predict_density,
@@ -137,6 +138,37 @@ def test_constraint_time_and_threshold():
     assert pred.V_final == pytest.approx(
         v_approx + 4 / 3 * math.pi - p.alpha * pred.t_cav / pred.n, rel=1e-12
     )
+    # the paper's approximation puts all the excess material delta_c into the n droplets per volume
+    # (conservation: n c_in V = delta_c), and differs from the growth law by V_cav - alpha t_cav/n
+    v_paper = 4 / 3 * math.pi * pred.R_final_approx**3
+    assert pred.n * p.c_in * v_paper == pytest.approx(p.delta_c, rel=1e-13)
+    assert pred.V_final - v_paper == pytest.approx(
+        4 / 3 * math.pi * p.R_cav**3 - p.alpha * pred.t_cav / pred.n, rel=1e-9
+    )
+
+
+def test_threshold_distribution_is_the_uniform_cdf_used_by_the_residual():
+    """cumulative_threshold_distribution is the CDF of thresholds uniform in [P_cav_min, P_cav_min +
+    eta] (Eq. [Cummulative_distribution_SI], capped at 1) in terms of c = c_eq(P), and the residual is
+    4 pi m int F(c(r), t_bar) r^2 dr - 1 with exactly this F (scipy quad over the steady profile)."""
+    p = get_preset("fig3_breakage")
+    c_sat = 0.06
+    P = p.P_cav_min + p.eta * np.array([-0.5, 0.0, 0.25, 0.5, 1.0, 2.0])
+    F = cumulative_threshold_distribution(c_sat * np.exp(P / p.c_in_kT), c_sat, p)
+    assert F == pytest.approx([0.0, 0.0, 0.25, 0.5, 1.0, 1.0], abs=1e-12)
+    n = 1e-5
+    L = float(cell_radius(n))
+    tb = float(dens.t_bar(n, p))
+    c_sat_bar = p.c0 - p.alpha * tb
+
+    def integrand(r):
+        c = dens.steady_profile(r, tb, n, p)
+        return float(cumulative_threshold_distribution(c, c_sat_bar, p)) * r**2
+
+    F_L = cumulative_threshold_distribution(dens.steady_profile(L, tb, n, p), c_sat_bar, p)
+    assert 0 < F_L < 1  # the integrand is smooth: quad converges to its tolerance
+    value, _ = quad(integrand, p.R_cav, L, epsabs=0, epsrel=1e-12, limit=200)
+    assert 4 * math.pi * p.m * value - 1 == pytest.approx(float(density_residual(n, p)), rel=1e-9)
 
 
 def test_sweep_agrees_with_scalar_calls():

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.extras import require
+
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "bench_validation.py"
 
 
@@ -24,7 +26,7 @@ def test_bench_quick_mode_runs(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_bench_pypde_row_reproduces_our_point_model(tmp_path):
-    pytest.importorskip("pde")
+    require("pde")
     spec = importlib.util.spec_from_file_location("bench_validation", BENCH)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

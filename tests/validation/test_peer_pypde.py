@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from elastocav.validation.grid import Box, laplacian, make_propagator
+from tests.extras import require
 
-pde = pytest.importorskip("pde")
+pde = require("pde")
 
 L, N, D, T = 32.0, 16, 50.0, 1.0
 

@@ -16,6 +16,7 @@ from elastocav.validation import (
     simulate_droplets,
 )
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+from tests.extras import require
 
 PARAMS = get_preset("fig3_breakage")
 
@@ -25,7 +26,9 @@ def scene():
     """Fig. 3 parameters, L = 100 um, h = 4 um, fast integrator, whole quench (~3 s)."""
     droplets = sample_droplets(PARAMS, 100.0, rng=3)
     box = Box(length=100.0, spacing=4.0)
-    return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[400.0])
+    # the field is stored at a save time of the radii (the 24th of 50), so material can be summed there
+    t_field = 24 / 50 * PARAMS.t_final
+    return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[t_field])
 
 
 def test_material_is_conserved_over_a_whole_run(scene):
@@ -33,9 +36,17 @@ def test_material_is_conserved_over_a_whole_run(scene):
     # measured ~ 4e-13 after ~1000 steps
     assert scene.diagnostics["conservation_error"] < 1e-10
     assert scene.diagnostics["stop_reason"] == "t_end"
-    f = scene.fields[0]
-    V = 4 * math.pi / 3 * scene.radii[np.searchsorted(scene.times, 400.0)] ** 3
-    assert np.isfinite(compute_material(f, V, scene.box, PARAMS.c_in))
+    # the stored field snapshot and the radii at the same time hold all the material: dilute
+    # c h^3 summed plus c_in V of the droplets equals the initial amount (the same 1e-10 bound)
+    k = int(np.argmin(np.abs(scene.times - scene.field_times[0])))
+    assert scene.times[k] == pytest.approx(scene.field_times[0], rel=1e-12)
+    V = 4 * math.pi / 3 * scene.radii[k] ** 3
+    material = compute_material(scene.fields[0], V, scene.box, PARAMS.c_in)
+    assert material == pytest.approx(scene.diagnostics["material_initial"], rel=1e-10)
+    # and that amount is c0 in every cell plus the initial droplets (an independent count)
+    V0 = 4 * math.pi / 3 * scene.radii[0] ** 3
+    expected = PARAMS.c0 * scene.box.volume + PARAMS.c_in * V0.sum()
+    assert scene.diagnostics["material_initial"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
@@ -204,7 +215,7 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
 
 
 def test_result_converts_to_a_py_droplets_emulsion(scene):
-    droplets = pytest.importorskip("droplets")
+    droplets = require("droplets")
     emulsion = scene.to_emulsion()
     assert isinstance(emulsion, droplets.Emulsion) and len(emulsion) == len(scene.thresholds)
     np.testing.assert_allclose(emulsion.data["radius"], scene.final_radii)

@@ -92,6 +92,10 @@ def test_fast_integrator_converges_in_grid_spacing():
     hs = [4.0, 2.0, 1.0]
     errors = np.array([np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in hs])
     order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
-    assert 0.6 < order < 2.5  # about first order (see above); a broken coupling would not converge
+    # expected order 1 (the kernel sampling, see above). The measured fit is 1.02 with a standard
+    # error of 0.36 from its own residuals (pairwise orders 0.40 and 1.65: the irregular sampling);
+    # 0.6-1.5 is about 1 +- 1.3 standard errors and excludes 2 (what the Laplacian alone would give,
+    # i.e. a kernel that no longer changes with h) and 0 (no convergence).
+    assert 0.6 < order < 1.5
     assert errors[0] < 0.01 * (ref - 3.0).min()  # < 1 % of the growth already at h = R * 4/3
     assert errors[-1] < errors[0] / 2
