@@ -201,7 +201,7 @@ def _pytest(copy: Path, tests: tuple[str, ...], timeout: float) -> tuple[int, st
     except subprocess.TimeoutExpired:
         return -1, "timeout"
     failed = [line for line in proc.stdout.splitlines() if line.startswith(("FAILED", "ERROR"))]
-    return proc.returncode, (failed[0].split(" - ")[0] if failed else "")
+    return proc.returncode, (failed[0].split(" - ")[0].split(" ", 1)[-1] if failed else "")
 
 
 def run_mutation(mutation: Mutation, timeout: float = 900.0) -> dict[str, object]:
