@@ -2,7 +2,7 @@
 
 import pytest
 
-from elastocav.extremes import CORNERS, MODELS, run_corner
+from elastocav.app.extremes import CORNERS, MODELS, run_corner
 from elastocav.theory.density import density_upper_bound
 
 # documented outcomes other than "ok" (docs/extremes.md): a 10 MPa matrix never cavitates
