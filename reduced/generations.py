@@ -61,6 +61,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 import elastocav
+from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
 from elastocav.results import Diagnostics, Record, Result
@@ -112,6 +113,7 @@ class GenerationsResult(Result):
     """
 
     kind = "elastocav.reduced.GenerationsResult"
+    model = "reduced"
     diagnostics_type = GenerationsDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "n_cells": "1",
@@ -162,6 +164,21 @@ class GenerationsResult(Result):
     def diagnostics(self) -> GenerationsDiagnostics:
         """The cost of the solve as one typed object."""
         return GenerationsDiagnostics(evaluations=self.evaluations, wall_time=self.wall_time)
+
+    def _summary_quantities(self) -> dict[str, object]:
+        total = float(self.densities.sum())
+        mean = float(self.densities @ self.final_radii / total) if total > 0 else None
+        return {
+            "n": total,
+            "R_mean": mean,  # mean radius over all generations' droplets
+            "t_final": self.t_final,
+            "balance_error": self.balance_error,
+            "wall_time": self.wall_time,
+            "n_generations": self.n_generations,
+            "densities": self.densities,
+            "final_radii": self.final_radii,
+            "onset_times": self.onset_times,
+        }
 
     def _to_record(self) -> Record:
         record = super()._to_record()
@@ -327,7 +344,7 @@ def solve_generations(
         density_errors=np.asarray(dens_err, dtype=float),
         onset_times=np.asarray(onsets, dtype=float),
         completion_times=np.asarray(completions, dtype=float),
-        final_radii=(np.asarray(volumes) / (4.0 * math.pi / 3.0)) ** (1.0 / 3.0),
+        final_radii=sphere_radius(volumes),
         balance_error=float(balance_error),
         t_final=protocol.t_final,
         evaluations=fine.calls + coarse.calls,

@@ -11,10 +11,11 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from elastocav import Parameters, get_preset
+from elastocav.geometry import cell_radius
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.theory import density as dens
 from elastocav.theory.density import (
     NoCavitationError,
-    cell_radius,
     cumulative_threshold_distribution,
     density_residual,
     density_upper_bound,
@@ -23,7 +24,6 @@ from elastocav.theory.density import (
     solve_density_many,
 )
 from elastocav.theory.estimates import nucleation_driving_strength
-from elastocav.theory.kinetics import equilibrium_concentration
 
 BREAKAGE_PRESETS = ["fig2_breakage", "fig3_breakage", "fig5_double_quench", "fig6_breakage"]
 

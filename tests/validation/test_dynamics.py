@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from elastocav import Parameters
-from elastocav.theory.kinetics import growth_rate
+from elastocav.kinetics import growth_rate
 from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes, volumes_from_radii
 
 
@@ -60,7 +60,7 @@ def test_neo_hookean_equilibrium_is_the_exponential_law():
 
 def test_explicit_flux_is_the_diffusion_limited_growth_law():
     """theta = 0, no self-field: q = c_in 4 pi R^2 dR/dt with dR/dt of Eq. [radial_dynamics]
-    (theory.kinetics.growth_rate, an independent implementation)."""
+    (elastocav.kinetics.growth_rate, an independent implementation)."""
     R = np.array([0.2, 1.0, 7.0])
     c_read, c_eq = np.array([0.07, 0.06, 0.05]), np.array([0.065, 0.061, 0.049])
     q = compute_fluxes(R, c_read, c_eq, np.ones(3), 0.0, D=50.0, c_in=1.0, h=5.0, dt=0.3, theta=0)
