@@ -115,7 +115,7 @@ MUTATIONS: tuple[Mutation, ...] = (
     Mutation(
         "reduced-broken-pressure-P_cav",
         "reduced/dynamics.py",
-        "P = material.cavitated_pressure() if cavitated else material.intact_pressure(R, P_cav)",
+        "P = material.broken_pressure(R, P_cav) if cavitated else material.intact_pressure(R, P_cav)",
         "P = material.intact_pressure(R, P_cav)",
         ("tests/reduced/test_cell_model.py",),
         "a broken droplet keeps the intact (ramp) pressure instead of P_inf",
