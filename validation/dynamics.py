@@ -21,17 +21,10 @@ from __future__ import annotations
 
 import math
 
-from elastocav.geometry import sphere_radius, sphere_volume
 from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
 
-__all__ = ["compute_equilibrium", "compute_fluxes", "radii_from_volumes", "volumes_from_radii"]
-
-#: R = (3 V / (4 pi))^(1/3) (:func:`elastocav.geometry.sphere_radius`; this name stays for the
-#: callers in validation/).
-radii_from_volumes = sphere_radius
-#: V = 4 pi R^3 / 3 (:func:`elastocav.geometry.sphere_volume`).
-volumes_from_radii = sphere_volume
+__all__ = ["compute_equilibrium", "compute_fluxes"]
 
 
 def compute_equilibrium(R, thresholds, c_sat: float, params: Parameters):

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from elastocav.validation.dynamics import volumes_from_radii
+from elastocav.geometry import sphere_volume
 from elastocav.validation.state import DropletProblem, DropletState
 
 __all__ = ["CavitationClock", "NucleationEvent"]
@@ -56,7 +56,7 @@ class CavitationClock:
     """Sets ``cavitation_times[i]`` when droplet i first has R > R_cav (end of that step)."""
 
     def __init__(self, R_cav: float):
-        self.V_cav = volumes_from_radii(R_cav)
+        self.V_cav = sphere_volume(R_cav)
 
     def apply(self, state: DropletState, stepper) -> DropletState:
         new = np.isnan(state.cavitation_times) & (state.volumes > self.V_cav)

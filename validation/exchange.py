@@ -17,9 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.validation.coupling import DropletCoupling
-from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes, radii_from_volumes
+from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes
 
 __all__ = ["Exchange", "compute_exchange", "exchange_field"]
 
@@ -71,7 +72,7 @@ def compute_exchange(
     pad = volumes <= 0.0
     has_pad = bool(pad.any())
     V = np.where(pad, V_pad, volumes) if has_pad else volumes
-    R = radii_from_volumes(V)
+    R = sphere_radius(V)
     groups = coupling.groups(R)
     c_read = coupling.read(field, groups)
     c_eq, dc_dV = compute_equilibrium(R, thresholds, c_sat, params)

@@ -20,8 +20,8 @@ import h5py
 import numpy as np
 from tqdm.auto import tqdm
 
+from elastocav.geometry import sphere_radius
 from elastocav.storage import write_hdf5_atomic
-from elastocav.validation.dynamics import radii_from_volumes
 from elastocav.validation.loop import LoopStatistics
 from elastocav.validation.results import SimulationResult
 from elastocav.validation.state import DropletState
@@ -126,7 +126,7 @@ class Recorder(Observer):
         hit = np.isclose(self.save_times, t, rtol=0, atol=self._atol)
         if np.any(hit) and (not self.times_recorded or t > self.times_recorded[-1]):
             self.times_recorded.append(t)
-            self.radii.append(radii_from_volumes(state.volumes))
+            self.radii.append(sphere_radius(state.volumes))
         hit = np.isclose(self.field_times, t, rtol=0, atol=self._atol)
         if np.any(hit) and (not self.field_times_recorded or t > self.field_times_recorded[-1]):
             self.field_times_recorded.append(t)

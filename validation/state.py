@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from elastocav.geometry import sphere_volume
 from elastocav.parameters import Parameters
 from elastocav.validation.droplets import Droplets
-from elastocav.validation.dynamics import volumes_from_radii
 from elastocav.validation.grid import Box
 from elastocav.validation.nucleation import NucleationEvents
 
@@ -83,7 +83,7 @@ class DropletProblem:
             nucleation_times=np.concatenate([np.full(N0, np.nan), nucleation.times[late]]),
             protocol=protocol,
             initial_count=N0,
-            nucleation_volume=float(volumes_from_radii(nucleation.radius)),
+            nucleation_volume=float(sphere_volume(nucleation.radius)),
             seed=droplets.seed,
             nucleation=nucleation,
         )
@@ -99,9 +99,9 @@ class DropletProblem:
         c_init = p.c0 if c_initial is None else float(c_initial)
         V = np.zeros(self.size)  # padding (V = 0) until a nucleated droplet appears
         if initial_radii is None:
-            V[:N0] = float(volumes_from_radii(p.ell))
+            V[:N0] = float(sphere_volume(p.ell))
         else:
-            V[:N0] = volumes_from_radii(np.broadcast_to(np.asarray(initial_radii, float), (N0,)))
+            V[:N0] = sphere_volume(np.broadcast_to(np.asarray(initial_radii, float), (N0,)))
         return DropletState(
             t=0.0,
             field=np.full(self.box.shape, c_init),

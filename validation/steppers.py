@@ -39,13 +39,10 @@ from typing import ClassVar
 
 import numpy as np
 
+from elastocav.geometry import sphere_radius, sphere_volume
 from elastocav.validation.config import Integrator, SolverConfig
 from elastocav.validation.coupling import DropletCoupling
-from elastocav.validation.dynamics import (
-    compute_equilibrium,
-    radii_from_volumes,
-    volumes_from_radii,
-)
+from elastocav.validation.dynamics import compute_equilibrium
 from elastocav.validation.exchange import compute_exchange, exchange_field
 from elastocav.validation.grid import laplacian, make_propagator
 from elastocav.validation.state import DropletProblem, DropletState
@@ -76,8 +73,8 @@ class Stepper:
             width_radii=config.kernel_width_radii,
             cutoff=config.kernel_cutoff,
         )
-        self.V_min = float(volumes_from_radii(1e-3 * self.params.ell))
-        self.V_pad = float(volumes_from_radii(self.params.ell))  # stand-in volume of padding
+        self.V_min = float(sphere_volume(1e-3 * self.params.ell))
+        self.V_pad = float(sphere_volume(self.params.ell))  # stand-in volume of padding
         self.q_last: np.ndarray | None = None  # fluxes of the last completed step
         self.dt_last: float | None = None  # proposal that the last completed step came from
         self.dt_prev: float | None = None  # size of the last completed step
@@ -167,7 +164,7 @@ class ExplicitEulerStepper(Stepper):
         dt = self.config.explicit_safety * h**2 / (6.0 * p.D)
         active = V > 0.0
         if active.any():
-            R = radii_from_volumes(np.where(active, V, self.V_pad))
+            R = sphere_radius(np.where(active, V, self.V_pad))
             groups = self.coupling.groups(R)
             c_sat = float(self.protocol.c_sat(state.t))
             _, dc_dV = compute_equilibrium(R, self.thresholds, c_sat, p)
