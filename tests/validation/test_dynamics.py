@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 from elastocav import Parameters
+from elastocav.geometry import sphere_volume
 from elastocav.kinetics import growth_rate
-from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes, volumes_from_radii
+from elastocav.validation.dynamics import compute_equilibrium, compute_fluxes
 
 
 def test_breakage_equilibrium_is_the_exponential_law():
@@ -36,7 +37,7 @@ def test_equilibrium_derivative_is_the_derivative_in_volume():
     p = Parameters()
     R = np.array([0.3, 0.7])
     th = np.array([2e5, 2e6])
-    V = volumes_from_radii(R)
+    V = sphere_volume(R)
     h = 1e-6 * V
     up, _ = compute_equilibrium(np.cbrt(3 * (V + h) / (4 * math.pi)), th, 0.06, p)
     down, _ = compute_equilibrium(np.cbrt(3 * (V - h) / (4 * math.pi)), th, 0.06, p)
