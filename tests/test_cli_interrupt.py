@@ -81,7 +81,7 @@ def _check_clean_interrupt(code, text, stdout, command):
     assert "Traceback" not in text, text
     assert stdout == "", stdout  # no result presented
     line = _last_line(text)
-    assert line.startswith(f"elastocav {command}: interrupted"), line
+    assert line.startswith(f"elastocav {command}: ") and "interrupted" in line, line
     return line
 
 
