@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextvars
-import io
 import json
 import math
 from collections.abc import Sequence
@@ -18,7 +17,9 @@ from elastocav.sweep import Job, run_sweep
 __all__ = [
     "SIMULATE_TASK",
     "box_for_density",
+    "density_and_error",
     "mean_and_error",
+    "plain_log_ticks",
     "run_simulations",
     "save_figure",
     "write_csv",
@@ -43,6 +44,16 @@ def pyplot():
     return plt
 
 
+def plain_log_ticks(axis, ticks: Sequence[float]) -> None:
+    """Label a log ``axis`` at ``ticks`` with plain numbers (50, 100, 200) and no minor labels,
+    where matplotlib's 3x10^0, 4x10^0 minor labels would crowd a short range."""
+    from matplotlib.ticker import NullFormatter, ScalarFormatter  # lazy: matplotlib is heavy
+
+    axis.set_ticks(list(ticks))
+    axis.set_major_formatter(ScalarFormatter())
+    axis.set_minor_formatter(NullFormatter())
+
+
 def save_figure(fig, out: Path, name: str, dpi: int = 100) -> Path:
     """Write ``name``.png and ``name``.pdf atomically (complete or absent); returns the PNG path."""
     for suffix in (".png", ".pdf"):
@@ -55,12 +66,32 @@ def write_json(path: Path, data: dict) -> None:
     write_text_atomic(path, json.dumps(data, indent=1, default=_plain))
 
 
+#: Significant digits of the floats in the CSVs: the figures' data come from solvers with relative
+#: tolerances of 1e-6 or coarser (theory root finding, ODE rtol), so 7 digits carry all that is known.
+CSV_DIGITS = 7
+
+
 def write_csv(path: Path, columns: dict[str, Sequence[float]]) -> None:
-    """Atomic CSV of equal-length columns with a header line of their names."""
-    data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
-    buffer = io.StringIO()
-    np.savetxt(buffer, data, delimiter=",", header=",".join(columns), comments="")
-    write_text_atomic(path, buffer.getvalue())
+    """Atomic CSV of equal-length columns with a header line of their names.
+
+    Integer columns (counts, panel indices) are written as integers, floats with
+    :data:`CSV_DIGITS` significant digits, missing values as ``nan``.
+    """
+    bad = [name for name in columns if not name or any(c in name for c in ", ")]
+    if bad:
+        raise ValueError(f"CSV column names {bad}: allowed are names without spaces or commas")
+    formatted = []
+    for values in columns.values():
+        array = np.asarray(values)
+        if array.dtype.kind in "iub":
+            formatted.append([str(int(v)) for v in array])
+        else:
+            formatted.append([f"{float(v):.{CSV_DIGITS}g}" for v in array.astype(float)])
+    lengths = {len(f) for f in formatted}
+    if len(lengths) > 1:
+        raise ValueError(f"CSV columns of {path.name} differ in length: {sorted(lengths)}")
+    lines = [",".join(columns)] + [",".join(row) for row in zip(*formatted, strict=True)]
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def _plain(value):
@@ -131,3 +162,20 @@ def mean_and_error(values: Sequence[float]) -> tuple[float, float]:
         return math.nan, math.nan
     err = float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else math.nan
     return float(v.mean()), err
+
+
+def density_and_error(runs: Sequence[dict]) -> tuple[float, float, float]:
+    """Density n of cavitated droplets over seeds with an error bar that does not vanish by chance.
+
+    Returns the mean of n over the seeds (1/um^3), its seed-to-seed standard error, and the error
+    bar the figures draw: the larger of that standard error and the Poisson error sqrt(N)/V of the
+    pooled count N in the pooled volume V. Two seeds with equal counts have a standard error of 0,
+    but the count is still a random number; the Poisson error is its size for independent droplets
+    (cavitation suppression makes counts more regular, so it is an upper estimate there).
+    """
+    n, sem = mean_and_error([r["n"] for r in runs])
+    count = sum(r["count"] for r in runs)
+    volume = sum(r["box"] ** 3 for r in runs)
+    poisson = math.sqrt(max(count, 1)) / volume if volume > 0 else math.nan
+    bar = poisson if not math.isfinite(sem) else max(sem, poisson)
+    return n, sem, bar

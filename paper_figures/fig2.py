@@ -86,12 +86,12 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
                 )
             ax.set(
                 title=f"{'AB'[col]}: {model}, t = {tf:.0f} s",
-                xlabel="x [µm]",
-                ylabel="y [µm]",
+                xlabel="$x$ [µm]",
+                ylabel="$y$ [µm]",
                 xlim=(0, L),
                 ylim=(0, L),
             )
-            fig.colorbar(im, ax=ax, label="⟨c⟩_z [ν⁻¹]", shrink=0.8)
+            fig.colorbar(im, ax=ax, label=r"$\langle c\rangle_z$ [ν⁻¹]", shrink=0.8)
         ax = fig.add_subplot(grid[2, 2 * col : 2 * col + 2])
         ax.plot(res.times, res.radii, color="0.3", lw=0.5)
         ax.plot(
@@ -99,16 +99,19 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             _growth_law_radius(res.times, stats.density, params, model),
             "C3--",
             lw=2,
-            label="growth law at simulated n",
+            label="growth law at simulated $n$",
         )
-        ax.axvline(t_final, color="k", ls=":", label="t_final = Δc/α")
+        ax.axvline(t_final, color="k", ls=":", label=r"$t_\mathrm{final} = \Delta c/\alpha$")
         ax.set(
-            xlabel="time t [s]",
-            ylabel="radius R [µm]",
+            xlabel="time $t$ [s]",
+            ylabel="droplet radius $R$ [µm]",
             yscale="log",
             title=f"{'CD'[col]}: {model}",
         )
-        ax.legend(fontsize=8, loc="lower right")
+        # NH: below the grown droplets; BR: in the gap between the held and the grown droplets
+        # headroom above the largest droplets (log axis) keeps the legend off the curves
+        ax.set_ylim(top=6 * np.nanmax(res.radii))
+        ax.legend(fontsize=8, loc="upper left")
         columns["t_s"] = list(res.times)
         for j in np.flatnonzero(res.final_radii > params.R_cav):
             columns[f"{model}_R{j}_um"] = list(res.radii[:, j])

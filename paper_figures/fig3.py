@@ -103,7 +103,17 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     models = {"NH": get_preset("fig3_neo_hookean"), "BR": get_preset("fig3_breakage")}
     meta: dict[str, object] = {"settings": s}
     columns: dict[str, list[float]] = {}
-    fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
+    fig = plt.figure(figsize=(11, 7), constrained_layout=True)
+    grid = fig.add_gridspec(2, 6)
+    # top: A, B; bottom: C, D and the inset of D drawn as its own panel (an inset inside D would
+    # cover g(r) or its legend)
+    axes = np.array(
+        [
+            [fig.add_subplot(grid[0, 0:3]), fig.add_subplot(grid[0, 3:6])],
+            [fig.add_subplot(grid[1, 0:2]), fig.add_subplot(grid[1, 2:4])],
+        ]
+    )
+    ax_voronoi = fig.add_subplot(grid[1, 4:6])
     a_line = np.geomspace(alphas[0] / 1.5, alphas[-1] * 1.5, 30 if quick else 80)
     for col, (model, base) in enumerate(models.items()):
         if model == "BR":
@@ -128,8 +138,8 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ax.errorbar(alphas, R_sim, yerr=R_err, fmt="ko", capsize=3, label="3D simulation")
         ax.set(
             xscale="log",
-            xlabel="rate α [s⁻¹ ν⁻¹]",
-            ylabel="radius R of cavitated droplets [µm]",
+            xlabel=r"rate $\alpha$ [s⁻¹ ν⁻¹]",
+            ylabel="radius $R$ of cavitated droplets [µm]",
             title=f"{'AB'[col]}: {'Neo-Hookean' if model == 'NH' else 'Breakage'}",
             ylim=(0, 1.3 * max(np.nanmax(R_sim), max(R_line))),
         )
@@ -146,19 +156,43 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ]
         ax_g = axes[1, col]
         g_data = {}
-        for k, ((p, L), rs) in enumerate(zip(points, runs, strict=True)):
-            x, g = _pair_correlation(rs, L, s["g_bins"])
-            ax_g.plot(x, g, "o-", color=f"C{k}", label=f"α = {p.alpha:.3g}")
+        curves = [
+            _pair_correlation(rs, L, s["g_bins"]) for (_, L), rs in zip(points, runs, strict=True)
+        ]
+        # Neo-Hookean: n = m, and the same seeds place the same droplets at every rate, so the
+        # curves coincide; draw them once and say so instead of overplotting three colours
+        identical = all(
+            np.array_equal(g, curves[0][1], equal_nan=True) and np.array_equal(x, curves[0][0])
+            for x, g in curves
+        )
+        for k, ((p, _), (x, g)) in enumerate(zip(points, curves, strict=True)):
             g_data[f"{p.alpha:.4g}"] = {"r_scaled": x, "g": g}
             columns[f"{model}_alpha{k}_r_scaled"] = list(x)
             columns[f"{model}_alpha{k}_g"] = list(g)
+            if identical and k > 0:
+                continue
+            label = (
+                "all three α (identical: same droplets)"
+                if identical
+                else rf"$\alpha$ = {p.alpha:.3g} s⁻¹ ν⁻¹"
+            )
+            ax_g.plot(x, g, "o-", color="k" if identical else f"C{k}", label=label)
         ax_g.axhline(1, color="0.6", lw=0.8)
+        counts = [np.sum([r["count"] for r in rs]) for rs in runs]
+        title = f"{'CD'[col]}: {'Neo-Hookean' if model == 'NH' else 'Breakage'}"
+        if quick:
+            spread = (
+                f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
+            )
+            title += f"\nquick mode: {spread} droplets per rate, g(r) is noise"
+        top = np.nanmax([np.nanmax(g) for _, g in curves] + [1.0])
         ax_g.set(
-            xlabel="scaled distance r / 2[3/(4πn)]^{1/3}",
-            ylabel="pair correlation g(r)",
-            title=f"{'CD'[col]}: {model}",
+            xlabel=r"scaled distance $r\,/\,2[3/(4\pi n)]^{1/3}$",
+            ylabel="pair correlation $g(r)$",
+            title=title,
+            ylim=(0, 1.6 * top),
         )
-        ax_g.legend(fontsize=8)
+        ax_g.legend(fontsize=8, loc="upper left")
         meta[model] = {
             "alpha": alphas,
             "R_sim_mean": R_sim,
@@ -182,12 +216,14 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
                 vor = VoronoiVolumes(L_mid).compute(np.asarray(r["positions"]), r["radii"])
                 xs.extend(vor.voronoi_radii / vor.voronoi_radii.mean())
                 ys.extend(np.asarray(r["radii"]) / np.mean(r["radii"]))
-            inset = ax_g.inset_axes([0.62, 0.6, 0.35, 0.35])
-            inset.plot(xs, ys, "k.", ms=3)
-            inset.set_xlabel("R_voro/⟨R_voro⟩", fontsize=7)
-            inset.set_ylabel("R/⟨R⟩", fontsize=7)
-            inset.tick_params(labelsize=6)
             corr = float(np.corrcoef(xs, ys)[0, 1]) if len(xs) > 2 else math.nan
+            ax_voronoi.plot(xs, ys, "k.", ms=4)
+            ax_voronoi.set(
+                xlabel=r"Voronoi radius $R_\mathrm{voro}/\langle R_\mathrm{voro}\rangle$",
+                ylabel=r"radius $R/\langle R\rangle$",
+                title=f"inset of D: $R$ vs Voronoi radius\nBR, $\\alpha$ = "
+                f"{points[mid][0].alpha:.3g} s⁻¹ ν⁻¹, corr. {corr:.2f}",
+            )
             meta["BR"]["voronoi_correlation"] = corr
             meta["BR"]["voronoi_alpha"] = float(points[mid][0].alpha)
     png = save_figure(fig, out, "fig3")

@@ -1,7 +1,8 @@
 """Fig. 4: density n of cavitated droplets vs the mesh heterogeneity eta/m (A) and the rate alpha (B).
 
 Black symbols: 3D simulations (:mod:`elastocav.validation`, default sphere coupling, fast
-integrator, no-flux cube), mean and standard error over seeds. Red line: the SI theory
+integrator, no-flux cube), mean over seeds; the error bar is the larger of the seed-to-seed standard
+error and the Poisson error of the pooled count (:func:`~elastocav.paper_figures._common.density_and_error`). Red line: the SI theory
 (:func:`elastocav.theory.solve_density_many`). Blue dashed line: the dynamic reduced cell model
 (:func:`elastocav.reduced.solve_density_dynamic`, absorber moving with R(t)). Panel A varies eta/m
 around the Fig. 2 set (m fixed), panel B alpha around the Fig. 3 set (eta/m = 3e5 E um^3), as in
@@ -22,7 +23,7 @@ import numpy as np
 from elastocav import get_preset
 from elastocav.paper_figures._common import (
     box_for_density,
-    mean_and_error,
+    density_and_error,
     pyplot,
     run_simulations,
     save_figure,
@@ -113,20 +114,33 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         dyn_jobs = [Job("elastocav.reduced.tasks:density_dynamic", p) for p, _ in points]
         dyn = run_sweep(dyn_jobs, cache_dir=out / "cache", max_workers=2, progress=False)
         n_dyn = np.array([o.result["n"] if o.ok else np.nan for o in dyn])
-        stats = [mean_and_error([r["n"] for r in rs]) for rs in runs]
-        n_sim = np.array([m for m, _ in stats])
-        n_err = np.array([e for _, e in stats])
+        stats = [density_and_error(rs) for rs in runs]
+        n_sim = np.array([m for m, _, _ in stats])
+        n_sem = np.array([e for _, e, _ in stats])
+        n_err = np.array([b for _, _, b in stats])
         x_line = np.geomspace(xs[0] / 1.5, xs[-1] * 1.5, 40 if quick else 120)
         scale = E if name == "eta_over_m" else 1.0
-        ax.plot(x_line / scale, solve_density_many(base, **{name: x_line}), "C3-", label="theory")
-        ax.plot(xs / scale, n_dyn, "C0s--", mfc="none", label="reduced (dynamic)")
-        ax.errorbar(xs / scale, n_sim, yerr=n_err, fmt="ko", capsize=3, label="3D simulation")
+        ax.plot(
+            x_line / scale, solve_density_many(base, **{name: x_line}), "C3-", label="SI theory"
+        )
+        ax.plot(xs / scale, n_dyn, "C0s--", mfc="none", label="reduced cell model (dynamic)")
+        ax.errorbar(
+            xs / scale,
+            n_sim,
+            yerr=n_err,
+            fmt="ko",
+            capsize=3,
+            label="3D simulation (statistical error)",
+        )
+        symbol = r"$\eta/m$" if name == "eta_over_m" else r"$\alpha$"
         ax.set(
             xscale="log",
             yscale="log",
-            ylabel="density n [µm⁻³]",
-            xlabel="η/m [E µm³]" if name == "eta_over_m" else "rate α [s⁻¹ ν⁻¹]",
-            title=f"{label}: n vs {'η/m' if name == 'eta_over_m' else 'α'}",
+            ylabel="density $n$ of cavitated droplets [µm⁻³]",
+            xlabel=r"mesh heterogeneity $\eta/m$ [$E$ µm³]"
+            if name == "eta_over_m"
+            else r"rate $\alpha$ [s⁻¹ ν⁻¹]",
+            title=f"{label}: $n$ vs {symbol}",
         )
         meta[label] = {
             "varied": name,
@@ -134,7 +148,8 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             "n_theory": n_th,
             "n_dynamic": n_dyn,
             "n_sim_mean": n_sim,
-            "n_sim_sem": n_err,
+            "n_sim_sem": n_sem,
+            "n_sim_error_bar": n_err,
             "ratio_theory_over_sim": n_th / n_sim,
             "ratio_dynamic_over_sim": n_dyn / n_sim,
             "boxes_um": [L for _, L in points],

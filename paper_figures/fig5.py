@@ -52,28 +52,62 @@ def draw_quench(preset: str, name: str, quick: bool, out: Path, seed: int = _SEE
         1, 2, figsize=(10, 4), constrained_layout=True, gridspec_kw={"width_ratios": [1.6, 1]}
     )
     ax.plot(res.times, res.radii[:, ~big], color="0.75", lw=0.4)
+    ax.plot([], [], color="0.75", label=f"held at mesh size: {(~big).sum()}")
+    rates = [params.alpha] + [a for _, a in params.rate_changes]
     for k in range(len(edges) - 1):
         sel = big & (segment == k)
         if sel.any():
             ax.plot(res.times, res.radii[:, sel], color=f"C{k}", lw=0.8)
-            ax.plot([], [], color=f"C{k}", label=f"cavitated in segment {k + 1}: {sel.sum()}")
+            ax.plot(
+                [],
+                [],
+                color=f"C{k}",
+                label=rf"cavitated at rate {k + 1} ($\alpha$ = {rates[k]:.3g} s⁻¹ ν⁻¹): {sel.sum()}",
+            )
     for t in [*switches, t_final]:
         ax.axvline(t, color="k", ls=":", lw=1)
+    ax.plot([], [], "k:", lw=1, label=r"rate switch; end of quench $t_\mathrm{final}$")
     for g in range(gen.n_generations):
         k = int(gen.segments[g])
         ax.plot(gen.onset_times[g], params.R_cav, "v", color=f"C{k}", ms=8, mec="k")
         ax.plot(t_final, gen.final_radii[g], "D", color=f"C{k}", ms=8, mec="k")
     ax.plot([], [], "kv", label="reduced model: onset")
     ax.plot([], [], "kD", label="reduced model: final R")
-    ax.set(xlabel="time t [s]", ylabel="radius R [µm]", yscale="log", title="A: radii")
-    ax.legend(fontsize=7, loc="upper left")
+    # headroom above the largest droplets (log axis) keeps the legend off the curves
+    ax.set(
+        xlabel="time $t$ [s]",
+        ylabel="droplet radius $R$ [µm]",
+        yscale="log",
+        title="A: droplet radii",
+        ylim=(None, 12 * np.nanmax(res.radii)),
+    )
+    ax.legend(fontsize=7, loc="upper left", ncol=2)
     R_big = res.final_radii[big]
     r_hi = 1.2 * max(R_big.max(initial=1.0), gen.final_radii.max(initial=1.0))
     hist = RadiusHistogram(12 if quick else 25, (params.R_cav, r_hi)).compute(R_big)
-    ax_h.bar(hist.bin_centers, hist.counts, width=np.diff(hist.bin_edges), color="0.4")
+    ax_h.bar(
+        hist.bin_centers,
+        hist.counts,
+        width=np.diff(hist.bin_edges),
+        color="0.4",
+        label="3D simulation",
+    )
     for g in range(gen.n_generations):
-        ax_h.axvline(gen.final_radii[g], color=f"C{int(gen.segments[g])}", ls="--")
-    ax_h.set(xlabel="radius R at t_final [µm]", ylabel="count", title="B: size distribution")
+        k = int(gen.segments[g])
+        ax_h.axvline(
+            gen.final_radii[g],
+            ymax=0.6,  # below the legend
+            color=f"C{k}",
+            ls="--",
+            label=f"reduced model, rate {k + 1}: final $R$",
+        )
+    ax_h.set(
+        xlabel=r"radius $R$ at $t_\mathrm{final}$ [µm]",
+        ylabel="count of cavitated droplets",
+        title="B: size distribution",
+        ylim=(0, 1.7 * max(hist.counts.max(initial=1), 1)),
+    )
+    ax_h.legend(fontsize=7, loc="upper left")
     png = save_figure(fig, out, name)
     plt.close(fig)
     write_csv(out / f"{name}.csv", {"R_center_um": hist.bin_centers, "count": hist.counts})

@@ -3,7 +3,9 @@ density m(E) that would reproduce a linear n(E) (B).
 
 A: red line, the SI theory (:func:`elastocav.theory.solve_density_many`) for
 ``get_preset("fig6_breakage").with_stiffness(E)`` (P_cav^min, P_inf and eta scale with E, m fixed);
-black symbols, 3D simulations (mean and standard error over seeds); blue dashed, the target n(E).
+black symbols, 3D simulations (mean over seeds; error bar: the larger of the standard error and the
+pooled Poisson error); blue dashed, the target n(E), labelled "illustrative" unless measured
+data are given.
 
 B: for each E, m(E) solves n_theory(m; E) = n_target(E) by :func:`scipy.optimize.brentq` on log m
 with the threshold width eta(E) = eta_over_m m of the scaled Fig. 6 set held (eta = 18.75 E), i.e.
@@ -29,7 +31,8 @@ from scipy.optimize import brentq
 from elastocav import get_preset
 from elastocav.paper_figures._common import (
     box_for_density,
-    mean_and_error,
+    density_and_error,
+    plain_log_ticks,
     pyplot,
     run_simulations,
     save_figure,
@@ -108,36 +111,59 @@ def main(quick: bool = False, out: Path = Path("figures"), experiment: Path | No
         p = base.with_stiffness(float(E))
         points.append((p, box_for_density(solve_density(p), count, spacing, *box_range)))
     runs = run_simulations(points, seeds, spacing=spacing, cache_dir=out / "cache")
-    stats = [mean_and_error([r["n"] for r in rs]) for rs in runs]
-    n_sim = np.array([m for m, _ in stats])
-    n_err = np.array([e for _, e in stats])
+    stats = [density_and_error(rs) for rs in runs]
+    n_sim = np.array([m for m, _, _ in stats])
+    n_sem = np.array([e for _, e, _ in stats])
+    n_err = np.array([b for _, _, b in stats])
     E_inv = np.geomspace(40e3, 700e3, 12 if quick else 30)
     m_inv = np.array(
         [solve_nucleation_density(base.with_stiffness(float(E)), float(target(E))) for E in E_inv]
     )
     fig, (ax, ax_m) = plt.subplots(1, 2, figsize=(9, 3.8), constrained_layout=True)
-    ax.plot(E_line / 1e3, n_line, "C3-", label="theory, pressures ∝ E")
-    ax.errorbar(E_sim / 1e3, n_sim, yerr=n_err, fmt="ko", capsize=3, label="3D simulation")
-    ax.plot(E_line / 1e3, target(E_line), "C0--", label="target n(E)")
+    target_label = (
+        "illustrative target $n \\propto E$ (not measured)"
+        if data is None
+        else "target: line fitted to the experiment"
+    )
+    ax.plot(E_line / 1e3, n_line, "C3-", label="SI theory, pressures $\\propto E$")
+    ax.errorbar(
+        E_sim / 1e3,
+        n_sim,
+        yerr=n_err,
+        fmt="ko",
+        capsize=3,
+        label="3D simulation (statistical error)",
+    )
+    ax.plot(E_line / 1e3, target(E_line), "C0--", label=target_label)
     if data is not None:
         ax.plot(data[0] / 1e3, data[1], "C0o", label="experiment")
-    ax.set(xlabel="E [kPa]", ylabel="density n [µm⁻³]", xscale="log", yscale="log", title="A")
-    ax.legend(fontsize=8)
-    ax_m.plot(E_inv / 1e3, m_inv, "C3o-", label="m(E) solving n_theory = n_target")
-    ax_m.axhline(base.m, color="0.5", ls=":", label="m of Fig. 2")
+    ax.set(
+        xlabel="Young's modulus $E$ [kPa]",
+        ylabel="density $n$ of cavitated droplets [µm⁻³]",
+        xscale="log",
+        yscale="log",
+        title="A: $n$ vs $E$",
+    )
+    # headroom above the curves (log axis) for the legend
+    low, high = ax.get_ylim()
+    ax.set_ylim(low, high * (high / low) ** 0.45)
+    ax.legend(fontsize=8, loc="upper left")
+    ax_m.plot(E_inv / 1e3, m_inv, "C3o-", label="$m(E)$ with SI theory $n$ = target $n$")
+    ax_m.axhline(base.m, color="0.5", ls=":", label="$m$ of Fig. 2")
     ax_m.set(
-        xlabel="E [kPa]",
-        ylabel="nucleation density m [µm⁻³]",
+        xlabel="Young's modulus $E$ [kPa]",
+        ylabel="nucleation density $m$ [µm⁻³]",
         xscale="log",
         yscale="log",
         title="B: inverse problem",
     )
-    ax_m.legend(fontsize=8, loc="upper left")
+    ax_m.legend(fontsize=8, loc="lower right")
     meta: dict[str, object] = {
         "target": target_text,
         "E_sim_Pa": E_sim,
         "n_sim_mean": n_sim,
-        "n_sim_sem": n_err,
+        "n_sim_sem": n_sem,
+        "n_sim_error_bar": n_err,
         "n_theory_at_E_sim": [solve_density(p) for p, _ in points],
         "boxes_um": [L for _, L in points],
         "seeds": seeds,
@@ -157,21 +183,28 @@ def main(quick: bool = False, out: Path = Path("figures"), experiment: Path | No
             p = p.replace(m=float(m_inv[i]), eta_over_m=p.eta / float(m_inv[i]))
             check_points.append((p, box_for_density(target(E_inv[i]), 20, 4.0, 60.0, 160.0)))
         check = run_simulations(check_points, [1, 2, 3], spacing=4.0, cache_dir=out / "cache")
-        n_check = [mean_and_error([r["n"] for r in rs]) for rs in check]
-        inset = ax_m.inset_axes([0.6, 0.12, 0.37, 0.37])
-        inset.plot(E_inv / 1e3, target(E_inv), "C0--")
+        n_check = [density_and_error(rs) for rs in check]
+        # upper left is empty: m(E) rises from the lower left; n in 1e-5 um^-3 (no offset text)
+        inset = ax_m.inset_axes([0.12, 0.56, 0.34, 0.33])
+        inset.plot(E_inv / 1e3, target(E_inv) / 1e-5, "C0--")
         inset.errorbar(
-            E_inv[pick] / 1e3, [a for a, _ in n_check], yerr=[b for _, b in n_check], fmt="ko"
+            E_inv[pick] / 1e3,
+            [a / 1e-5 for a, _, _ in n_check],
+            yerr=[b / 1e-5 for _, _, b in n_check],
+            fmt="ko",
+            ms=4,
         )
-        inset.set_title("n(E) at m(E)", fontsize=7)
+        inset.set_xlabel("$E$ [kPa]", fontsize=7, labelpad=1)
+        inset.set_ylabel("$n$ [$10^{-5}$ µm⁻³]", fontsize=7, labelpad=1)
+        inset.set_title("3D $n$ at $m(E)$ vs target", fontsize=7)
         inset.tick_params(labelsize=6)
-        meta["check_3d"] = {"E_Pa": E_inv[pick], "n_sim": n_check}
-    from matplotlib.ticker import NullFormatter, ScalarFormatter
-
+        meta["check_3d"] = {
+            "E_Pa": E_inv[pick],
+            "n_sim": [a for a, _, _ in n_check],
+            "n_sim_error_bar": [b for _, _, b in n_check],
+        }
     for a in (ax, ax_m):
-        a.set_xticks([50, 100, 200, 500])
-        a.xaxis.set_major_formatter(ScalarFormatter())
-        a.xaxis.set_minor_formatter(NullFormatter())
+        plain_log_ticks(a.xaxis, [50, 100, 200, 500])
     png = save_figure(fig, out, "fig6")
     plt.close(fig)
     write_csv(

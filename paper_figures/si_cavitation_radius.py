@@ -1,7 +1,8 @@
 """SI Fig. [Cavitation_dependency]: density n of cavitated droplets vs the cavitation radius R_cav.
 
-Black symbols: 3D simulations of the Fig. 3 set (eta/m = 3e5 E um^3) with R_cav varied (mean and
-standard error over seeds; a droplet counts as cavitated above its R_cav). Red line: the SI theory,
+Black symbols: 3D simulations of the Fig. 3 set (eta/m = 3e5 E um^3) with R_cav varied (mean over
+seeds; error bar: the larger of the seed standard error and the pooled Poisson error; a droplet
+counts as cavitated above its R_cav). Red line: the SI theory,
 in which R_cav is the absorbing radius of the depletion profile, so the theory does depend on R_cav
 (about n ~ R_cav^-0.55, docs/paper_discrepancies.md); the SI's claim of independence is about the
 simulations, and the JSON reports both slopes.
@@ -16,7 +17,8 @@ import numpy as np
 from elastocav import get_preset
 from elastocav.paper_figures._common import (
     box_for_density,
-    mean_and_error,
+    density_and_error,
+    plain_log_ticks,
     pyplot,
     run_simulations,
     save_figure,
@@ -50,32 +52,38 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         for r, nt in zip(R_cav, n_th, strict=True)
     ]
     runs = run_simulations(points, seeds, spacing=spacing, cache_dir=out / "cache")
-    stats = [mean_and_error([r["n"] for r in rs]) for rs in runs]
-    n_sim = np.array([a for a, _ in stats])
-    n_err = np.array([b for _, b in stats])
+    stats = [density_and_error(rs) for rs in runs]
+    n_sim = np.array([a for a, _, _ in stats])
+    n_sem = np.array([b for _, b, _ in stats])
+    n_err = np.array([c for _, _, c in stats])
     r_line = np.geomspace(0.4, R_cav[-1] * 1.3, 40)
     fig, ax = plt.subplots(figsize=(5, 3.6), constrained_layout=True)
-    ax.plot(r_line, solve_density_many(base, R_cav=r_line), "C3-", label="theory")
-    ax.errorbar(R_cav, n_sim, yerr=n_err, fmt="ko", capsize=3, label="3D simulation")
+    ax.plot(r_line, solve_density_many(base, R_cav=r_line), "C3-", label="SI theory")
+    ax.errorbar(
+        R_cav, n_sim, yerr=n_err, fmt="ko", capsize=3, label="3D simulation (statistical error)"
+    )
     ax.set(
         xscale="log",
         yscale="log",
-        xlabel="cavitation radius R_cav [µm]",
-        ylabel="density n [µm⁻³]",
+        xlabel=r"cavitation radius $R_\mathrm{cav}$ [µm]",
+        ylabel="density $n$ of cavitated droplets [µm⁻³]",
     )
+    # plain numbers at the simulated radii instead of crowded 3x10^0, 4x10^0 minor labels
+    plain_log_ticks(ax.xaxis, [0.5, 1, 2, 3, 5])
     ax.legend(fontsize=8)
     png = save_figure(fig, out, "si_cavitation_radius")
     plt.close(fig)
     write_csv(
         out / "si_cavitation_radius.csv",
-        {"R_cav_um": R_cav, "n_sim": n_sim, "n_sim_sem": n_err, "n_theory": n_th},
+        {"R_cav_um": R_cav, "n_sim": n_sim, "n_sim_err": n_err, "n_theory": n_th},
     )
     write_json(
         out / "si_cavitation_radius.json",
         {
             "R_cav_um": R_cav,
             "n_sim_mean": n_sim,
-            "n_sim_sem": n_err,
+            "n_sim_sem": n_sem,
+            "n_sim_error_bar": n_err,
             "n_theory": n_th,
             "slope_log_n_log_Rcav_sim": _slope(R_cav, n_sim),
             "slope_log_n_log_Rcav_theory": _slope(R_cav, n_th),

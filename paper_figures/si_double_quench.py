@@ -2,7 +2,9 @@
 three times (first cavitations, the grown first generation just before the second, final state).
 
 Cavitated droplets are disks of their radius coloured by the protocol segment in which they
-cavitated; droplets held at mesh size are black dots (enlarged for visibility, as in the SI).
+cavitated (blue: before the rate switch, orange: after it); droplets held at mesh size are black
+dots (enlarged for visibility, as in the SI). Left: dotted lines mark the rate switch and the end
+of the quench, thin red lines the times of the three snapshots; the legend says so.
 Parameters: preset ``si_double_quench`` (= ``fig5_double_quench``).
 """
 
@@ -53,7 +55,20 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ax.axvline(t, color="k", ls=":")
     for t in snaps:
         ax.axvline(t, color="C3", lw=0.6)
-    ax.set(xlabel="time t [s]", ylabel="radius R [µm]", yscale="log", title="radii")
+    # the legend says what the colours and marker lines mean (empty handles: no extra data)
+    ax.plot([], [], color="C0", label=f"cavitated before the rate switch: {(big & ~gen2).sum()}")
+    ax.plot([], [], color="C1", label=f"cavitated after the rate switch: {(big & gen2).sum()}")
+    ax.plot([], [], color="0.75", label=f"held at mesh size: {(~big).sum()}")
+    ax.plot([], [], "k:", label="rate switch; end of quench")
+    ax.plot([], [], color="C3", lw=0.6, label="times of the snapshots (right)")
+    ax.set(
+        xlabel="time $t$ [s]",
+        ylabel="droplet radius $R$ [µm]",
+        yscale="log",
+        title="droplet radii",
+        ylim=(None, 40 * np.nanmax(res.radii)),
+    )
+    ax.legend(fontsize=7, loc="upper left")
     counts = []
     for ax, t in zip(axes[1:], snaps, strict=True):
         i = int(np.argmin(abs(res.times - t)))
@@ -63,8 +78,14 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ax.plot(res.positions[~cav, 0], res.positions[~cav, 1], "k.", ms=1.5)
         for (x, y), r, g in zip(res.positions[cav, :2], R[cav], gen2[cav], strict=True):
             ax.add_patch(plt.Circle((x, y), r, color="C1" if g else "C0", alpha=0.8, lw=0))
-        ax.set(xlim=(0, L), ylim=(0, L), aspect="equal", title=f"t = {res.times[i]:.0f} s")
-        ax.set_xlabel("x [µm]")
+        ax.set(
+            xlim=(0, L),
+            ylim=(0, L),
+            aspect="equal",
+            title=f"$t$ = {res.times[i]:.0f} s: {int(cav.sum())} cavitated",
+            xlabel="$x$ [µm]",
+            ylabel="$y$ [µm]",
+        )
     png = save_figure(fig, out, "si_double_quench")
     plt.close(fig)
     write_json(

@@ -2,8 +2,9 @@
 
 No droplets at t = 0; droplets appear as a Poisson process of rate p_nuc in the whole box (the SI:
 0.5 1/s "at each time step"; see docs/paper_discrepancies.md) with R = ell/2. Panels A, B: x-y
-projection of the final state (disks scaled with R, grey for droplets below R_cav); C, D: R_i(t) of
-every nucleated droplet. The SI states that with Neo-Hookean the new droplets grow to a wide range
+projection of the final state over the heat map of the z-averaged dilute concentration c (disks
+scaled with R, grey scale = depth z, white rims on droplets above R_cav); C, D: R_i(t) of every
+nucleated droplet. The SI states that with Neo-Hookean the new droplets grow to a wide range
 of radii while with Breakage most stay at mesh size. The SI prints no box size; we use 40 um.
 """
 
@@ -45,29 +46,43 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             t_end=p.t_final,
             nucleation=events,
             save_times=np.linspace(0, p.t_final, 81),
+            field_times=[p.t_final],
             config=config,
         )
         R = res.final_radii
         big = R > p.R_cav
         ax = axes[0, k]
+        # the caption's heat map: the dilute concentration c averaged along z at the end
+        image = ax.imshow(
+            res.fields[-1].mean(axis=2).T,
+            origin="lower",
+            extent=(0, BOX, 0, BOX),
+            cmap="viridis",
+            interpolation="nearest",
+        )
+        fig.colorbar(image, ax=ax, label=r"$\langle c\rangle_z$ [ν⁻¹]", shrink=0.85)
+        # grey scale: depth z (dark = near, light = far), disks scaled with R
+        depth = res.positions[:, 2] / BOX if len(R) else np.zeros(0)
+        shade = [(0.15 + 0.7 * z,) * 3 for z in depth]
         ax.scatter(
             res.positions[:, 0],
             res.positions[:, 1],
             s=8 + 20 * R**2,
-            c=np.where(big, "C0", "0.6"),
-            alpha=0.7,
+            c=shade,
+            edgecolors=np.where(big, "w", "none"),
+            linewidths=0.8,
         )
         ax.set(
             xlim=(0, BOX),
             ylim=(0, BOX),
             aspect="equal",
-            xlabel="x [µm]",
-            ylabel="y [µm]",
-            title=f"{'AB'[k]}: {label}, {big.sum()} of {len(R)} above R_cav",
+            xlabel="$x$ [µm]",
+            ylabel="$y$ [µm]",
+            title=f"{'AB'[k]}: {label}, {big.sum()} of {len(R)} cavitated",
         )
         ax = axes[1, k]
         ax.plot(res.times, res.radii, "k-", lw=0.4, alpha=0.5)
-        ax.set(xlabel="time t [s]", ylabel="droplet radius R [µm]", title=f"{'CD'[k]}: {label}")
+        ax.set(xlabel="time $t$ [s]", ylabel="droplet radius $R$ [µm]", title=f"{'CD'[k]}: {label}")
         meta[label] = {
             "nucleated": len(R),
             "cavitated": int(big.sum()),

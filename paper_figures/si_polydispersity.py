@@ -47,8 +47,10 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         ax.errorbar(xs / scale, [a for a, _ in pd], yerr=[b for _, b in pd], fmt="ko-", capsize=3)
         ax.set(
             xscale="log",
-            xlabel="η/m [E µm³]" if name == "eta_over_m" else "rate α [s⁻¹ ν⁻¹]",
-            ylabel="polydispersity std(R)/⟨R⟩",
+            xlabel=r"mesh heterogeneity $\eta/m$ [$E$ µm³]"
+            if name == "eta_over_m"
+            else r"rate $\alpha$ [s⁻¹ ν⁻¹]",
+            ylabel=r"polydispersity std$(R)/\langle R\rangle$",
             title=label,
             ylim=(0, None),
         )

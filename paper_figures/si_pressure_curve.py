@@ -40,13 +40,11 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     ax.axvline(p.ell, color="0.5", ls=":")
     ax.axvline(p.R_cav, color="0.5", ls=":")
     ax.axhline(p.P_inf / p.E, color="C3", ls="--", label="$P_\\infty$")
-    ax.set(
-        xlabel="droplet radius R [µm]",
-        ylabel="pressure P / E",
-        ylim=(0, 1.1 * (p.P_cav_min + window) / p.E),
-    )
-    ax.text(p.ell, 0.05, " ℓ", color="0.3")
-    ax.text(p.R_cav, 0.05, " $R_\\mathrm{cav}$", color="0.3")
+    top = 1.1 * (p.P_cav_min + window) / p.E
+    ax.set(xlabel="droplet radius $R$ [µm]", ylabel="scaled pressure $P/E$", ylim=(0, top))
+    # the marks sit at the top, where neither the curve nor the band reaches (at R = ell, P = 0)
+    ax.text(p.ell, 0.93 * top, r" mesh size $\ell$", color="0.2", fontsize=9, va="center")
+    ax.text(p.R_cav, 0.93 * top, r" $R_\mathrm{cav}$", color="0.2", fontsize=9, va="center")
     ax.legend(fontsize=8, loc="lower right")
     png = save_figure(fig, out, "si_pressure_curve", dpi=110)
     plt.close(fig)

@@ -40,7 +40,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     c = steady_profile(r, pred.t_bar, pred.n, params)
     c_sat = params.c0 - params.alpha * pred.t_bar
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    ax1.plot(r, c, "k-", label=r"$c(r,\bar t)$ (Eq. S phi_of_r)")
+    ax1.plot(r, c, "k-", label=r"steady depletion profile $c(r,\bar t)$")
     ax1.axhline(
         equilibrium_concentration(params.P_cav_min, c_sat, params.c_in_kT),
         color="C3",

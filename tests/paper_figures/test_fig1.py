@@ -4,11 +4,10 @@ import json
 
 import numpy as np
 
-from elastocav.paper_figures import fig1
 
-
-def test_fig1_quick(tmp_path):
-    png = fig1.main(quick=True, out=tmp_path)
+def test_fig1_quick(quick_figure):
+    drawn = quick_figure("fig1")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000 and (tmp_path / "fig1.pdf").exists()
     meta = json.loads((tmp_path / "fig1.json").read_text())
     # Breakage with P_inf < g < P_cav: a held state and a finite barrier; Neo-Hookean below 5E/6:

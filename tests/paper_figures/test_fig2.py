@@ -2,11 +2,10 @@
 
 import json
 
-from elastocav.paper_figures import fig2
 
-
-def test_fig2_quick(tmp_path):
-    png = fig2.main(quick=True, out=tmp_path)
+def test_fig2_quick(quick_figure):
+    drawn = quick_figure("fig2")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 20_000 and (tmp_path / "fig2.pdf").exists()
     meta = json.loads((tmp_path / "fig2.json").read_text())
     NH, BR = meta["NH"], meta["BR"]

@@ -5,11 +5,10 @@ import json
 
 import numpy as np
 
-from elastocav.paper_figures import fig3
 
-
-def test_fig3_quick(tmp_path):
-    png = fig3.main(quick=True, out=tmp_path)
+def test_fig3_quick(quick_figure):
+    drawn = quick_figure("fig3")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000 and (tmp_path / "fig3.pdf").exists()
     meta = json.loads((tmp_path / "fig3.json").read_text())
     NH, BR = meta["NH"], meta["BR"]

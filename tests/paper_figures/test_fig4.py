@@ -4,12 +4,10 @@ import json
 
 import numpy as np
 
-from elastocav.paper_figures import fig4
 
-
-def test_fig4_quick(shared_out):
-    tmp_path = shared_out
-    png = fig4.main(quick=True, out=tmp_path)
+def test_fig4_quick(quick_figure):
+    drawn = quick_figure("fig4")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000 and (tmp_path / "fig4.pdf").exists()
     meta = json.loads((tmp_path / "fig4.json").read_text())
     A, B = meta["A"], meta["B"]

@@ -2,11 +2,10 @@
 
 import json
 
-from elastocav.paper_figures import fig5
 
-
-def test_fig5_quick(tmp_path):
-    png = fig5.main(quick=True, out=tmp_path)
+def test_fig5_quick(quick_figure):
+    drawn = quick_figure("fig5")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000 and (tmp_path / "fig5.pdf").exists()
     meta = json.loads((tmp_path / "fig5.json").read_text())
     first, second = meta["simulation_by_segment"]["0"], meta["simulation_by_segment"]["1"]

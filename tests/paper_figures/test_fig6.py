@@ -11,9 +11,9 @@ from elastocav.paper_figures import fig6
 from elastocav.theory import solve_density
 
 
-def test_fig6_quick(shared_out):
-    tmp_path = shared_out
-    png = fig6.main(quick=True, out=tmp_path)
+def test_fig6_quick(quick_figure):
+    drawn = quick_figure("fig6")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000 and (tmp_path / "fig6.pdf").exists()
     meta = json.loads((tmp_path / "fig6.json").read_text())
     assert meta["target"].startswith("illustrative")
@@ -32,12 +32,14 @@ def test_fig6_quick(shared_out):
     assert math.isclose(solve_density(p), meta["n_target_at_E_inverse"][5], rel_tol=1e-6)
 
 
-def test_fig6_experiment_csv(shared_out, tmp_path):
-    # the 3D runs are those of test_fig6_quick (shared cache); only the target changes
+def test_fig6_experiment_csv(quick_figure, tmp_path):
+    # the 3D runs are those of the quick fig6 (its sweep cache, linked); only the target changes
+    shared = quick_figure("fig6").out
+    (tmp_path / "cache").symlink_to(shared / "cache", target_is_directory=True)
     csv = tmp_path / "style.csv"
     csv.write_text("E_Pa,n_per_um3\n100000,1e-5\n200000,2e-5\n300000,3e-5\n")
-    fig6.main(quick=True, out=shared_out, experiment=csv)
-    meta = json.loads((shared_out / "fig6.json").read_text())
+    fig6.main(quick=True, out=tmp_path, experiment=csv)
+    meta = json.loads((tmp_path / "fig6.json").read_text())
     assert "fitted" in meta["target"]
     # the fitted line is n = 1e-10 E exactly
     assert np.allclose(meta["n_target_at_E_inverse"], 1e-10 * np.array(meta["E_inverse_Pa"]))

@@ -4,16 +4,10 @@ import json
 
 import numpy as np
 
-from elastocav.paper_figures import (
-    si_cavitation_radius,
-    si_double_quench,
-    si_polydispersity,
-    si_triple_quench,
-)
 
-
-def test_si_cavitation_radius_quick(tmp_path):
-    png = si_cavitation_radius.main(quick=True, out=tmp_path)
+def test_si_cavitation_radius_quick(quick_figure):
+    drawn = quick_figure("si_cavitation_radius")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 5_000
     meta = json.loads((tmp_path / "si_cavitation_radius.json").read_text())
     # the theory's absorbing radius is R_cav: n ~ R_cav^-0.56 (deterministic, docs)
@@ -25,9 +19,10 @@ def test_si_cavitation_radius_quick(tmp_path):
     assert -0.5 < slope < 0.3 and slope > meta["slope_log_n_log_Rcav_theory"]
 
 
-def test_si_polydispersity_quick(shared_out):
-    # runs after test_fig4 in the same folder: reuses its cached 3D runs
-    png = si_polydispersity.main(quick=True, out=shared_out)
+def test_si_polydispersity_quick(quick_figure):
+    # drawn in the folder of fig4: reuses its cached 3D runs
+    drawn = quick_figure("si_polydispersity")
+    png, shared_out = drawn.png, drawn.out
     assert png.stat().st_size > 5_000
     meta = json.loads((shared_out / "si_polydispersity.json").read_text())
     pd = np.array(meta["A"]["polydispersity_mean"] + meta["B"]["polydispersity_mean"])
@@ -35,8 +30,9 @@ def test_si_polydispersity_quick(shared_out):
     assert np.all((pd > 0) & (pd < 0.25)), pd
 
 
-def test_si_double_quench_quick(tmp_path):
-    png = si_double_quench.main(quick=True, out=tmp_path)
+def test_si_double_quench_quick(quick_figure):
+    drawn = quick_figure("si_double_quench")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000
     meta = json.loads((tmp_path / "si_double_quench.json").read_text())
     first, before, final = meta["cavitated_at_snapshots"]
@@ -45,8 +41,9 @@ def test_si_double_quench_quick(tmp_path):
     assert meta["second_generation"] >= 2 and 0 < first <= before
 
 
-def test_si_triple_quench_quick(tmp_path):
-    png = si_triple_quench.main(quick=True, out=tmp_path)
+def test_si_triple_quench_quick(quick_figure):
+    drawn = quick_figure("si_triple_quench")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 10_000
     meta = json.loads((tmp_path / "si_triple_quench.json").read_text())
     seg = meta["simulation_by_segment"]

@@ -2,11 +2,9 @@
 
 import json
 
-from elastocav.paper_figures import si_nucleation
 
-
-def test_quick(tmp_path):
-    si_nucleation.main(quick=True, out=tmp_path)
+def test_quick(quick_figure):
+    tmp_path = quick_figure("si_nucleation").out
     meta = json.loads((tmp_path / "si_nucleation.json").read_text())
     nh, br = meta["Neo-Hookean"], meta["Breakage"]
     assert nh["nucleated"] > 20 and br["nucleated"] > 20  # 0.1 1/s over ~850 s: about 85 events

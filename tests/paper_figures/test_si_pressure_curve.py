@@ -3,11 +3,11 @@
 import numpy as np
 
 from elastocav import Parameters
-from elastocav.paper_figures import si_pressure_curve
 
 
-def test_quick(tmp_path):
-    png = si_pressure_curve.main(quick=True, out=tmp_path)
+def test_quick(quick_figure):
+    drawn = quick_figure("si_pressure_curve")
+    png, tmp_path = drawn.png, drawn.out
     assert png.stat().st_size > 5_000
     R, low, high = np.loadtxt(
         tmp_path / "si_pressure_curve.csv", delimiter=",", skiprows=1, unpack=True
