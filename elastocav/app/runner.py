@@ -27,8 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
-from elastocav.scene import Observable, Scene, SceneError
+from elastocav.app.scene import Observable, Scene, SceneError
+from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.storage import savefig_atomic, write_hdf5_atomic, write_parameters
+from elastocav.theory.density import predict_density
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
 
@@ -115,19 +119,39 @@ def _worst_error(row: dict, observables, box: float | None = None) -> float:
 
 
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
-    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable."""
+    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
+
+    Only models that can run the scene's pressure law are candidates (``params.material.supports``:
+    the cell model runs Breakage only, so a Neo-Hookean scene goes to the theory or the 3D solver).
+    """
     wanted = set(scene.observables)
+    material = scene.params.material
+    law_models = [m for m in Model if m.value in material.supports]
     if forced is not None:
+        if forced not in law_models:
+            material.require(
+                forced.value
+            )  # UnsupportedModelError naming the law and who can run it
         missing = wanted - CAPABILITIES[forced]
         if missing:
             names = ", ".join(sorted(o.value for o in missing))
             raise SceneError(
                 f"model = {forced.value!r} cannot deliver observables {names}; allowed models for "
-                f"them: {', '.join(m.value for m in Model if wanted <= CAPABILITIES[m])}"
+                f"them: {', '.join(m.value for m in law_models if wanted <= CAPABILITIES[m])}"
             )
         candidates = [forced]
     else:
-        candidates = [m for m in Model if wanted <= CAPABILITIES[m]]
+        candidates = [m for m in law_models if wanted <= CAPABILITIES[m]]
+        if not candidates:
+            raise SceneError(
+                f"no model delivers {', '.join(sorted(o.value for o in wanted))} for "
+                f"pressure_law = {material.name!r}; the models that run it "
+                f"({', '.join(m.value for m in law_models)}) deliver "
+                + "; ".join(
+                    f"{m.value}: {', '.join(sorted(o.value for o in CAPABILITIES[m]))}"
+                    for m in law_models
+                )
+            )
     if Model.FULL_3D in candidates and scene.domain is None and forced is None:
         # a 3D run needs a box; without one the 3D solver is only chosen if nothing else can deliver
         if len(candidates) > 1:
@@ -194,7 +218,7 @@ class RunResult:
 
     def plot(self, path: str | os.PathLike) -> Path | None:
         """Save the plot a user wants to see for this run (growth curve, radii, g(r)); atomic."""
-        import matplotlib
+        import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
@@ -243,15 +267,11 @@ class RunResult:
 
 
 def _run_theory(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.theory.density import predict_density
-
     pred = predict_density(scene.params)
     return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
 
 
 def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
-
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
     details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol)
@@ -272,9 +292,6 @@ def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
 
 
 def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
-    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
-    from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
-
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params
