@@ -227,11 +227,12 @@ class Result:
     """Base of every result class (a dataclass with ``eq=False``, so that this equality holds).
 
     Class attributes a subclass sets:
-        kind: its dotted public name, e.g. ``"elastocav.reduced.CellResult"``; registers the class
-            with :func:`load` (the module part is imported by :func:`load` if needed).
-        UNITS: unit of every array field and numeric scalar field (``"1"``: dimensionless), and
-            ``"field.key"`` for the entries of a mapping or dataclass field (stored as a group).
-        diagnostics_type: its :class:`Diagnostics` subclass (None if it has none).
+
+    * ``kind``: its dotted public name, e.g. ``"elastocav.reduced.CellResult"``; registers the
+      class with :func:`load` (the module part is imported by :func:`load` if needed).
+    * ``UNITS``: unit of every array field and numeric scalar field (``"1"``: dimensionless), and
+      ``"field.key"`` for the entries of a mapping or dataclass field (stored as a group).
+    * ``diagnostics_type``: its :class:`Diagnostics` subclass (None if it has none).
 
     Subclasses whose fields are not plain scalars, arrays, mappings, ``params`` and ``diagnostics``
     override :meth:`_to_record` / :meth:`_from_record`.

@@ -50,7 +50,7 @@ class DensityDetails:
         R_bind: droplet radius at t_bind (um); t_cav: cavitation time of the central droplet (s).
         n_cells, rtol: resolution used.
         n_coarse: the root on a grid with half the cells and twice the time tolerance.
-        error_estimate: |n - n_coarse| / n (an upper estimate of the relative discretisation error).
+        error_estimate: ``|n - n_coarse| / n`` (an upper estimate of the relative discretisation error).
         evaluations: cell simulations run for the fine root; wall_time: total wall time (s).
     """
 

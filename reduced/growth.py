@@ -111,7 +111,7 @@ def compute_generation_volumes(
 
     Returns:
         ``(volumes, balance_error)``: V_k(t_end) in um^3 ``(G,)`` and the relative residual of the
-        balance, |sum n_k c_in (V_k - V_cav) - (c_sat(t_1) - c_sat(t_end))| / (c_sat(t_1) -
+        balance, ``|sum n_k c_in (V_k - V_cav) - (c_sat(t_1) - c_sat(t_end))|`` / (c_sat(t_1) -
         c_sat(t_end)) (0 when the right side is 0). Generations with t_k > t_end keep V_cav. Empty
         input gives empty volumes and a NaN balance error.
     """

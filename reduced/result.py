@@ -60,8 +60,8 @@ class CellResult(Result):
         snapshot_times ``(S,)``, snapshot_r ``(S, n_cells)`` (cell centres, um), snapshot_c
             ``(S, n_cells)`` (1/nu): profiles at the requested times.
         t_cav: time the central droplet cavitated (s), NaN if it never did.
-        balance_error: max over time of |material - material(0)| / material(0).
-        droplet_mismatch: max over time of |droplet material - c_in 4 pi R^3 / 3| / material(0).
+        balance_error: max over time of ``|material - material(0)|`` / material(0).
+        droplet_mismatch: max over time of ``|droplet material - c_in 4 pi R^3 / 3|`` / material(0).
         steps, rejected, dt_min, dt_max, wall_time, stop_reason: diagnostics of the loop (also
             as the typed :attr:`diagnostics`); version: package version of the run.
     """

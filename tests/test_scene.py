@@ -132,3 +132,31 @@ def test_temperature_table_gives_rates_switches_and_delta_c():
         )
     with pytest.raises(SceneError, match="c_sat_per_kelvin is missing"):
         parse_scene({"protocol": {"temperatures": table}})
+
+
+def test_scene_schema_lists_exactly_the_keys_the_parser_accepts():
+    from elastocav.app import scene as scene_module
+
+    schema = {k.key for k in scene_module.scene_schema()}
+    sections = {"material", "mixture", "nucleation", "protocol", "domain"}
+    parser = (
+        (scene_module._TOP_KEYS - sections)
+        | {f"{s}.{k}" for s, fields in scene_module._FIELDS.items() for k in fields}
+        | {f"protocol.{k}" for k in scene_module._PROTOCOL_KEYS}
+        | {f"domain.{k}" for k in scene_module._DOMAIN_KEYS}
+    )
+    assert schema == parser
+
+
+def test_scene_schema_defaults_are_what_an_empty_scene_gets():
+    from elastocav.app.scene import parse_scene, scene_schema
+
+    empty = parse_scene({})
+    keys = {k.key: k for k in scene_schema()}
+    assert keys["accuracy"].default == str(empty.accuracy)
+    assert keys["observables"].default == ", ".join(o.value for o in empty.observables)
+    for key in keys.values():
+        if key.field is not None and key.field != "pressure_law":
+            # shown with 6 significant digits: equal within 1e-5 relative
+            value, exact = float(key.default.split()[0]), getattr(empty.params, key.field)
+            assert abs(value - exact) <= 1e-5 * abs(exact), key

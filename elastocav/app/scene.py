@@ -45,7 +45,17 @@ from pathlib import Path
 from elastocav.parameters import Parameters
 from elastocav.presets import PRESETS
 
-__all__ = ["Boundaries", "Domain", "Observable", "Scene", "SceneError", "load_scene", "parse_scene"]
+__all__ = [
+    "Boundaries",
+    "Domain",
+    "Observable",
+    "Scene",
+    "SceneError",
+    "SceneKey",
+    "load_scene",
+    "parse_scene",
+    "scene_schema",
+]
 
 
 class SceneError(ValueError):
@@ -155,6 +165,136 @@ _TOP_KEYS = {
 }
 
 
+#: Defaults of the scene keys that are not parameters (parse_scene reads them from here).
+_DEFAULTS: dict[str, object] = {
+    "preset": "fig2_breakage",
+    "observables": ("density", "final_radius"),
+    "accuracy": 0.1,
+    "domain.boundaries": Boundaries.NO_FLUX.value,
+}
+
+#: What each key that is not a Parameters field means: (unit shown to people, default in words or
+#: None to take :data:`_DEFAULTS`, description). scene_schema() fails if a key lacks an entry.
+_DESCRIPTIONS: dict[str, tuple[str, str | None, str]] = {
+    "name": ("", "the file name without .toml", "Name of the scene, printed in the run report."),
+    "preset": ("", None, "Parameter set of the paper to start from; the keys below change it."),
+    "observables": (
+        "",
+        None,
+        "What to compute: any of " + ", ".join(f"``{o.value}``" for o in Observable) + ".",
+    ),
+    "accuracy": (
+        "relative",
+        None,
+        "Wanted relative error of every observable, in (0, 1]; the runner picks the cheapest "
+        "model whose measured error meets it.",
+    ),
+    "seed": (
+        "",
+        "random",
+        "Seed of the droplet positions and thresholds (3D model), an integer >= 0.",
+    ),
+    "t_end": ("s", "the end of the quench", "End of the run."),
+    "protocol.rates": (
+        "1/(s ν)",
+        "the preset's alpha",
+        "Rates at which c_sat decreases, one per segment of the protocol.",
+    ),
+    "protocol.switch_times": (
+        "s",
+        "none",
+        "Times at which the next rate starts: one fewer than rates.",
+    ),
+    "protocol.temperatures": (
+        "[s, K]",
+        "none",
+        "Instead of rates: a table of [time, temperature] points (cooling only); c_sat is linear "
+        "in T.",
+    ),
+    "protocol.c_sat_per_kelvin": (
+        "1/(ν K)",
+        "none (required with temperatures)",
+        "dc_sat/dT that turns the temperature table into rates.",
+    ),
+    "domain.box": (
+        "µm",
+        "none (required for the 3D model)",
+        "Side of the cubic box of the 3D model.",
+    ),
+    "domain.grid_spacing": (
+        "µm",
+        "none (required for the 3D model)",
+        "Grid spacing h of the dilute field, at most box/4.",
+    ),
+    "domain.boundaries": ("", None, "``no-flux`` walls (as in the paper) or ``periodic``."),
+}
+
+#: Package unit of each parameter key as people read it (pint strings are for the parser).
+_SHOWN_UNITS = {
+    "Pa*um": "Pa µm",
+    "um": "µm",
+    "um**2/s": "µm²/s",
+    "1/um**3": "1/µm³",
+    "Pa*um**3": "Pa µm³",
+    "Pa": "Pa",
+    "": "1/ν",
+    None: "",
+}
+
+
+@dataclass(frozen=True)
+class SceneKey:
+    """One key of the scene format (:func:`scene_schema`)."""
+
+    key: str
+    """Dotted key, e.g. ``material.E``."""
+    unit: str
+    """Unit of a bare number (a string with units is converted); empty for non-quantities."""
+    default: str
+    """What applies when the key is absent."""
+    description: str
+    """What the key sets."""
+    field: str | None = None
+    """The :class:`~elastocav.parameters.Parameters` field it sets (None for scene-level keys)."""
+
+
+def scene_schema(preset: str = "fig2_breakage") -> tuple[SceneKey, ...]:
+    """Every key a scene file may hold, in file order, built from the tables the parser checks keys
+    against (so the documentation generated from it cannot drift from the parser).
+
+    Parameter keys default to the value of ``preset`` (what a scene without ``preset`` starts from).
+    """
+    base = PRESETS[preset]
+    keys: list[SceneKey] = []
+
+    def scene_key(name: str) -> SceneKey:
+        unit, default, text = _DESCRIPTIONS[name]
+        if default is None:
+            value = _DEFAULTS[name]
+            default = ", ".join(value) if isinstance(value, tuple) else str(value)
+        return SceneKey(name, unit, default, text)
+
+    keys += [scene_key(name) for name in _DESCRIPTIONS if "." not in name]
+    for section, fields in _FIELDS.items():
+        for key, (field, unit) in fields.items():
+            value = getattr(base, field)
+            if isinstance(value, enum.Enum):
+                value = value.value
+            shown = value if isinstance(value, str) else f"{value:.6g}"
+            keys.append(
+                SceneKey(
+                    f"{section}.{key}",
+                    _SHOWN_UNITS.get(unit, unit),
+                    f"{shown} ({preset})",
+                    f"Sets ``Parameters.{field}``.",
+                    field,
+                )
+            )
+    keys += [scene_key(f"protocol.{k}") for k in _PROTOCOL_KEYS]
+    keys += [scene_key(f"domain.{k}") for k in _DOMAIN_KEYS]
+    return tuple(keys)
+
+
 @functools.lru_cache(maxsize=1)
 def _units():
     import pint
@@ -262,7 +402,7 @@ def _temperature_table(protocol: dict, changes: dict, origin: dict) -> None:
 def parse_scene(data: dict, *, name: str = "scene") -> Scene:
     """Validate a scene given as a dict (what TOML parses to)."""
     _check_keys("", data, _TOP_KEYS)
-    preset = data.get("preset", "fig2_breakage")
+    preset = data.get("preset", _DEFAULTS["preset"])
     if preset not in PRESETS:
         raise SceneError(f"preset = {preset!r}: allowed are {', '.join(sorted(PRESETS))}")
     changes: dict[str, object] = {}
@@ -304,7 +444,7 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
         match = re.search(r"parameter (\w+)=", str(err))
         key = origin.get(match.group(1), match.group(1)) if match else "?"
         raise SceneError(f"{key}: {err}") from None
-    observables = data.get("observables", ["density", "final_radius"])
+    observables = data.get("observables", list(_DEFAULTS["observables"]))
     allowed_obs = [o.value for o in Observable]
     if not isinstance(observables, list) or not observables:
         raise SceneError(
@@ -315,7 +455,7 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
             raise SceneError(
                 f"observables: {obs!r} is unknown; allowed are {', '.join(allowed_obs)}"
             )
-    accuracy = data.get("accuracy", 0.1)
+    accuracy = data.get("accuracy", _DEFAULTS["accuracy"])
     if (
         isinstance(accuracy, bool)
         or not isinstance(accuracy, (int, float))
@@ -332,7 +472,7 @@ def parse_scene(data: dict, *, name: str = "scene") -> Scene:
         for key in ("box", "grid_spacing"):
             if key not in table:
                 raise SceneError(f"domain.{key} is missing: allowed is a length such as '200 um'")
-        boundaries = table.get("boundaries", "no-flux")
+        boundaries = table.get("boundaries", _DEFAULTS["domain.boundaries"])
         if boundaries not in [b.value for b in Boundaries]:
             raise SceneError(
                 f"domain.boundaries = {boundaries!r}: allowed are 'no-flux', 'periodic'"
