@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 from pathlib import Path
 
 import h5py
@@ -117,6 +118,30 @@ def test_every_example_scene_runs(path, tmp_path):
     if "conservation_error" in result.observables:
         assert result.observables["conservation_error"] < 1e-10
     assert elastocav.load(result.save(tmp_path / "r.h5")) == result
+    _check_report(result)
+    png = result.plot(tmp_path / "r.png")
+    assert (png is None) == (result.choice.model.value == "theory")
+
+
+_UNITS = ("1/um^3", "um", "s", "relative", "droplets", "(Pearson)")
+
+
+def _check_report(result) -> None:
+    """The printed report: the model and why, relative errors, a unit on every number."""
+    report = result.report()
+    lines = report.splitlines()
+    assert lines[1].startswith(f"model: {result.choice.model.value}")
+    assert "why:" in report and "where it comes from:" in report
+    errors = [line for line in lines if line.startswith("    ") and "%" in line]
+    assert all("relative" in line for line in errors)
+    assert len(errors) + report.count("not measured") == len(result.choice.expected_errors)
+    start = lines.index("results:") + 1
+    for line in lines[start : start + len(result.observables)]:
+        assert line.endswith(_UNITS) or line.split()[0] in ("generations", "seed"), line
+    if "generation_densities" in result.arrays:
+        table = [line for line in lines if re.match(r"\s+\d+\s+\d+: ", line)]
+        assert len(table) == result.observables["generations"] >= 1
+        assert "n [1/um^3]" in report and "final R [um]" in report and "onset [s]" in report
 
 
 def test_cli_default_scene_and_json(tmp_path, capsys):

@@ -120,6 +120,79 @@ def _worst_error(row: dict, observables, box: float | None = None) -> float:
     return max(_expected_error(row, o, box) for o in observables)
 
 
+#: How the report names each model.
+_MODEL_NAMES = {
+    Model.THEORY: "theory (the SI's mean-field theory)",
+    Model.REDUCED: "reduced (radial cell model)",
+    Model.FULL_3D: "3d (many-droplet solver)",
+}
+
+#: Where each model's error comes from (measured by bench/tradeoff.py; docs/getting_started.md).
+_ERROR_ORIGINS = {
+    Model.THEORY: "the steady depletion profile around a droplet held at R_cav: real cavitated "
+    "droplets grow and absorb more, so n comes out too high and R too low (by n^(-1/3))",
+    Model.REDUCED: "one radial cell around one droplet, without competition between neighbours: "
+    "n too low, R from the material balance too high; generations share material by a rule",
+    Model.FULL_3D: "statistics: one box holds few cavitated droplets (scatter ~ 1/sqrt(count), "
+    "measured in a 200 um box and scaled to this one); the grid spacing adds below 1 %",
+}
+
+#: Label and unit of each observable in the report ("relative": a fraction, printed in %).
+_OBSERVABLE_LABELS = {
+    "density": ("density of cavitated droplets n", "1/um^3"),
+    "final_radius": ("final radius R (mean of the cavitated)", "um"),
+    "t_cav": ("first cavitation time t_cav", "s"),
+    "density_error_estimate": ("discretisation error of n (estimate)", "relative"),
+    "polydispersity": ("polydispersity std(R)/mean(R)", "relative"),
+    "cavitated": ("cavitated droplets", "droplets"),
+    "droplets": ("nucleated droplets", "droplets"),
+    "seed": ("seed of the droplets", ""),
+    "conservation_error": ("material conservation error", "relative"),
+    "generations": ("generations", ""),
+    "voronoi_radius_correlation": ("correlation of R with the Voronoi radius", "(Pearson)"),
+}
+
+
+def _setting_text(setting: dict) -> str:
+    """The model's resolution knobs (the benchmark's box is where its error was measured)."""
+    setting = {k: v for k, v in setting.items() if k != "box"}
+    units = {"grid_spacing": " um"}
+    return ", ".join(
+        f"{k} = {v:g}{units.get(k, '')}" if isinstance(v, float) else f"{k} = {v}"
+        for k, v in setting.items()
+    )
+
+
+def _segment_rates(params) -> list[float]:
+    return [params.alpha] + [rate for _, rate in params.rate_changes]
+
+
+def _protocol_text(params) -> str:
+    starts = [0.0] + [t for t, _ in params.rate_changes]
+    parts = [
+        f"alpha = {a:.3g} 1/(s nu) from {t:.0f} s"
+        for t, a in zip(starts, _segment_rates(params), strict=True)
+    ]
+    return "; ".join(parts) + f"; end of the quench t_final = {params.t_final:.0f} s"
+
+
+def _error_sources(choice: Choice) -> dict[str, tuple[float, float]]:
+    """observable -> (systematic, statistical) relative error of the chosen table row."""
+    try:
+        rows = TradeoffTable.load().settings(choice.model)
+    except (OSError, KeyError, ValueError):
+        return {}
+    row = next((r for r in rows if r["setting"] == choice.setting), None)
+    if row is None:
+        return {}
+    out = {}
+    for key, total in choice.expected_errors.items():
+        systematic = row["errors"].get(key)
+        if systematic is not None and math.isfinite(total):
+            out[key] = (abs(systematic), max(total - abs(systematic), 0.0))
+    return out
+
+
 def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
     """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
 
@@ -177,7 +250,13 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
         model, row, worst = min(scored, key=lambda s: (s[2], s[1]["wall_time"]))
         reason = (
             f"no model meets {scene.accuracy:.0%} for {', '.join(o.value for o in scene.observables)}; "
-            f"running the most accurate one that can deliver them (measured worst error {worst:.1%})"
+            "running the most accurate one that can deliver them ("
+            + (
+                f"measured worst error {worst:.1%} relative"
+                if math.isfinite(worst)
+                else "the error of some observable was never measured"
+            )
+            + ")"
         )
         ok = False
     if forced is not None:
@@ -215,6 +294,11 @@ class RunResult(Result):
         "voronoi_volumes": "um^3",
         "generation_densities": "1/um^3",
         "generation_final_radii": "um",
+        "generation_segments": "1",
+        "generation_onset_times": "s",
+        "generation_completion_times": "s",
+        "generation_density_errors": "1/um^3",
+        "cavitation_times": "s",
         # observables
         "observables.density": "1/um^3",
         "observables.final_radius": "um",
@@ -263,42 +347,211 @@ class RunResult(Result):
         )
 
     def plot(self, path: str | os.PathLike) -> Path | None:
-        """Save the plot a user wants to see for this run (growth curve, radii, g(r)); atomic."""
+        """Save the picture of this run (atomic): R(t) with the cavitation times and the rate
+        switches and end of the quench marked; the generations (cell model) or the size histogram
+        (3D); g(r) where it was computed. None for the theory (nothing over time to show)."""
         import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        panels = [k for k in ("radius", "radii", "g_r") if k in self.arrays]
+        a = self.arrays
+        panels = [
+            name
+            for name, present in (
+                ("growth", "radius" in a or "radii" in a),
+                ("generations", "generation_densities" in a),
+                ("histogram", "radii" in a),
+                ("g_r", "g_r" in a),
+            )
+            if present
+        ]
         if not panels:
             return None
         fig, axes = plt.subplots(
-            1, len(panels), figsize=(4.5 * len(panels), 3.5), constrained_layout=True
+            1, len(panels), figsize=(4.8 * len(panels), 3.8), constrained_layout=True
         )
-        axes = np.atleast_1d(axes)
-        for ax, key in zip(axes, panels, strict=True):
-            if key == "radius":
-                ax.plot(self.arrays["times"], self.arrays["radius"], "k-")
-                ax.set(
-                    xlabel="time t [s]",
-                    ylabel="radius of the cavitated droplet R [µm]",
-                    title="reduced cell model",
-                )
-            elif key == "radii":
-                ax.plot(self.arrays["times"], self.arrays["radii"], "k-", lw=0.5, alpha=0.5)
-                ax.set(xlabel="time t [s]", ylabel="droplet radii R_i [µm]", title="3D solver")
-            else:
-                ax.plot(self.arrays["g_r_scaled_distance"], self.arrays["g_r"], "ko-")
-                ax.axhline(1, color="0.5", ls=":")
-                ax.set(
-                    xlabel="r / mean distance",
-                    ylabel="g(r)",
-                    title="pair correlation of cavitated droplets",
-                )
+        for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
+            getattr(self, f"_plot_{panel}")(ax)
+        fig.suptitle(f"{self.scene.name}: {_MODEL_NAMES[self.choice.model]}")
         try:
             return savefig_atomic(fig, path, dpi=110)
         finally:
             plt.close(fig)
+
+    def _plot_growth(self, ax) -> None:
+        a, params = self.arrays, self.scene.params
+        times = np.asarray(a["times"])
+        if "radius" in a:
+            multi = "generation_onset_times" in a
+            label = "one cell at the total $n$" if multi else "cavitated droplet (cell model)"
+            ax.plot(times, a["radius"], "k-", label=label)
+            for g, t in enumerate(a.get("generation_onset_times", [])):
+                ax.plot(
+                    t, params.R_cav, "^", color=f"C{g}", mec="k", label=f"generation {g + 1} starts"
+                )
+            t_cav = self.observables.get("t_cav")
+            if not multi and isinstance(t_cav, float) and math.isfinite(t_cav):
+                ax.plot(t_cav, params.R_cav, "v", color="C3", label="cavitation $t_\\mathrm{cav}$")
+            top = np.nanmax(a["radius"])
+        else:
+            radii = np.asarray(a["radii"])
+            big = radii[-1] > params.R_cav
+            ax.plot(times, radii[:, ~big], color="0.75", lw=0.4)
+            ax.plot(times, radii[:, big], color="k", lw=0.6)
+            ax.plot([], [], color="0.75", label=f"held at mesh size: {(~big).sum()}")
+            ax.plot([], [], color="k", label=f"cavitated: {big.sum()}")
+            if "cavitation_times" in a and big.any():
+                t = np.asarray(a["cavitation_times"])[big]
+                ax.plot(
+                    t,
+                    np.full(t.shape, params.R_cav),
+                    "v",
+                    color="C3",
+                    ms=4,
+                    label="cavitation times",
+                )
+            top = np.nanmax(radii)
+        for k, (t, _) in enumerate(params.rate_changes):
+            if t <= times[-1]:
+                ax.axvline(t, color="0.4", ls=":", label="rate switch" if k == 0 else None)
+        if params.t_final <= times[-1] * (1 + 1e-9):
+            ax.axvline(
+                params.t_final, color="C0", ls="--", label="end of quench $t_\\mathrm{final}$"
+            )
+        ax.set(
+            xlabel="time $t$ [s]",
+            ylabel="droplet radius $R$ [µm]",
+            yscale="log",
+            ylim=(None, 8 * top),
+            title="growth",
+        )
+        ax.legend(fontsize=7, loc="upper left")
+
+    def _plot_generations(self, ax) -> None:
+        a = self.arrays
+        n = np.asarray(a["generation_densities"])
+        R = np.asarray(a["generation_final_radii"])
+        gens = np.arange(1, len(n) + 1)
+        ax.bar(gens, R, color=[f"C{k}" for k in range(len(n))])
+        ax.set_xticks(gens, [f"gen {g}\n$n$ = {v:.2g} µm⁻³" for g, v in zip(gens, n, strict=True)])
+        ax.set(ylabel="final radius $R$ [µm]", title="generations (cell model)")
+
+    def _plot_histogram(self, ax) -> None:
+        final = np.asarray(self.arrays["radii"])[-1]
+        big = final[final > self.scene.params.R_cav]
+        if big.size:
+            ax.hist(big, bins=max(3, min(15, big.size // 2)), color="0.4")
+        ax.set(
+            xlabel="final radius $R$ [µm]",
+            ylabel="count of cavitated droplets",
+            title="size distribution",
+        )
+
+    def _plot_g_r(self, ax) -> None:
+        ax.plot(self.arrays["g_r_scaled_distance"], self.arrays["g_r"], "ko-")
+        ax.axhline(1, color="0.5", ls=":")
+        ax.set(
+            xlabel="scaled distance $r$ / mean distance",
+            ylabel="pair correlation $g(r)$",
+            title="cavitated droplets",
+        )
+
+    def report(
+        self, *, output: str | os.PathLike | None = None, plot: str | os.PathLike | None = None
+    ) -> str:
+        """The run as a person reads it: model and why, its expected relative error and where that
+        error comes from, the protocol, every number with its unit, the generations (reduced),
+        the size histogram and cavitation times (3D)."""
+        scene, choice, params = self.scene, self.choice, self.scene.params
+        lines = [
+            f"scene {scene.name!r}: {params.pressure_law} law, accuracy wanted "
+            f"{scene.accuracy:.0%} relative",
+            f"model: {_MODEL_NAMES[choice.model]}"
+            + (f" ({_setting_text(choice.setting)})" if choice.setting else ""),
+            f"  why: {choice.reason}",
+            "  expected error (relative; systematic against the 3D reference plus the scatter of "
+            "one run):",
+        ]
+        sources = _error_sources(choice)
+        for key, value in choice.expected_errors.items():
+            if not math.isfinite(value):
+                lines.append(f"    {key:<24s} not measured")
+                continue
+            systematic, scatter = sources.get(key, (math.nan, math.nan))
+            detail = (
+                ""
+                if not math.isfinite(systematic)
+                else f" (systematic {systematic:.0%}, statistical {scatter:.0%})"
+            )
+            lines.append(f"    {key:<24s} {value:.0%} relative{detail}")
+        lines.append(f"  where it comes from: {_ERROR_ORIGINS[choice.model]}")
+        lines.append(f"protocol: {_protocol_text(params)}")
+        lines.append("results:")
+        for key, value in self.observables.items():
+            label, unit = _OBSERVABLE_LABELS.get(key, (key, ""))
+            if key == "final_radius" and "generation_final_radii" in self.arrays:
+                label = "final radius R of one cell at the total n"
+            if isinstance(value, float):
+                text = "nan" if not math.isfinite(value) else f"{value:.4g}"
+                if unit == "relative" and math.isfinite(value):
+                    text = f"{value:.2%}" if abs(value) >= 1e-4 else f"{value:.1e}"
+            else:
+                text = str(value)
+            lines.append(f"  {label:<44s} {text:>12s} {unit}".rstrip())
+        lines += self._generation_lines() + self._droplet_lines()
+        where = [f"wall time {self.wall_time:.2f} s"]
+        if output is not None:
+            where.append(f"results in {output}")
+        if plot is not None:
+            where.append(f"plot {plot}")
+        lines.append("; ".join(where))
+        return "\n".join(lines)
+
+    def _generation_lines(self) -> list[str]:
+        a = self.arrays
+        if "generation_densities" not in a:
+            return []
+        rates = _segment_rates(self.scene.params)
+        lines = [
+            "generations (reduced cell model; one generation per rate segment in which droplets "
+            "cavitated):",
+            "  gen  rate segment [1/(s nu)]  onset [s]  completion [s]  n [1/um^3]  final R [um]",
+        ]
+        for g, n in enumerate(a["generation_densities"]):
+            k = int(a["generation_segments"][g]) if "generation_segments" in a else -1
+            rate = f"{k + 1}: {rates[k]:.3g}" if k >= 0 else "?"
+            onset = a.get("generation_onset_times", [math.nan] * (g + 1))[g]
+            done = a.get("generation_completion_times", [math.nan] * (g + 1))[g]
+            R = a["generation_final_radii"][g]
+            lines.append(
+                f"  {g + 1:>3d}  {rate:<23s} {onset:>9.0f}  {done:>14.0f}  {n:>10.3e}  {R:>12.2f}"
+            )
+        return lines
+
+    def _droplet_lines(self) -> list[str]:
+        a, params = self.arrays, self.scene.params
+        if "radii" not in a:
+            return []
+        final = np.asarray(a["radii"])[-1]
+        big = final > params.R_cav
+        lines = []
+        if "cavitation_times" in a and big.any():
+            t = np.asarray(a["cavitation_times"])[big]
+            t = t[np.isfinite(t)]
+            if t.size:
+                lines.append(
+                    f"cavitation times: first {t.min():.0f} s, median {np.median(t):.0f} s, "
+                    f"last {t.max():.0f} s ({t.size} droplets)"
+                )
+        if big.sum() >= 2:
+            counts, edges = np.histogram(final[big], bins=min(8, int(big.sum())))
+            lines.append("size histogram of the cavitated droplets at the end:")
+            width = max(counts.max(), 1)
+            for c, lo, hi in zip(counts, edges, edges[1:], strict=False):
+                bar = "#" * round(30 * float(c) / width)
+                lines.append(f"  R in [{lo:6.2f}, {hi:6.2f}) um  {c:>4d}  {bar}")
+        return lines
 
     def _units(self) -> dict[str, str]:
         errors = {f"expected_errors.{k}": "1" for k in self.choice.expected_errors}
@@ -390,6 +643,10 @@ def _run_reduced(scene: Scene, setting: dict) -> tuple[dict, dict]:
         obs["generations"] = gen.n_generations
         arrays["generation_densities"] = np.asarray(gen.densities)
         arrays["generation_final_radii"] = np.asarray(gen.final_radii)
+        arrays["generation_segments"] = np.asarray(gen.segments, dtype=int)
+        arrays["generation_onset_times"] = np.asarray(gen.onset_times)
+        arrays["generation_completion_times"] = np.asarray(gen.completion_times)
+        arrays["generation_density_errors"] = np.asarray(gen.density_errors)
     return obs, arrays
 
 
@@ -424,7 +681,12 @@ def _run_3d(scene: Scene, setting: dict) -> tuple[dict, dict]:
         "seed": droplets.seed,
         "conservation_error": result.diagnostics["conservation_error"],
     }
-    arrays = {"times": result.times, "radii": result.radii, "positions": result.positions}
+    arrays = {
+        "times": result.times,
+        "radii": result.radii,
+        "positions": result.positions,
+        "cavitation_times": result.cavitation_times,
+    }
     if Observable.PAIR_CORRELATION in scene.observables:
         pc = PairCorrelation(
             bins=30, r_max=box.length / 2, box_length=box.length, periodic=box.periodic

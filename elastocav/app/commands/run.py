@@ -65,22 +65,5 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({**summary, "output": str(h5), "plot": None if png is None else str(png)}))
         return 0
-    print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
-    for key, value in summary["observables"].items():
-        expected = summary["expected_errors"].get(key)
-        err = (
-            ""
-            if key not in summary["expected_errors"]
-            else (
-                "  (expected error: not measured)"
-                if expected is None
-                else f"  (expected error {expected:.0%})"
-            )
-        )
-        text = f"{value:.4g}" if isinstance(value, float) else str(value)
-        print(f"  {key:<28s} {text:>12s}{err}")
-    print(
-        f"  wall time {result.wall_time:.2f} s; results in {h5}"
-        + ("" if png is None else f", plot {png}")
-    )
+    print(result.report(output=h5, plot=png))
     return 0
