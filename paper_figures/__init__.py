@@ -9,7 +9,8 @@ import importlib
 import inspect
 from pathlib import Path
 
-from elastocav.paper_figures._common import SCHEDULER
+from elastocav.paper_figures._common import PROGRESS, SCHEDULER
+from elastocav.progress import progress_bar
 
 __all__ = ["FIGURES", "run_figures"]
 
@@ -37,6 +38,7 @@ def run_figures(
     out: Path,
     experiment: Path | None = None,
     scheduler: str | None = None,
+    progress: bool | None = False,
 ) -> dict[str, Path]:
     """Draw the figures named in ``only`` (all if None) into ``out``; returns name -> PNG path.
 
@@ -45,19 +47,30 @@ def run_figures(
 
     ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
     takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
+
+    ``progress``: a bar over the figures and, below it, over each figure's jobs or simulated time
+    (True/False; None: when stderr is a terminal, as the command line does).
     """
     names = list(FIGURES) if not only else only
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
     drawn = {}
-    token = SCHEDULER.set(scheduler)
+    token, token_progress = SCHEDULER.set(scheduler), PROGRESS.set(progress)
+    bar = progress_bar(
+        len(names), description="figures", unit="figure", enabled=progress, leave=True
+    )
     try:
         for n in names:
+            bar.set_description_str(f"figures (drawing {n})")
             main = importlib.import_module(FIGURES[n]).main
             params = inspect.signature(main).parameters
             extra = {"experiment": experiment} if "experiment" in params else {}
             drawn[n] = main(quick=quick, out=Path(out), **extra)
+            bar.update(1)
+        bar.set_description_str("figures")
     finally:
+        bar.close()
         SCHEDULER.reset(token)
+        PROGRESS.reset(token_progress)
     return drawn

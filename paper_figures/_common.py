@@ -11,6 +11,7 @@ import numpy as np
 
 from elastocav.app.sweep import Job, run_sweep
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_enabled
 from elastocav.storage import (
     PARAMETER_UNITS,
     savefig_atomic,
@@ -20,6 +21,7 @@ from elastocav.storage import (
 )
 
 __all__ = [
+    "PROGRESS",
     "SIMULATE_TASK",
     "box_for_density",
     "density_and_error",
@@ -27,6 +29,7 @@ __all__ = [
     "plain_log_ticks",
     "run_simulations",
     "save_figure",
+    "show_progress",
     "write_csv",
     "write_json",
 ]
@@ -34,6 +37,16 @@ __all__ = [
 #: Address of a dask.distributed scheduler for the 3D sweeps (None: local processes); set by
 #: :func:`elastocav.paper_figures.run_figures` for the figures it draws.
 SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler", default=None)
+
+#: Progress bars of the figures' runs: True/False forces them, None shows them when stderr is a
+#: terminal (:func:`elastocav.progress.progress_enabled`); set by run_figures, off by default.
+PROGRESS: contextvars.ContextVar[bool | None] = contextvars.ContextVar("progress", default=False)
+
+
+def show_progress() -> bool:
+    """Whether the figure being drawn shows progress bars for its runs."""
+    return progress_enabled(PROGRESS.get())
+
 
 #: Sweep task of one 3D run (see :func:`elastocav.paper_figures._tasks.simulate_density`).
 SIMULATE_TASK = "elastocav.paper_figures._tasks:simulate_density"
@@ -266,7 +279,7 @@ def run_simulations(
         cache_dir=cache_dir,
         scheduler=SCHEDULER.get(),
         max_workers=max_workers,
-        progress=False,
+        progress=show_progress(),
     )
     failed = [o.error for o in outcomes if not o.ok]
     if failed:

@@ -16,7 +16,13 @@ import numpy as np
 
 from elastocav import get_preset
 from elastocav.geometry import sphere_radius
-from elastocav.paper_figures._common import pyplot, save_figure, write_csv, write_json
+from elastocav.paper_figures._common import (
+    pyplot,
+    save_figure,
+    show_progress,
+    write_csv,
+    write_json,
+)
 from elastocav.theory import first_cavitation_time, growth_law_volume, predict_density
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
@@ -56,6 +62,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             t_end=t_final * 1.15,
             save_times=np.linspace(0, 1.15 * t_final, 70 if quick else 200),
             field_times=snap_times,
+            progress=show_progress(),
         )
         stats = DropletStatistics(params.R_cav, L**3).compute(res.final_radii)
         i_final = int(np.argmin(abs(res.times - t_final)))

@@ -117,8 +117,10 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         R_sim = np.array([m for m, _ in R_stats])
         R_err = np.array([e for _, e in R_stats])
         ax = axes[0, col]
-        ax.plot(a_line, R_line, "C3-", label="theory")
-        ax.errorbar(alphas, R_sim, yerr=R_err, fmt="ko", capsize=3, label="3D simulation")
+        ax.plot(a_line, R_line, "C3-", label="SI theory")
+        ax.errorbar(
+            alphas, R_sim, yerr=R_err, fmt="ko", capsize=3, label="3D simulation (seed SEM)"
+        )
         ax.set(
             xscale="log",
             xlabel=r"rate $\alpha$ [s⁻¹ ν⁻¹]",
@@ -161,7 +163,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             spread = (
                 f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
             )
-            title += f"\nquick mode: {spread} droplets per rate, g(r) is noise"
+            title += f"\nquick: {spread} droplets/rate, g(r) is noise"
         top = np.nanmax([np.nanmax(g) for _, g in curves] + [1.0])
         ax_g.set(
             xlabel=r"scaled distance $r\,/\,2[3/(4\pi n)]^{1/3}$",

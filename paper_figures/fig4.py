@@ -28,6 +28,7 @@ from elastocav.paper_figures._common import (
     pyplot,
     run_simulations,
     save_figure,
+    show_progress,
     write_csv,
     write_json,
 )
@@ -112,7 +113,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         label, base, name, xs = panel["label"], panel["base"], panel["name"], panel["xs"]
         n_th, points, runs, E = panel["n_theory"], panel["points"], panel["runs"], panel["E"]
         dyn_jobs = [Job("elastocav.reduced.tasks:density_dynamic", p) for p, _ in points]
-        dyn = run_sweep(dyn_jobs, cache_dir=out / "cache", max_workers=2, progress=False)
+        dyn = run_sweep(dyn_jobs, cache_dir=out / "cache", max_workers=2, progress=show_progress())
         n_dyn = np.array([o.result["n"] if o.ok else np.nan for o in dyn])
         stats = [density_and_error(rs) for rs in runs]
         n_sim = np.array([m for m, _, _ in stats])

@@ -17,7 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.paper_figures._common import pyplot, save_figure, write_csv, write_json
+from elastocav.paper_figures._common import (
+    pyplot,
+    save_figure,
+    show_progress,
+    write_csv,
+    write_json,
+)
 from elastocav.reduced import solve_generations
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import RadiusHistogram
@@ -43,6 +49,7 @@ def draw_quench(preset: str, name: str, quick: bool, out: Path, seed: int = _SEE
         droplets,
         t_end=t_final,
         save_times=np.linspace(0, t_final, 80 if quick else 250),
+        progress=show_progress(),
     )
     gen = solve_generations(params)
     big = res.final_radii > params.R_cav

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.paper_figures._common import pyplot, save_figure, write_json
+from elastocav.paper_figures._common import pyplot, save_figure, show_progress, write_json
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 
 __all__ = ["main"]
@@ -34,7 +34,12 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     droplets = sample_droplets(params, L, rng=_SEED)
     times = np.linspace(0, t_final, 80 if quick else 250)
     res = simulate_droplets(
-        params, Box(length=L, spacing=h), droplets, t_end=t_final, save_times=times
+        params,
+        Box(length=L, spacing=h),
+        droplets,
+        t_end=t_final,
+        save_times=times,
+        progress=show_progress(),
     )
     big = res.final_radii > params.R_cav
     first = np.nanmin(res.cavitation_times) if big.any() else 0.5 * t_switch

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.paper_figures._common import pyplot, save_figure, write_json
+from elastocav.paper_figures._common import pyplot, save_figure, show_progress, write_json
 from elastocav.validation import Box, Droplets, SolverConfig, simulate_droplets
 from elastocav.validation.nucleation import sample_nucleation
 
@@ -48,6 +48,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             save_times=np.linspace(0, p.t_final, 81),
             field_times=[p.t_final],
             config=config,
+            progress=show_progress(),
         )
         R = res.final_radii
         big = R > p.R_cav

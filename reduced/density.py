@@ -23,6 +23,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_bar
 from elastocav.theory.density import check_cavitation_possible
 
 from .simulate import max_density, simulate_cell
@@ -96,16 +97,16 @@ def _root(
     calls = 0
     bar = None
     if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(desc=f"dynamic n ({n_cells} cells)", unit="cell run", leave=False)
+        # a root search has no known length: the bar counts cell runs (brentq stops when done)
+        bar = progress_bar(
+            None, description=f"root search for n ({n_cells} cells)", unit="cell runs", enabled=True
+        )
 
     def f(log_n):
         nonlocal calls
         calls += 1
         value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner, uptake) - 1.0
         if bar is not None:
-            bar.set_postfix(n=f"{math.exp(log_n):.4g}", crossings=f"{value + 1:.4g}")
             bar.update(1)
         return value
 

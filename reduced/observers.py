@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from elastocav.geometry import sphere_volume
+from elastocav.progress import progress_bar
 
 from .dynamics import compute_crossings
 from .grid import compute_centres, compute_shell_volumes
@@ -60,14 +61,7 @@ class ProgressObserver:
     """A tqdm progress bar over simulated time."""
 
     def __init__(self, t_end: float, desc: str = "cell") -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            total=t_end,
-            desc=desc,
-            leave=False,
-            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
-        )
+        self._bar = progress_bar(float(t_end), description=desc, unit="s", enabled=True)
         self._last = 0.0
 
     def observe(self, state, stepper) -> None:

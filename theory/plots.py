@@ -62,7 +62,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     ax2.set(
         xlabel=r"rate $\alpha$ [s$^{-1}\nu^{-1}$]",
         ylabel=r"density $n$ [µm$^{-3}$]",
-        title=f"R_final = {pred.R_final:.2f} µm",
+        title=rf"$R_\mathrm{{final}}$ = {pred.R_final:.2f} µm",
     )
     ax2.legend(fontsize=8)
     try:

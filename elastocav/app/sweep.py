@@ -32,6 +32,7 @@ from pathlib import Path
 
 from elastocav import __version__
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_bar
 from elastocav.storage import dumps_json, to_json_compatible, write_text_atomic
 
 __all__ = ["Job", "JobOutcome", "ResultCache", "run_sweep"]
@@ -149,8 +150,6 @@ def run_sweep(
         max_workers: local worker processes (default: os.cpu_count()); ignored with a scheduler.
         progress: show a tqdm progress bar over jobs.
     """
-    from tqdm.auto import tqdm  # lazy: start-up time of the modules that only define jobs
-
     jobs = list(jobs)
     cache = ResultCache(cache_dir)
     outcomes: dict[str, JobOutcome] = {}
@@ -164,7 +163,7 @@ def run_sweep(
             outcomes[key] = JobOutcome(job, cached, None, cached=True)
         else:
             todo[key] = job
-    bar = tqdm(total=len(todo), desc="sweep", unit="job", disable=not progress or not todo)
+    bar = progress_bar(len(todo), description="sweep", unit="job", enabled=bool(progress and todo))
     if todo:
         executor, client = _executor(scheduler, max_workers)
         try:

@@ -9,7 +9,8 @@
   (``Eq. [``, ``Eq. S``);
 * legends, annotations and insets do not cover plotted data (lines, error bars, markers, bars),
   nor do legends and annotations cover insets, in display coordinates;
-* tick labels of one axis do not collide, and axis titles, labels and offset texts do not collide;
+* tick labels of one axis do not collide, and axis titles, labels and offset texts do not collide
+  (within one axes, and titles and labels across axes);
 * no text is cut off at the figure's edge;
 * a log axis spans more than a factor 1.5 (else its ticks read 6.9995e-6: a constant belongs on
   a linear axis).
@@ -234,6 +235,31 @@ def _collision_problems(ax: Axes, where: str, renderer) -> list[str]:
     return problems
 
 
+def _figure_collisions(fig, name: str, renderer) -> list[str]:
+    """Titles and axis labels of different axes (and the figure's title) must not collide."""
+    texts = [("figure title", fig._suptitle)] if fig._suptitle is not None else []
+    for k, ax in enumerate(fig.axes):
+        if ax.get_visible():
+            texts += [
+                (f"axes {k} {n}", t)
+                for n, t in (
+                    ("title", ax.title),
+                    ("x label", ax.xaxis.label),
+                    ("y label", ax.yaxis.label),
+                )
+            ]
+    boxes = [
+        (n, id(t.axes) if t.axes is not None else None, t.get_window_extent(renderer))
+        for n, t in texts
+        if t.get_visible() and t.get_text().strip()
+    ]
+    problems = []
+    for (na, aa, a), (nb, ab, b) in itertools.combinations(boxes, 2):
+        if aa != ab and _overlap(a, b):
+            problems.append(f"{name}: {na} and {nb} collide")
+    return problems
+
+
 def _log_problems(ax: Axes, where: str) -> list[str]:
     problems = []
     for name, axis, lim in (("x", ax.xaxis, ax.get_xlim()), ("y", ax.yaxis, ax.get_ylim())):
@@ -260,6 +286,7 @@ def lint(fig, name: str = "figure") -> list[str]:
             or box.y1 > page.y1 + 1
         ):
             problems.append(f"{name}: text {text.get_text()!r} is cut off at the figure edge")
+    problems += _figure_collisions(fig, name, renderer)
     for k, ax in enumerate(fig.axes):
         if not ax.get_visible():
             continue

@@ -30,6 +30,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         help="dask.distributed scheduler address (tcp://host:8786) for the 3D ensembles "
         "(default: local processes)",
     )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bars (default: shown when stderr is a terminal)",
+    )
     parser.set_defaults(func=run)
     return parser
 
@@ -46,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         out=args.out,
         experiment=args.experiment,
         scheduler=args.scheduler,
+        progress=False if args.no_progress else None,
     )
     for name, path in figures.items():
         print(f"{name}: {path}")
