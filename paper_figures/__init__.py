@@ -10,7 +10,6 @@ import inspect
 from pathlib import Path
 
 from elastocav.paper_figures._common import PROGRESS, SCHEDULER
-from elastocav.progress import progress_bar
 
 __all__ = ["FIGURES", "run_figures"]
 
@@ -44,33 +43,24 @@ def run_figures(
 
     ``scheduler``: address of a dask.distributed scheduler (``tcp://host:8786``) that runs the 3D
     ensembles; None runs them in local processes. Results are the same (cached per job).
+    ``progress``: progress bars of the 3D sweeps (None: when stderr is a terminal).
 
     ``experiment`` (a CSV with columns ``E_Pa,n_per_um3``) goes to the figures whose ``main``
     takes it (fig6: the measured n(E) whose nucleation density m(E) it solves for).
-
-    ``progress``: a bar over the figures and, below it, over each figure's jobs or simulated time
-    (True/False; None: when stderr is a terminal, as the command line does).
     """
     names = list(FIGURES) if not only else only
     unknown = [n for n in names if n not in FIGURES]
     if unknown:
         raise ValueError(f"unknown figure(s) {unknown}; allowed: {', '.join(FIGURES)}")
     drawn = {}
-    token, token_progress = SCHEDULER.set(scheduler), PROGRESS.set(progress)
-    bar = progress_bar(
-        len(names), description="figures", unit="figure", enabled=progress, leave=True
-    )
+    token, progress_token = SCHEDULER.set(scheduler), PROGRESS.set(progress)
     try:
         for n in names:
-            bar.set_description_str(f"figures (drawing {n})")
             main = importlib.import_module(FIGURES[n]).main
             params = inspect.signature(main).parameters
             extra = {"experiment": experiment} if "experiment" in params else {}
             drawn[n] = main(quick=quick, out=Path(out), **extra)
-            bar.update(1)
-        bar.set_description_str("figures")
     finally:
-        bar.close()
         SCHEDULER.reset(token)
-        PROGRESS.reset(token_progress)
+        PROGRESS.reset(progress_token)
     return drawn

@@ -37,9 +37,8 @@ __all__ = [
 #: Address of a dask.distributed scheduler for the 3D sweeps (None: local processes); set by
 #: :func:`elastocav.paper_figures.run_figures` for the figures it draws.
 SCHEDULER: contextvars.ContextVar[str | None] = contextvars.ContextVar("scheduler", default=None)
-
-#: Progress bars of the figures' runs: True/False forces them, None shows them when stderr is a
-#: terminal (:func:`elastocav.progress.progress_enabled`); set by run_figures, off by default.
+#: Whether the 3D sweeps show a progress bar (True/False, None: when stderr is a terminal); set by
+#: :func:`elastocav.paper_figures.run_figures`.
 PROGRESS: contextvars.ContextVar[bool | None] = contextvars.ContextVar("progress", default=False)
 
 
