@@ -18,8 +18,8 @@ from collections.abc import Callable
 
 import h5py
 import numpy as np
-from tqdm.auto import tqdm
 
+from elastocav.progress import progress_bar
 from elastocav.storage import write_hdf5_atomic
 from elastocav.validation.dynamics import radii_from_volumes
 from elastocav.validation.loop import LoopStatistics
@@ -77,16 +77,22 @@ class Observer:
 
 
 class ProgressObserver(Observer):
-    """A progress bar over simulated time (tqdm; disabled when ``enabled`` is false)."""
+    """A progress bar over simulated time (:func:`elastocav.progress.progress_bar`).
 
-    def __init__(self, t_end: float, *, enabled: bool = True, desc: str = "simulate"):
+    Args:
+        t_end: end time in s.
+        enabled: True/False, or None: on when stderr is a terminal.
+        description: what is being done (shown before the bar).
+    """
+
+    def __init__(self, t_end: float, *, enabled: bool | None = None, description: str = "simulate"):
         super().__init__(every_steps=1)
-        self.t_end, self.enabled, self.desc = t_end, enabled, desc
+        self.t_end, self.enabled, self.description = t_end, enabled, description
         self._bar = None
 
     def start(self, state, stats):
-        self._bar = tqdm(
-            total=self.t_end, initial=state.t, disable=not self.enabled, unit="s", desc=self.desc
+        self._bar = progress_bar(
+            self.t_end, description=self.description, enabled=self.enabled, initial=state.t
         )
         self._shown = state.t
 

@@ -55,7 +55,7 @@ def simulate_droplets(
     protocol=None,
     c_initial: float | None = None,
     initial_radii=None,
-    progress: bool = False,
+    progress: bool | None = False,
     checkpoint: str | os.PathLike | None = None,
     checkpoint_every: int = 1000,
     checkpoint_seconds: float | None = 60.0,
@@ -76,7 +76,7 @@ def simulate_droplets(
         protocol: object with ``c_sat(t)``; default ``CoolingProtocol.from_parameters(params)``.
         c_initial: uniform initial concentration (1/nu); default c0 (the paper's c(x, 0) = c0).
         initial_radii: R_i(0) in um; default ell for all droplets (the paper's initial condition).
-        progress: show a tqdm progress bar.
+        progress: show a progress bar (None: when stderr is a terminal).
         checkpoint: HDF5 path of a checkpoint written every ``checkpoint_every`` steps, every
             ``checkpoint_seconds`` of wall time and at the end (also after Ctrl-C).
         checkpoint_every: steps between checkpoints.
@@ -118,7 +118,8 @@ def simulate_droplets(
     # (state, stats, stop_reason) -> result: for the checkpointer and the end of the run
     result_of = functools.partial(_result, problem, config, recorder, nucleating, material0)
 
-    observers = [ProgressObserver(t_end, enabled=progress), recorder]
+    label = f"simulate 3D ({config.integrator.value}, {len(problem.thresholds)} droplets)"
+    observers = [ProgressObserver(t_end, enabled=progress, description=label), recorder]
     if checkpoint is not None:
         observers.append(
             Checkpointer(
