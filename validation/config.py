@@ -26,8 +26,9 @@ class Integrator(enum.Enum):
 class SolverConfig:
     """Numerical settings of the 3D solver (physical settings are in Parameters and Box)."""
 
-    integrator: Integrator = Integrator.FAST
-    """Time stepper."""
+    integrator: Integrator | None = None
+    """Time stepper; None (default) picks by coupling: ``explicit`` for ``point`` (the paper's
+    method is point sink AND forward Euler), else ``fast``."""
     coupling: Coupling = Coupling.SPHERE
     """Droplet-grid coupling."""
     dt_max: float = 2.0
@@ -46,8 +47,20 @@ class SolverConfig:
     """Kernel cut at this many widths."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "integrator", Integrator(self.integrator))
         object.__setattr__(self, "coupling", Coupling(self.coupling))
+        if self.integrator is None:
+            auto = Integrator.EXPLICIT if self.coupling is Coupling.POINT else Integrator.FAST
+            object.__setattr__(self, "integrator", auto)
+        object.__setattr__(self, "integrator", Integrator(self.integrator))
+        if self.coupling is Coupling.POINT and self.integrator is not Integrator.EXPLICIT:
+            # the point sink reads its own depletion, so it is a model only together with the
+            # scheme it was run with: the fast integrator changes the answer (Fig. 3 scene, seed
+            # 1: 48 / 62 cavitated at h = 5 / 4 um against 66 / 73 with forward Euler)
+            raise ValueError(
+                f"parameter integrator={self.integrator.value!r} with coupling='point': the point "
+                "sink (the paper's method) runs with integrator='explicit' only (or leave "
+                "integrator unset); the convergent couplings take any integrator"
+            )
         for name in (
             "dt_max",
             "dt_initial",

@@ -83,8 +83,9 @@ def test_single_droplet_finest_grid(h):
 
 
 def test_point_sink_misses_the_law():
-    # the paper's coupling reads its own depletion: 30-40 % too slow at every h (documented failure)
-    errors = [single_droplet_error(h, "fast", "point")[0] for h in (4.0, 1.0)]
+    # the paper's coupling (point sink, forward Euler) reads its own depletion: 30-40 % too slow
+    # at every h (documented failure)
+    errors = [single_droplet_error(h, "explicit", "point")[0] for h in (4.0, 1.0)]
     assert min(errors) > 0.2
 
 
@@ -120,6 +121,7 @@ def test_point_coupling_does_not_converge_on_a_scene(refinement):
     (_, s1), (_, s2) = refinement["sphere", 4.0], refinement["sphere", 2.5]
     (_, p1), (_, p2) = refinement["point", 5.0], refinement["point", 4.0]
     # the point sink changes its answer with h many times more than the sphere coupling does
-    # (measured: mean R 7.00 -> 7.26 um, count 9 -> 8 -> 10 at h = 5, 4, 2.5; sphere: 8.19, 6)
+    # (measured with forward Euler, the paper's method: mean R 6.66 -> 6.42 um, count 10 -> 11 at
+    # h = 5, 4; sphere: 8.19, 6)
     assert abs(p1 / p2 - 1) > 5 * abs(s1 / s2 - 1)
     assert abs(p1 / p2 - 1) > 0.02

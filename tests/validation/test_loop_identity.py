@@ -8,6 +8,8 @@ snapshots, nucleation times) and the step diagnostics, recorded from the monolit
     python tests/validation/test_loop_identity.py          # this file, run in a 5ce469a checkout
 
 (the file was copied into that checkout; it uses only the public API that existed there). The
+scene "fast_point" was dropped when the fast integrator began refusing the point coupling (issue
+10.2). The
 digests compare bit for bit: the refactor moves code, not arithmetic. They are specific to the
 numpy/scipy builds and CPU of the machine that recorded them (pocketfft and einsum may order sums
 differently elsewhere); on another build, regenerate them from 5ce469a with the command above.
@@ -49,7 +51,7 @@ def _fingerprint(res) -> dict:
 def _scene(name: str):
     """The result of scenario ``name`` (each a few seconds at most)."""
     fig3 = get_preset("fig3_breakage")
-    if name in ("fast_sphere", "explicit_sphere", "fast_point", "explicit_point"):
+    if name in ("fast_sphere", "explicit_sphere", "explicit_point"):
         integrator, coupling = name.split("_")
         droplets = sample_droplets(fig3, 60.0, rng=11)
         t_end = 250.0 if integrator == "fast" else 60.0
@@ -97,7 +99,6 @@ def _scene(name: str):
 SCENES = (
     "fast_sphere",
     "explicit_sphere",
-    "fast_point",
     "explicit_point",
     "fast_periodic_max_steps",
     "neo_hookean",
@@ -127,18 +128,6 @@ REFERENCE: dict = {
         "dt_min": "0.0046988031706334255",
         "dt_max": "0.02729367994126871",
         "material_final": "15056.718482937877",
-        "stop_reason": "t_end",
-    },
-    "fast_point": {
-        "radii": "926514edf830e8eaae81d97ed83ac76d3c8f79dffb19def352f3edeb79426a8b",
-        "times": "6e14696747bb5316708c041c846cb5272e2ae040820d4c828f6cb972757fb98c",
-        "cavitation_times": "9810315bbe8120b703697cde0653b0b1cd7a0348182683ed53efee7bf0a0d1bf",
-        "fields": "280ef092fbf92fed667f7ffcdd06f7cb76e254be677721cf1e8af22215f2accd",
-        "nucleation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "steps": 408,
-        "dt_min": "0.009290680585958758",
-        "dt_max": "2.0",
-        "material_final": "15056.718482940387",
         "stop_reason": "t_end",
     },
     "explicit_point": {

@@ -9,6 +9,7 @@ from elastocav import get_preset
 from elastocav.validation import (
     Box,
     Droplets,
+    Integrator,
     SimulationResult,
     SolverConfig,
     compute_material,
@@ -57,6 +58,11 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
     assert vor.volumes.sum() == pytest.approx(1e6, rel=1e-9)  # cells tile the box
 
 
+def test_point_coupling_defaults_to_the_papers_explicit_euler():
+    assert SolverConfig(coupling="point").integrator is Integrator.EXPLICIT
+    assert SolverConfig().integrator is Integrator.FAST
+
+
 def test_explicit_and_fast_agree_on_a_small_scene():
     droplets = sample_droplets(PARAMS, 60.0, rng=5, count=60)
     box = Box(length=60.0, spacing=6.0)
@@ -77,12 +83,17 @@ def test_explicit_and_fast_agree_on_a_small_scene():
     assert out["fast"].mean_radius == pytest.approx(out["explicit"].mean_radius, rel=0.02)
 
 
-@pytest.mark.parametrize("integrator", ["explicit", "fast"])
+@pytest.mark.parametrize("integrator", [i.value for i in Integrator])
 @pytest.mark.parametrize("periodic", [False, True])
 @pytest.mark.parametrize("coupling", ["sphere", "point"])
 def test_extremes_stay_finite_and_conserve(integrator, periodic, coupling):
     L = 24.0
     box = Box(length=L, spacing=4.0, periodic=periodic)
+    if coupling == "point" and integrator != "explicit":
+        # the paper's point sink is a model only with forward Euler (issue 10.2)
+        with pytest.raises(ValueError, match="integrator='fast' with coupling='point'"):
+            SolverConfig(integrator=integrator, coupling=coupling)
+        return
     config = SolverConfig(integrator=integrator, coupling=coupling)
     nothing = Droplets(positions=np.zeros((0, 3)), thresholds=np.zeros(0))
     res = simulate_droplets(PARAMS, box, nothing, t_end=20.0, config=config)
