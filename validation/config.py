@@ -19,7 +19,8 @@ class Integrator(enum.Enum):
     """Time integration scheme."""
 
     EXPLICIT = "explicit"  #: forward Euler (the paper's method)
-    FAST = "fast"  #: exact diffusion propagator + implicit exchange, adaptive dt
+    FAST = "fast"  #: Lie splitting: exact diffusion propagator + implicit exchange (1st order)
+    ETD2 = "etd2"  #: exponential integrator for the field + Rosenbrock for droplets (2nd order)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -28,15 +29,24 @@ class SolverConfig:
 
     integrator: Integrator | None = None
     """Time stepper; None (default) picks by coupling: ``explicit`` for ``point`` (the paper's
-    method is point sink AND forward Euler), else ``fast``."""
+    method is point sink AND forward Euler), else ``etd2`` (second order)."""
     coupling: Coupling = Coupling.SPHERE
     """Droplet-grid coupling."""
-    dt_max: float = 2.0
-    """Largest step of the fast integrator, in s."""
+    dt_max: float | None = None
+    """Largest step of the fast and etd2 integrators, in s; None: 2 s (fast: its growth
+    heuristic needs it) or 4 s (etd2: the error control sets the step; 4 s keeps every observable
+    of the Fig. 3 scene within 4e-4 of tol = 1e-4, see tests/validation/test_time_convergence.py)."""
     dt_initial: float = 0.01
-    """First step of the fast integrator, in s (then at most doubled per step)."""
+    """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01
     """Fast integrator: largest relative radius change of any droplet in one step."""
+    error_tolerance: float = 1e-2
+    """etd2: largest estimated local error of any droplet radius in one step, relative to R."""
+    fft_workers: int = -1
+    """etd2: threads of scipy.fft (-1: all cores)."""
+    field_dtype: str = "float64"
+    """etd2: precision of the field's transforms, ``"float64"`` or ``"float32"`` (the field and
+    the material balance stay float64 either way)."""
     explicit_safety: float = 0.9
     """Explicit integrator: fraction of the forward-Euler stability limits used as dt."""
     kernel_width_cells: float = 1.0
@@ -49,7 +59,7 @@ class SolverConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
         if self.integrator is None:
-            auto = Integrator.EXPLICIT if self.coupling is Coupling.POINT else Integrator.FAST
+            auto = Integrator.EXPLICIT if self.coupling is Coupling.POINT else Integrator.ETD2
             object.__setattr__(self, "integrator", auto)
         object.__setattr__(self, "integrator", Integrator(self.integrator))
         if self.coupling is Coupling.POINT and self.integrator is not Integrator.EXPLICIT:
@@ -61,10 +71,13 @@ class SolverConfig:
                 "sink (the paper's method) runs with integrator='explicit' only (or leave "
                 "integrator unset); the convergent couplings take any integrator"
             )
+        if self.dt_max is None:
+            object.__setattr__(self, "dt_max", 4.0 if self.integrator is Integrator.ETD2 else 2.0)
         for name in (
             "dt_max",
             "dt_initial",
             "growth_tolerance",
+            "error_tolerance",
             "kernel_width_cells",
             "kernel_width_radii",
             "kernel_cutoff",
@@ -72,6 +85,10 @@ class SolverConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"parameter {name}={v!r} outside the allowed range: finite > 0")
+        if self.field_dtype not in ("float64", "float32"):
+            raise ValueError(
+                f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"
+            )
         if not (0 < self.explicit_safety <= 1):
             raise ValueError(f"parameter explicit_safety={self.explicit_safety!r}: need (0, 1]")
         if self.kernel_width_radii < 1.2:

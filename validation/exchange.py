@@ -13,6 +13,7 @@ turns amounts of material into the field the kernels take them from. Every stepp
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,9 @@ class Exchange:
     """(N,) radii used (padding at the stand-in radius ell)."""
     dc_dV: np.ndarray
     """(N,) dc_eq/dV of each droplet."""
+    stiffness: np.ndarray
+    """(N,) k_i = -d(dV_i/dt)/dV_i through the droplet's own c_eq, in 1/s: the rate at which a
+    droplet relaxes to its equilibrium with the field (theta = 1 divides q by 1 + k dt)."""
 
 
 def compute_exchange(
@@ -92,7 +96,15 @@ def compute_exchange(
     q = np.maximum(q, -params.c_in * (V - V_min) / dt)
     if has_pad:
         q[pad] = 0.0
-    return Exchange(q=q, groups=groups, radii=R, dc_dV=dc_dV)
+    stiffness = (
+        4.0
+        * math.pi
+        * params.D
+        * R
+        * dc_dV
+        / (params.c_in * (1.0 - 4.0 * math.pi * g_hist * R / coupling.box.spacing))
+    )
+    return Exchange(q=q, groups=groups, radii=R, dc_dV=dc_dV, stiffness=stiffness)
 
 
 def exchange_field(coupling: DropletCoupling, amounts: np.ndarray, groups: list) -> np.ndarray:

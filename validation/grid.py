@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 
-__all__ = ["Box", "laplacian", "make_propagator"]
+__all__ = ["Box", "SpectralDiffusion", "laplacian", "make_propagator"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -144,3 +144,61 @@ def make_propagator(box: Box, D: float):
             return scipy.fft.idctn(spec, type=2, norm="ortho", workers=1)
 
     return propagate
+
+
+class SpectralDiffusion:
+    r"""The 7-point diffusion operator in its eigenbasis, for exponential integrators.
+
+    ``forward`` / ``inverse`` are the orthonormal cosine transform (no-flux walls) or the real
+    Fourier transform (periodic); :meth:`factors` gives, per mode with
+    :math:`z = -D\lambda_k\,\Delta t`, :math:`e^z - 1` and
+    :math:`\varphi_1(z) = (e^z - 1)/z`, :math:`\varphi_2(z) = (e^z - 1 - z)/z^2` (with their
+    limits 1 and 1/2 at z = 0, so the k = 0 mode -- the total material -- changes by exactly
+    dt times the mean source). They are computed with ``expm1`` and a Taylor series for small
+    |z| (no cancellation) and cached per dt.
+
+    Args:
+        box: the grid.
+        D: diffusivity in um^2/s.
+        workers: threads of scipy.fft (-1: all cores).
+        dtype: float64 or float32: the precision of the transforms and factors.
+    """
+
+    def __init__(self, box: Box, D: float, *, workers: int = -1, dtype=np.float64):
+        self.box, self.D, self.workers, self.dtype = box, D, workers, np.dtype(dtype)
+        self._lam = _eigenvalues(box, half=True).astype(self.dtype)
+        self._cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    def forward(self, c: np.ndarray) -> np.ndarray:
+        """Field -> modes."""
+        if self.box.periodic:
+            return scipy.fft.rfftn(c, workers=self.workers)
+        return scipy.fft.dctn(c, type=2, norm="ortho", workers=self.workers)
+
+    def inverse(self, spec: np.ndarray) -> np.ndarray:
+        """Modes -> field."""
+        if self.box.periodic:
+            return scipy.fft.irfftn(spec, s=self.box.shape, workers=self.workers)
+        return scipy.fft.idctn(spec, type=2, norm="ortho", workers=self.workers)
+
+    def factors(
+        self, dt: float, *, cache: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(exp(z) - 1, phi1(z), phi2(z))`` per mode for the step dt.
+
+        ``cache``: keep them for the next call with the same dt (the first 64 such dt; pass
+        False for a one-off dt, e.g. a step shortened to land on an output time).
+        """
+        f = self._cache.get(dt)
+        if f is None:
+            z = -self.D * dt * self._lam.astype(float)
+            small = np.abs(z) < 1e-3
+            zs = np.where(small, 1.0, z)
+            em1 = np.expm1(z)
+            # Taylor series to z^3 below |z| = 1e-3: relative error < 1e-13
+            phi1 = np.where(small, 1 + z / 2 + z**2 / 6 + z**3 / 24, em1 / zs)
+            phi2 = np.where(small, 0.5 + z / 6 + z**2 / 24 + z**3 / 120, (em1 - z) / zs**2)
+            f = tuple(a.astype(self.dtype) for a in (em1, phi1, phi2))
+            if cache and len(self._cache) < 64:
+                self._cache[dt] = f
+        return f

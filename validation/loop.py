@@ -2,7 +2,7 @@
 
 Modelled on py-pde's ``Controller``: the loop asks the stepper (:mod:`~elastocav.validation.steppers`)
 for a step, shortens it to land exactly on the next time that an observer or an event asks for,
-advances, applies the events due (droplets nucleating, cavitation clocks), checks the state is
+advances (a stepper with error control may take less than asked), applies the events due (droplets nucleating, cavitation clocks), checks the state is
 finite and calls the observers whose schedule is due (:mod:`~elastocav.validation.observers`). It
 stops at t_end, after ``max_steps`` or on a non-finite state; Ctrl-C (KeyboardInterrupt) stops it
 cleanly with the last completed state and stop reason ``"interrupted"``. The observers' ``finish``
@@ -84,7 +84,9 @@ def run_time_loop(
             next_stop = float(stops[np.searchsorted(stops, t * (1 + 1e-12) + 1e-12, side="right")])
             hit = t + dt >= next_stop * (1 - 1e-12)
             step_dt = next_stop - t if hit else dt
-            new_field, new_volumes = stepper.advance(state, step_dt)
+            new_field, new_volumes, dt_taken = stepper.advance(state, step_dt)
+            if dt_taken < step_dt:  # the stepper's error control took a shorter step
+                hit, step_dt = False, dt_taken
             state = DropletState(
                 t=next_stop if hit else t + step_dt,
                 field=new_field,

@@ -47,10 +47,16 @@ from elastocav.validation.dynamics import (
     volumes_from_radii,
 )
 from elastocav.validation.exchange import compute_exchange, exchange_field
-from elastocav.validation.grid import laplacian, make_propagator
+from elastocav.validation.grid import SpectralDiffusion, laplacian, make_propagator
 from elastocav.validation.state import DropletProblem, DropletState
 
-__all__ = ["ExplicitEulerStepper", "LieSplittingStepper", "Stepper", "make_stepper"]
+__all__ = [
+    "ExplicitEulerStepper",
+    "ExponentialRosenbrockStepper",
+    "LieSplittingStepper",
+    "Stepper",
+    "make_stepper",
+]
 
 _REGISTRY: dict[Integrator, type[Stepper]] = {}
 
@@ -89,11 +95,15 @@ class Stepper:
         self._proposal = self._propose(state)
         return self._proposal
 
-    def advance(self, state: DropletState, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """``(field, volumes)`` at state.t + dt; the step-control memory is updated at the end."""
-        field, volumes, q = self._advance(state, dt)
-        self.q_last, self.dt_prev, self.dt_last = q, dt, self._proposal
-        return field, volumes
+    def advance(self, state: DropletState, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(field, volumes, dt_taken)``: the state dt_taken <= dt later.
+
+        dt_taken < dt only when a scheme with error control rejected dt. The step-control memory
+        is updated at the end (an interrupted step leaves it as it was).
+        """
+        field, volumes, q, dt_taken = self._advance(state, dt)
+        self.q_last, self.dt_prev, self.dt_last = q, dt_taken, self._proposal
+        return field, volumes, dt_taken
 
     def restart(self) -> None:
         """Forget the step-control history (a droplet appeared: it has no flux history)."""
@@ -121,6 +131,7 @@ class Stepper:
         raise NotImplementedError
 
     def _advance(self, state: DropletState, dt: float):
+        """``(field, volumes, q, dt_taken)``."""
         raise NotImplementedError
 
     def _exchange(self, field, V, t_eq: float, dt: float, scheme: str, theta: float, dt_hist):
@@ -160,7 +171,7 @@ class ExplicitEulerStepper(Stepper):
         else:
             q, removed = np.zeros(0), 0.0
         field = field + (p.D * dt) * laplacian(field, self.box) - removed
-        return field, V, q
+        return field, V, q, dt
 
     def _propose(self, state):
         p, h, V = self.params, self.box.spacing, state.volumes
@@ -211,7 +222,7 @@ class LieSplittingStepper(Stepper):
             V = V + q * dt / p.c_in
         else:
             q = np.zeros(0)
-        return self.propagate(field, dt), V, q
+        return self.propagate(field, dt), V, q, dt
 
     def _propose(self, state):
         cfg, V, q_last = self.config, state.volumes, self.q_last
@@ -228,3 +239,164 @@ class LieSplittingStepper(Stepper):
                 if fastest > 0:
                     dt = min(dt, cfg.growth_tolerance / fastest)
         return snap_to_ladder(dt, cfg.dt_max)
+
+
+class ExponentialRosenbrockStepper(Stepper):
+    r"""Second order in dt: exponential integrator for the field, Rosenbrock for the droplets.
+
+    The field follows ETD2RK (Cox & Matthews 2002) with the diffusion integrated exactly in its
+    eigenbasis (:class:`~elastocav.validation.grid.SpectralDiffusion`); the droplets follow ROS2
+    (Verwer et al. 1999), a two-stage L-stable W-method whose W uses each droplet's own
+    relaxation rate k_i (:attr:`~elastocav.validation.exchange.Exchange.stiffness`). With
+    :math:`f = q/c_\mathrm{in}` from the fluxes of Eq. [radial_dynamics] (theta = 0) and
+    :math:`W_i = 1 + \gamma k_i \Delta t`, :math:`\gamma = 1 + 1/\sqrt 2`:
+
+    .. math::
+        k_1 = f(c^n, V^n, t^n)/W,\quad
+        a = e^{\Delta t L}c^n - \Delta t\,\varphi_1 s(k_1),\quad V^a = V^n + \Delta t\,k_1,
+
+        k_2 = \bigl(f(a, V^a, t^{n+1}) - 2k_1\bigr)/W,\quad
+        V^{n+1} = V^n + \Delta t\,(\tfrac32 k_1 + \tfrac12 k_2),
+
+        c^{n+1} = a - \Delta t\,\varphi_2\,\bigl(s(2k_1 + k_2) - s(k_1)\bigr),
+
+    with s(k) the sink field of droplet rates k (kernel scatter times c_in / h^3). Both parts are
+    second order (ROS2 for any W; the field's total removal is exactly
+    :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
+    phi_2(0) = 1/2: material is conserved to rounding).
+
+    The exponential integrator releases each step's sink continuously over the step, so a
+    steady sink builds exactly the steady self-field: the coupling's self-potential is the
+    steady g at every dt (no history sums), the same limit as forward Euler.
+
+    Step control: the embedded first-order solution V^n + dt k_1 gives the local error
+    :math:`\Delta t\,|k_1 + k_2|/2` of every droplet; a step is accepted when the largest,
+    relative to 3 V (i.e. to R), is at most ``error_tolerance``, else retried with a smaller
+    dt. The next step is 0.9 (tol/err)^(1/2) times this one, within [0.2, 2], at most dt_max,
+    snapped to the ladder dt_max 2^(-k/8) (cached transforms).
+    """
+
+    integrator = Integrator.ETD2
+    GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+    def __init__(self, problem: DropletProblem, config: SolverConfig):
+        super().__init__(problem, config)
+        self.diffusion = SpectralDiffusion(
+            problem.box, problem.params.D, workers=config.fft_workers, dtype=config.field_dtype
+        )
+        self.error_last: float | None = None  # relative local error of the last completed step
+        self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
+        self._attempt: tuple = (None, None)
+
+    def memory(self) -> dict:
+        # the modes of the last field too, so that a resumed run repeats the same arithmetic
+        modes = self._modes[1]
+        return {**super().memory(), "error_last": self.error_last, "modes": modes}
+
+    def restore(self, memory: dict) -> None:
+        super().restore(memory)
+        self.error_last = memory.get("error_last")
+        self._restored_modes = memory.get("modes")
+
+    def advance(self, state, dt):
+        restored = getattr(self, "_restored_modes", None)
+        if restored is not None:  # the first step after a resume starts from the saved field
+            self._modes, self._restored_modes = (state.field, restored), None
+        return super().advance(state, dt)
+
+    def restart(self) -> None:
+        super().restart()
+        self.error_last = None
+        self._modes = (None, None)  # a nucleation changed the field
+
+    def _rates(self, field, V, t, dt):
+        """``(f, k, groups)``: q / c_in at theta = 0, the droplets' stiffness, their kernels."""
+        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt)
+        return ex.q / self.params.c_in, ex.stiffness, ex.groups
+
+    def _sink(self, rates, groups):
+        return exchange_field(self.coupling, self.params.c_in * rates, groups)
+
+    def _try(self, state, dt):
+        """One attempt: ``(field, volumes, q, error)``.
+
+        The field is advanced by its increment: the transforms act on c - mean(c) and on the
+        sinks (in ``field_dtype``), and the increment's sum is set to minus what the droplets
+        took, in float64 -- so a float32 transform costs no conservation.
+        """
+        field, V, c_in = state.field, state.volumes, self.params.c_in
+        sd, dtype = self.diffusion, self.diffusion.dtype
+        em1, phi1, phi2 = sd.factors(dt, cache=dt == snap_to_ladder(dt, self.config.dt_max))
+        spec = self._spectrum(field)
+        if not len(V):
+            field_new = self._add(field, sd.inverse(em1 * spec), 0.0)
+            self._attempt = (field_new, spec + em1 * spec)
+            return field_new, V, np.zeros(0), 0.0
+        active = V > 0.0
+        f1, k, groups1 = self._rates(field, V, state.t, dt)
+        W = 1.0 + self.GAMMA * dt * np.maximum(k, 0.0)
+        k1 = f1 / W
+        # a droplet cannot give away more than it holds (V stays >= V_min; rates are per stage)
+        k1 = np.maximum(k1, -(V - self.V_min) / dt)
+        k1[~active] = 0.0
+        sink1 = self._sink(k1, groups1)
+        s1 = sd.forward(sink1.astype(dtype, copy=False))
+        spec_a = em1 * spec - dt * phi1 * s1
+        V_a = V + dt * k1
+        field_a = self._add(field, sd.inverse(spec_a), -dt * sink1.sum())
+        f2, _, groups2 = self._rates(field_a, V_a, state.t + dt, dt)
+        k2 = (f2 - 2.0 * k1) / W
+        k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
+        k2[~active] = 0.0
+        sink2 = self._sink(2.0 * k1 + k2, groups2)
+        s2 = sd.forward(sink2.astype(dtype, copy=False))
+        removed = 0.5 * dt * (sink1.sum() + sink2.sum())
+        increment = spec_a - dt * phi2 * (s2 - s1)
+        field_new = self._add(field, sd.inverse(increment), -removed)
+        self._attempt = (field_new, spec + increment)
+        V_new = V + dt * (1.5 * k1 + 0.5 * k2)
+        V_new[~active] = 0.0
+        error_V = 0.5 * dt * np.abs(k1 + k2)
+        err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V)), where=active)
+        return field_new, V_new, c_in * (1.5 * k1 + 0.5 * k2), float(err.max(initial=0.0))
+
+    def _spectrum(self, field: np.ndarray) -> np.ndarray:
+        """Modes of field - mean(field): those the last step left, if this is its field."""
+        known, spec = self._modes
+        if known is not field:
+            spec = self.diffusion.forward((field - field.mean()).astype(self.diffusion.dtype))
+            self._modes = (field, spec)
+        return spec
+
+    @staticmethod
+    def _add(field: np.ndarray, increment: np.ndarray, total: float) -> np.ndarray:
+        """``field + increment`` in float64, the increment's sum corrected to ``total``."""
+        increment = increment.astype(np.float64, copy=False)
+        return field + (increment + (total - increment.sum()) / increment.size)
+
+    def _advance(self, state, dt):
+        tol = self.config.error_tolerance
+        while True:
+            field, V, q, err = self._try(state, dt)
+            if err <= tol or dt <= 1e-9 * self.config.dt_max:
+                self.error_last = err
+                # the next step starts from field: reuse its modes (the mean, mode 0, is dropped)
+                field_new, spec = self._attempt
+                spec.flat[0] = 0.0
+                self._modes = (field_new, spec)
+                return field, V, q, dt
+            # rejected: retry with the step the error asks for (at most half of this one)
+            smaller = snap_to_ladder(dt * max(0.2, 0.9 * math.sqrt(tol / err)), self.config.dt_max)
+            dt = self._proposal = min(smaller, 0.5 * dt)
+
+    def _propose(self, state):
+        cfg = self.config
+        if self.dt_last is None or self.error_last is None:
+            return snap_to_ladder(min(cfg.dt_initial, cfg.dt_max), cfg.dt_max)
+        factor = min(
+            2.0, max(0.2, 0.9 * math.sqrt(cfg.error_tolerance / max(self.error_last, 1e-300)))
+        )
+        dt = self.dt_prev * factor
+        if self.dt_prev < self.dt_last:  # the loop shortened the step to land on a time
+            dt = max(dt, self.dt_last)
+        return snap_to_ladder(min(cfg.dt_max, dt), cfg.dt_max)

@@ -27,6 +27,9 @@ from elastocav import get_preset
 from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.nucleation import sample_nucleation
 
+# the default when the references were recorded; named since etd2 became the default
+LIE = SolverConfig(integrator="fast")
+
 
 def _digest(a) -> str:
     return hashlib.sha256(np.ascontiguousarray(np.asarray(a, dtype=float)).tobytes()).hexdigest()
@@ -72,6 +75,7 @@ def _scene(name: str):
             droplets,
             t_end=fig3.t_final,
             max_steps=300,
+            config=LIE,
         )
     if name == "neo_hookean":
         nh = get_preset("fig3_neo_hookean")
@@ -80,6 +84,7 @@ def _scene(name: str):
             Box(length=100.0, spacing=5.0),
             sample_droplets(nh, 100.0, rng=4),
             t_end=300.0,
+            config=LIE,
         )
     if name == "nucleation":
         p = get_preset("si_nucleation_breakage")
@@ -92,6 +97,7 @@ def _scene(name: str):
             t_end=60.0,
             nucleation=events,
             save_times=np.linspace(0, 60.0, 11),
+            config=LIE,
         )
     raise KeyError(name)
 

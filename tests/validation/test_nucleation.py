@@ -114,14 +114,22 @@ def test_breakage_keeps_late_droplets_at_mesh_size_neo_hookean_lets_them_grow():
     assert np.quantile(nh, 0.9) / np.quantile(nh, 0.1) > 1.5  # wide range (measured 2.0)
 
 
-def test_checkpoint_resume_with_nucleation_gives_the_uninterrupted_answer(tmp_path):
-    events = sample_nucleation(PARAMS, 30.0, rate=1.0, t_end=10.0, rng=5)  # 13 events, 746 steps
-    kwargs = dict(t_end=10.0, nucleation=events, save_times=np.linspace(0, 10.0, 5))
+@pytest.mark.parametrize("integrator", ["fast", "etd2"])
+def test_checkpoint_resume_with_nucleation_gives_the_uninterrupted_answer(tmp_path, integrator):
+    # 13 events; fast: 746 steps
+    events = sample_nucleation(PARAMS, 30.0, rate=1.0, t_end=10.0, rng=5)
+    kwargs = dict(
+        t_end=10.0,
+        nucleation=events,
+        save_times=np.linspace(0, 10.0, 5),
+        config=SolverConfig(integrator=integrator),
+    )
     box = Box(length=30.0, spacing=5.0)
     full = simulate_droplets(PARAMS, box, NONE, **kwargs)
     ckpt = tmp_path / "ckpt.h5"
+    half = full.diagnostics["steps"] // 2
     part = simulate_droplets(
-        PARAMS, box, NONE, checkpoint=ckpt, checkpoint_every=20, max_steps=300, **kwargs
+        PARAMS, box, NONE, checkpoint=ckpt, checkpoint_every=20, max_steps=half, **kwargs
     )
     assert 0 < part.diagnostics["nucleated"] < full.diagnostics["nucleated"]
     resumed = simulate_droplets(PARAMS, box, NONE, checkpoint=ckpt, resume=True, **kwargs)

@@ -60,7 +60,7 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
 
 def test_point_coupling_defaults_to_the_papers_explicit_euler():
     assert SolverConfig(coupling="point").integrator is Integrator.EXPLICIT
-    assert SolverConfig().integrator is Integrator.FAST
+    assert SolverConfig().integrator is Integrator.ETD2
 
 
 def test_explicit_and_fast_agree_on_a_small_scene():
@@ -91,7 +91,7 @@ def test_extremes_stay_finite_and_conserve(integrator, periodic, coupling):
     box = Box(length=L, spacing=4.0, periodic=periodic)
     if coupling == "point" and integrator != "explicit":
         # the paper's point sink is a model only with forward Euler (issue 10.2)
-        with pytest.raises(ValueError, match="integrator='fast' with coupling='point'"):
+        with pytest.raises(ValueError, match=f"integrator='{integrator}' with coupling='point'"):
             SolverConfig(integrator=integrator, coupling=coupling)
         return
     config = SolverConfig(integrator=integrator, coupling=coupling)
@@ -128,10 +128,12 @@ def test_save_and_load_give_an_equal_result(scene, tmp_path):
     assert loaded.params == PARAMS and loaded.diagnostics["seed"] == scene.diagnostics["seed"]
 
 
-def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
+@pytest.mark.parametrize("integrator", ["fast", "etd2"])
+def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path, integrator):
     droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
-    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
+    config = SolverConfig(integrator=integrator)
+    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11), config=config)
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
     ckpt = tmp_path / "ckpt.h5"
     part = simulate_droplets(
@@ -143,6 +145,22 @@ def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
     np.testing.assert_array_equal(resumed.times, full.times)
     # 1e-12: the resumed run repeats the same arithmetic; only the restart is different code
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+    np.testing.assert_array_equal(resumed.radii, full.radii)  # in fact bit for bit
+
+
+def test_float32_transforms_keep_the_material_balance():
+    """etd2 with float32 transforms: the field stays float64 and the increment's sum is set in
+    float64, so conservation stays at rounding; the radii move by float32 rounding only."""
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
+    box = Box(length=60.0, spacing=6.0)
+    out = {}
+    for dtype in ("float64", "float32"):
+        config = SolverConfig(integrator="etd2", field_dtype=dtype)
+        out[dtype] = simulate_droplets(PARAMS, box, droplets, t_end=250.0, config=config)
+        assert out[dtype].diagnostics["conservation_error"] < 1e-10  # the issue's bound
+    # float32 rounding (6e-8) of the field's variations (~1e-3 of c), summed over ~300 steps:
+    # measured 4e-10 relative on the 100 um scene; 1e-6 leaves a factor > 1000
+    np.testing.assert_allclose(out["float32"].radii, out["float64"].radii, rtol=1e-6)
 
 
 def test_random_configuration_records_its_seed(rng):

@@ -1,5 +1,6 @@
-"""Convergence of the fast integrator: first order in its step-size control and in dt_max (Lie
-splitting), about first order in the grid spacing h (see the h test for why not second)."""
+"""Convergence in time and space: the fast integrator (Lie splitting) is first order in its step
+control and in dt_max, etd2 (exponential integrator + Rosenbrock) is second order in dt; both are
+about first order in the grid spacing h (see the h test for why not second)."""
 
 import math
 
@@ -35,7 +36,9 @@ def test_fast_integrator_first_order_in_growth_tolerance():
             protocol=ConstantSaturation(c_sat),
             c_initial=c_eq + 0.002,
             initial_radii=1.0,
-            config=SolverConfig(growth_tolerance=tol, dt_max=10.0, dt_initial=1e-3),
+            config=SolverConfig(
+                integrator="fast", growth_tolerance=tol, dt_max=10.0, dt_initial=1e-3
+            ),
         )
         final[tol] = res.final_radii
     tols = [0.04, 0.02, 0.01, 0.005]
@@ -47,7 +50,7 @@ def test_fast_integrator_first_order_in_growth_tolerance():
     assert errors[2] < 0.005 * final[0.00125].max()  # default tolerance: < 0.5 % in R (0.13 %)
 
 
-def run_two_droplets(h, dt, R0, t_end):
+def run_two_droplets(h, dt, R0, t_end, integrator="fast"):
     """Two cavitated droplets (one off-centre, near walls) at constant c_sat, fixed step dt."""
     params = Parameters(R_cav=0.5)
     c_sat = 0.054
@@ -64,8 +67,14 @@ def run_two_droplets(h, dt, R0, t_end):
         protocol=ConstantSaturation(c_sat),
         c_initial=c_eq + 0.002,
         initial_radii=R0,
-        # growth tolerance out of the way: every step is dt_max (= dt_initial)
-        config=SolverConfig(growth_tolerance=10.0, dt_max=dt, dt_initial=dt),
+        # step control out of the way: every step is dt_max (= dt_initial)
+        config=SolverConfig(
+            integrator=integrator,
+            growth_tolerance=10.0,
+            error_tolerance=10.0,
+            dt_max=dt,
+            dt_initial=dt,
+        ),
     )
     return res.final_radii
 
@@ -78,6 +87,24 @@ def test_fast_integrator_first_order_in_dt_max():
     # Lie splitting at a fixed step: first order; measured 1.15 (errors 4.6e-3, 2.2e-3, 0.9e-3 um
     # on a growth of 0.6 um; the reference at dt = 0.025 still carries ~ 1/4 of the finest error)
     assert 0.8 < order < 1.4
+
+
+def test_etd2_is_second_order_in_dt():
+    """R0 = 3 um: the kernels are wide (1.5 R > h) and keep their window, so the right-hand side
+    is smooth in R. (From R0 = 1 um a kernel switches from the fixed one-cell width to 1.5 R
+    during the run, which is continuous but not smooth; the fitted order there is 1.4.)"""
+    ref = run_two_droplets(2.0, 0.0125, 3.0, 10.0, "etd2")
+    dts = [0.8, 0.4, 0.2, 0.1]
+    errors = [np.abs(run_two_droplets(2.0, dt, 3.0, 10.0, "etd2") - ref).max() for dt in dts]
+    order, _ = np.polyfit(np.log(dts), np.log(errors), 1)
+    # measured 1.99 (errors 1.19e-3, 3.01e-4, 7.59e-5, 1.91e-5 um on a growth of 0.23 um; each
+    # halving divides by 3.96-3.97). The reference at dt = 0.0125 carries (0.0125/0.1)^2 = 1/64
+    # of the finest error, which lowers the fit by < 0.01; +-0.2 allows the measured ratios to
+    # drift by 15 % (pre-asymptotic terms) before the test fails, and excludes first order.
+    assert 1.8 < order < 2.2
+    # at the same dt, the first-order Lie splitting is 26x less accurate (measured 5.0e-4 um)
+    lie = np.abs(run_two_droplets(2.0, 0.1, 3.0, 10.0) - run_two_droplets(2.0, 0.0125, 3.0, 10.0))
+    assert errors[-1] < lie.max() / 5
 
 
 def test_fast_integrator_converges_in_grid_spacing():
