@@ -13,7 +13,10 @@ remove, and both boundary conditions conserve the field sum.
   propagator (cosine transform for no-flux walls, Fourier for periodic) over dt -- no stability
   limit tied to h. dt adapts so that no radius changes by more than ``growth_tolerance`` per
   step, capped at ``dt_max``; it snaps to the ladder dt_max 2^(-k/8) so that the caches of
-  propagators and self-sums hit.
+  propagators and self-sums hit. First order in dt.
+* :class:`ExponentialRosenbrockStepper` (``etd2``, default): second order in dt -- the field by
+  an exponential integrator (diffusion exact), the droplets by an L-stable Rosenbrock method,
+  with step control from an embedded error estimate (see the class).
 
 The API the loop (:mod:`~elastocav.validation.loop`) uses, and nothing else:
 
