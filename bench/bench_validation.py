@@ -1,30 +1,28 @@
-"""Benchmark of the 3D solver: explicit (the paper's method) vs fast on the Fig. 3 scene.
+"""Benchmark of the 3D solver: our default vs explicit Euler vs the paper's method on py-pde, and scaling.
 
-Scene: preset ``fig3_breakage``, cube of 200 um with no-flux walls, h = 4 um, t_end = delta_c/alpha
-(~1500 droplets, of which some tens cavitate). Both integrators run on the same droplets in the same
-process; the table lists wall time, steps, peak traced memory, and the cavitated statistics.
+Part 1, in one process, side by side, on the Fig. 3 scene (preset ``fig3_breakage``, cube of 200 um
+with no-flux walls, h = 4 um, seed 1, t_end = delta_c/alpha, ~1500 droplets):
 
-The paper's own tool is py-pde: ``--pypde-steps K`` adds the same scene with the paper's model
-(point sinks, forward Euler, the explicit integrator's dt rule) written on a py-pde grid with
-py-pde's compiled Laplacian, timed for K steps and extrapolated to the whole run with the step count
-of our explicit point run when the same invocation has one (``--coupling point``), else with
-t_end / (mean dt of the K steps), a lower bound since dt shrinks as droplets grow. The row says
-which (``extrapolated_from``); the numba compile time is reported apart and not counted.
+* ``etd2`` (our default: second order, error control), float64 and float32 transforms, the whole run;
+* ``fast`` (the first-order Lie splitting that was the default before), the whole run;
+* ``explicit`` + sphere coupling (forward Euler on our coupling), timed for ``--explicit-steps``
+  steps and extrapolated to t_end with the mean dt of those steps (a lower bound of its cost: dt
+  only shrinks as droplets grow); ``--explicit-full`` runs it to the end instead;
+* the paper's method -- point sinks and forward Euler, the explicit dt rule -- written on a py-pde
+  grid with py-pde's compiled Laplacian (the paper's tool), timed for ``--pypde-steps`` steps and
+  extrapolated the same way (numba compile time reported apart); our explicit point run over the
+  same steps must give the same radii (rounding), which the row records.
 
-    python bench/bench_validation.py            # the benchmark scene (explicit takes minutes)
-    python bench/bench_validation.py --quick    # 100 um box, for a smoke test
-    python bench/bench_validation.py --coupling point --pypde-steps 1000   # against py-pde
-    python bench/bench_validation.py --box 400 --integrators fast         # 8x the droplets
+Part 2, the scaling table: our default on boxes L = 100 um ... (``--sizes``) at h = 5 um, each in a
+fresh subprocess (peak resident memory from ``resource``): wall time, peak memory, steps, droplets,
+time per step. The 1 mm box only with ``--sizes ... 1000`` (minutes).
 
-Measured 2026-12-13 on a shared 2-core machine (load 1-6 from other jobs, so walls are +-2x), seed 1:
-fast + sphere, 200 um: 18.1 s, 1323 steps, 37 cavitated, mean R 9.02 um; 400 um box (12004
-droplets, 100^3 cells): 95.3 s wall (109.5 s CPU), 1552 steps, 314 cavitated (n = 4.91e-6 um^-3),
-mean R 8.85 um, material conserved to 5.7e-13 (282 s wall when the load was about 5). Point model,
-200 um, load about 1: our explicit 141.7 s (46692 steps, 3.0 ms/step; 73 cavitated), our fast
-68.0 s (62 cavitated: the point sink does not converge, see coupling.py), py-pde (numba) 3.98
-ms/step -> 186 s extrapolated (compile 11.6 s): our explicit 1.3x, fast 2.7x, and fast + sphere
-(18.1 s) 10x faster than the paper's tool on the paper's model; after the same 1000 steps py-pde and
-our explicit agree to 5e-15 um in R. (At load about 5: 347.7 s, 102.7 s, 562 s.)
+The machine the numbers come from is recorded with them; on a shared machine compare the RATIOS
+of one run (all rows of part 1 share one process and one load).
+
+    python bench/bench_validation.py                      # both parts, writes bench/bench_validation.md
+    python bench/bench_validation.py --sizes 100 200 400 1000
+    python bench/bench_validation.py --quick              # 60 um, 20 s: a smoke test
 """
 
 from __future__ import annotations
@@ -32,57 +30,74 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import platform
+import resource
+import subprocess
+import sys
 import time
-import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
 from elastocav import CoolingProtocol, get_preset
+from elastocav.storage import dumps_json, write_text_atomic
 from elastocav.theory.pressure import make_pressure
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
-
-def _rel(a: float, b: float) -> float:
-    """a/b - 1, NaN where b is 0 or NaN (e.g. nothing cavitated yet)."""
-    return a / b - 1.0 if b and math.isfinite(b) else math.nan
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = get_preset("fig3_breakage")
 
 
-def run_one(params, box, droplets, t_end, integrator, coupling):
-    tracemalloc.start()
-    start = time.perf_counter()
-    res = simulate_droplets(
-        params,
-        box,
-        droplets,
-        t_end=t_end,
-        save_times=[t_end],
-        config=SolverConfig(integrator=integrator, coupling=coupling),
-    )
-    wall = time.perf_counter() - start
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
-    stats = DropletStatistics(params.R_cav, box.volume).compute(res.final_radii)
+def _summary(name, res, box, wall, extrapolated_from=None):
+    stats = DropletStatistics(PARAMS.R_cav, box.volume).compute(res.final_radii)
+    d = res.diagnostics
     return {
-        "integrator": integrator,
+        "method": name,
+        "integrator": d["integrator"],
+        "coupling": d["coupling"],
+        "h_um": box.spacing,
         "wall_s": wall,
-        "steps": res.diagnostics["steps"],
-        "dt_min": res.diagnostics["dt_min"],
-        "dt_max": res.diagnostics["dt_max"],
-        "peak_MiB": peak / 2**20,
+        "steps": d["steps"],
+        "ms_per_step": 1e3 * wall / max(d["steps"], 1),
         "cavitated": stats.count,
         "n_per_um3": stats.density,
         "mean_R": stats.mean_radius,
         "std_R": stats.std_radius,
-        "polydispersity": stats.polydispersity,
-        "conservation_error": res.diagnostics["conservation_error"],
+        "conservation_error": d["conservation_error"],
+        "extrapolated_from": extrapolated_from,
     }
 
 
-def run_pypde_point(params, box, droplets, t_end, steps, backend="numba"):
+def run_full(name, box, droplets, t_end, config):
+    start = time.perf_counter()
+    res = simulate_droplets(PARAMS, box, droplets, t_end=t_end, save_times=[t_end], config=config)
+    return _summary(name, res, box, time.perf_counter() - start)
+
+
+def run_extrapolated(name, box, droplets, t_end, config, steps):
+    """Time ``steps`` steps and extrapolate to t_end with their mean dt (a lower bound)."""
+    start = time.perf_counter()
+    res = simulate_droplets(
+        PARAMS, box, droplets, t_end=t_end, save_times=[t_end], config=config, max_steps=steps
+    )
+    wall = time.perf_counter() - start
+    t = res.diagnostics["t"]
+    if t >= t_end * (1 - 1e-12):
+        return _summary(name, res, box, wall)
+    total = math.ceil(t_end / (t / steps))
+    row = _summary(name, res, box, wall * total / steps, f"{steps} steps to t = {t:.3g} s")
+    row.update(steps=total, cavitated=None, n_per_um3=None, mean_R=None, std_R=None)
+    row["ms_per_step"] = 1e3 * wall / steps
+    return row
+
+
+def run_pypde_point(box, droplets, t_end, steps, backend="numba"):
     """The paper's model on a py-pde grid: point sinks and forward Euler, timed over ``steps``."""
     import pde  # optional: the paper's tool
 
+    params = PARAMS
     grid = pde.CartesianGrid([[0.0, box.length]] * 3, box.cells)
     start = time.perf_counter()
     lap = grid.make_operator("laplace", bc={"derivative": 0}, backend=backend)
@@ -99,7 +114,9 @@ def run_pypde_point(params, box, droplets, t_end, steps, backend="numba"):
     V_min = 4 * math.pi / 3 * (1e-3 * params.ell) ** 3
     t, dt_diff = 0.0, 0.9 * h**2 / (6 * D)
     start = time.perf_counter()
-    for _ in range(steps):
+    done = 0
+    while done < steps:
+        done += 1
         R = np.cbrt(3 * V / (4 * math.pi))
         c_eq = protocol.c_sat(t) * np.exp(pressure(R) / params.c_in_kT)
         dc_dV = c_eq * derivative(R) / (params.c_in_kT * 4 * math.pi * R**2)
@@ -117,120 +134,255 @@ def run_pypde_point(params, box, droplets, t_end, steps, backend="numba"):
     return {
         "compile_s": compile_s,
         "wall_s": wall,
-        "steps": steps,
+        "steps": done,
         "t": t,
         "radii": np.cbrt(3 * V / (4 * math.pi)),
     }
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--box", type=float, default=200.0, help="box side L in um")
-    ap.add_argument("--grid-spacing", type=float, default=4.0, help="h in um")
-    ap.add_argument("--t-end", type=float, default=None, help="end time in s (default t_final)")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--coupling", default="sphere", choices=["sphere", "point"])
-    ap.add_argument("--integrators", nargs="+", default=["explicit", "fast"])
-    ap.add_argument("--quick", action="store_true", help="100 um box")
-    ap.add_argument(
-        "--pypde-steps",
-        type=int,
-        default=0,
-        help="also time this many steps of the point model on py-pde (0: skip)",
+def paper_method_row(box, droplets, t_end, steps, backend):
+    pp = run_pypde_point(box, droplets, t_end, steps, backend)
+    # the same model and dt rule: our explicit point run to the same time takes the same steps
+    ours = simulate_droplets(
+        PARAMS,
+        box,
+        droplets,
+        t_end=pp["t"],
+        save_times=[pp["t"]],
+        config=SolverConfig(coupling="point"),  # the paper's method: point + explicit Euler
     )
-    ap.add_argument("--pypde-backend", default="numba", choices=["numba", "scipy"])
-    ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
-    args = ap.parse_args(argv)
-    params = get_preset("fig3_breakage")
-    L = 100.0 if args.quick else args.box
-    t_end = params.t_final if args.t_end is None else args.t_end
-    box = Box(length=L, spacing=args.grid_spacing)
-    droplets = sample_droplets(params, L, rng=args.seed)
+    per_step = pp["wall_s"] / pp["steps"]
+    finished = pp["t"] >= t_end * (1 - 1e-12)
+    total = pp["steps"] if finished else math.ceil(t_end / (pp["t"] / pp["steps"]))
+    return {
+        "method": f"paper's method on py-pde ({backend})",
+        "integrator": "explicit",
+        "coupling": "point",
+        "h_um": box.spacing,
+        "wall_s": per_step * total,
+        "steps": total,
+        "ms_per_step": 1e3 * per_step,
+        "compile_s": pp["compile_s"],
+        "extrapolated_from": None if finished else f"{pp['steps']} steps to t = {pp['t']:.3g} s",
+        "measured_steps": pp["steps"],
+        "max_dR_vs_ours": float(np.abs(ours.final_radii - pp["radii"]).max()),
+        "ours_steps_to_same_t": ours.diagnostics["steps"],
+    }
+
+
+def compare(args) -> list[dict]:
+    """Part 1: the methods side by side on one scene, in this process."""
+    box = Box(length=args.box, spacing=args.grid_spacing)
+    droplets = sample_droplets(PARAMS, box.length, rng=args.seed)
+    t_end = PARAMS.t_final if args.t_end is None else args.t_end
     print(
-        f"L = {L} um, h = {box.spacing} um ({box.cells}^3 cells), {len(droplets)} droplets, "
-        f"t_end = {t_end:.1f} s, coupling = {args.coupling}, seed = {droplets.seed}"
+        f"part 1: L = {box.length} um, h = {box.spacing} um ({box.cells}^3 cells), "
+        f"{len(droplets)} droplets, t_end = {t_end:.1f} s, seed {droplets.seed}",
+        flush=True,
     )
-    rows = []
-    for integrator in args.integrators:
-        rows.append(run_one(params, box, droplets, t_end, integrator, args.coupling))
-        r = rows[-1]
-        print(f"  {integrator}: {r['wall_s']:.1f} s, {r['steps']} steps", flush=True)
-    cols = [
-        "integrator",
-        "wall_s",
-        "steps",
-        "dt_min",
-        "dt_max",
-        "peak_MiB",
-        "cavitated",
-        "n_per_um3",
-        "mean_R",
-        "std_R",
-        "polydispersity",
-        "conservation_error",
+    rows = [
+        run_full("ours, default (etd2)", box, droplets, t_end, SolverConfig()),
+        run_full(
+            "etd2, float32 transforms", box, droplets, t_end, SolverConfig(field_dtype="float32")
+        ),
+        run_full("etd2, one FFT thread", box, droplets, t_end, SolverConfig(fft_workers=1)),
+        run_full(
+            "fast (Lie; default before)", box, droplets, t_end, SolverConfig(integrator="fast")
+        ),
     ]
-    print(" | ".join(f"{c:>12}" for c in cols))
+    explicit = SolverConfig(integrator="explicit")
+    if args.explicit_full:
+        rows.append(run_full("explicit Euler, sphere", box, droplets, t_end, explicit))
+    elif args.explicit_steps:
+        rows.append(
+            run_extrapolated(
+                "explicit Euler, sphere", box, droplets, t_end, explicit, args.explicit_steps
+            )
+        )
+    if args.pypde_steps:
+        rows.append(paper_method_row(box, droplets, t_end, args.pypde_steps, args.pypde_backend))
+    base = rows[0]["wall_s"]
     for r in rows:
-        print(
-            " | ".join(
-                f"{r[c]:>12.4g}" if isinstance(r[c], float) else f"{r[c]!s:>12}" for c in cols
+        r["time_vs_default"] = r["wall_s"] / base
+        print(f"  {r['method']}: {r['wall_s']:.2f} s, {r['steps']} steps", flush=True)
+    return rows
+
+
+def one_size(L: float, h: float, seed: int, max_steps: int | None = None) -> dict:
+    """Part 2, one row (run in a fresh process so that its peak memory is its own).
+
+    ``max_steps``: stop there (a box too large to finish; :func:`scaling` extrapolates).
+    """
+    box = Box(length=L, spacing=h)
+    droplets = sample_droplets(PARAMS, L, rng=seed)
+    start = time.perf_counter()
+    res = simulate_droplets(
+        PARAMS,
+        box,
+        droplets,
+        t_end=PARAMS.t_final,
+        save_times=[PARAMS.t_final],
+        max_steps=max_steps,
+    )
+    wall = time.perf_counter() - start
+    stats = DropletStatistics(PARAMS.R_cav, box.volume).compute(res.final_radii)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
+    d = res.diagnostics
+    finished = d["stop_reason"] == "t_end"
+    return {
+        "finished": finished,
+        "t_reached": d["t"],
+        "L_um": L,
+        "h_um": h,
+        "cells": box.cells**3,
+        "droplets": len(droplets),
+        "cavitated": stats.count,
+        "n_per_um3": stats.density,
+        "n_rel_error": 1 / math.sqrt(stats.count) if stats.count else None,
+        "mean_R": stats.mean_radius,
+        "steps": d["steps"],
+        "wall_s": wall,
+        "ms_per_step": 1e3 * wall / d["steps"],
+        "peak_rss_GiB": peak / 2**30,
+        "conservation_error": d["conservation_error"],
+    }
+
+
+def scaling(args) -> list[dict]:
+    rows = []
+    for L in args.sizes:
+        print(f"part 2: L = {L} um ...", flush=True)
+        cmd = [sys.executable, __file__, "--one-size", str(L), "--grid-spacing-scaling"]
+        cmd += [str(args.grid_spacing_scaling), "--seed", str(args.seed)]
+        if L >= args.extrapolate_from:
+            cmd += ["--max-steps", str(args.extrapolate_steps)]
+        done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if done.returncode != 0:
+            print(done.stderr[-2000:], flush=True)
+            rows.append({"L_um": L, "failed": done.stderr.strip().splitlines()[-1:]})
+            continue
+        rows.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        r = rows[-1]
+        print(f"  {r['wall_s']:.1f} s, {r['steps']} steps, {r['peak_rss_GiB']:.2f} GiB", flush=True)
+    # an unfinished (large) box: its time per step times the steps of the largest finished box
+    # (the step count hardly grows with L: the fastest droplet sets dt)
+    finished = [r for r in rows if r.get("finished")]
+    for r in rows:
+        if "finished" in r and not r["finished"] and finished:
+            r["steps_estimated"] = max(f["steps"] for f in finished)
+            r["wall_s"] = r["ms_per_step"] * 1e-3 * r["steps_estimated"]
+    return rows
+
+
+def _cell(v, fmt):
+    if v is None:
+        return "-"
+    return format(v, fmt) if isinstance(v, (int, float)) else str(v)
+
+
+def markdown(rows1, rows2, args) -> str:
+    load = os.getloadavg()
+    lines = [
+        f"Measured {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} "
+        f"({os.cpu_count()} cores; load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "
+        "-- a shared machine: compare ratios within a table, not absolute times). "
+        f"Command: `python bench/bench_validation.py {' '.join(args.argv)}`.",
+        "",
+        f"Fig. 3 scene, L = {args.box} um, h = {args.grid_spacing} um, seed {args.seed}, one process:",
+        "",
+        "| method | integrator | coupling | wall (s) | x default | steps | ms/step | cavitated "
+        "| mean R (um) | std R (um) | conservation | note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows1:
+        note = r.get("extrapolated_from") or ""
+        if "max_dR_vs_ours" in r:
+            note += f"; our explicit point run: same {r['ours_steps_to_same_t']} steps, "
+            note += (
+                f"max dR {r['max_dR_vs_ours']:.1e} um; compile {r['compile_s']:.1f} s not counted"
             )
+        note = ("extrapolated from " + note) if r.get("extrapolated_from") else note.lstrip("; ")
+        lines.append(
+            f"| {r['method']} | {r['integrator']} | {r['coupling']} | {_cell(r['wall_s'], '.2f')} "
+            f"| {_cell(r['time_vs_default'], '.1f')} | {r['steps']} "
+            f"| {_cell(r['ms_per_step'], '.2f')} | {_cell(r.get('cavitated'), 'd')} "
+            f"| {_cell(r.get('mean_R'), '.4f')} | {_cell(r.get('std_R'), '.4f')} "
+            f"| {_cell(r.get('conservation_error'), '.1e')} | {note} |"
         )
-    by = {r["integrator"]: r for r in rows}
-    if args.pypde_steps > 0:
-        pp = run_pypde_point(params, box, droplets, t_end, args.pypde_steps, args.pypde_backend)
-        # the same model and dt rule: our explicit point run to the time py-pde reached in K
-        # steps takes the same steps and must give the same radii (rounding)
-        ours = simulate_droplets(
-            params,
-            box,
-            droplets,
-            t_end=pp["t"],
-            save_times=[pp["t"]],
-            config=SolverConfig(integrator="explicit", coupling="point"),
-        )
-        agreement = float(np.abs(ours.final_radii - pp["radii"]).max())
-        per_step = pp["wall_s"] / pp["steps"]
-        if "explicit" in by and args.coupling == "point":
-            total, source = by["explicit"]["steps"], "steps of our explicit point run"
-        else:
-            total, source = round(t_end / (pp["t"] / pp["steps"])), "t_end / mean dt (lower bound)"
-        row = {
-            "integrator": f"py-pde-{args.pypde_backend}",
-            "wall_s": per_step * total,
-            "steps": total,
-            "measured_steps": pp["steps"],
-            "s_per_step": per_step,
-            "compile_s": pp["compile_s"],
-            "max_dR_vs_ours_after_K_steps": agreement,
-            "ours_steps_to_same_t": ours.diagnostics["steps"],
-            "extrapolated_from": source,
-        }
-        print(
-            f"py-pde ({args.pypde_backend}, point, Euler): {pp['steps']} steps in "
-            f"{pp['wall_s']:.2f} s ({per_step * 1e3:.2f} ms/step; compile {pp['compile_s']:.1f} s, "
-            f"not counted), extrapolated to {total} steps ({source}): {row['wall_s']:.0f} s; "
-            f"max |R - R_ours| at t = {pp['t']:.3g} s: {agreement:.2e} um "
-            f"(ours: {ours.diagnostics['steps']} steps)",
-            flush=True,
-        )
-        for r in rows:
-            print(
-                f"  speed-up {r['integrator']} ({args.coupling}) vs py-pde: "
-                f"{row['wall_s'] / r['wall_s']:.1f}x"
+    if rows2:
+        lines += [
+            "",
+            f"Scaling, our default, h = {args.grid_spacing_scaling} um, each size in a fresh process:",
+            "",
+            "| L (um) | cells | droplets | cavitated | n (1/um^3) | n error (1/sqrt N) | steps "
+            "| wall (s) | ms/step | peak RSS (GiB) | conservation |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in rows2:
+            if "failed" in r:
+                lines.append(f"| {r['L_um']} | failed: {r['failed']} |")
+                continue
+            if r["finished"]:
+                counts = (
+                    f"{r['cavitated']} | {r['n_per_um3']:.3e} | {_cell(r['n_rel_error'], '.1%')}"
+                )
+                wall = f"{r['wall_s']:.1f}"
+            else:  # extrapolated: the first steps, before cavitation
+                counts = f"- | - | - (stopped at t = {r['t_reached']:.3g} s)"
+                wall = f"~{r['wall_s']:.0f} ({r.get('steps_estimated')} steps x ms/step)"
+            lines.append(
+                f"| {r['L_um']:g} | {r['cells']} | {r['droplets']} | {counts} | {r['steps']} "
+                f"| {wall} | {r['ms_per_step']:.1f} | {r['peak_rss_GiB']:.2f} "
+                f"| {r['conservation_error']:.1e} |"
             )
-        rows.append(row)
-    if "explicit" in by and "fast" in by:
-        e, f = by["explicit"], by["fast"]
-        print(
-            f"speed-up fast/explicit: {e['wall_s'] / f['wall_s']:.1f}x; fast vs explicit: "
-            f"n {_rel(f['n_per_um3'], e['n_per_um3']):+.2%}, "
-            f"mean R {_rel(f['mean_R'], e['mean_R']):+.2%}, "
-            f"polydispersity {_rel(f['polydispersity'], e['polydispersity']):+.2%}"
-        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--box", type=float, default=200.0, help="part 1: box side L in um")
+    ap.add_argument("--grid-spacing", type=float, default=4.0, help="part 1: h in um")
+    ap.add_argument("--t-end", type=float, default=None, help="part 1: end time (default t_final)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--explicit-steps", type=int, default=2000)
+    ap.add_argument("--explicit-full", action="store_true")
+    ap.add_argument("--pypde-steps", type=int, default=2000, help="0: skip py-pde")
+    ap.add_argument("--pypde-backend", default="numba", choices=["numba", "scipy"])
+    ap.add_argument("--sizes", type=float, nargs="*", default=[100.0, 200.0, 400.0])
+    ap.add_argument("--grid-spacing-scaling", type=float, default=5.0)
+    ap.add_argument(
+        "--quick", action="store_true", help="60 um, h = 6, 20 s, 50 steps, sizes 40 60"
+    )
+    ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    ap.add_argument("--md", default=str(ROOT / "bench" / "bench_validation.md"))
+    ap.add_argument(
+        "--extrapolate-from",
+        type=float,
+        default=math.inf,
+        help="boxes this large (um) run --extrapolate-steps steps only, the time extrapolated",
+    )
+    ap.add_argument("--extrapolate-steps", type=int, default=40)
+    ap.add_argument("--one-size", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--max-steps", type=int, default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    args.argv = argv
+    if args.one_size is not None:
+        row = one_size(args.one_size, args.grid_spacing_scaling, args.seed, args.max_steps)
+        print(dumps_json(row))
+        return 0
+    if args.quick:
+        args.box, args.grid_spacing, args.t_end = 60.0, 6.0, 20.0
+        args.explicit_steps, args.pypde_steps = 50, min(args.pypde_steps, 50)
+        args.sizes, args.grid_spacing_scaling = [40.0, 60.0], 5.0
+    rows1 = compare(args)
+    rows2 = scaling(args) if args.sizes else []
+    text = markdown(rows1, rows2, args)
+    print(text)
+    if not args.quick and args.md:
+        write_text_atomic(args.md, text)
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
+        write_text_atomic(args.json, dumps_json({"scene": rows1, "scaling": rows2}))
     return 0
 
 

@@ -2,9 +2,11 @@
 
 For the Fig. 2 and Fig. 3 Breakage sets this runs
 
-* the 3D solver (sphere coupling, fast integrator) on a 200 um box at the finest grid spacing for a
-  few seeds: the reference (n, mean cavitated radius R, polydispersity, mean R(t));
-* the 3D solver on coarser grids, and with the paper's point coupling, on the same seeds;
+* the 3D solver (sphere coupling, default integrator etd2) on a 200 um box at the finest grid
+  spacing for a few seeds: the reference (n, mean cavitated radius R, polydispersity, mean R(t));
+* the 3D solver on coarser grids, with a looser error tolerance, and with the paper's method (point
+  coupling with forward Euler -- ``SolverConfig(coupling="point")`` picks explicit Euler) on the
+  same seeds (``--point-seeds``: fewer seeds for the costly forward-Euler rows);
 * the reduced cell model at several radial resolutions;
 * the analytic theory;
 
@@ -21,7 +23,6 @@ Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--quick]``. Default: ab
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -29,13 +30,13 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.storage import savefig_atomic, write_text_atomic
+from elastocav.storage import dumps_json, savefig_atomic, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
 
 
-def _run_3d(params, box_length, spacing, seed, coupling="sphere", growth_tolerance=0.01):
+def _run_3d(params, box_length, spacing, seed, coupling="sphere", error_tolerance=1e-2):
     from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
     from elastocav.validation.analysis import DropletStatistics
 
@@ -48,7 +49,11 @@ def _run_3d(params, box_length, spacing, seed, coupling="sphere", growth_toleran
         box,
         droplets,
         t_end=t_end,
-        config=SolverConfig(coupling=coupling, growth_tolerance=growth_tolerance),
+        config=(
+            SolverConfig(coupling=coupling)
+            if coupling == "point"
+            else SolverConfig(coupling=coupling, error_tolerance=error_tolerance)
+        ),
         save_times=np.linspace(0, t_end, 41),
     )
     wall = time.perf_counter() - start
@@ -71,7 +76,7 @@ def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
     return float(np.sqrt(np.mean((model / ref_R_t[late] - 1) ** 2)))
 
 
-def measure(name, seeds, box_length, spacings, quick):
+def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
     """Rows of (model, setting, errors, wall time) for one parameter set."""
     from elastocav.reduced import density_dynamic_details, simulate_cell
     from elastocav.theory import predict_density
@@ -116,14 +121,15 @@ def measure(name, seeds, box_length, spacings, quick):
         row(
             "reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, float(run.R[-1]), None, growth, wall
         )
-    # the knobs: grid spacing, coupling, and the fast integrator's step control (growth tolerance)
-    knobs = [("sphere", h, 0.01) for h in (*coarser, finest)]
-    knobs += [("sphere", coarser[0], 0.05), *(("point", h, 0.01) for h in coarser)]
+    # the knobs: grid spacing, coupling, and etd2's step control (error tolerance)
+    knobs = [("sphere", h, 1e-2) for h in (*coarser, finest)]
+    knobs += [("sphere", coarser[0], 5e-2), *(("point", h, None) for h in coarser)]
     for coupling, h, tol in knobs:
+        some = seeds if coupling == "sphere" or point_seeds is None else seeds[:point_seeds]
         runs = (
             ref_runs
-            if (coupling == "sphere" and h == finest and tol == 0.01)
-            else [_run_3d(params, box_length, h, s, coupling, tol) for s in seeds]
+            if (coupling == "sphere" and h == finest and tol == 1e-2)
+            else [_run_3d(params, box_length, h, s, coupling, tol) for s in some]
         )
         means = {k: float(np.mean([r[k] for r in runs])) for k in ("n", "R", "poly")}
         R_t = np.nanmean([r["R_t"] for r in runs], axis=0)
@@ -131,7 +137,7 @@ def measure(name, seeds, box_length, spacings, quick):
         wall = float(np.mean([r["wall"] for r in runs]))
         # seed-to-seed scatter of one run (one box): the statistical error of a single 3D run
         spread = {
-            obs: float(np.std([r[k] for r in runs], ddof=1) / means[k])
+            obs: float(np.std([r[k] for r in runs], ddof=1) / means[k]) if len(runs) > 1 else None
             for obs, k in (("density", "n"), ("final_radius", "R"), ("polydispersity", "poly"))
         }
         spread["size_distribution"] = spread["polydispersity"]
@@ -139,8 +145,10 @@ def measure(name, seeds, box_length, spacings, quick):
             "grid_spacing": h,
             "coupling": coupling,
             "box": box_length,
-            "growth_tolerance": tol,
+            "integrator": "explicit" if coupling == "point" else "etd2",
         }
+        if tol is not None:
+            setting["error_tolerance"] = tol
         row("3d", setting, means["n"], means["R"], means["poly"], growth, wall, spread)
     return rows, {
         "set": name,
@@ -156,7 +164,7 @@ def combine(rows):
     """One row per (model, setting): the larger |error| of the parameter sets, the mean time."""
     out = {}
     for r in rows:
-        key = (r["model"], json.dumps(r["setting"], sort_keys=True))
+        key = (r["model"], dumps_json(r["setting"], sort_keys=True))
         entry = out.setdefault(
             key,
             {
@@ -169,7 +177,8 @@ def combine(rows):
         )
         entry["times"].append(r["wall_time"])
         for obs, e in r["scatter"].items():
-            entry["scatter"][obs] = max(e, entry["scatter"].get(obs, 0.0))
+            if e is not None:  # None: one seed only, no scatter
+                entry["scatter"][obs] = max(e, entry["scatter"].get(obs, 0.0))
         for obs, e in r["errors"].items():
             if obs not in entry["errors"] or abs(e) > abs(entry["errors"][obs]):
                 entry["errors"][obs] = e
@@ -190,6 +199,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--box", type=float, default=200.0)
     parser.add_argument("--quick", action="store_true", help="100 um box, 2 seeds, h = 5 and 4 um")
+    parser.add_argument(
+        "--point-seeds", type=int, default=None, help="seeds of the forward-Euler point rows"
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "elastocav" / "data" / "tradeoff.json")
     args = parser.parse_args()
     if args.quick:
@@ -198,7 +210,7 @@ def main() -> None:
         seeds, box, spacings = tuple(range(1, args.seeds + 1)), args.box, (5.0, 4.0, 2.5)
     rows, refs = [], []
     for name in SETS:
-        r, ref = measure(name, seeds, box, spacings, args.quick)
+        r, ref = measure(name, seeds, box, spacings, args.quick, args.point_seeds)
         rows += r
         refs.append(ref)
     table = combine(rows)
@@ -212,7 +224,7 @@ def main() -> None:
         "per_set": rows,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(args.out, json.dumps(payload, indent=1))
+    write_json_atomic(args.out, payload)
     lines = [
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",
@@ -227,7 +239,7 @@ def main() -> None:
         lines.append(
             f"| {r['model']} | {setting} | {fmt('density')} | {fmt('final_radius')} | "
             f"{fmt('polydispersity')} | {fmt('growth_curve')} | "
-            f"{r['scatter'].get('density', 0.0):.1%} | {r['wall_time']:.3g} |"
+            f"{r['scatter'].get('density') or 0.0:.1%} | {r['wall_time']:.3g} |"
         )
     for ref in refs:
         lines.append(

@@ -29,7 +29,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rate = 0.1 if quick else 0.5
-    config = SolverConfig(growth_tolerance=0.05 if quick else 0.01)
+    config = SolverConfig(error_tolerance=5e-2 if quick else 1e-2)  # etd2 step control
     fig, axes = plt.subplots(2, 2, figsize=(9, 7.5), constrained_layout=True)
     meta: dict[str, object] = {"box_um": BOX, "grid_spacing_um": SPACING, "rate_per_s": rate}
     for k, (label, name) in enumerate(
