@@ -186,8 +186,8 @@ class SpectralDiffusion:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(exp(z) - 1, phi1(z), phi2(z))`` per mode for the step dt.
 
-        ``cache``: keep them for the next call with the same dt (the first 64 such dt; pass
-        False for a one-off dt, e.g. a step shortened to land on an output time).
+        ``cache``: keep them for the next call with the same dt (the first 64 such dt, at most
+        1 GiB; pass False for a one-off dt, e.g. a step shortened to land on an output time).
         """
         f = self._cache.get(dt)
         if f is None:
@@ -199,6 +199,7 @@ class SpectralDiffusion:
             phi1 = np.where(small, 1 + z / 2 + z**2 / 6 + z**3 / 24, em1 / zs)
             phi2 = np.where(small, 0.5 + z / 6 + z**2 / 24 + z**3 / 120, (em1 - z) / zs**2)
             f = tuple(a.astype(self.dtype) for a in (em1, phi1, phi2))
-            if cache and len(self._cache) < 64:
+            # at most 64 step sizes and 1 GiB (a 1 mm box at h = 5 um: 200 MB per step size)
+            if cache and len(self._cache) < min(64, 2**30 // (3 * self._lam.nbytes)):
                 self._cache[dt] = f
         return f
