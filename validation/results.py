@@ -104,6 +104,8 @@ class SimulationResult(Result):
         "config.dt_max": "s",
         "config.dt_initial": "s",
         "config.growth_tolerance": "1",
+        "config.error_tolerance": "1",
+        "config.fft_workers": "1",
         "config.explicit_safety": "1",
         "config.kernel_width_cells": "1",
         "config.kernel_width_radii": "1",
