@@ -28,7 +28,6 @@ of one run (all rows of part 1 share one process and one load).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import platform
@@ -41,8 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import CoolingProtocol, get_preset
-from elastocav.storage import dumps_json, write_text_atomic
-from elastocav.theory.pressure import make_pressure
+from elastocav.storage import dumps_json, write_json_atomic, write_text_atomic
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
@@ -107,8 +105,14 @@ def run_pypde_point(box, droplets, t_end, steps, backend="numba"):
     h, h3, D, c_in = box.spacing, box.cell_volume, params.D, params.c_in
     cell = np.minimum((droplets.positions / h).astype(int), box.cells - 1)
     flat = np.ravel_multi_index(cell.T, box.shape)
-    law = "P_cav" if params.pressure_law.value == "breakage" else "ell"
-    pressure, derivative = make_pressure(params, **{law: droplets.thresholds})
+    material, thresholds = params.material, droplets.thresholds
+
+    def pressure(R):
+        return material.pressure(R, thresholds)
+
+    def derivative(R):
+        return material.pressure_derivative(R, thresholds)
+
     protocol = CoolingProtocol.from_parameters(params)
     V = np.full(len(droplets), 4 * math.pi / 3 * params.ell**3)
     V_min = 4 * math.pi / 3 * (1e-3 * params.ell) ** 3
@@ -382,7 +386,7 @@ def main(argv=None) -> int:
     if not args.quick and args.md:
         write_text_atomic(args.md, text)
     if args.json:
-        write_text_atomic(args.json, dumps_json({"scene": rows1, "scaling": rows2}))
+        write_json_atomic(args.json, {"scene": rows1, "scaling": rows2})  # NaN -> null
     return 0
 
 

@@ -222,9 +222,15 @@ def main() -> None:
         "the larger |error| of the Fig. 2 and Fig. 3 sets; wall times on the benchmark machine",
         "rows": table,
         "per_set": rows,
+        "units": {
+            "errors": "1 (relative)",
+            "scatter": "1 (relative)",
+            "wall_time": "s",
+            "setting.grid_spacing": "um",
+            "setting.box": "um",
+        },
     }
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(args.out, payload)
+    write_json_atomic(args.out, payload)  # standard JSON: an unmeasured value is null
     lines = [
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",

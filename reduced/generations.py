@@ -61,9 +61,10 @@ import numpy as np
 from scipy.optimize import brentq
 
 import elastocav
+from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
-from elastocav.results import Diagnostics, Record, Result
+from elastocav.results import Diagnostics, Result
 from elastocav.storage import to_json_compatible
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
@@ -112,6 +113,7 @@ class GenerationsResult(Result):
     """
 
     kind = "elastocav.reduced.GenerationsResult"
+    model = "reduced"
     diagnostics_type = GenerationsDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "n_cells": "1",
@@ -163,18 +165,20 @@ class GenerationsResult(Result):
         """The cost of the solve as one typed object."""
         return GenerationsDiagnostics(evaluations=self.evaluations, wall_time=self.wall_time)
 
-    def _to_record(self) -> Record:
-        record = super()._to_record()
-        for key in ("evaluations", "wall_time"):
-            del record.scalars[key]
-        record.diagnostics = self.diagnostics
-        return record
-
-    @classmethod
-    def _from_record(cls, record: Record) -> GenerationsResult:
-        diagnostics, record.diagnostics = record.diagnostics, None
-        record.scalars.update(diagnostics.to_dict())
-        return super()._from_record(record)
+    def _summary_quantities(self) -> dict[str, object]:
+        total = float(self.densities.sum())
+        mean = float(self.densities @ self.final_radii / total) if total > 0 else None
+        return {
+            "n": total,
+            "R_mean": mean,  # mean radius over all generations' droplets
+            "t_final": self.t_final,
+            "balance_error": self.balance_error,
+            "wall_time": self.wall_time,
+            "n_generations": self.n_generations,
+            "densities": self.densities,
+            "final_radii": self.final_radii,
+            "onset_times": self.onset_times,
+        }
 
     def to_dict(self) -> dict[str, object]:
         """JSON-able dict: the fields (arrays as lists, NaN as None), ``n_generations``,
@@ -327,7 +331,7 @@ def solve_generations(
         density_errors=np.asarray(dens_err, dtype=float),
         onset_times=np.asarray(onsets, dtype=float),
         completion_times=np.asarray(completions, dtype=float),
-        final_radii=(np.asarray(volumes) / (4.0 * math.pi / 3.0)) ** (1.0 / 3.0),
+        final_radii=sphere_radius(volumes),
         balance_error=float(balance_error),
         t_final=protocol.t_final,
         evaluations=fine.calls + coarse.calls,

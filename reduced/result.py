@@ -8,7 +8,7 @@ from typing import ClassVar
 import numpy as np
 
 from elastocav.parameters import Parameters
-from elastocav.results import Diagnostics, Record, Result
+from elastocav.results import Diagnostics, Result
 
 __all__ = ["CellDiagnostics", "CellResult"]
 
@@ -67,6 +67,7 @@ class CellResult(Result):
     """
 
     kind = "elastocav.reduced.CellResult"
+    model = "reduced"
     diagnostics_type = CellDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "n": "1/um^3",
@@ -120,15 +121,15 @@ class CellResult(Result):
         """The loop's diagnostics as one typed object."""
         return CellDiagnostics(**{k: getattr(self, k) for k in _DIAGNOSTICS})
 
-    def _to_record(self) -> Record:
-        record = super()._to_record()
-        for key in _DIAGNOSTICS:
-            del record.scalars[key]
-        record.diagnostics = self.diagnostics
-        return record
-
-    @classmethod
-    def _from_record(cls, record: Record) -> CellResult:
-        diagnostics, record.diagnostics = record.diagnostics, None
-        record.scalars.update(diagnostics.to_dict())
-        return super()._from_record(record)
+    def _summary_quantities(self) -> dict[str, object]:
+        return {
+            "n": self.n,
+            "R_mean": float(self.R[-1]) if self.R.size else None,
+            "L": self.L,
+            "t_cav": self.t_cav,
+            "t_final": float(self.times[-1]) if self.times.size else None,
+            "balance_error": self.balance_error,
+            "steps": self.steps,
+            "wall_time": self.wall_time,
+            "stop_reason": self.stop_reason,
+        }

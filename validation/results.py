@@ -16,15 +16,12 @@ from typing import ClassVar
 import numpy as np
 
 import elastocav
-from elastocav.parameters import Parameters, PressureLaw
+from elastocav.parameters import Parameters
 from elastocav.results import Diagnostics, Record, Result
+from elastocav.validation.analysis import DropletStatistics
 from elastocav.validation.grid import Box
 
 __all__ = ["SimulationDiagnostics", "SimulationResult"]
-
-
-#: Unit of the per-droplet threshold: P_cav^(i) (Breakage) or the mesh size ell_i (Neo-Hookean).
-_THRESHOLD_UNITS = {PressureLaw.BREAKAGE: "Pa", PressureLaw.NEO_HOOKEAN: "um"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -89,10 +86,11 @@ class SimulationResult(Result):
     """
 
     kind = "elastocav.validation.SimulationResult"
+    model = "3d"
     diagnostics_type = SimulationDiagnostics
     UNITS: ClassVar[dict[str, str]] = {
         "positions": "um",
-        "thresholds": "Pa",  # Breakage: P_cav^(i); per law in _THRESHOLD_UNITS
+        "thresholds": "Pa",  # per law: material.threshold_unit (see _units)
         "times": "s",
         "radii": "um",
         "cavitation_times": "s",
@@ -180,8 +178,26 @@ class SimulationResult(Result):
         )
 
     # ------------------------------------------------------------------ storage
+    def _summary_quantities(self) -> dict[str, object]:
+        stats = DropletStatistics(self.params.R_cav, self.box.volume).compute(self.final_radii)
+        d = self.diagnostics
+        return {
+            "n": stats.density,
+            "R_mean": stats.mean_radius,
+            "R_std": stats.std_radius,
+            "t_final": d.t,
+            "cavitated": stats.count,
+            "droplets": len(self.thresholds),
+            "nucleated": d.nucleated,
+            "conservation_error": d.conservation_error,
+            "steps": d.steps,
+            "wall_time": d.wall_time,
+            "stop_reason": d.stop_reason,
+            "seed": d.seed,
+        }
+
     def _units(self) -> dict[str, str]:
-        return {**self.UNITS, "thresholds": _THRESHOLD_UNITS[self.params.pressure_law]}
+        return {**self.UNITS, "thresholds": self.params.material.threshold_unit}
 
     @classmethod
     def _from_record(cls, record: Record) -> SimulationResult:
