@@ -28,6 +28,7 @@ of one run (all rows of part 1 share one process and one load).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import platform
