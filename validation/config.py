@@ -32,10 +32,10 @@ class SolverConfig:
     method is point sink AND forward Euler), else ``etd2`` (second order)."""
     coupling: Coupling = Coupling.SPHERE
     """Droplet-grid coupling."""
-    dt_max: float | None = None
-    """Largest step of the fast and etd2 integrators, in s; None: 2 s (fast: its growth
-    heuristic needs it) or 4 s (etd2: the error control sets the step; 4 s keeps every observable
-    of the Fig. 3 scene within 4e-4 of tol = 1e-4, see tests/validation/test_time_convergence.py)."""
+    dt_max: float = 2.0
+    """Largest step of the fast and etd2 integrators, in s. (etd2 with 4 s: the Fig. 3 100 um
+    scene's final radii move by up to 4 % although the error estimate is met; see
+    docs/validation_solver.md.)"""
     dt_initial: float = 0.01
     """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01
@@ -71,8 +71,6 @@ class SolverConfig:
                 "sink (the paper's method) runs with integrator='explicit' only (or leave "
                 "integrator unset); the convergent couplings take any integrator"
             )
-        if self.dt_max is None:
-            object.__setattr__(self, "dt_max", 4.0 if self.integrator is Integrator.ETD2 else 2.0)
         for name in (
             "dt_max",
             "dt_initial",

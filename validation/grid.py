@@ -19,6 +19,7 @@ system that the explicit scheme approximates with forward Euler).
 
 from __future__ import annotations
 
+import collections
 import math
 from dataclasses import dataclass
 
@@ -146,6 +147,9 @@ def make_propagator(box: Box, D: float):
     return propagate
 
 
+_CACHED_STEP_SIZES = 6
+
+
 class SpectralDiffusion:
     r"""The 7-point diffusion operator in its eigenbasis, for exponential integrators.
 
@@ -167,7 +171,7 @@ class SpectralDiffusion:
     def __init__(self, box: Box, D: float, *, workers: int = -1, dtype=np.float64):
         self.box, self.D, self.workers, self.dtype = box, D, workers, np.dtype(dtype)
         self._lam = _eigenvalues(box, half=True).astype(self.dtype)
-        self._cache: dict[float, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._cache: collections.OrderedDict = collections.OrderedDict()  # dt -> factors, LRU
 
     def forward(self, c: np.ndarray) -> np.ndarray:
         """Field -> modes."""
@@ -186,11 +190,14 @@ class SpectralDiffusion:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(exp(z) - 1, phi1(z), phi2(z))`` per mode for the step dt.
 
-        ``cache``: keep them for the next call with the same dt (the first 64 such dt, at most
-        1 GiB; pass False for a one-off dt, e.g. a step shortened to land on an output time).
+        ``cache``: keep them for the next calls with the same dt (the 6 step sizes used last: the
+        step control moves along a ladder of sizes, so few are in use at a time; 18 doubles per
+        cell at most); pass False for a one-off dt, e.g. a step shortened to land on a time.
         """
         f = self._cache.get(dt)
-        if f is None:
+        if f is not None:
+            self._cache.move_to_end(dt)
+        else:
             z = -self.D * dt * self._lam.astype(float)
             small = np.abs(z) < 1e-3
             zs = np.where(small, 1.0, z)
@@ -199,7 +206,8 @@ class SpectralDiffusion:
             phi1 = np.where(small, 1 + z / 2 + z**2 / 6 + z**3 / 24, em1 / zs)
             phi2 = np.where(small, 0.5 + z / 6 + z**2 / 24 + z**3 / 120, (em1 - z) / zs**2)
             f = tuple(a.astype(self.dtype) for a in (em1, phi1, phi2))
-            # at most 64 step sizes and 1 GiB (a 1 mm box at h = 5 um: 200 MB per step size)
-            if cache and len(self._cache) < min(64, 2**30 // (3 * self._lam.nbytes)):
+            if cache:
                 self._cache[dt] = f
+                if len(self._cache) > _CACHED_STEP_SIZES:
+                    self._cache.popitem(last=False)
         return f

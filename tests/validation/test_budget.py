@@ -5,7 +5,7 @@ import tracemalloc
 import pytest
 
 from elastocav import get_preset
-from elastocav.validation import Box, sample_droplets, simulate_droplets
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.budget import estimate_memory, minimum_steps
 
 
@@ -13,14 +13,20 @@ def test_memory_estimate_is_an_upper_estimate_within_a_factor_two():
     params = get_preset("fig2_breakage")
     box = Box(length=60.0, spacing=1.5)  # 64000 cells: the field dominates
     droplets = sample_droplets(params, box.length, rng=3)
-    tracemalloc.start()
-    simulate_droplets(params, box, droplets, t_end=100.0)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    peaks = {}
+    for integrator in ("fast", "etd2"):
+        tracemalloc.start()
+        config = SolverConfig(integrator=integrator)
+        simulate_droplets(params, box, droplets, t_end=100.0, config=config)
+        peaks[integrator] = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
     estimate = estimate_memory(params, box.length, box.spacing, t_end=100.0)
     # upper estimate (what the refusal needs) that is not absurdly high: the constants round the
-    # measured peaks (61-77 doubles per cell) up to 80, so the ratio is about 1.0-1.4
-    assert peak <= estimate <= 2 * peak
+    # fast integrator's measured peaks (61-77 doubles per cell) up to 80, so the ratio is about
+    # 1.0-1.4; etd2 (the default) needs less (measured 35 doubles per cell: 6 cached step sizes
+    # of 3 factors and the stage arrays), so the estimate bounds it too
+    assert peaks["fast"] <= estimate <= 2 * peaks["fast"]
+    assert peaks["etd2"] <= estimate
 
 
 def test_memory_of_the_issue_12_cases_is_far_beyond_a_machine():
