@@ -27,7 +27,8 @@ def test_default_is_the_fig2_breakage_caption():
 def test_c0_reproduces_the_si_nucleation_radius_and_ostwald_input():
     p = Parameters()
     g = nucleation_driving_strength(p.c0, p.delta_c, p.c_in_kT)
-    # C0_PAPER is defined by R_nuc = 3.09 nm: the round trip holds to round-off
+    # circular by construction: C0_PAPER is defined by R_nuc = 3.09 nm, so this is only the round
+    # trip (to round-off); the next check is the independent one
     assert nucleation_radius(g) == pytest.approx(3.09e-3, rel=1e-12)
     # independent check: the SI's Ostwald estimate uses c_sat(300 K)/c_in = 0.054 = c0 - delta_c,
     # printed to two digits, so agreement within half a unit of the last digit (0.0005)
@@ -58,6 +59,13 @@ def test_c0_reproduces_the_si_nucleation_radius_and_ostwald_input():
         ({"rate_changes": ((960.0, 1e-5), (900.0, 1e-5))}, "rate_changes"),
         ({"pressure_law": "rubber"}, "pressure_law"),
         ({"alpha": "fast"}, "alpha"),
+        # derived scales (issue 12): eta = eta_over_m m would be inf, t_final = delta_c/alpha inf,
+        # more nucleated droplets of radius ell than fit in the volume
+        ({"m": 10.0, "eta_over_m": 1e308}, "eta_over_m"),
+        ({"alpha": 5e-324}, "alpha"),
+        ({"rate_changes": ((960.0, 5e-324),)}, "rate_changes"),
+        ({"m": 1e300}, "m"),
+        ({"m": 240.0}, "m"),
     ],
 )
 def test_meaningless_values_raise_naming_parameter_and_range(changes, name):

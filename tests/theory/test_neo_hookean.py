@@ -39,7 +39,7 @@ def test_prediction_is_n_equals_m_and_the_growth_law(name):
     assert pred.t_cav == pytest.approx(t_cav, rel=1e-12)
     assert pred.V_final == pytest.approx(V, rel=1e-12)
     assert pred.R_final == pytest.approx((3 * V / (4 * math.pi)) ** (1 / 3), rel=1e-12)
-    assert pred.t_bar == pred.t_cav and not pred.t_bar_after_quench_end
+    assert pred.t_bar == pred.t_cav and pred.threshold_limited  # n = m: every droplet grows
     assert pred.R_final_approx == pytest.approx((3 * p.delta_c / (4 * math.pi * p.m)) ** (1 / 3))
 
 

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.extras import require
+
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "bench_validation.py"
 
 
@@ -18,7 +20,7 @@ def _module():
 
 @pytest.mark.slow
 def test_bench_quick_mode_runs_every_row(tmp_path, capsys):
-    pytest.importorskip("pde")
+    require("pde")
     out = tmp_path / "rows.json"
     argv = ["--quick", "--pypde-backend", "scipy", "--json", str(out)]
     assert _module().main(argv) == 0
