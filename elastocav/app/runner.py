@@ -30,7 +30,7 @@ import numpy as np
 
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
-from elastocav.results import Record, Result
+from elastocav.results import SUMMARY_UNITS, Record, Result
 from elastocav.storage import savefig_atomic, to_json_compatible
 from elastocav.theory.density import predict_density
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
@@ -302,7 +302,8 @@ class RunResult(Result):
 
     def _units(self) -> dict[str, str]:
         errors = {f"expected_errors.{k}": "1" for k in self.choice.expected_errors}
-        return {**self.UNITS, **errors}
+        vocabulary = {f"observables.{k}": u for k, u in SUMMARY_UNITS.items()}  # n, R_mean, ...
+        return {**vocabulary, **self.UNITS, **errors}
 
     def _to_record(self) -> Record:
         scene, choice = self.scene, self.choice
