@@ -115,6 +115,22 @@ def test_every_dataset_has_units_and_the_root_names_kind_version_schema(result, 
                     assert key in units, f"{name}@{key} has no unit"
 
 
+def test_a_checkpoint_loads_as_the_partial_simulation_result(tmp_path):
+    params = get_preset("fig3_breakage")
+    droplets = sample_droplets(params, 40.0, rng=7)
+    path = tmp_path / "ck.h5"
+    part = simulate_droplets(
+        params, Box(length=40.0, spacing=4.0), droplets, t_end=200.0, checkpoint=path, max_steps=5
+    )
+    back = elastocav.load(path)
+    # the same result except the wall time (the checkpoint is written before the run returns)
+    part.diagnostics = part.diagnostics.replace(wall_time=back.diagnostics.wall_time)
+    assert isinstance(back, SimulationResult) and back == part
+    assert back.diagnostics.stop_reason == "max_steps" and back.diagnostics.steps == 5
+    with h5py.File(path) as h5:
+        assert "state" in h5  # the solver state to resume from rides along, ignored by load
+
+
 def test_units_follow_the_pressure_law(tmp_path):
     res = _simulation()
     res.params = res.params.replace(pressure_law="neo-hookean", ell_max=0.102)
