@@ -1,5 +1,8 @@
 """Atomic writers: complete file or none, parameters round-trip through HDF5."""
 
+import ast
+from pathlib import Path
+
 import h5py
 import matplotlib.pyplot as plt
 import pytest
@@ -51,3 +54,24 @@ def test_written_files_get_the_usual_permissions(tmp_path):
     mask = os.umask(0)
     os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
+def test_json_is_written_only_through_the_storage_helpers():
+    """No module calls json.dump/json.dumps itself (they write NaN/Infinity): every JSON writer and
+    --json printer goes through elastocav.storage.dumps_json / write_json_atomic (issue 9.6)."""
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    for folder in ("elastocav", "theory", "reduced", "validation", "paper_figures", "bench"):
+        for path in sorted((root / folder).rglob("*.py")):
+            if path == root / "elastocav" / "storage.py":
+                continue
+            for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+                if (
+                    isinstance(node, ast.Call)
+                    and isinstance(node.func, ast.Attribute)
+                    and node.func.attr in ("dump", "dumps")
+                    and isinstance(node.func.value, ast.Name)
+                    and node.func.value.id == "json"
+                ):
+                    offenders.append(f"{path.relative_to(root)}:{node.lineno}")
+    assert not offenders, f"use elastocav.storage.dumps_json / write_json_atomic in {offenders}"
