@@ -228,6 +228,10 @@ def main() -> None:
             "wall_time": "s",
             "setting.grid_spacing": "um",
             "setting.box": "um",
+            "setting.n_cells": "1",
+            "setting.rtol": "1",
+            "setting.error_tolerance": "1",
+            "setting.growth_tolerance": "1",
         },
     }
     write_json_atomic(args.out, payload)  # standard JSON: an unmeasured value is null

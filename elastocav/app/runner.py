@@ -318,6 +318,7 @@ class RunResult(Result):
         "setting.grid_spacing": "um",
         "setting.box": "um",
         "setting.growth_tolerance": "1",
+        "setting.error_tolerance": "1",
     }
 
     scene: Scene
