@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 
 from elastocav.errors import RunIncomplete, RunInterrupted
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_bar
 from elastocav.theory.density import check_cavitation_possible
 
 from .simulate import max_density, simulate_cell
@@ -51,7 +52,7 @@ class DensityDetails:
         R_bind: droplet radius at t_bind (um); t_cav: cavitation time of the central droplet (s).
         n_cells, rtol: resolution used.
         n_coarse: the root on a grid with half the cells and twice the time tolerance.
-        error_estimate: |n - n_coarse| / n (an upper estimate of the relative discretisation error).
+        error_estimate: ``|n - n_coarse| / n`` (an upper estimate of the relative discretisation error).
         evaluations: cell simulations run for the fine root; wall_time: total wall time (s).
     """
 
@@ -97,16 +98,16 @@ def _root(
     calls = 0
     bar = None
     if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(desc=f"dynamic n ({n_cells} cells)", unit="cell run", leave=False)
+        # a root search has no known length: the bar counts cell runs (brentq stops when done)
+        bar = progress_bar(
+            None, description=f"root search for n ({n_cells} cells)", unit="cell runs", enabled=True
+        )
 
     def f(log_n):
         nonlocal calls
         calls += 1
         value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner, uptake) - 1.0
         if bar is not None:
-            bar.set_postfix(n=f"{math.exp(log_n):.4g}", crossings=f"{value + 1:.4g}")
             bar.update(1)
         return value
 
