@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         ("density of cavitated droplets n", f"{prediction.n:.4e}", "1/um^3"),
         ("cell radius L", f"{prediction.L:.3f}", "um"),
         ("first cavitation t_cav", f"{prediction.t_cav:.1f}", "s"),
-        ("constraint time t_bar (Eq. S bar_t)", f"{prediction.t_bar:.1f}", "s"),
+        ("last cavitation (constraint) time t_bar", f"{prediction.t_bar:.1f}", "s"),
         ("end of quench t_final", f"{prediction.t_final:.1f}", "s"),
         ("final radius R_final (Eq. 9)", f"{prediction.R_final:.3f}", "um"),
         ("final radius, V = dc/(n c_in)", f"{prediction.R_final_approx:.3f}", "um"),
