@@ -15,7 +15,11 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import sys
 from dataclasses import dataclass
+
+from elastocav.materials import Material, get_material, material_class
+from elastocav.protocols import CoolingProtocol
 
 __all__ = [
     "C0_PAPER",
@@ -50,8 +54,9 @@ C0_PAPER = _DELTA_C_PAPER / -math.expm1(-2.0 * GAMMA_MEASURED / (R_NUC_PAPER * _
 ELL_PAPER = 0.1
 
 
-class PressureLaw(enum.Enum):
-    """Which elastic pressure law P_E(R) the matrix exerts on a droplet."""
+class PressureLaw(enum.StrEnum):
+    """Names of the built-in pressure laws (``Parameters.pressure_law`` takes any registered law
+    name, see :mod:`elastocav.materials`; these members are equal to their strings)."""
 
     BREAKAGE = "breakage"  #: Eq. [Breakage_model]
     NEO_HOOKEAN = "neo-hookean"  #: Eq. [NeoHookean_model]
@@ -70,8 +75,9 @@ class Parameters:
     Use :meth:`replace` for variations (the object is immutable and validated on construction).
     """
 
-    pressure_law: PressureLaw = PressureLaw.BREAKAGE
-    """Elastic pressure law of the matrix (Breakage or Neo-Hookean)."""
+    pressure_law: str = PressureLaw.BREAKAGE.value
+    """Elastic pressure law of the matrix: the name of a registered law (:mod:`elastocav.materials`;
+    built in: ``"breakage"``, ``"neo-hookean"``). :attr:`material` is the law's object."""
 
     # --- mixture and cooling (Eqs. [Phi_eq], [quench]) ---
     alpha: float = 1.864e-5
@@ -116,12 +122,8 @@ class Parameters:
     (Fig. 2: 1e5 E um^3). Thresholds are P_cav uniform in [P_cav_min, P_cav_min + eta]."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.pressure_law, PressureLaw):
-            try:
-                object.__setattr__(self, "pressure_law", PressureLaw(self.pressure_law))
-            except ValueError:
-                allowed = ", ".join(repr(p.value) for p in PressureLaw)
-                _check("pressure_law", self.pressure_law, False, f"one of {allowed}")
+        law = material_class(self.pressure_law)  # ValueError naming the registered laws
+        object.__setattr__(self, "pressure_law", law.name)  # a plain str, also for enum members
         for f in dataclasses.fields(self):
             if f.name in ("pressure_law", "rate_changes"):
                 continue
@@ -137,29 +139,38 @@ class Parameters:
         for name in ("alpha", "delta_c", "D", "c_in", "c_in_kT", "E", "ell", "m", "eta_over_m"):
             _check(name, getattr(self, name), getattr(self, name) > 0, "> 0")
         _check("gamma", self.gamma, self.gamma >= 0, ">= 0")
+        # a nucleated droplet is at least a mesh cell: m such droplets cannot fill more than the volume
+        m_max = 3.0 / (4.0 * math.pi * self.ell**3)
+        _check(
+            "m",
+            self.m,
+            self.m < m_max,
+            f"< 3/(4 pi ell^3) = {m_max:.4g} 1/um^3 (nucleated droplets of radius ell = {self.ell} um "
+            "must fit in the volume)",
+        )
+        # derived scales must be numbers too: eta = eta_over_m m and the quench time delta_c/alpha
+        _check(
+            "eta_over_m",
+            self.eta_over_m,
+            math.isfinite(self.eta_over_m * self.m),
+            f"eta_over_m * m = eta finite (< {sys.float_info.max:.3g} Pa) with m = {self.m!r}",
+        )
+        _check(
+            "alpha",
+            self.alpha,
+            math.isfinite(self.delta_c / self.alpha),
+            f"> delta_c / {sys.float_info.max:.3g} (the quench delta_c/alpha must take a finite time)",
+        )
         _check(
             "c0", self.c0, self.c0 > self.delta_c, f"> delta_c = {self.delta_c} (c_sat stays > 0)"
         )
         _check("c0", self.c0, self.c0 < self.c_in, f"< c_in = {self.c_in} (dilute phase)")
         _check("ell_max", self.ell_max, self.ell_max >= self.ell, f">= ell = {self.ell}")
-        _check(
-            "R_cav",
-            self.R_cav,
-            self.R_cav
-            > max(
-                self.ell, self.ell_max if self.pressure_law is PressureLaw.NEO_HOOKEAN else self.ell
-            ),
-            "> ell (mesh size)",
-        )
+        _check("R_cav", self.R_cav, self.R_cav > self.ell, "> ell (mesh size)")
         _check("P_cav_min", self.P_cav_min, self.P_cav_min > 0, "> 0")
         _check("P_inf", self.P_inf, self.P_inf >= 0, ">= 0")
-        if self.pressure_law is PressureLaw.BREAKAGE:
-            _check(
-                "P_inf",
-                self.P_inf,
-                self.P_inf < self.P_cav_min,
-                f"< P_cav_min = {self.P_cav_min} (a broken mesh resists less)",
-            )
+        for name, ok, allowed in law.parameter_constraints(self):
+            _check(name, getattr(self, name), ok, allowed)
         self._validate_rate_changes()
 
     def _validate_rate_changes(self) -> None:
@@ -180,13 +191,18 @@ class Parameters:
             _check(
                 "rate_changes",
                 self.rate_changes,
-                math.isfinite(a) and a > 0,
-                "rates finite and > 0",
+                math.isfinite(a) and a > 0 and math.isfinite(self.delta_c / a),
+                "rates finite and > delta_c / 1.8e308 (each segment takes a finite time)",
             )
             previous = t
         object.__setattr__(self, "rate_changes", changes)
 
     # ------------------------------------------------------------------ derived values
+    @property
+    def material(self) -> Material:
+        """The pressure law of :attr:`pressure_law` bound to these parameters."""
+        return get_material(self)
+
     @property
     def eta(self) -> float:
         """eta: width of the cumulative threshold distribution, in Pa (eta/m times m)."""
@@ -200,8 +216,6 @@ class Parameters:
     @property
     def t_final(self) -> float:
         """Time at which the quench reaches c0 - delta_c, in s (delta_c/alpha for a linear quench)."""
-        from elastocav.protocols import CoolingProtocol
-
         return CoolingProtocol.from_parameters(self).t_final
 
     def replace(self, **changes: object) -> Parameters:
@@ -229,9 +243,7 @@ class Parameters:
         out: dict[str, object] = {}
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, PressureLaw):
-                value = value.value
-            elif f.name == "rate_changes":
+            if f.name == "rate_changes":
                 value = [list(pair) for pair in value]
             out[f.name] = value
         return out

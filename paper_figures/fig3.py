@@ -2,11 +2,11 @@
 scaled pair correlation g(r) for three rates (C: NH, D: BR; inset of D: R vs Voronoi radius).
 
 Black symbols: 3D simulations (default solver), mean radius of the cavitated droplets (R > R_cav)
-at t_final, mean and standard error over seeds. Red lines: the theory. Breakage: R_final of
-:func:`elastocav.theory.predict_density`. Neo-Hookean: every nucleated droplet grows once the
-driving strength passes 5E/6, so n = m and the growth law (Eq. [Droplet_long_term_growth],
-:func:`elastocav.theory.growth_law_volume`) from t_cav = the time c_eq(5E/6) reaches c0 gives
-R_final. No experimental data are shipped, so the figure shows no blue dots.
+at t_final, mean and standard error over seeds. Red lines: the theory, R_final of
+:func:`elastocav.theory.predict_density` for the law: Breakage, the SI self-consistency;
+Neo-Hookean, every nucleated droplet grows once the driving strength passes 5E/6, so n = m and the
+growth law (Eq. [Droplet_long_term_growth]) from t_cav = the time c_eq(5E/6) reaches c0 gives
+R_final (:mod:`elastocav.theory.neo_hookean`). No experimental data are shipped, so the figure shows no blue dots.
 
 g(r) is the SI estimator with the wall correction (:class:`~elastocav.validation.analysis.PairCorrelation`),
 averaged over seeds, with r scaled by the mean distance 2 [3/(4 pi n)]^(1/3) of the simulated n.
@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import Parameters, get_preset
+from elastocav.geometry import mean_distance, sphere_radius
 from elastocav.paper_figures._common import (
     box_for_density,
     mean_and_error,
@@ -32,11 +33,10 @@ from elastocav.paper_figures._common import (
     write_csv,
     write_json,
 )
-from elastocav.protocols import CoolingProtocol
 from elastocav.theory import growth_law_volume, predict_density
-from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes, mean_distance
+from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes
 
-__all__ = ["main", "neo_hookean_cavitation_time", "neo_hookean_final_radius"]
+__all__ = ["main"]
 
 _ALPHA_FIG3 = 1.864e-5
 
@@ -61,23 +61,9 @@ def _settings(quick: bool) -> dict:
     }
 
 
-def neo_hookean_cavitation_time(params: Parameters) -> float:
-    """Time (s) at which c_eq at the Neo-Hookean limit pressure 5E/6 reaches c0: all droplets grow."""
-    protocol = CoolingProtocol.from_parameters(params)
-    return float(protocol.time_of(params.c0 * math.exp(-5.0 / 6.0 * params.E / params.c_in_kT)))
-
-
-def neo_hookean_final_radius(params: Parameters, n: float) -> float:
-    """R at t_final by the growth law at density n, cavitation when c_eq(5E/6) reaches c0 (um)."""
-    t_cav = neo_hookean_cavitation_time(params)
-    V = float(growth_law_volume(params.t_final, n, params, t_cav=t_cav))
-    return float(np.cbrt(3.0 * V / (4.0 * np.pi)))
-
-
 def _growth_law_radius(params: Parameters, n: float) -> float:
-    """Breakage: R at t_final by the growth law at density n from the first cavitation (um)."""
-    V = float(growth_law_volume(params.t_final, n, params))
-    return float(np.cbrt(3.0 * V / (4.0 * np.pi)))
+    """R at t_final by the growth law at density n from the law's first cavitation (um)."""
+    return float(sphere_radius(growth_law_volume(params.t_final, n, params)))
 
 
 def _pair_correlation(runs: list[dict], L: float, bins: int) -> tuple[np.ndarray, np.ndarray]:
@@ -103,15 +89,22 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     models = {"NH": get_preset("fig3_neo_hookean"), "BR": get_preset("fig3_breakage")}
     meta: dict[str, object] = {"settings": s}
     columns: dict[str, list[float]] = {}
-    fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
+    fig = plt.figure(figsize=(11, 7), constrained_layout=True)
+    grid = fig.add_gridspec(2, 6)
+    # top: A, B; bottom: C, D and the inset of D drawn as its own panel (an inset inside D would
+    # cover g(r) or its legend)
+    axes = np.array(
+        [
+            [fig.add_subplot(grid[0, 0:3]), fig.add_subplot(grid[0, 3:6])],
+            [fig.add_subplot(grid[1, 0:2]), fig.add_subplot(grid[1, 2:4])],
+        ]
+    )
+    ax_voronoi = fig.add_subplot(grid[1, 4:6])
     a_line = np.geomspace(alphas[0] / 1.5, alphas[-1] * 1.5, 30 if quick else 80)
     for col, (model, base) in enumerate(models.items()):
-        if model == "BR":
-            n_th = np.array([predict_density(base.replace(alpha=a)).n for a in alphas])
-            R_line = [predict_density(base.replace(alpha=a)).R_final for a in a_line]
-        else:
-            n_th = np.full(len(alphas), base.m)
-            R_line = [neo_hookean_final_radius(base.replace(alpha=a), base.m) for a in a_line]
+        # the theory of the law: SI self-consistency (BR), n = m (NH, theory.neo_hookean)
+        n_th = np.array([predict_density(base.replace(alpha=a)).n for a in alphas])
+        R_line = [predict_density(base.replace(alpha=a)).R_final for a in a_line]
         points = [
             (
                 base.replace(alpha=float(a)),
@@ -124,41 +117,61 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
         R_sim = np.array([m for m, _ in R_stats])
         R_err = np.array([e for _, e in R_stats])
         ax = axes[0, col]
-        ax.plot(a_line, R_line, "C3-", label="theory")
-        ax.errorbar(alphas, R_sim, yerr=R_err, fmt="ko", capsize=3, label="3D simulation")
+        ax.plot(a_line, R_line, "C3-", label="SI theory")
+        ax.errorbar(
+            alphas, R_sim, yerr=R_err, fmt="ko", capsize=3, label="3D simulation (seed SEM)"
+        )
         ax.set(
             xscale="log",
-            xlabel="rate α [s⁻¹ ν⁻¹]",
-            ylabel="radius R of cavitated droplets [µm]",
+            xlabel=r"rate $\alpha$ [s⁻¹ ν⁻¹]",
+            ylabel="radius $R$ of cavitated droplets [µm]",
             title=f"{'AB'[col]}: {'Neo-Hookean' if model == 'NH' else 'Breakage'}",
             ylim=(0, 1.3 * max(np.nanmax(R_sim), max(R_line))),
         )
         ax.legend(fontsize=8)
-        R_theory = [
-            predict_density(p).R_final if model == "BR" else neo_hookean_final_radius(p, base.m)
-            for p, _ in points
-        ]
+        R_theory = [predict_density(p).R_final for p, _ in points]
         # the growth law at the simulated density: material balance only, no cavitation theory
         n_sim = np.array([np.mean([r["n"] for r in rs]) for rs in runs])
-        R_balance = [
-            _growth_law_radius(p, ns) if model == "BR" else neo_hookean_final_radius(p, ns)
-            for (p, _), ns in zip(points, n_sim, strict=True)
-        ]
+        R_balance = [_growth_law_radius(p, ns) for (p, _), ns in zip(points, n_sim, strict=True)]
         ax_g = axes[1, col]
         g_data = {}
-        for k, ((p, L), rs) in enumerate(zip(points, runs, strict=True)):
-            x, g = _pair_correlation(rs, L, s["g_bins"])
-            ax_g.plot(x, g, "o-", color=f"C{k}", label=f"α = {p.alpha:.3g}")
+        curves = [
+            _pair_correlation(rs, L, s["g_bins"]) for (_, L), rs in zip(points, runs, strict=True)
+        ]
+        # Neo-Hookean: n = m, and the same seeds place the same droplets at every rate, so the
+        # curves coincide; draw them once and say so instead of overplotting three colours
+        identical = all(
+            np.array_equal(g, curves[0][1], equal_nan=True) and np.array_equal(x, curves[0][0])
+            for x, g in curves
+        )
+        for k, ((p, _), (x, g)) in enumerate(zip(points, curves, strict=True)):
             g_data[f"{p.alpha:.4g}"] = {"r_scaled": x, "g": g}
             columns[f"{model}_alpha{k}_r_scaled"] = list(x)
             columns[f"{model}_alpha{k}_g"] = list(g)
+            if identical and k > 0:
+                continue
+            label = (
+                "all three α (identical: same droplets)"
+                if identical
+                else rf"$\alpha$ = {p.alpha:.3g} s⁻¹ ν⁻¹"
+            )
+            ax_g.plot(x, g, "o-", color="k" if identical else f"C{k}", label=label)
         ax_g.axhline(1, color="0.6", lw=0.8)
+        counts = [np.sum([r["count"] for r in rs]) for rs in runs]
+        title = f"{'CD'[col]}: {'Neo-Hookean' if model == 'NH' else 'Breakage'}"
+        if quick:
+            spread = (
+                f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
+            )
+            title += f"\nquick: {spread} droplets/rate, g(r) is noise"
+        top = np.nanmax([np.nanmax(g) for _, g in curves] + [1.0])
         ax_g.set(
-            xlabel="scaled distance r / 2[3/(4πn)]^{1/3}",
-            ylabel="pair correlation g(r)",
-            title=f"{'CD'[col]}: {model}",
+            xlabel=r"scaled distance $r\,/\,2[3/(4\pi n)]^{1/3}$",
+            ylabel="pair correlation $g(r)$",
+            title=title,
+            ylim=(0, 1.6 * top),
         )
-        ax_g.legend(fontsize=8)
+        ax_g.legend(fontsize=8, loc="upper left")
         meta[model] = {
             "alpha": alphas,
             "R_sim_mean": R_sim,
@@ -182,12 +195,14 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
                 vor = VoronoiVolumes(L_mid).compute(np.asarray(r["positions"]), r["radii"])
                 xs.extend(vor.voronoi_radii / vor.voronoi_radii.mean())
                 ys.extend(np.asarray(r["radii"]) / np.mean(r["radii"]))
-            inset = ax_g.inset_axes([0.62, 0.6, 0.35, 0.35])
-            inset.plot(xs, ys, "k.", ms=3)
-            inset.set_xlabel("R_voro/⟨R_voro⟩", fontsize=7)
-            inset.set_ylabel("R/⟨R⟩", fontsize=7)
-            inset.tick_params(labelsize=6)
             corr = float(np.corrcoef(xs, ys)[0, 1]) if len(xs) > 2 else math.nan
+            ax_voronoi.plot(xs, ys, "k.", ms=4)
+            ax_voronoi.set(
+                xlabel=r"Voronoi radius $R_\mathrm{voro}/\langle R_\mathrm{voro}\rangle$",
+                ylabel=r"radius $R/\langle R\rangle$",
+                title=f"inset of D: $R$ vs Voronoi radius\nBR, $\\alpha$ = "
+                f"{points[mid][0].alpha:.3g} s⁻¹ ν⁻¹, corr. {corr:.2f}",
+            )
             meta["BR"]["voronoi_correlation"] = corr
             meta["BR"]["voronoi_alpha"] = float(points[mid][0].alpha)
     png = save_figure(fig, out, "fig3")

@@ -22,7 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from elastocav.errors import RunIncomplete, RunInterrupted
 from elastocav.parameters import Parameters
+from elastocav.progress import progress_bar
 from elastocav.theory.density import check_cavitation_possible
 
 from .simulate import max_density, simulate_cell
@@ -50,7 +52,7 @@ class DensityDetails:
         R_bind: droplet radius at t_bind (um); t_cav: cavitation time of the central droplet (s).
         n_cells, rtol: resolution used.
         n_coarse: the root on a grid with half the cells and twice the time tolerance.
-        error_estimate: |n - n_coarse| / n (an upper estimate of the relative discretisation error).
+        error_estimate: ``|n - n_coarse| / n`` (an upper estimate of the relative discretisation error).
         evaluations: cell simulations run for the fine root; wall_time: total wall time (s).
     """
 
@@ -96,21 +98,33 @@ def _root(
     calls = 0
     bar = None
     if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(desc=f"dynamic n ({n_cells} cells)", unit="cell run", leave=False)
+        # a root search has no known length: the bar counts cell runs (brentq stops when done)
+        bar = progress_bar(
+            None, description=f"root search for n ({n_cells} cells)", unit="cell runs", enabled=True
+        )
 
     def f(log_n):
         nonlocal calls
         calls += 1
         value = _max_crossings(params, math.exp(log_n), n_cells, rtol, inner, uptake) - 1.0
         if bar is not None:
-            bar.set_postfix(n=f"{math.exp(log_n):.4g}", crossings=f"{value + 1:.4g}")
             bar.update(1)
         return value
 
     try:
         return _bracket_and_solve(params, f), calls
+    except KeyboardInterrupt as err:  # RunInterrupted from a cell run, or Ctrl-C between runs
+        raise RunInterrupted(
+            f"dynamic density search interrupted after {calls} cell runs; no density was found "
+            f"({err})"
+        ) from err
+    except RunIncomplete as err:
+        raise RunIncomplete(
+            f"dynamic density search: a cell run did not finish, so no density was found: {err}",
+            partial=err.partial,
+            t=err.t,
+            t_end=err.t_end,
+        ) from err
     finally:
         if bar is not None:
             bar.close()
@@ -168,6 +182,9 @@ def solve_density_dynamic(
         NoCavitationError: when even the softest droplet never cavitates (n = 0).
         ValueError: for arguments outside their ranges, or when no density in (0, min(m, n_max)]
             gives exactly one crossing.
+        RunInterrupted: on Ctrl-C during the search (no density is returned).
+        RunIncomplete: when a cell run stops before the end of the quench (no density is
+            returned; ``.partial`` is that run).
     """
     _check(params, n_cells, rtol)
     return _root(params, n_cells, rtol, inner, uptake, progress)[0]

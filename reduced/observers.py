@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from elastocav.geometry import sphere_volume
+from elastocav.progress import progress_bar
+
 from .dynamics import compute_crossings
 from .grid import compute_centres, compute_shell_volumes
 
@@ -29,7 +32,7 @@ class TraceObserver:
         self.R.append(state.R)
         self.N.append(compute_crossings(state.c, volumes, c_sat, p))
         self.material.append(stepper.field_material(state) + state.droplet_material)
-        geometric = p.c_in * 4.0 * np.pi / 3.0 * state.R**3
+        geometric = p.c_in * float(sphere_volume(state.R))
         self.droplet_mismatch.append(state.droplet_material - geometric)
 
 
@@ -58,14 +61,7 @@ class ProgressObserver:
     """A tqdm progress bar over simulated time."""
 
     def __init__(self, t_end: float, desc: str = "cell") -> None:
-        from tqdm import tqdm
-
-        self._bar = tqdm(
-            total=t_end,
-            desc=desc,
-            leave=False,
-            bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]",
-        )
+        self._bar = progress_bar(float(t_end), description=desc, unit="s", enabled=True)
         self._last = 0.0
 
     def observe(self, state, stepper) -> None:

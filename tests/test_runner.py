@@ -2,14 +2,16 @@
 
 import json
 import math
+import re
 from pathlib import Path
 
 import h5py
 import pytest
 
-from elastocav.cli import main
-from elastocav.runner import Model, TradeoffTable, choose_model, run_scene
-from elastocav.scene import SceneError, load_scene, parse_scene
+import elastocav
+from elastocav.app.cli import main
+from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
+from elastocav.app.scene import SceneError, load_scene, parse_scene
 from elastocav.theory import solve_density
 
 SCENES = sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml"))
@@ -93,14 +95,49 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
     assert result.observables["density"] == solve_density(result.scene.params)
     path = result.save(tmp_path / "run.h5")
     with h5py.File(path) as h5:
-        summary = json.loads(h5.attrs["summary"])
-        assert summary["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
+        assert h5.attrs["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
+    assert elastocav.load(path) == result
 
 
 def test_shipped_table_is_from_the_benchmark():
+    """Provenance of elastocav/data/tradeoff.json (written by ``python bench/tradeoff.py``): its
+    rows are the benchmark's combine() of its per-set rows, the 3D references are whole droplet
+    counts, and the theory's errors recompute from the stored references with today's theory (so a
+    change of the theory that moves them requires regenerating the table)."""
+    from importlib import resources
+
+    from elastocav import get_preset
+    from elastocav.theory import predict_density
+
     table = TradeoffTable.load()
     assert {r["model"] for r in table.rows} == {"theory", "reduced", "3d"}
     assert all(r["wall_time"] > 0 for r in table.rows)
+    data = json.loads(resources.files("elastocav").joinpath("data/tradeoff.json").read_text())
+    assert data["generated_by"] == "python bench/tradeoff.py"
+    tradeoff = _load_bench("tradeoff")
+    assert tradeoff.combine(data["per_set"]) == data["rows"]
+    errors = {"density": [], "final_radius": []}
+    for ref in data["reference"]:
+        # the reference density is the mean count of cavitated droplets over the seeds' boxes
+        count = ref["reference"]["n"] * ref["box"] ** 3 * len(ref["seeds"])
+        assert count == pytest.approx(round(count), abs=1e-6)
+        pred = predict_density(get_preset(ref["set"]))
+        errors["density"].append(pred.n / ref["reference"]["n"] - 1)
+        errors["final_radius"].append(pred.R_final / ref["reference"]["R"] - 1)
+    (theory_row,) = [r for r in data["rows"] if r["model"] == "theory"]
+    for obs, values in errors.items():
+        # combine() keeps the larger |error| of the two sets; same arithmetic, so to round-off
+        assert theory_row["errors"][obs] == pytest.approx(max(values, key=abs), rel=1e-9)
+
+
+def _load_bench(name):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "bench" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"bench_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.mark.parametrize("path", SCENES, ids=[p.stem for p in SCENES])
@@ -115,7 +152,31 @@ def test_every_example_scene_runs(path, tmp_path):
     }
     if "conservation_error" in result.observables:
         assert result.observables["conservation_error"] < 1e-10
-    assert result.save(tmp_path / "r.h5").exists()
+    assert elastocav.load(result.save(tmp_path / "r.h5")) == result
+    _check_report(result)
+    png = result.plot(tmp_path / "r.png")
+    assert (png is None) == (result.choice.model.value == "theory")
+
+
+_UNITS = ("1/um^3", "um", "s", "relative", "droplets", "(Pearson)")
+
+
+def _check_report(result) -> None:
+    """The printed report: the model and why, relative errors, a unit on every number."""
+    report = result.report()
+    lines = report.splitlines()
+    assert lines[1].startswith(f"model: {result.choice.model.value}")
+    assert "why:" in report and "where it comes from:" in report
+    errors = [line for line in lines if line.startswith("    ") and "%" in line]
+    assert all("relative" in line for line in errors)
+    assert len(errors) + report.count("not measured") == len(result.choice.expected_errors)
+    start = lines.index("results:") + 1
+    for line in lines[start : start + len(result.observables)]:
+        assert line.endswith(_UNITS) or line.split()[0] in ("generations", "seed"), line
+    if "generation_densities" in result.arrays:
+        table = [line for line in lines if re.match(r"\s+\d+\s+\d+: ", line)]
+        assert len(table) == result.observables["generations"] >= 1
+        assert "n [1/um^3]" in report and "final R [um]" in report and "onset [s]" in report
 
 
 def test_cli_default_scene_and_json(tmp_path, capsys):
@@ -128,3 +189,9 @@ def test_cli_default_scene_and_json(tmp_path, capsys):
     bad.write_text('[material]\nE = "3 um"\n')
     assert main(["run", str(bad)]) == 2
     assert "material.E" in capsys.readouterr().err
+
+
+def test_run_command_lists_the_runner_models():
+    from elastocav.materials import MODELS
+
+    assert list(MODELS) == [m.value for m in Model]

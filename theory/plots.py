@@ -7,8 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from elastocav.geometry import cell_radius
+from elastocav.kinetics import equilibrium_concentration
 from elastocav.parameters import Parameters
 from elastocav.storage import savefig_atomic
+from elastocav.theory.density import predict_density, solve_density_many, steady_profile
 
 __all__ = ["plot_density_prediction"]
 
@@ -21,18 +24,10 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     Right: n as a function of alpha (other parameters fixed) with this parameter set marked.
     The file is written atomically (temporary file, then rename).
     """
-    import matplotlib
+    import matplotlib  # lazy: matplotlib takes a while to import and only plots need it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from elastocav.theory.density import (
-        cell_radius,
-        predict_density,
-        solve_density_many,
-        steady_profile,
-    )
-    from elastocav.theory.kinetics import equilibrium_concentration
 
     pred = predict_density(params)
     L = float(cell_radius(pred.n))
@@ -40,7 +35,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     c = steady_profile(r, pred.t_bar, pred.n, params)
     c_sat = params.c0 - params.alpha * pred.t_bar
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    ax1.plot(r, c, "k-", label=r"$c(r,\bar t)$ (Eq. S phi_of_r)")
+    ax1.plot(r, c, "k-", label=r"steady depletion profile $c(r,\bar t)$")
     ax1.axhline(
         equilibrium_concentration(params.P_cav_min, c_sat, params.c_in_kT),
         color="C3",
@@ -67,7 +62,7 @@ def plot_density_prediction(params: Parameters, path: str | os.PathLike) -> Path
     ax2.set(
         xlabel=r"rate $\alpha$ [s$^{-1}\nu^{-1}$]",
         ylabel=r"density $n$ [µm$^{-3}$]",
-        title=f"R_final = {pred.R_final:.2f} µm",
+        title=rf"$R_\mathrm{{final}}$ = {pred.R_final:.2f} µm",
     )
     ax2.legend(fontsize=8)
     try:

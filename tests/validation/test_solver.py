@@ -9,6 +9,7 @@ from elastocav import get_preset
 from elastocav.validation import (
     Box,
     Droplets,
+    Integrator,
     SimulationResult,
     SolverConfig,
     compute_material,
@@ -16,6 +17,7 @@ from elastocav.validation import (
     simulate_droplets,
 )
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+from tests.extras import require
 
 PARAMS = get_preset("fig3_breakage")
 
@@ -25,7 +27,9 @@ def scene():
     """Fig. 3 parameters, L = 100 um, h = 4 um, fast integrator, whole quench (~3 s)."""
     droplets = sample_droplets(PARAMS, 100.0, rng=3)
     box = Box(length=100.0, spacing=4.0)
-    return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[400.0])
+    # the field is stored at a save time of the radii (the 24th of 50), so material can be summed there
+    t_field = 24 / 50 * PARAMS.t_final
+    return simulate_droplets(PARAMS, box, droplets, t_end=PARAMS.t_final, field_times=[t_field])
 
 
 def test_material_is_conserved_over_a_whole_run(scene):
@@ -33,9 +37,17 @@ def test_material_is_conserved_over_a_whole_run(scene):
     # measured ~ 4e-13 after ~1000 steps
     assert scene.diagnostics["conservation_error"] < 1e-10
     assert scene.diagnostics["stop_reason"] == "t_end"
-    f = scene.fields[0]
-    V = 4 * math.pi / 3 * scene.radii[np.searchsorted(scene.times, 400.0)] ** 3
-    assert np.isfinite(compute_material(f, V, scene.box, PARAMS.c_in))
+    # the stored field snapshot and the radii at the same time hold all the material: dilute
+    # c h^3 summed plus c_in V of the droplets equals the initial amount (the same 1e-10 bound)
+    k = int(np.argmin(np.abs(scene.times - scene.field_times[0])))
+    assert scene.times[k] == pytest.approx(scene.field_times[0], rel=1e-12)
+    V = 4 * math.pi / 3 * scene.radii[k] ** 3
+    material = compute_material(scene.fields[0], V, scene.box, PARAMS.c_in)
+    assert material == pytest.approx(scene.diagnostics["material_initial"], rel=1e-10)
+    # and that amount is c0 in every cell plus the initial droplets (an independent count)
+    V0 = 4 * math.pi / 3 * scene.radii[0] ** 3
+    expected = PARAMS.c0 * scene.box.volume + PARAMS.c_in * V0.sum()
+    assert scene.diagnostics["material_initial"] == pytest.approx(expected, rel=1e-12)
 
 
 def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
@@ -55,6 +67,11 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
     assert g.shape == (5,)
     vor = VoronoiVolumes(box_length=100.0).compute(pos, scene.final_radii[cav])
     assert vor.volumes.sum() == pytest.approx(1e6, rel=1e-9)  # cells tile the box
+
+
+def test_point_coupling_defaults_to_the_papers_explicit_euler():
+    assert SolverConfig(coupling="point").integrator is Integrator.EXPLICIT
+    assert SolverConfig().integrator is Integrator.ETD2
 
 
 def test_explicit_and_fast_agree_on_a_small_scene():
@@ -77,12 +94,17 @@ def test_explicit_and_fast_agree_on_a_small_scene():
     assert out["fast"].mean_radius == pytest.approx(out["explicit"].mean_radius, rel=0.02)
 
 
-@pytest.mark.parametrize("integrator", ["explicit", "fast"])
+@pytest.mark.parametrize("integrator", [i.value for i in Integrator])
 @pytest.mark.parametrize("periodic", [False, True])
 @pytest.mark.parametrize("coupling", ["sphere", "point"])
 def test_extremes_stay_finite_and_conserve(integrator, periodic, coupling):
     L = 24.0
     box = Box(length=L, spacing=4.0, periodic=periodic)
+    if coupling == "point" and integrator != "explicit":
+        # the paper's point sink is a model only with forward Euler (issue 10.2)
+        with pytest.raises(ValueError, match=f"integrator='{integrator}' with coupling='point'"):
+            SolverConfig(integrator=integrator, coupling=coupling)
+        return
     config = SolverConfig(integrator=integrator, coupling=coupling)
     nothing = Droplets(positions=np.zeros((0, 3)), thresholds=np.zeros(0))
     res = simulate_droplets(PARAMS, box, nothing, t_end=20.0, config=config)
@@ -117,10 +139,12 @@ def test_save_and_load_give_an_equal_result(scene, tmp_path):
     assert loaded.params == PARAMS and loaded.diagnostics["seed"] == scene.diagnostics["seed"]
 
 
-def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
+@pytest.mark.parametrize("integrator", ["fast", "etd2"])
+def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path, integrator):
     droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
-    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
+    config = SolverConfig(integrator=integrator)
+    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11), config=config)
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
     ckpt = tmp_path / "ckpt.h5"
     part = simulate_droplets(
@@ -132,6 +156,22 @@ def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
     np.testing.assert_array_equal(resumed.times, full.times)
     # 1e-12: the resumed run repeats the same arithmetic; only the restart is different code
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+    np.testing.assert_array_equal(resumed.radii, full.radii)  # in fact bit for bit
+
+
+def test_float32_transforms_keep_the_material_balance():
+    """etd2 with float32 transforms: the field stays float64 and the increment's sum is set in
+    float64, so conservation stays at rounding; the radii move by float32 rounding only."""
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
+    box = Box(length=60.0, spacing=6.0)
+    out = {}
+    for dtype in ("float64", "float32"):
+        config = SolverConfig(integrator="etd2", field_dtype=dtype)
+        out[dtype] = simulate_droplets(PARAMS, box, droplets, t_end=250.0, config=config)
+        assert out[dtype].diagnostics["conservation_error"] < 1e-10  # the issue's bound
+    # float32 rounding (6e-8) of the field's variations (~1e-3 of c), summed over ~300 steps:
+    # measured 4e-10 relative on the 100 um scene; 1e-6 leaves a factor > 1000
+    np.testing.assert_allclose(out["float32"].radii, out["float64"].radii, rtol=1e-6)
 
 
 def test_random_configuration_records_its_seed(rng):
@@ -204,7 +244,7 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
 
 
 def test_result_converts_to_a_py_droplets_emulsion(scene):
-    droplets = pytest.importorskip("droplets")
+    droplets = require("droplets")
     emulsion = scene.to_emulsion()
     assert isinstance(emulsion, droplets.Emulsion) and len(emulsion) == len(scene.thresholds)
     np.testing.assert_allclose(emulsion.data["radius"], scene.final_radii)

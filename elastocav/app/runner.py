@@ -1,0 +1,740 @@
+"""Run a scene with the cheapest model that delivers its observables at its accuracy.
+
+Three models, from cheap to expensive:
+
+* ``theory`` -- the SI's analytic theory (:mod:`elastocav.theory`): density and final radius;
+* ``reduced`` -- the radial cell model (:mod:`elastocav.reduced`): density, final radius, growth
+  curve of the cavitated droplets, generations of multi-rate protocols;
+* ``3d`` -- the many-droplet solver (:mod:`elastocav.validation`): everything, spatial statistics
+  and size distributions included.
+
+How accurate each model is, and what it costs, is measured by ``bench/tradeoff.py`` against a 3D
+reference ensemble and shipped as ``elastocav/data/tradeoff.json``; :func:`choose_model` reads that
+table and nothing else. A model whose measured error exceeds the target is not called accurate:
+when no model meets the target the most accurate one that can deliver runs, and the choice says so.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
+from elastocav.progress import progress_enabled
+from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
+from elastocav.results import SUMMARY_UNITS, Record, Result
+from elastocav.storage import savefig_atomic, to_json_compatible
+from elastocav.theory.density import predict_density
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+
+__all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
+
+
+class Model(enum.Enum):
+    """The models a scene can run on."""
+
+    THEORY = "theory"
+    REDUCED = "reduced"
+    FULL_3D = "3d"
+
+
+#: Observables each model can deliver at all (whatever its accuracy).
+CAPABILITIES: dict[Model, frozenset[Observable]] = {
+    Model.THEORY: frozenset({Observable.DENSITY, Observable.FINAL_RADIUS}),
+    Model.REDUCED: frozenset(
+        {
+            Observable.DENSITY,
+            Observable.FINAL_RADIUS,
+            Observable.GROWTH_CURVE,
+            Observable.GENERATIONS,
+        }
+    ),
+    Model.FULL_3D: frozenset(Observable) - {Observable.GENERATIONS},
+}
+
+
+@dataclass(frozen=True)
+class TradeoffTable:
+    """Measured error and cost of each model setting (rows of ``elastocav/data/tradeoff.json``).
+
+    Each row: ``model``, ``setting`` (the resolution knobs, a dict), ``errors`` (observable ->
+    relative error against the 3D reference), ``wall_time`` (s, on the benchmark machine).
+    """
+
+    rows: tuple[dict, ...]
+    source: str
+
+    @classmethod
+    def load(cls, path: str | os.PathLike | None = None) -> TradeoffTable:
+        if path is None:
+            text = resources.files("elastocav").joinpath("data/tradeoff.json").read_text()
+            source = "elastocav/data/tradeoff.json"
+        else:
+            text = Path(path).read_text()
+            source = str(path)
+        data = json.loads(text)
+        return cls(rows=tuple(data["rows"]), source=source)
+
+    def settings(self, model: Model) -> list[dict]:
+        return [r for r in self.rows if r["model"] == model.value]
+
+
+@dataclass(frozen=True)
+class Choice:
+    """The model a scene runs on, why, and what to expect."""
+
+    model: Model
+    setting: dict
+    reason: str
+    expected_errors: dict[str, float]
+    expected_time: float
+    meets_target: bool
+
+
+def _expected_error(row: dict, observable: Observable, box: float | None = None) -> float:
+    """Systematic error plus the statistical scatter of one run; inf where nothing was measured.
+
+    The scatter of a 3D run was measured in the benchmark's box; in a box of side ``box`` it scales
+    like 1/sqrt(number of cavitated droplets), i.e. (box_benchmark / box)^(3/2).
+    """
+    error = row["errors"].get(observable.value)
+    if error is None:
+        return math.inf
+    scatter = row.get("scatter", {}).get(observable.value) or 0.0  # null: not measured
+    measured_box = row["setting"].get("box")
+    if scatter and box is not None and measured_box is not None:
+        scatter *= (measured_box / box) ** 1.5
+    return abs(error) + scatter
+
+
+def _worst_error(row: dict, observables, box: float | None = None) -> float:
+    return max(_expected_error(row, o, box) for o in observables)
+
+
+#: How the report names each model.
+_MODEL_NAMES = {
+    Model.THEORY: "theory (the SI's mean-field theory)",
+    Model.REDUCED: "reduced (radial cell model)",
+    Model.FULL_3D: "3d (many-droplet solver)",
+}
+
+#: Where each model's error comes from (measured by bench/tradeoff.py; docs/getting_started.md).
+_ERROR_ORIGINS = {
+    Model.THEORY: "the steady depletion profile around a droplet held at R_cav: real cavitated "
+    "droplets grow and absorb more, so n comes out too high and R too low (by n^(-1/3))",
+    Model.REDUCED: "one radial cell around one droplet, without competition between neighbours: "
+    "n too low, R from the material balance too high; generations share material by a rule",
+    Model.FULL_3D: "statistics: one box holds few cavitated droplets (scatter ~ 1/sqrt(count), "
+    "measured in a 200 um box and scaled to this one); the grid spacing adds below 1 %",
+}
+
+#: Label and unit of each observable in the report ("relative": a fraction, printed in %).
+_OBSERVABLE_LABELS = {
+    "density": ("density of cavitated droplets n", "1/um^3"),
+    "final_radius": ("final radius R (mean of the cavitated)", "um"),
+    "t_cav": ("first cavitation time t_cav", "s"),
+    "density_error_estimate": ("discretisation error of n (estimate)", "relative"),
+    "polydispersity": ("polydispersity std(R)/mean(R)", "relative"),
+    "cavitated": ("cavitated droplets", "droplets"),
+    "droplets": ("nucleated droplets", "droplets"),
+    "seed": ("seed of the droplets", ""),
+    "conservation_error": ("material conservation error", "relative"),
+    "generations": ("generations", ""),
+    "voronoi_radius_correlation": ("correlation of R with the Voronoi radius", "(Pearson)"),
+}
+
+
+def _setting_text(setting: dict) -> str:
+    """The model's resolution knobs (the benchmark's box is where its error was measured)."""
+    setting = {k: v for k, v in setting.items() if k != "box"}
+    units = {"grid_spacing": " um"}
+    return ", ".join(
+        f"{k} = {v:g}{units.get(k, '')}" if isinstance(v, float) else f"{k} = {v}"
+        for k, v in setting.items()
+    )
+
+
+def _segment_rates(params) -> list[float]:
+    return [params.alpha] + [rate for _, rate in params.rate_changes]
+
+
+def _protocol_text(params) -> str:
+    starts = [0.0] + [t for t, _ in params.rate_changes]
+    parts = [
+        f"alpha = {a:.3g} 1/(s nu) from {t:.0f} s"
+        for t, a in zip(starts, _segment_rates(params), strict=True)
+    ]
+    return "; ".join(parts) + f"; end of the quench t_final = {params.t_final:.0f} s"
+
+
+def _error_sources(choice: Choice) -> dict[str, tuple[float, float]]:
+    """observable -> (systematic, statistical) relative error of the chosen table row."""
+    try:
+        rows = TradeoffTable.load().settings(choice.model)
+    except (OSError, KeyError, ValueError):
+        return {}
+    row = next((r for r in rows if r["setting"] == choice.setting), None)
+    if row is None:
+        return {}
+    out = {}
+    for key, total in choice.expected_errors.items():
+        systematic = row["errors"].get(key)
+        if systematic is not None and math.isfinite(total):
+            out[key] = (abs(systematic), max(total - abs(systematic), 0.0))
+    return out
+
+
+def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
+    """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
+
+    Only models that can run the scene's pressure law are candidates (``params.material.supports``;
+    a law that the cell model cannot run goes to the theory or the 3D solver).
+    """
+    wanted = set(scene.observables)
+    material = scene.params.material
+    law_models = [m for m in Model if m.value in material.supports]
+    if forced is not None:
+        if forced not in law_models:
+            material.require(
+                forced.value
+            )  # UnsupportedModelError naming the law and who can run it
+        missing = wanted - CAPABILITIES[forced]
+        if missing:
+            names = ", ".join(sorted(o.value for o in missing))
+            raise SceneError(
+                f"model = {forced.value!r} cannot deliver observables {names}; allowed models for "
+                f"them: {', '.join(m.value for m in law_models if wanted <= CAPABILITIES[m])}"
+            )
+        candidates = [forced]
+    else:
+        candidates = [m for m in law_models if wanted <= CAPABILITIES[m]]
+        if not candidates:
+            raise SceneError(
+                f"no model delivers {', '.join(sorted(o.value for o in wanted))} for "
+                f"pressure_law = {material.name!r}; the models that run it "
+                f"({', '.join(m.value for m in law_models)}) deliver "
+                + "; ".join(
+                    f"{m.value}: {', '.join(sorted(o.value for o in CAPABILITIES[m]))}"
+                    for m in law_models
+                )
+            )
+    if Model.FULL_3D in candidates and scene.domain is None and forced is None:
+        # a 3D run needs a box; without one the 3D solver is only chosen if nothing else can deliver
+        if len(candidates) > 1:
+            candidates.remove(Model.FULL_3D)
+    rows = [(m, r) for m in candidates for r in table.settings(m)]
+    if not rows:
+        raise SceneError(
+            f"no measured setting in {table.source} for models {[m.value for m in candidates]}"
+        )
+    box = None if scene.domain is None else scene.domain.box
+    scored = [(m, r, _worst_error(r, scene.observables, box)) for m, r in rows]
+    meeting = [s for s in scored if s[2] <= scene.accuracy]
+    if meeting:
+        model, row, worst = min(meeting, key=lambda s: s[1]["wall_time"])
+        reason = (
+            f"cheapest model that delivers {', '.join(o.value for o in scene.observables)} within "
+            f"{scene.accuracy:.0%}: measured worst error {worst:.1%} in about {row['wall_time']:.3g} s"
+        )
+        ok = True
+    else:
+        model, row, worst = min(scored, key=lambda s: (s[2], s[1]["wall_time"]))
+        reason = (
+            f"no model meets {scene.accuracy:.0%} for {', '.join(o.value for o in scene.observables)}; "
+            "running the most accurate one that can deliver them ("
+            + (
+                f"measured worst error {worst:.1%} relative"
+                if math.isfinite(worst)
+                else "the error of some observable was never measured"
+            )
+            + ")"
+        )
+        ok = False
+    if forced is not None:
+        reason = f"forced with --model; {reason}"
+    reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
+    errors = {o.value: _expected_error(row, o, box) for o in scene.observables}
+    return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult(Result):
+    """What a scene run produced (a :class:`~elastocav.results.Result`: ``save``,
+    ``elastocav.load``, array-aware equality).
+
+    In the file (layout of :mod:`elastocav.results`): the scene's parameters; the root attributes
+    ``scene``, ``accuracy``, ``seed``, ``t_end``, ``scene_observables``, ``domain``, ``model``,
+    ``reason``, ``meets_target``, ``expected_time``, ``wall_time``; the groups ``setting``,
+    ``expected_errors`` and ``observables``; one dataset per entry of ``arrays``.
+    """
+
+    kind = "elastocav.app.runner.RunResult"
+    UNITS: ClassVar[dict[str, str]] = {
+        "accuracy": "1",
+        "t_end": "s",
+        "seed": "1",
+        "expected_time": "s",
+        "wall_time": "s",
+        # arrays (one dataset each)
+        "times": "s",
+        "radius": "um",
+        "radii": "um",
+        "positions": "um",
+        "g_r": "1",
+        "g_r_scaled_distance": "1",
+        "voronoi_volumes": "um^3",
+        "generation_densities": "1/um^3",
+        "generation_final_radii": "um",
+        "generation_segments": "1",
+        "generation_onset_times": "s",
+        "generation_completion_times": "s",
+        "generation_density_errors": "1/um^3",
+        "cavitation_times": "s",
+        # observables
+        "observables.density": "1/um^3",
+        "observables.final_radius": "um",
+        "observables.t_cav": "s",
+        "observables.density_error_estimate": "1",
+        "observables.polydispersity": "1",
+        "observables.cavitated": "1",
+        "observables.droplets": "1",
+        "observables.seed": "1",
+        "observables.conservation_error": "1",
+        "observables.generations": "1",
+        "observables.voronoi_radius_correlation": "1",
+        # model settings of the tradeoff table
+        "setting.n_cells": "1",
+        "setting.rtol": "1",
+        "setting.grid_spacing": "um",
+        "setting.box": "um",
+        "setting.growth_tolerance": "1",
+        "setting.error_tolerance": "1",
+    }
+
+    scene: Scene
+    choice: Choice
+    observables: dict[str, object]
+    wall_time: float
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """Standard-JSON summary: model, reason, expected errors, scalar observables."""
+        scalars = {
+            k: v
+            for k, v in self.observables.items()
+            if isinstance(v, (int, float, str, type(None)))
+        }
+        return to_json_compatible(
+            {
+                "scene": self.scene.name,
+                "model": self.choice.model.value,
+                "setting": self.choice.setting,
+                "reason": self.choice.reason,
+                "meets_target": self.choice.meets_target,
+                "expected_errors": self.choice.expected_errors,  # inf (unmeasured) -> null
+                "expected_time": self.choice.expected_time,
+                "observables": scalars,
+                "wall_time": self.wall_time,
+            }
+        )
+
+    def plot(self, path: str | os.PathLike) -> Path | None:
+        """Save the picture of this run (atomic): R(t) with the cavitation times and the rate
+        switches and end of the quench marked; the generations (cell model) or the size histogram
+        (3D); g(r) where it was computed. None for the theory (nothing over time to show)."""
+        import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        a = self.arrays
+        panels = [
+            name
+            for name, present in (
+                ("growth", "radius" in a or "radii" in a),
+                ("generations", "generation_densities" in a),
+                ("histogram", "radii" in a),
+                ("g_r", "g_r" in a),
+            )
+            if present
+        ]
+        if not panels:
+            return None
+        fig, axes = plt.subplots(
+            1, len(panels), figsize=(4.8 * len(panels), 3.8), constrained_layout=True
+        )
+        for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
+            getattr(self, f"_plot_{panel}")(ax)
+        fig.suptitle(f"{self.scene.name}: {_MODEL_NAMES[self.choice.model]}")
+        try:
+            return savefig_atomic(fig, path, dpi=110)
+        finally:
+            plt.close(fig)
+
+    def _plot_growth(self, ax) -> None:
+        a, params = self.arrays, self.scene.params
+        times = np.asarray(a["times"])
+        if "radius" in a:
+            multi = "generation_onset_times" in a
+            label = "one cell at the total $n$" if multi else "cavitated droplet (cell model)"
+            ax.plot(times, a["radius"], "k-", label=label)
+            for g, t in enumerate(a.get("generation_onset_times", [])):
+                ax.plot(
+                    t, params.R_cav, "^", color=f"C{g}", mec="k", label=f"generation {g + 1} starts"
+                )
+            t_cav = self.observables.get("t_cav")
+            if not multi and isinstance(t_cav, float) and math.isfinite(t_cav):
+                ax.plot(t_cav, params.R_cav, "v", color="C3", label="cavitation $t_\\mathrm{cav}$")
+            top = np.nanmax(a["radius"])
+        else:
+            radii = np.asarray(a["radii"])
+            big = radii[-1] > params.R_cav
+            ax.plot(times, radii[:, ~big], color="0.75", lw=0.4)
+            ax.plot(times, radii[:, big], color="k", lw=0.6)
+            ax.plot([], [], color="0.75", label=f"held at mesh size: {(~big).sum()}")
+            ax.plot([], [], color="k", label=f"cavitated: {big.sum()}")
+            if "cavitation_times" in a and big.any():
+                t = np.asarray(a["cavitation_times"])[big]
+                ax.plot(
+                    t,
+                    np.full(t.shape, params.R_cav),
+                    "v",
+                    color="C3",
+                    ms=4,
+                    label="cavitation times",
+                )
+            top = np.nanmax(radii)
+        for k, (t, _) in enumerate(params.rate_changes):
+            if t <= times[-1]:
+                ax.axvline(t, color="0.4", ls=":", label="rate switch" if k == 0 else None)
+        if params.t_final <= times[-1] * (1 + 1e-9):
+            ax.axvline(
+                params.t_final, color="C0", ls="--", label="end of quench $t_\\mathrm{final}$"
+            )
+        ax.set(
+            xlabel="time $t$ [s]",
+            ylabel="droplet radius $R$ [µm]",
+            yscale="log",
+            ylim=(None, 8 * top),
+            title="growth",
+        )
+        ax.legend(fontsize=7, loc="upper left")
+
+    def _plot_generations(self, ax) -> None:
+        a = self.arrays
+        n = np.asarray(a["generation_densities"])
+        R = np.asarray(a["generation_final_radii"])
+        gens = np.arange(1, len(n) + 1)
+        ax.bar(gens, R, color=[f"C{k}" for k in range(len(n))])
+        ax.set_xticks(gens, [f"gen {g}\n$n$ = {v:.2g} µm⁻³" for g, v in zip(gens, n, strict=True)])
+        ax.set(ylabel="final radius $R$ [µm]", title="generations (cell model)")
+
+    def _plot_histogram(self, ax) -> None:
+        final = np.asarray(self.arrays["radii"])[-1]
+        big = final[final > self.scene.params.R_cav]
+        if big.size:
+            ax.hist(big, bins=max(3, min(15, big.size // 2)), color="0.4")
+        ax.set(
+            xlabel="final radius $R$ [µm]",
+            ylabel="count of cavitated droplets",
+            title="size distribution",
+        )
+
+    def _plot_g_r(self, ax) -> None:
+        ax.plot(self.arrays["g_r_scaled_distance"], self.arrays["g_r"], "ko-")
+        ax.axhline(1, color="0.5", ls=":")
+        ax.set(
+            xlabel="scaled distance $r$ / mean distance",
+            ylabel="pair correlation $g(r)$",
+            title="cavitated droplets",
+        )
+
+    def report(
+        self, *, output: str | os.PathLike | None = None, plot: str | os.PathLike | None = None
+    ) -> str:
+        """The run as a person reads it: model and why, its expected relative error and where that
+        error comes from, the protocol, every number with its unit, the generations (reduced),
+        the size histogram and cavitation times (3D)."""
+        scene, choice, params = self.scene, self.choice, self.scene.params
+        lines = [
+            f"scene {scene.name!r}: {params.pressure_law} law, accuracy wanted "
+            f"{scene.accuracy:.0%} relative",
+            f"model: {_MODEL_NAMES[choice.model]}"
+            + (f" ({_setting_text(choice.setting)})" if choice.setting else ""),
+            f"  why: {choice.reason}",
+            "  expected error (relative; systematic against the 3D reference plus the scatter of "
+            "one run):",
+        ]
+        sources = _error_sources(choice)
+        for key, value in choice.expected_errors.items():
+            if not math.isfinite(value):
+                lines.append(f"    {key:<24s} not measured")
+                continue
+            systematic, scatter = sources.get(key, (math.nan, math.nan))
+            detail = (
+                ""
+                if not math.isfinite(systematic)
+                else f" (systematic {systematic:.0%}, statistical {scatter:.0%})"
+            )
+            lines.append(f"    {key:<24s} {value:.0%} relative{detail}")
+        lines.append(f"  where it comes from: {_ERROR_ORIGINS[choice.model]}")
+        lines.append(f"protocol: {_protocol_text(params)}")
+        lines.append("results:")
+        for key, value in self.observables.items():
+            label, unit = _OBSERVABLE_LABELS.get(key, (key, ""))
+            if key == "final_radius" and "generation_final_radii" in self.arrays:
+                label = "final radius R of one cell at the total n"
+            if isinstance(value, float):
+                text = "nan" if not math.isfinite(value) else f"{value:.4g}"
+                if unit == "relative" and math.isfinite(value):
+                    text = f"{value:.2%}" if abs(value) >= 1e-4 else f"{value:.1e}"
+            else:
+                text = str(value)
+            lines.append(f"  {label:<44s} {text:>12s} {unit}".rstrip())
+        lines += self._generation_lines() + self._droplet_lines()
+        where = [f"wall time {self.wall_time:.2f} s"]
+        if output is not None:
+            where.append(f"results in {output}")
+        if plot is not None:
+            where.append(f"plot {plot}")
+        lines.append("; ".join(where))
+        return "\n".join(lines)
+
+    def _generation_lines(self) -> list[str]:
+        a = self.arrays
+        if "generation_densities" not in a:
+            return []
+        rates = _segment_rates(self.scene.params)
+        lines = [
+            "generations (reduced cell model; one generation per rate segment in which droplets "
+            "cavitated):",
+            "  gen  rate segment [1/(s nu)]  onset [s]  completion [s]  n [1/um^3]  final R [um]",
+        ]
+        for g, n in enumerate(a["generation_densities"]):
+            k = int(a["generation_segments"][g]) if "generation_segments" in a else -1
+            rate = f"{k + 1}: {rates[k]:.3g}" if k >= 0 else "?"
+            onset = a.get("generation_onset_times", [math.nan] * (g + 1))[g]
+            done = a.get("generation_completion_times", [math.nan] * (g + 1))[g]
+            R = a["generation_final_radii"][g]
+            lines.append(
+                f"  {g + 1:>3d}  {rate:<23s} {onset:>9.0f}  {done:>14.0f}  {n:>10.3e}  {R:>12.2f}"
+            )
+        return lines
+
+    def _droplet_lines(self) -> list[str]:
+        a, params = self.arrays, self.scene.params
+        if "radii" not in a:
+            return []
+        final = np.asarray(a["radii"])[-1]
+        big = final > params.R_cav
+        lines = []
+        if "cavitation_times" in a and big.any():
+            t = np.asarray(a["cavitation_times"])[big]
+            t = t[np.isfinite(t)]
+            if t.size:
+                lines.append(
+                    f"cavitation times: first {t.min():.0f} s, median {np.median(t):.0f} s, "
+                    f"last {t.max():.0f} s ({t.size} droplets)"
+                )
+        if big.sum() >= 2:
+            counts, edges = np.histogram(final[big], bins=min(8, int(big.sum())))
+            lines.append("size histogram of the cavitated droplets at the end:")
+            width = max(counts.max(), 1)
+            for c, lo, hi in zip(counts, edges, edges[1:], strict=False):
+                bar = "#" * round(30 * float(c) / width)
+                lines.append(f"  R in [{lo:6.2f}, {hi:6.2f}) um  {c:>4d}  {bar}")
+        return lines
+
+    def _units(self) -> dict[str, str]:
+        errors = {f"expected_errors.{k}": "1" for k in self.choice.expected_errors}
+        vocabulary = {f"observables.{k}": u for k, u in SUMMARY_UNITS.items()}  # n, R_mean, ...
+        return {**vocabulary, **self.UNITS, **errors}
+
+    def _to_record(self) -> Record:
+        scene, choice = self.scene, self.choice
+        domain = scene.domain
+        return Record(
+            params=scene.params,
+            version=self._version(),
+            scalars={
+                "scene": scene.name,
+                "accuracy": scene.accuracy,
+                "seed": scene.seed,
+                "t_end": scene.t_end,
+                "scene_observables": [o.value for o in scene.observables],
+                "domain": None
+                if domain is None
+                else {
+                    "box": domain.box,
+                    "grid_spacing": domain.grid_spacing,
+                    "boundaries": domain.boundaries.value,
+                },
+                "model": choice.model.value,
+                "reason": choice.reason,
+                "meets_target": choice.meets_target,
+                "expected_time": choice.expected_time,
+                "wall_time": self.wall_time,
+            },
+            arrays={k: np.asarray(v) for k, v in self.arrays.items()},
+            groups={
+                "setting": dict(choice.setting),
+                "expected_errors": dict(choice.expected_errors),
+                "observables": dict(self.observables),
+            },
+            diagnostics=None,
+        )
+
+    @classmethod
+    def _from_record(cls, record: Record) -> RunResult:
+        s, g = record.scalars, record.groups
+        domain = s["domain"]
+        scene = Scene(
+            name=s["scene"],
+            params=record.params,
+            observables=tuple(Observable(o) for o in s["scene_observables"]),
+            accuracy=s["accuracy"],
+            domain=None
+            if domain is None
+            else Domain(
+                box=domain["box"],
+                grid_spacing=domain["grid_spacing"],
+                boundaries=Boundaries(domain["boundaries"]),
+            ),
+            seed=s["seed"],
+            t_end=s["t_end"],
+        )
+        choice = Choice(
+            model=Model(s["model"]),
+            setting=g["setting"],
+            reason=s["reason"],
+            expected_errors=g["expected_errors"],
+            expected_time=s["expected_time"],
+            meets_target=s["meets_target"],
+        )
+        return cls(scene, choice, g["observables"], s["wall_time"], record.arrays)
+
+
+def _check_stop(stop_reason: str, complete: str, t: float) -> None:
+    """A model run that did not reach its end is no result: Ctrl-C propagates, others raise."""
+    if stop_reason == "interrupted":
+        raise KeyboardInterrupt(f"interrupted at t = {t:.1f} s")
+    if stop_reason != complete:
+        raise RuntimeError(f"the model run stopped at t = {t:.4g} s ({stop_reason})")
+
+
+def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    pred = predict_density(scene.params)
+    return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
+
+
+def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    n_cells = int(setting.get("n_cells", 24))
+    rtol = float(setting.get("rtol", 1e-3))
+    details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol, progress=progress)
+    run = simulate_cell(
+        scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end, progress=progress
+    )
+    _check_stop(run.stop_reason, "t_end reached", float(run.times[-1]))
+    obs: dict[str, object] = {
+        "density": details.n,
+        "final_radius": float(run.R[-1]),
+        "t_cav": details.t_cav,
+        "density_error_estimate": details.error_estimate,
+    }
+    arrays = {"times": run.times, "radius": run.R}
+    if Observable.GENERATIONS in scene.observables:
+        gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol)
+        obs["generations"] = gen.n_generations
+        arrays["generation_densities"] = np.asarray(gen.densities)
+        arrays["generation_final_radii"] = np.asarray(gen.final_radii)
+        arrays["generation_segments"] = np.asarray(gen.segments, dtype=int)
+        arrays["generation_onset_times"] = np.asarray(gen.onset_times)
+        arrays["generation_completion_times"] = np.asarray(gen.completion_times)
+        arrays["generation_density_errors"] = np.asarray(gen.density_errors)
+    return obs, arrays
+
+
+def _run_3d(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    if scene.domain is None:
+        raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
+    params = scene.params
+    # the chosen table setting fixes the resolution; the scene's own grid spacing is the fallback
+    spacing = float(setting.get("grid_spacing", scene.domain.grid_spacing))
+    # a whole number of cells along the box
+    spacing = scene.domain.box / max(1, round(scene.domain.box / spacing))
+    box = Box(
+        length=scene.domain.box,
+        spacing=spacing,
+        periodic=scene.domain.boundaries.value == "periodic",
+    )
+    droplets = sample_droplets(params, box.length, rng=scene.seed)
+    t_end = scene.t_end if scene.t_end is not None else params.t_final
+    config = SolverConfig(
+        coupling=setting.get("coupling", "sphere"),
+        growth_tolerance=float(setting.get("growth_tolerance", 0.01)),
+    )
+    result = simulate_droplets(params, box, droplets, t_end=t_end, config=config, progress=progress)
+    _check_stop(result.diagnostics["stop_reason"], "t_end", result.diagnostics["t"])
+    R = result.radii[-1]
+    stats = DropletStatistics(params.R_cav, box.length**3).compute(R)
+    obs: dict[str, object] = {
+        "density": stats.density,
+        "final_radius": stats.mean_radius,
+        "polydispersity": stats.polydispersity,
+        "cavitated": stats.count,
+        "droplets": len(droplets),
+        "seed": droplets.seed,
+        "conservation_error": result.diagnostics["conservation_error"],
+    }
+    arrays = {
+        "times": result.times,
+        "radii": result.radii,
+        "positions": result.positions,
+        "cavitation_times": result.cavitation_times,
+    }
+    if Observable.PAIR_CORRELATION in scene.observables:
+        pc = PairCorrelation(
+            bins=30, r_max=box.length / 2, box_length=box.length, periodic=box.periodic
+        )
+        pc.compute(result.positions[R > params.R_cav])
+        arrays["g_r"], arrays["g_r_scaled_distance"] = pc.g, pc.scaled_bin_centers
+    if Observable.VORONOI in scene.observables:
+        vv = VoronoiVolumes(box.length, periodic=box.periodic).compute(
+            result.positions[R > params.R_cav], R[R > params.R_cav]
+        )
+        arrays["voronoi_volumes"] = vv.volumes
+        obs["voronoi_radius_correlation"] = vv.correlation
+    return obs, arrays
+
+
+_RUNNERS = {Model.THEORY: _run_theory, Model.REDUCED: _run_reduced, Model.FULL_3D: _run_3d}
+
+
+def run_scene(
+    scene: Scene,
+    *,
+    forced: Model | None = None,
+    table: TradeoffTable | None = None,
+    progress: bool | None = False,
+) -> RunResult:
+    """Choose the model for ``scene`` (or take ``forced``) and run it.
+
+    ``progress``: show the model's progress bars (None: when stderr is a terminal). A model run
+    interrupted by Ctrl-C raises ``KeyboardInterrupt``, one that stops early ``RuntimeError``:
+    neither returns a partial result as if it were final.
+    """
+    table = TradeoffTable.load() if table is None else table
+    choice = choose_model(scene, table, forced=forced)
+    start = time.perf_counter()
+    observables, arrays = _RUNNERS[choice.model](scene, choice.setting, progress_enabled(progress))
+    return RunResult(scene, choice, observables, time.perf_counter() - start, arrays)

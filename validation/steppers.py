@@ -1,0 +1,402 @@
+r"""Time steppers of the 3D solver, one class per scheme, all with the same small API.
+
+Each advances the semi-discrete system of :mod:`~elastocav.validation.exchange` (7-point
+Laplacian, droplets through the coupling), which conserves the total material
+:math:`\sum_j c_j h^3 + c_\mathrm{in}\sum_i V_i` exactly: the droplets gain what the kernels
+remove, and both boundary conditions conserve the field sum.
+
+* :class:`ExplicitEulerStepper` (``explicit``, the paper's method): forward Euler for field and
+  droplets, dt <= safety * h^2/(6D) and dt <= safety / (droplet exchange rate).
+* :class:`LieSplittingStepper` (``fast``): Lie splitting. (1) Exchange: fluxes from the current
+  field with the droplet's own equilibrium concentration linearly implicit (stable for any dt on
+  the stiff Breakage ramp), removed from the kernel cells at once; (2) diffusion: the exact
+  propagator (cosine transform for no-flux walls, Fourier for periodic) over dt -- no stability
+  limit tied to h. dt adapts so that no radius changes by more than ``growth_tolerance`` per
+  step, capped at ``dt_max``; it snaps to the ladder dt_max 2^(-k/8) so that the caches of
+  propagators and self-sums hit. First order in dt.
+* :class:`ExponentialRosenbrockStepper` (``etd2``, default): second order in dt -- the field by
+  an exponential integrator (diffusion exact), the droplets by an L-stable Rosenbrock method,
+  with step control from an embedded error estimate (see the class).
+
+The API the loop (:mod:`~elastocav.validation.loop`) uses, and nothing else:
+
+* ``propose_dt(state) -> dt``: the next step before the loop shortens it to land on a time;
+* ``advance(state, dt) -> (field, volumes)``: the state dt later; the stepper remembers what its
+  step control needs (the last fluxes and steps) only once the step is complete (Ctrl-C safe);
+* ``restart()``: forget the step-control history (a droplet appeared);
+* ``remove_material(field, amounts)``: the field less ``amounts[i]`` taken through droplet i's
+  narrowest kernel (a nucleating droplet's material);
+* ``memory()`` / ``restore(memory)``: the step-control history for checkpoints.
+
+Adding a scheme is one subclass here with its :class:`~elastocav.validation.config.Integrator`
+member as ``integrator``; :func:`make_stepper` finds it.
+
+Fixed capacity: a droplet with V = 0 is padding (not nucleated yet). It exchanges nothing (q = 0)
+and stays at V = 0; active droplets never reach 0 (V >= V_min).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import ClassVar
+
+import numpy as np
+
+from elastocav.geometry import sphere_radius, sphere_volume
+from elastocav.validation.config import Integrator, SolverConfig
+from elastocav.validation.coupling import DropletCoupling
+from elastocav.validation.dynamics import compute_equilibrium
+from elastocav.validation.exchange import compute_exchange, exchange_field
+from elastocav.validation.grid import SpectralDiffusion, laplacian, make_propagator
+from elastocav.validation.state import DropletProblem, DropletState
+
+__all__ = [
+    "ExplicitEulerStepper",
+    "ExponentialRosenbrockStepper",
+    "LieSplittingStepper",
+    "Stepper",
+    "make_stepper",
+]
+
+_REGISTRY: dict[Integrator, type[Stepper]] = {}
+
+
+class Stepper:
+    """Base class: the coupling, the exchange and the step-control memory of every scheme."""
+
+    integrator: ClassVar[Integrator]
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        _REGISTRY[cls.integrator] = cls
+
+    def __init__(self, problem: DropletProblem, config: SolverConfig):
+        self.problem, self.config = problem, config
+        self.params, self.box, self.protocol = problem.params, problem.box, problem.protocol
+        self.thresholds = np.asarray(problem.thresholds, dtype=float)
+        self.coupling = DropletCoupling(
+            np.asarray(problem.positions, dtype=float).reshape(-1, 3),
+            problem.box,
+            config.coupling,
+            width_cells=config.kernel_width_cells,
+            width_radii=config.kernel_width_radii,
+            cutoff=config.kernel_cutoff,
+        )
+        self.V_min = float(sphere_volume(1e-3 * self.params.ell))
+        self.V_pad = float(sphere_volume(self.params.ell))  # stand-in volume of padding
+        self.q_last: np.ndarray | None = None  # fluxes of the last completed step
+        self.dt_last: float | None = None  # proposal that the last completed step came from
+        self.dt_prev: float | None = None  # size of the last completed step
+        self._proposal: float | None = None
+
+    # ------------------------------------------------------------------ the loop's API
+    def propose_dt(self, state: DropletState) -> float:
+        """The next step (s) before the loop shortens it to land on an output or event time."""
+        self._proposal = self._propose(state)
+        return self._proposal
+
+    def advance(self, state: DropletState, dt: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(field, volumes, dt_taken)``: the state dt_taken <= dt later.
+
+        dt_taken < dt only when a scheme with error control rejected dt. The step-control memory
+        is updated at the end (an interrupted step leaves it as it was).
+        """
+        field, volumes, q, dt_taken = self._advance(state, dt)
+        self.q_last, self.dt_prev, self.dt_last = q, dt_taken, self._proposal
+        return field, volumes, dt_taken
+
+    def restart(self) -> None:
+        """Forget the step-control history (a droplet appeared: it has no flux history)."""
+        self.dt_last = None
+
+    def remove_material(self, field: np.ndarray, amounts: np.ndarray) -> np.ndarray:
+        """``field`` less ``amounts[i]`` (material) taken through droplet i's narrowest kernel."""
+        groups = self.coupling.groups(np.zeros(len(amounts)))
+        return field - exchange_field(self.coupling, amounts, groups)
+
+    def memory(self) -> dict:
+        """Step-control history (for a checkpoint); None where there is none yet."""
+        return {"q_last": self.q_last, "dt_last": self.dt_last, "dt_prev": self.dt_prev}
+
+    def restore(self, memory: dict) -> None:
+        """Inverse of :meth:`memory`."""
+        self.q_last, self.dt_last, self.dt_prev = (
+            memory.get("q_last"),
+            memory.get("dt_last"),
+            memory.get("dt_prev"),
+        )
+
+    # ------------------------------------------------------------------ per scheme
+    def _propose(self, state: DropletState) -> float:
+        raise NotImplementedError
+
+    def _advance(self, state: DropletState, dt: float):
+        """``(field, volumes, q, dt_taken)``."""
+        raise NotImplementedError
+
+    def _exchange(self, field, V, t_eq: float, dt: float, scheme: str, theta: float, dt_hist):
+        return compute_exchange(
+            self.coupling,
+            self.params,
+            self.thresholds,
+            field,
+            V,
+            float(self.protocol.c_sat(t_eq)),
+            dt=dt,
+            scheme=scheme,
+            theta=theta,
+            tau=self.params.D * dt_hist / self.box.spacing**2,
+            V_pad=self.V_pad,
+            V_min=self.V_min,
+        )
+
+
+def make_stepper(problem: DropletProblem, config: SolverConfig) -> Stepper:
+    """The stepper of ``config.integrator`` bound to ``problem``."""
+    return _REGISTRY[config.integrator](problem, config)
+
+
+class ExplicitEulerStepper(Stepper):
+    """Forward Euler for field and droplets (the paper's method); see the module docstring."""
+
+    integrator = Integrator.EXPLICIT
+
+    def _advance(self, state, dt):
+        p, field, V = self.params, state.field, state.volumes
+        if len(V):
+            ex = self._exchange(field, V, state.t, dt, "euler", 0.0, dt)
+            q = ex.q
+            removed = exchange_field(self.coupling, q * dt, ex.groups)
+            V = V + q * dt / p.c_in
+        else:
+            q, removed = np.zeros(0), 0.0
+        field = field + (p.D * dt) * laplacian(field, self.box) - removed
+        return field, V, q, dt
+
+    def _propose(self, state):
+        p, h, V = self.params, self.box.spacing, state.volumes
+        dt = self.config.explicit_safety * h**2 / (6.0 * p.D)
+        active = V > 0.0
+        if active.any():
+            R = sphere_radius(np.where(active, V, self.V_pad))
+            groups = self.coupling.groups(R)
+            c_sat = float(self.protocol.c_sat(state.t))
+            _, dc_dV = compute_equilibrium(R, self.thresholds, c_sat, p)
+            g = self.coupling.self_potential(groups, 0.0, "euler")
+            S = np.empty(len(V))
+            for gr in groups:
+                S[gr.idx] = gr.a[0][:, 0] * gr.a[1][:, 0] * gr.a[2][:, 0]
+            conductance = 4.0 * math.pi * p.D * R / (1.0 - 4.0 * math.pi * g * R / h)
+            rate = conductance * (S / self.box.cell_volume + dc_dV / p.c_in)
+            dt = min(dt, self.config.explicit_safety / float(rate[active].max()))
+        return dt
+
+
+_LADDER = 8  # fast dt snaps to dt_max * 2^(-k/8): caches of propagators and self-sums hit
+
+
+def snap_to_ladder(dt: float, dt_max: float) -> float:
+    """The largest dt_max 2^(-k/8) (k >= 0) that is <= dt."""
+    k = math.ceil(-_LADDER * math.log2(dt / dt_max) - 1e-9)
+    return dt_max * 2.0 ** (-max(k, 0) / _LADDER)
+
+
+class LieSplittingStepper(Stepper):
+    """Implicit exchange, then exact diffusion (first order in dt); see the module docstring."""
+
+    integrator = Integrator.FAST
+
+    def __init__(self, problem: DropletProblem, config: SolverConfig):
+        super().__init__(problem, config)
+        self.propagate = make_propagator(problem.box, problem.params.D)
+
+    def _advance(self, state, dt):
+        p, field, V = self.params, state.field, state.volumes
+        # the self-field history sum uses the size of the steps before (the last completed one),
+        # not a step the loop shortened to land on a time
+        dt_hist = self.dt_prev or dt
+        if len(V):
+            ex = self._exchange(field, V, state.t + dt, dt, "exact", 1.0, dt_hist)
+            q = ex.q
+            field = field - exchange_field(self.coupling, q * dt, ex.groups)
+            V = V + q * dt / p.c_in
+        else:
+            q = np.zeros(0)
+        return self.propagate(field, dt), V, q, dt
+
+    def _propose(self, state):
+        cfg, V, q_last = self.config, state.volumes, self.q_last
+        if self.dt_last is None:
+            dt = min(cfg.dt_initial, cfg.dt_max)
+        else:
+            dt = min(cfg.dt_max, 2.0 * self.dt_last)
+            if len(V) and q_last is not None and len(q_last):
+                # |dR/dt| / R of the active droplets (padding: q = V = 0)
+                rel = np.divide(
+                    np.abs(q_last), 3.0 * self.params.c_in * V, out=np.zeros(len(V)), where=V > 0.0
+                )
+                fastest = float(rel.max())
+                if fastest > 0:
+                    dt = min(dt, cfg.growth_tolerance / fastest)
+        return snap_to_ladder(dt, cfg.dt_max)
+
+
+class ExponentialRosenbrockStepper(Stepper):
+    r"""Second order in dt: exponential integrator for the field, Rosenbrock for the droplets.
+
+    The field follows ETD2RK (Cox & Matthews 2002) with the diffusion integrated exactly in its
+    eigenbasis (:class:`~elastocav.validation.grid.SpectralDiffusion`); the droplets follow ROS2
+    (Verwer et al. 1999), a two-stage L-stable W-method whose W uses each droplet's own
+    relaxation rate k_i (:attr:`~elastocav.validation.exchange.Exchange.stiffness`). With
+    :math:`f = q/c_\mathrm{in}` from the fluxes of Eq. [radial_dynamics] (theta = 0) and
+    :math:`W_i = 1 + \gamma k_i \Delta t`, :math:`\gamma = 1 + 1/\sqrt 2`:
+
+    .. math::
+        k_1 = f(c^n, V^n, t^n)/W,\quad
+        a = e^{\Delta t L}c^n - \Delta t\,\varphi_1 s(k_1),\quad V^a = V^n + \Delta t\,k_1,
+
+        k_2 = \bigl(f(a, V^a, t^{n+1}) - 2k_1\bigr)/W,\quad
+        V^{n+1} = V^n + \Delta t\,(\tfrac32 k_1 + \tfrac12 k_2),
+
+        c^{n+1} = a - \Delta t\,\varphi_2\,\bigl(s(2k_1 + k_2) - s(k_1)\bigr),
+
+    with s(k) the sink field of droplet rates k (kernel scatter times c_in / h^3). Both parts are
+    second order (ROS2 for any W; the field's total removal is exactly
+    :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
+    phi_2(0) = 1/2: material is conserved to rounding).
+
+    The exponential integrator releases each step's sink continuously over the step, so a
+    steady sink builds exactly the steady self-field: the coupling's self-potential is the
+    steady g at every dt (no history sums), the same limit as forward Euler.
+
+    Step control: the embedded first-order solution V^n + dt k_1 gives the local error
+    :math:`\Delta t\,|k_1 + k_2|/2` of every droplet; a step is accepted when the largest,
+    relative to 3 V (i.e. to R), is at most ``error_tolerance``, else retried with a smaller
+    dt. The next step is 0.9 (tol/err)^(1/2) times this one, within [0.2, 2], at most dt_max,
+    snapped to the ladder dt_max 2^(-k/8) (cached transforms).
+    """
+
+    integrator = Integrator.ETD2
+    GAMMA = 1.0 + 1.0 / math.sqrt(2.0)
+
+    def __init__(self, problem: DropletProblem, config: SolverConfig):
+        super().__init__(problem, config)
+        self.diffusion = SpectralDiffusion(
+            problem.box, problem.params.D, workers=config.fft_workers, dtype=config.field_dtype
+        )
+        self.error_last: float | None = None  # relative local error of the last completed step
+        self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
+        self._attempt: tuple = (None, None)
+
+    def memory(self) -> dict:
+        # the modes of the last field too, so that a resumed run repeats the same arithmetic
+        modes = self._modes[1]
+        return {**super().memory(), "error_last": self.error_last, "modes": modes}
+
+    def restore(self, memory: dict) -> None:
+        super().restore(memory)
+        self.error_last = memory.get("error_last")
+        self._restored_modes = memory.get("modes")
+
+    def advance(self, state, dt):
+        restored = getattr(self, "_restored_modes", None)
+        if restored is not None:  # the first step after a resume starts from the saved field
+            self._modes, self._restored_modes = (state.field, restored), None
+        return super().advance(state, dt)
+
+    def restart(self) -> None:
+        super().restart()
+        self.error_last = None
+        self._modes = (None, None)  # a nucleation changed the field
+
+    def _rates(self, field, V, t, dt):
+        """``(f, k, groups)``: q / c_in at theta = 0, the droplets' stiffness, their kernels."""
+        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt)
+        return ex.q / self.params.c_in, ex.stiffness, ex.groups
+
+    def _sink(self, rates, groups):
+        return exchange_field(self.coupling, self.params.c_in * rates, groups)
+
+    def _try(self, state, dt):
+        """One attempt: ``(field, volumes, q, error)``.
+
+        The field is advanced by its increment: the transforms act on c - mean(c) and on the
+        sinks (in ``field_dtype``), and the increment's sum is set to minus what the droplets
+        took, in float64 -- so a float32 transform costs no conservation.
+        """
+        field, V, c_in = state.field, state.volumes, self.params.c_in
+        sd, dtype = self.diffusion, self.diffusion.dtype
+        em1, phi1, phi2 = sd.factors(dt, cache=dt == snap_to_ladder(dt, self.config.dt_max))
+        spec = self._spectrum(field)
+        if not len(V):
+            field_new = self._add(field, sd.inverse(em1 * spec), 0.0)
+            self._attempt = (field_new, spec + em1 * spec)
+            return field_new, V, np.zeros(0), 0.0
+        active = V > 0.0
+        f1, k, groups1 = self._rates(field, V, state.t, dt)
+        W = 1.0 + self.GAMMA * dt * np.maximum(k, 0.0)
+        k1 = f1 / W
+        # a droplet cannot give away more than it holds (V stays >= V_min; rates are per stage)
+        k1 = np.maximum(k1, -(V - self.V_min) / dt)
+        k1[~active] = 0.0
+        sink1 = self._sink(k1, groups1)
+        s1 = sd.forward(sink1.astype(dtype, copy=False))
+        spec_a = em1 * spec - dt * phi1 * s1
+        V_a = V + dt * k1
+        field_a = self._add(field, sd.inverse(spec_a), -dt * sink1.sum())
+        f2, _, groups2 = self._rates(field_a, V_a, state.t + dt, dt)
+        k2 = (f2 - 2.0 * k1) / W
+        k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
+        k2[~active] = 0.0
+        sink2 = self._sink(2.0 * k1 + k2, groups2)
+        s2 = sd.forward(sink2.astype(dtype, copy=False))
+        removed = 0.5 * dt * (sink1.sum() + sink2.sum())
+        increment = spec_a - dt * phi2 * (s2 - s1)
+        field_new = self._add(field, sd.inverse(increment), -removed)
+        self._attempt = (field_new, spec + increment)
+        V_new = V + dt * (1.5 * k1 + 0.5 * k2)
+        V_new[~active] = 0.0
+        error_V = 0.5 * dt * np.abs(k1 + k2)
+        err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V)), where=active)
+        return field_new, V_new, c_in * (1.5 * k1 + 0.5 * k2), float(err.max(initial=0.0))
+
+    def _spectrum(self, field: np.ndarray) -> np.ndarray:
+        """Modes of field - mean(field): those the last step left, if this is its field."""
+        known, spec = self._modes
+        if known is not field:
+            spec = self.diffusion.forward((field - field.mean()).astype(self.diffusion.dtype))
+            self._modes = (field, spec)
+        return spec
+
+    @staticmethod
+    def _add(field: np.ndarray, increment: np.ndarray, total: float) -> np.ndarray:
+        """``field + increment`` in float64, the increment's sum corrected to ``total``."""
+        increment = increment.astype(np.float64, copy=False)
+        return field + (increment + (total - increment.sum()) / increment.size)
+
+    def _advance(self, state, dt):
+        tol = self.config.error_tolerance
+        while True:
+            field, V, q, err = self._try(state, dt)
+            if err <= tol or dt <= 1e-9 * self.config.dt_max:
+                self.error_last = err
+                # the next step starts from field: reuse its modes (the mean, mode 0, is dropped)
+                field_new, spec = self._attempt
+                spec.flat[0] = 0.0
+                self._modes = (field_new, spec)
+                return field, V, q, dt
+            # rejected: retry with the step the error asks for (at most half of this one)
+            smaller = snap_to_ladder(dt * max(0.2, 0.9 * math.sqrt(tol / err)), self.config.dt_max)
+            dt = self._proposal = min(smaller, 0.5 * dt)
+
+    def _propose(self, state):
+        cfg = self.config
+        if self.dt_last is None or self.error_last is None:
+            return snap_to_ladder(min(cfg.dt_initial, cfg.dt_max), cfg.dt_max)
+        factor = min(
+            2.0, max(0.2, 0.9 * math.sqrt(cfg.error_tolerance / max(self.error_last, 1e-300)))
+        )
+        dt = self.dt_prev * factor
+        if self.dt_prev < self.dt_last:  # the loop shortened the step to land on a time
+            dt = max(dt, self.dt_last)
+        return snap_to_ladder(min(cfg.dt_max, dt), cfg.dt_max)
