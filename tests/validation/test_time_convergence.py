@@ -110,7 +110,7 @@ def test_etd2_is_second_order_in_dt():
 def test_fast_integrator_converges_in_grid_spacing():
     """R0 = 3 um: the kernel width is 1.5 R (> h) on every grid, so only the sampling changes.
 
-    The 7-point Laplacian is second order, but the kernel's sampled, cut (at 2 sigma, a window of
+    Without the overlap correction ('sphere_self'): the 7-point Laplacian is second order, but the kernel's sampled, cut (at 2 sigma, a window of
     ceil(2 sigma / h) cells) and folded weights change irregularly with h, so the observed order is
     about one: measured errors 5.8e-4, 4.4e-4, 1.4e-4 um for h = 4, 2, 1 against h = 0.5 (on a
     growth of 0.156 um: 0.4 %, 0.3 %, 0.09 %), fitted order 1.05. Fixed dt = 0.2 s on all grids,
@@ -119,10 +119,11 @@ def test_fast_integrator_converges_in_grid_spacing():
     hs = [4.0, 2.0, 1.0]
     errors = np.array([np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in hs])
     order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
-    # expected order 1 (the kernel sampling, see above). The measured fit is 1.02 with a standard
-    # error of 0.36 from its own residuals (pairwise orders 0.40 and 1.65: the irregular sampling);
-    # 0.6-1.5 is about 1 +- 1.3 standard errors and excludes 2 (what the Laplacian alone would give,
-    # i.e. a kernel that no longer changes with h) and 0 (no convergence).
-    assert 0.6 < order < 1.5
+    # With the overlap correction (coupling 'sphere') the kernel drops out of the pair's
+    # interaction, so the irregular sampling no longer shows: measured errors 7.6e-4, 2.2e-4,
+    # 6.3e-5 um, pairwise orders 1.77 and 1.81, fit 1.79 -- the Laplacian's second order,
+    # approached from below. (The self-only coupling 'sphere_self' gave order 1.02, pairwise 0.40
+    # and 1.65.) 1.5-2.3 excludes first order and leaves the measured pairwise spread twice over.
+    assert 1.5 < order < 2.3
     assert errors[0] < 0.01 * (ref - 3.0).min()  # < 1 % of the growth already at h = R * 4/3
     assert errors[-1] < errors[0] / 2
