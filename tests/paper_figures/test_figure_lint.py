@@ -125,3 +125,27 @@ def test_quick_figure_files_are_tidy(quick_figure, name):
 
     spaced = [k for k in keys(meta) if " " in k]
     assert not spaced, spaced
+
+
+def test_fig6_full_layout_passes_lint(monkeypatch, tmp_path):
+    """The full-mode Fig. 6 adds the inset of panel B (3D check of m(E)); its layout is linted with
+    the 3D runs replaced by a stand-in (0.6 x the theory's n, 20 droplets per run): the picture's
+    geometry, not its numbers, is under test here, and the real runs take minutes."""
+    from elastocav.paper_figures import fig6
+    from elastocav.theory import solve_density
+
+    def stand_in(points, seeds, **_):
+        return [
+            [{"n": 0.6 * solve_density(p), "count": 20, "box": L} for _ in seeds] for p, L in points
+        ]
+
+    monkeypatch.setattr(fig6, "run_simulations", stand_in)
+    kept, close = [], plt.close
+    monkeypatch.setattr(plt, "close", kept.append)
+    fig6.main(quick=False, out=tmp_path)
+    try:
+        problems = [p for fig in kept for p in lint(fig, "fig6 full")]
+    finally:
+        for fig in kept:
+            close(fig)
+    assert kept and not problems, "\n".join(problems)
