@@ -91,7 +91,8 @@ SIMULATE = ["simulate", "--box", "60", "--grid-spacing", "2", "--seed", "4", "--
 def test_simulate_interrupt_leaves_a_checkpoint_and_resumes_to_the_same_answer(tmp_path):
     out = tmp_path / "run.h5"
     process, master = _start([*SIMULATE, "--out", str(out)], tmp_path)
-    code, text, stdout = _interrupt_when(process, master, "simulate:", after=0.5)
+    # the bar's description starts with "simulate 3D" (validation/simulate.py names the scheme)
+    code, text, stdout = _interrupt_when(process, master, "simulate 3D", after=0.5)
     line = _check_clean_interrupt(code, text, stdout, "simulate")
     assert "--resume" in line and "run.h5.checkpoint" in line
     assert not out.exists() and (tmp_path / "run.h5.checkpoint").exists()
@@ -120,14 +121,14 @@ def test_reduced_interrupt_writes_nothing(tmp_path):
     out = tmp_path / "cell.h5"
     argv = ["reduced", "--n-cells", "400", "--out", str(out)]
     process, master = _start(argv, tmp_path)
-    code, text, stdout = _interrupt_when(process, master, "dynamic n")
+    code, text, stdout = _interrupt_when(process, master, "root search for n")
     _check_clean_interrupt(code, text, stdout, "reduced")
     assert not out.exists()
 
 
 def test_run_interrupt_writes_nothing(tmp_path):
     process, master = _start(["run", "--model", "reduced"], tmp_path)
-    code, text, stdout = _interrupt_when(process, master, "dynamic n")
+    code, text, stdout = _interrupt_when(process, master, "root search for n")
     _check_clean_interrupt(code, text, stdout, "run")
     assert not (tmp_path / "elastocav-run.h5").exists()
     assert not (tmp_path / "elastocav-run.png").exists()
