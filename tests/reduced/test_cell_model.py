@@ -114,9 +114,15 @@ def test_moving_droplet_approaches_eq_droplet_long_term_growth():
     # (p = 1.014, c/c_in ~ 0.058), times 1 - nV ~ 0.98, plus the release of the 1/r part of the
     # profile, whose amplitude alpha L^3 / (3 D R) shrinks as R grows (a few %): measured 1.100. The
     # volume itself also carries the initial excess c0 - c_eq(P_inf) (< 1%): measured ratio 1.069.
-    # Bounds: the law must be approached from above and within 15%.
-    assert 1.0 < ratio < 1.15, ratio
-    assert 1.0 < slope < 1.15, slope
+    # Bounds: the leading factors of that balance, p / (1 - c/c_in) (1 - nV) with c = c_eq(P_inf) at
+    # t_final and this run's final V, are a lower bound (computed here: 1.056); the release of the
+    # 1/r part adds the rest (measured 4.4 %), allowed up to 6 %. The volume's excess over the law
+    # accrues at most at the late slope's excess (the early slope is closer to the law).
+    p = math.exp(params.P_inf / params.c_in_kT)
+    c_end = p * params.c_final
+    balance = p / (1 - c_end / params.c_in) * (1 - n * V[-1])
+    assert balance < slope < 1.06 * balance, (slope, balance)
+    assert 1.0 < ratio < slope, ratio
 
 
 def test_save_and_load_give_back_an_equal_result(tmp_path):

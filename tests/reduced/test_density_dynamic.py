@@ -50,13 +50,20 @@ def test_dynamic_density_against_the_si_theory(preset):
     )
     # With the absorber held at R_cav the cell is the SI's, except that its profile is the simulated
     # one at the worst time instead of the steady one at t_bar: same condition, same F, same n up to
-    # transient vs steady and t_bar vs the maximum over time. Measured 1.12 (fig2), 1.11 (fig3).
-    assert 0.75 < ratio_fixed < 1.5
-    # A droplet that grows depletes its cell faster than one held at R_cav, so fewer crossings at a
-    # given n and a smaller root; measured 0.52 (fig2), 0.44 (fig3). The bound only asks for the
-    # ordering and for the same order of magnitude.
+    # transient vs steady and t_bar vs the maximum over time. A growing droplet depletes its cell
+    # faster than one held at R_cav: fewer crossings at a given n, a smaller root. These ratios are
+    # model differences, deterministic; measured at the default resolution (24 cells, rtol 1e-3) and,
+    # in brackets, at 48 cells and rtol 1e-4: fixed 1.1235 (1.1195) fig2, 1.1069 (1.1027) fig3;
+    # moving 0.5210 (0.5194) fig2, 0.4391 (0.4379) fig3. The resolution moves them by <= 0.4 %; 2 %
+    # (5x that) bounds the discretisation error, so a larger change is a change of the model.
+    fixed, moving = MEASURED_RATIOS[preset]
+    assert ratio_fixed == pytest.approx(fixed, rel=0.02)
+    assert ratio_moving == pytest.approx(moving, rel=0.02)
     assert n_moving < n_fixed
-    assert 0.2 < ratio_moving < 1.0
+
+
+#: n_dynamic / n_theory (fixed absorber, moving absorber) at the default resolution; see above.
+MEASURED_RATIOS = {"fig2_breakage": (1.1235, 0.5210), "fig3_breakage": (1.1069, 0.4391)}
 
 
 def test_density_increases_with_the_quench_rate():

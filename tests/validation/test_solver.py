@@ -54,12 +54,19 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
     cav = scene.final_radii > PARAMS.R_cav
     n = cav.sum() / scene.box.volume
     V = (4 * math.pi / 3 * scene.radii[:, cav] ** 3).mean(axis=1)
-    late = scene.times >= 0.5 * PARAMS.t_final
-    slope = np.polyfit(scene.times[late], V[late], 1)[0]
-    # measured slope 6 % above alpha/(n c_in): 1.4 % is the factor exp(P_inf/(c_in kT)) by which
-    # c_eq(P_inf) falls faster than c_sat, the rest is supersaturation stored in the field during
-    # the late cavitation (t_cav = 84-137 s) that is still being absorbed. 10 % bounds both.
-    assert slope == pytest.approx(PARAMS.alpha / (n * PARAMS.c_in), rel=0.10)
+    # the dilute phase follows c_eq(P_inf) = c_sat exp(P_inf/(c_in kT)), which falls faster than c_sat
+    # by that factor p = 1.0142: the droplets take up p alpha per volume and time
+    p = math.exp(PARAMS.P_inf / PARAMS.c_in_kT)
+    law = p * PARAMS.alpha / (n * PARAMS.c_in)
+    slopes = []
+    for start in (0.5, 0.75):
+        late = scene.times >= start * PARAMS.t_final
+        slopes.append(np.polyfit(scene.times[late], V[late], 1)[0] / law)
+    # Beyond that the droplets still absorb the supersaturation stored in the field during the late
+    # cavitation (t_cav = 84-137 s), which decays: measured 3.8 % over [0.5, 1] t_final and 2.6 %
+    # over [0.75, 1]. So the slope is above the law (material is only absorbed), by at most 6 %, and
+    # closer to it later.
+    assert 1.0 < slopes[1] < slopes[0] < 1.06, slopes
     # the SI pair statistics and Voronoi volumes run on a solver result
     pos = scene.positions[cav]
     g = PairCorrelation(bins=5, r_max=50.0, box_length=100.0).compute(pos).g
@@ -171,10 +178,14 @@ def test_neo_hookean_droplets_all_grow_and_share_the_quench_material():
     assert len(R) == 9 and (R > params.R_cav).all()
     n = len(R) / res.box.volume
     V = (4 * math.pi / 3 * R**3).mean()
-    # measured 0.93: the rest of delta_c stays dissolved at c_eq(5E/6) = c_sat exp(P/(c_in kT)),
-    # which is 1.4 % of c_sat ~ 0.055, i.e. ~ 5 % of delta_c, plus the unfinished last growth.
-    # 15 % bounds both.
-    assert V == pytest.approx(params.delta_c / (n * params.c_in), rel=0.15)
+    # measured 0.926 of delta_c/(n c_in): the rest of delta_c stays dissolved. At equilibrium the
+    # dilute phase is at c_eq(P_NH(R)) = c_final exp(P_NH/(c_in kT)) (4.8 % of delta_c here), so the
+    # droplets can hold at most V_eq below; what is missing beyond (measured 2.7 %) is growth not
+    # finished at t_final. Bounds: <= 1 (nothing is absorbed below equilibrium), > 0.95.
+    P_nh = params.E * (5 / 6 - 2 * params.ell / (3 * R) - params.ell**4 / (6 * R**4))
+    c_eq = params.c_final * np.exp(P_nh / params.c_in_kT)
+    V_eq = (params.delta_c - (c_eq.mean() - params.c_final)) / (n * params.c_in)
+    assert 0.95 < V / V_eq <= 1.0, V / V_eq
 
 
 class InterruptingProtocol:
