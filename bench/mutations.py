@@ -53,7 +53,11 @@ MUTATIONS: tuple[Mutation, ...] = (
         "validation/dynamics.py",
         "c_eq = equilibrium_concentration(material.pressure(R, thresholds), c_sat, params.c_in_kT)",
         "c_eq = c_sat * (1.0 + material.pressure(R, thresholds) / params.c_in_kT)",
-        ("tests/validation/test_dynamics.py", "tests/validation/test_solver.py"),
+        (
+            "tests/validation/test_dynamics.py::test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq",
+            "tests/validation/test_dynamics.py",
+            "tests/validation/test_solver.py",
+        ),
         "Eq. [Phi_eq] linearised in the 3D model (Fig. 3 scene: <R> -5.7 %)",
     ),
     Mutation(

@@ -80,3 +80,46 @@ def test_implicit_flux_uses_the_end_of_step_equilibrium_and_the_self_field():
     c_end = c_eq + dc_dV * q * dt / c_in
     rhs = 4 * math.pi * D * R * (c_read + q * g / (D * h) - c_end)
     assert q == pytest.approx(rhs, rel=1e-13)
+
+
+class _ConstantSaturation:
+    def __init__(self, value):
+        self.value = value
+
+    def c_sat(self, t):
+        return self.value
+
+
+def test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq():
+    """Physics of a whole 3D run: at constant c_sat two broken droplets in a closed box absorb the
+    excess until the dilute phase is at c_eq(P_inf) = c_sat exp(P_inf/(c_in kT)) everywhere; with
+    material conserved, that fixes their final volume. Measured deviation from it, relative to the
+    growth: 2.2e-6 at 100 s, 1.5e-12 at 200 s (relaxation time ~8 s, then round-off); allowed 1e-9.
+    The linearised c_eq (1 + P/c_in kT) would leave 5.5e-6 more in every um^3 of solution: 4 % of
+    the droplets' growth here (issue 12: this mutation survived every 3D simulation test)."""
+    from elastocav.validation import Box, Droplets, SolverConfig, simulate_droplets
+
+    params = Parameters(R_cav=0.5)
+    c_sat = 0.054
+    c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
+    box = Box(length=32.0, spacing=2.0)
+    droplets = Droplets(
+        positions=[[16.0, 16.0, 16.0], [5.0, 9.0, 20.0]], thresholds=[params.P_cav_min] * 2
+    )
+    res = simulate_droplets(
+        params,
+        box,
+        droplets,
+        t_end=200.0,
+        save_times=[0.0, 200.0],
+        protocol=_ConstantSaturation(c_sat),
+        c_initial=c_eq + 0.002,
+        initial_radii=1.0,
+        config=SolverConfig(dt_max=10.0),
+    )
+    material = res.diagnostics["material_initial"]
+    # the field sums c h^3 over all cells (compute_material), so the droplets hold the rest
+    V_eq = (material - c_eq * box.volume) / params.c_in
+    V_final = sphere_volume(res.final_radii).sum()
+    growth = V_eq - sphere_volume(res.radii[0]).sum()
+    assert abs(V_final - V_eq) < 1e-9 * growth, (V_final - V_eq) / growth
