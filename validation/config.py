@@ -19,23 +19,34 @@ class Integrator(enum.Enum):
     """Time integration scheme."""
 
     EXPLICIT = "explicit"  #: forward Euler (the paper's method)
-    FAST = "fast"  #: exact diffusion propagator + implicit exchange, adaptive dt
+    FAST = "fast"  #: Lie splitting: exact diffusion propagator + implicit exchange (1st order)
+    ETD2 = "etd2"  #: exponential integrator for the field + Rosenbrock for droplets (2nd order)
 
 
 @dataclass(frozen=True, kw_only=True)
 class SolverConfig:
     """Numerical settings of the 3D solver (physical settings are in Parameters and Box)."""
 
-    integrator: Integrator = Integrator.FAST
-    """Time stepper."""
+    integrator: Integrator | None = None
+    """Time stepper; None (default) picks by coupling: ``explicit`` for ``point`` (the paper's
+    method is point sink AND forward Euler), else ``etd2`` (second order)."""
     coupling: Coupling = Coupling.SPHERE
     """Droplet-grid coupling."""
     dt_max: float = 2.0
-    """Largest step of the fast integrator, in s."""
+    """Largest step of the fast and etd2 integrators, in s. (etd2 with 4 s: the Fig. 3 100 um
+    scene's final radii move by up to 4 % although the error estimate is met; see
+    docs/validation_solver.md.)"""
     dt_initial: float = 0.01
-    """First step of the fast integrator, in s (then at most doubled per step)."""
+    """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01
     """Fast integrator: largest relative radius change of any droplet in one step."""
+    error_tolerance: float = 1e-2
+    """etd2: largest estimated local error of any droplet radius in one step, relative to R."""
+    fft_workers: int = -1
+    """etd2: threads of scipy.fft (-1: all cores)."""
+    field_dtype: str = "float64"
+    """etd2: precision of the field's transforms, ``"float64"`` or ``"float32"`` (the field and
+    the material balance stay float64 either way)."""
     explicit_safety: float = 0.9
     """Explicit integrator: fraction of the forward-Euler stability limits used as dt."""
     kernel_width_cells: float = 1.0
@@ -46,12 +57,25 @@ class SolverConfig:
     """Kernel cut at this many widths."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "integrator", Integrator(self.integrator))
         object.__setattr__(self, "coupling", Coupling(self.coupling))
+        if self.integrator is None:
+            auto = Integrator.EXPLICIT if self.coupling is Coupling.POINT else Integrator.ETD2
+            object.__setattr__(self, "integrator", auto)
+        object.__setattr__(self, "integrator", Integrator(self.integrator))
+        if self.coupling is Coupling.POINT and self.integrator is not Integrator.EXPLICIT:
+            # the point sink reads its own depletion, so it is a model only together with the
+            # scheme it was run with: the fast integrator changes the answer (Fig. 3 scene, seed
+            # 1: 48 / 62 cavitated at h = 5 / 4 um against 66 / 73 with forward Euler)
+            raise ValueError(
+                f"parameter integrator={self.integrator.value!r} with coupling='point': the point "
+                "sink (the paper's method) runs with integrator='explicit' only (or leave "
+                "integrator unset); the convergent couplings take any integrator"
+            )
         for name in (
             "dt_max",
             "dt_initial",
             "growth_tolerance",
+            "error_tolerance",
             "kernel_width_cells",
             "kernel_width_radii",
             "kernel_cutoff",
@@ -59,6 +83,10 @@ class SolverConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"parameter {name}={v!r} outside the allowed range: finite > 0")
+        if self.field_dtype not in ("float64", "float32"):
+            raise ValueError(
+                f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"
+            )
         if not (0 < self.explicit_safety <= 1):
             raise ValueError(f"parameter explicit_safety={self.explicit_safety!r}: need (0, 1]")
         if self.kernel_width_radii < 1.2:

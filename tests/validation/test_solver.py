@@ -9,6 +9,7 @@ from elastocav import get_preset
 from elastocav.validation import (
     Box,
     Droplets,
+    Integrator,
     SimulationResult,
     SolverConfig,
     compute_material,
@@ -75,6 +76,11 @@ def test_cavitated_mean_volume_follows_long_term_growth_law(scene):
     assert vor.volumes.sum() == pytest.approx(1e6, rel=1e-9)  # cells tile the box
 
 
+def test_point_coupling_defaults_to_the_papers_explicit_euler():
+    assert SolverConfig(coupling="point").integrator is Integrator.EXPLICIT
+    assert SolverConfig().integrator is Integrator.ETD2
+
+
 def test_explicit_and_fast_agree_on_a_small_scene():
     droplets = sample_droplets(PARAMS, 60.0, rng=5, count=60)
     box = Box(length=60.0, spacing=6.0)
@@ -95,12 +101,17 @@ def test_explicit_and_fast_agree_on_a_small_scene():
     assert out["fast"].mean_radius == pytest.approx(out["explicit"].mean_radius, rel=0.02)
 
 
-@pytest.mark.parametrize("integrator", ["explicit", "fast"])
+@pytest.mark.parametrize("integrator", [i.value for i in Integrator])
 @pytest.mark.parametrize("periodic", [False, True])
 @pytest.mark.parametrize("coupling", ["sphere", "point"])
 def test_extremes_stay_finite_and_conserve(integrator, periodic, coupling):
     L = 24.0
     box = Box(length=L, spacing=4.0, periodic=periodic)
+    if coupling == "point" and integrator != "explicit":
+        # the paper's point sink is a model only with forward Euler (issue 10.2)
+        with pytest.raises(ValueError, match=f"integrator='{integrator}' with coupling='point'"):
+            SolverConfig(integrator=integrator, coupling=coupling)
+        return
     config = SolverConfig(integrator=integrator, coupling=coupling)
     nothing = Droplets(positions=np.zeros((0, 3)), thresholds=np.zeros(0))
     res = simulate_droplets(PARAMS, box, nothing, t_end=20.0, config=config)
@@ -135,10 +146,12 @@ def test_save_and_load_give_an_equal_result(scene, tmp_path):
     assert loaded.params == PARAMS and loaded.diagnostics["seed"] == scene.diagnostics["seed"]
 
 
-def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
+@pytest.mark.parametrize("integrator", ["fast", "etd2"])
+def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path, integrator):
     droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
-    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
+    config = SolverConfig(integrator=integrator)
+    kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11), config=config)
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
     ckpt = tmp_path / "ckpt.h5"
     part = simulate_droplets(
@@ -150,6 +163,22 @@ def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path):
     np.testing.assert_array_equal(resumed.times, full.times)
     # 1e-12: the resumed run repeats the same arithmetic; only the restart is different code
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+    np.testing.assert_array_equal(resumed.radii, full.radii)  # in fact bit for bit
+
+
+def test_float32_transforms_keep_the_material_balance():
+    """etd2 with float32 transforms: the field stays float64 and the increment's sum is set in
+    float64, so conservation stays at rounding; the radii move by float32 rounding only."""
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
+    box = Box(length=60.0, spacing=6.0)
+    out = {}
+    for dtype in ("float64", "float32"):
+        config = SolverConfig(integrator="etd2", field_dtype=dtype)
+        out[dtype] = simulate_droplets(PARAMS, box, droplets, t_end=250.0, config=config)
+        assert out[dtype].diagnostics["conservation_error"] < 1e-10  # the issue's bound
+    # float32 rounding (6e-8) of the field's variations (~1e-3 of c), summed over ~300 steps:
+    # measured 4e-10 relative on the 100 um scene; 1e-6 leaves a factor > 1000
+    np.testing.assert_allclose(out["float32"].radii, out["float64"].radii, rtol=1e-6)
 
 
 def test_random_configuration_records_its_seed(rng):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from pathlib import Path
 
 from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
@@ -88,23 +87,5 @@ def run(args: argparse.Namespace) -> int:
         out = json_summary("run", bare, preset=preset, **extra, out=h5, plot=png)
         print(dumps_json(out))
         return 0
-    print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
-    for key, value in summary["observables"].items():
-        expected = summary["expected_errors"].get(key)
-        err = (
-            ""
-            if key not in summary["expected_errors"]
-            else (
-                "  (expected error: not measured)"
-                if expected is None
-                else f"  (expected error {expected:.0%})"
-            )
-        )
-        text = f"{value:.4g}" if isinstance(value, float) else str(value)
-        print(f"  {key:<28s} {text:>12s}{err}")
-    print(
-        f"  wall time {result.wall_time:.2f} s; results in {h5}"
-        + ("" if png is None else f", plot {png}"),
-        file=sys.stdout,
-    )
+    print(result.report(output=h5, plot=png))
     return 0
