@@ -90,14 +90,9 @@ class _ConstantSaturation:
         return self.value
 
 
-def test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq():
-    """Physics of a whole 3D run: at constant c_sat two broken droplets in a closed box absorb the
-    excess until the dilute phase is at c_eq(P_inf) = c_sat exp(P_inf/(c_in kT)) everywhere; with
-    material conserved, that fixes their final volume. Measured deviation from it, relative to the
-    growth: 2.2e-6 at 100 s, 1.5e-12 at 200 s (relaxation time ~8 s, then round-off); allowed 1e-9.
-    The linearised c_eq (1 + P/c_in kT) would leave 5.5e-6 more in every um^3 of solution: 4 % of
-    the droplets' growth here (issue 12: this mutation survived every 3D simulation test)."""
-    from elastocav.validation import Box, Droplets, SolverConfig, simulate_droplets
+def _equilibrium_deviation(config, t_end):
+    """Two broken droplets at constant c_sat in a closed box, run to t_end: (V - V_eq) / growth."""
+    from elastocav.validation import Box, Droplets, simulate_droplets
 
     params = Parameters(R_cav=0.5)
     c_sat = 0.054
@@ -110,16 +105,42 @@ def test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq():
         params,
         box,
         droplets,
-        t_end=200.0,
-        save_times=[0.0, 200.0],
+        t_end=t_end,
+        save_times=[0.0, t_end],
         protocol=_ConstantSaturation(c_sat),
         c_initial=c_eq + 0.002,
         initial_radii=1.0,
-        config=SolverConfig(dt_max=10.0),
+        config=config,
     )
-    material = res.diagnostics["material_initial"]
     # the field sums c h^3 over all cells (compute_material), so the droplets hold the rest
-    V_eq = (material - c_eq * box.volume) / params.c_in
-    V_final = sphere_volume(res.final_radii).sum()
+    V_eq = (res.diagnostics["material_initial"] - c_eq * box.volume) / params.c_in
     growth = V_eq - sphere_volume(res.radii[0]).sum()
-    assert abs(V_final - V_eq) < 1e-9 * growth, (V_final - V_eq) / growth
+    return (sphere_volume(res.final_radii).sum() - V_eq) / growth
+
+
+@pytest.mark.parametrize("integrator", ["fast", "etd2"])
+def test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq(integrator):
+    """Physics of a whole 3D run: at constant c_sat two broken droplets in a closed box absorb the
+    excess until the dilute phase is at c_eq(P_inf) = c_sat exp(P_inf/(c_in kT)) everywhere; with
+    material conserved, that fixes their final volume. Measured deviation, relative to the growth,
+    at 800 s with the default step control: 1.5e-12 (fast), 2.7e-14 (etd2); the physical relaxation
+    time is ~8 s, so only round-off is left; allowed 1e-9. The linearised c_eq (1 + P/c_in kT) would
+    leave 5.5e-6 more in every um^3 of solution: 4 % of the droplets' growth here (issue 12: this
+    mutation survived every 3D simulation test)."""
+    from elastocav.validation import SolverConfig
+
+    deviation = _equilibrium_deviation(SolverConfig(integrator=integrator), 800.0)
+    assert abs(deviation) < 1e-9, deviation
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="etd2's fixed point depends on dt_max: at dt_max = 10 s it settles 0.66 % of the growth "
+    "short of the equilibrium (0.73 % at 200 s, 0.66 % at 800 s; 2.7e-14 at its default 2 s); "
+    "found by the reliability helper, reported on BOARD.md",
+)
+def test_etd2_equilibrium_does_not_depend_on_the_step():
+    from elastocav.validation import SolverConfig
+
+    deviation = _equilibrium_deviation(SolverConfig(integrator="etd2", dt_max=10.0), 800.0)
+    assert abs(deviation) < 1e-9, deviation
