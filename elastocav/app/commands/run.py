@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from pathlib import Path
 
+from elastocav.app.interrupts import raise_if_interrupted
 from elastocav.app.options import add_parameter_options, add_progress_option, parameters_from_args
 from elastocav.app.output import bare_summary, check_output_file, json_summary
 from elastocav.materials import MODELS
@@ -75,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     scene = dataclasses.replace(scene, params=parameters_from_args(args, base=scene.params))
     forced = None if args.model is None else Model(args.model)
     result = run_scene(scene, forced=forced, progress=args.progress)
+    raise_if_interrupted("interrupted; nothing written (rerun to start again)")
     h5 = result.save(args.out)
     png = result.plot(args.out.with_suffix(".png"))
     summary = result.summary()
@@ -88,23 +89,5 @@ def run(args: argparse.Namespace) -> int:
         out = json_summary("run", bare, preset=preset, **extra, out=h5, plot=png)
         print(dumps_json(out))
         return 0
-    print(f"scene {scene.name!r}: model {summary['model']} ({summary['reason']})")
-    for key, value in summary["observables"].items():
-        expected = summary["expected_errors"].get(key)
-        err = (
-            ""
-            if key not in summary["expected_errors"]
-            else (
-                "  (expected error: not measured)"
-                if expected is None
-                else f"  (expected error {expected:.0%})"
-            )
-        )
-        text = f"{value:.4g}" if isinstance(value, float) else str(value)
-        print(f"  {key:<28s} {text:>12s}{err}")
-    print(
-        f"  wall time {result.wall_time:.2f} s; results in {h5}"
-        + ("" if png is None else f", plot {png}"),
-        file=sys.stdout,
-    )
+    print(result.report(output=h5, plot=png))
     return 0
