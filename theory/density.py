@@ -338,13 +338,13 @@ def _no_cavitation_message(params: Parameters) -> str:
     )
 
 
-def _upper_bound(a: _Arrays, linear_distribution: bool) -> np.ndarray:
+def _upper_bound(a: _Arrays, linear_distribution: bool, bounded: bool = True) -> np.ndarray:
     """n_hi = min(m, n_thr, n_cell) of the module docstring, elementwise (the uncapped linear F is
-    not bounded by m)."""
+    not bounded by m; ``bounded=False`` drops n_thr, the paper's relation as printed)."""
     g_max = a.c_in_kT * np.log(a.c0 / (a.c0 - a.delta_c))
     n_threshold = (g_max - a.P_cav_min) / a.eta_over_m
     n_cell = (1.0 - 1e-12) * 3.0 / (4.0 * np.pi * a.R_cav**3)
-    n_hi = np.minimum(n_threshold, n_cell)
+    n_hi = np.minimum(n_threshold, n_cell) if bounded else n_cell
     return n_hi if linear_distribution else np.minimum(a.m, n_hi)
 
 
@@ -381,7 +381,9 @@ def _scan(log_hi: np.ndarray, b: _Arrays, linear_distribution: bool):
     return u, G
 
 
-def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def _solve(
+    a: _Arrays, linear_distribution: bool = False, bounded: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
     """Physical roots n (1/um^3) and status codes for every parameter point of ``a`` (1D arrays)."""
     size = a.alpha.size
     n_out = np.zeros(size)
@@ -393,7 +395,7 @@ def _solve(a: _Arrays, linear_distribution: bool = False) -> tuple[np.ndarray, n
         return n_out, status
     b = a[todo]
     with np.errstate(over="ignore", under="ignore"):
-        n_hi = _upper_bound(b, linear_distribution)
+        n_hi = _upper_bound(b, linear_distribution, bounded)
     out_of_range = ~(np.isfinite(n_hi) & (n_hi > _N_HI_MIN))
     n_hi = np.where(out_of_range, 1.0, n_hi)
     log_hi = np.log(n_hi)
@@ -442,7 +444,9 @@ def density_residual(n, params: Parameters, *, linear_distribution: bool = False
     return _residual(n, _Arrays.of(params), linear_distribution)
 
 
-def solve_density(params: Parameters, *, linear_distribution: bool = False) -> float:
+def solve_density(
+    params: Parameters, *, linear_distribution: bool = False, bounded: bool = True
+) -> float:
     """Density n (1/um^3) of cavitated droplets: the physical root of the SI self-consistency relation.
 
     The smallest root in (0, n_hi], or n_hi (:func:`density_upper_bound`) when the residual stays
@@ -459,6 +463,10 @@ def solve_density(params: Parameters, *, linear_distribution: bool = False) -> f
     the parameters leave the floating-point range of the theory (:func:`check_numeric_range`, or a
     root below 1e-280 1/um^3: n ~ alpha/D for slow quenches, e.g. alpha = 1e-300).
 
+    ``bounded=False`` drops the bound n <= m (g_max - P_cav_min)/eta: the paper's relation as
+    printed, whose root can put t_bar after the end of the quench (heterogeneous meshes, fast
+    quenches) and is then not monotone in eta/m; kept for comparison only.
+
     The law comes from ``params.material``: a law that supports no ``"theory"`` raises
     :class:`~elastocav.materials.UnsupportedModelError`; one whose growth threshold is the same for
     every droplet (Neo-Hookean: 5E/6) gives n = m (:mod:`elastocav.theory.neo_hookean`).
@@ -467,13 +475,13 @@ def solve_density(params: Parameters, *, linear_distribution: bool = False) -> f
     if has_common_threshold(params):
         check_cavitation_possible(params)
         return common_threshold_density(params)
-    return _solve_cached(params, linear_distribution)
+    return _solve_cached(params, linear_distribution, bounded)
 
 
 @functools.lru_cache(maxsize=4096)
-def _solve_cached(params: Parameters, linear_distribution: bool) -> float:
+def _solve_cached(params: Parameters, linear_distribution: bool, bounded: bool = True) -> float:
     check_numeric_range(params)
-    n, status = _solve(_flat(params), linear_distribution)
+    n, status = _solve(_flat(params), linear_distribution, bounded)
     if status[0] == _NO_CAVITATION:
         raise NoCavitationError(_no_cavitation_message(params))
     if status[0] == _OUT_OF_RANGE:
@@ -537,7 +545,7 @@ _SWEEP_CHUNK = 256
 
 
 def solve_density_many(
-    params: Parameters, *, linear_distribution: bool = False, **arrays
+    params: Parameters, *, linear_distribution: bool = False, bounded: bool = True, **arrays
 ) -> np.ndarray:
     """Vectorised :func:`solve_density` over parameter points: ``solve_density_many(p, alpha=[...])``.
 
@@ -573,7 +581,7 @@ def solve_density_many(
         return np.zeros(shape)
     # chunks keep the (points, scan, quadrature) work arrays small (~5 MB) and in cache
     chunks = [
-        _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution)
+        _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution, bounded)
         for i in range(0, flat.alpha.size, _SWEEP_CHUNK)
     ]
     n = np.concatenate([c[0] for c in chunks])

@@ -322,3 +322,17 @@ def test_P_inf_up_to_P_cav_min(ratio):
 def test_no_nan_for_invalid_n():
     with pytest.raises(ValueError, match="parameter n="):
         density_residual([-1.0], Parameters())
+
+
+def test_paper_relation_without_the_bound_is_kept_for_comparison():
+    """bounded=False: the relation as printed. Its root at eta/m = 3e10 E puts t_bar after the end
+    of the quench (the n-th threshold is never reached), 900x above the bound; where the bound does
+    not bind (the paper's sets) both agree to the root tolerance (their scans differ)."""
+    p = Parameters().replace(eta_over_m=3e10 * 186e3)
+    n_paper = solve_density(p, bounded=False)
+    assert abs(float(density_residual(n_paper, p))) < 1e-9
+    assert float(dens.t_bar(n_paper, p)) > p.t_final
+    assert n_paper > 100 * solve_density(p) == 100 * density_upper_bound(p)
+    for name in BREAKAGE_PRESETS:
+        q = get_preset(name)
+        assert solve_density(q, bounded=False) == pytest.approx(solve_density(q), rel=1e-11)
