@@ -118,8 +118,8 @@ def simulate_droplets(
     # (state, stats, stop_reason) -> result: for the checkpointer and the end of the run
     result_of = functools.partial(_result, problem, config, recorder, nucleating, material0)
 
-    # the one description the command line's bars use ("simulate: 42%|... s [..., ETA ...]")
-    observers = [ProgressObserver(t_end, enabled=progress, description="simulate"), recorder]
+    label = f"simulate 3D ({config.integrator.value}, {len(problem.thresholds)} droplets)"
+    observers = [ProgressObserver(t_end, enabled=progress, description=label), recorder]
     if checkpoint is not None:
         observers.append(
             Checkpointer(
