@@ -149,6 +149,7 @@ def test_a_swallowed_interrupt_is_still_seen_by_the_command():
     partial result: the CLI's handler remembers the signal (elastocav.app.interrupts)."""
     from elastocav.app import interrupts
 
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the suite runs as a background job
     with interrupts.watching():
         try:
             os.kill(os.getpid(), signal.SIGINT)
@@ -158,4 +159,8 @@ def test_a_swallowed_interrupt_is_still_seen_by_the_command():
         assert interrupts.interrupted()
         with pytest.raises(KeyboardInterrupt):
             interrupts.raise_if_interrupted()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # the watch restores what was there
+    # and the watch, ended normally, leaves no stale interrupt for later callers (it used to abort
+    # the rest of the test session through a command's raise_if_interrupted)
+    assert not interrupts.interrupted()
+    interrupts.raise_if_interrupted()

@@ -49,3 +49,7 @@ def watching() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+    # A watch that ended normally leaves no interrupt behind: a later caller outside any watch
+    # (a test, a script calling a command function) must not see a stale Ctrl-C. On an exception
+    # the flag stays, so the CLI's handler can still tell that the interrupt was the cause.
+    _received = False
