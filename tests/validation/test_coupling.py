@@ -34,11 +34,17 @@ class ConstantSaturation:
         return self.value
 
 
-def single_droplet_error(h, integrator, coupling):
-    params = Parameters(R_cav=0.5)  # R(0) = 1 um is cavitated: P = P_inf for all t
-    c_sat, excess, L = 0.054, 0.002, 32.0
+def run_broken_droplets(positions, *, L, h, initial_radius, config):
+    """Droplets already past R_cav (R_cav = 0.5 um: P = P_inf throughout) in a box at constant
+    c_sat = 0.054 with a supersaturation of 0.002 over c_eq(P_inf), for 5 s.
+
+    Returns (params, c_eq, excess, times, result); c_eq is written out here, not taken from the
+    package, so the references below stay independent of the code under test.
+    """
+    params = Parameters(R_cav=0.5)
+    c_sat, excess = 0.054, 0.002
     c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
-    droplets = Droplets(positions=[[L / 2] * 3], thresholds=[params.P_cav_min])
+    droplets = Droplets(positions=positions, thresholds=[params.P_cav_min] * len(positions))
     times = np.linspace(0.0, 5.0, 51)
     res = simulate_droplets(
         params,
@@ -48,7 +54,19 @@ def single_droplet_error(h, integrator, coupling):
         save_times=times,
         protocol=ConstantSaturation(c_sat),
         c_initial=c_eq + excess,
-        initial_radii=1.0,
+        initial_radii=initial_radius,
+        config=config,
+    )
+    return params, c_eq, excess, times, res
+
+
+def single_droplet_error(h, integrator, coupling):
+    L = 32.0
+    params, c_eq, excess, times, res = run_broken_droplets(
+        [[L / 2] * 3],
+        L=L,
+        h=h,
+        initial_radius=1.0,
         config=SolverConfig(integrator=integrator, coupling=coupling),
     )
     R = res.radii[:, 0]
@@ -216,24 +234,13 @@ def droplet_pair_error(coupling, width_radii, separation=8.0, h=4.0, L=64.0):
     (each droplet sees its partner's point field q / (4 pi D r) and the images of both,
     -xi q / (4 pi D L) each; the neglected lattice terms are O(r^2 / L^3) ~ 1e-3 of the flux).
     """
-    params = Parameters(R_cav=0.5)
-    c_sat, excess = 0.054, 0.002
-    c_eq = c_sat * math.exp(params.P_inf / params.c_in_kT)
     centre = np.array([L / 2, L / 2, L / 2 + 0.3])
     offset = np.array([separation / 2, 0.0, 0.0])
-    droplets = Droplets(
-        positions=[centre - offset, centre + offset], thresholds=[params.P_cav_min] * 2
-    )
-    times = np.linspace(0.0, 5.0, 51)
-    res = simulate_droplets(
-        params,
-        Box(length=L, spacing=h),
-        droplets,
-        t_end=5.0,
-        save_times=times,
-        protocol=ConstantSaturation(c_sat),
-        c_initial=c_eq + excess,
-        initial_radii=2.0,
+    params, c_eq, excess, times, res = run_broken_droplets(
+        [centre - offset, centre + offset],
+        L=L,
+        h=h,
+        initial_radius=2.0,
         config=SolverConfig(coupling=coupling, kernel_width_radii=width_radii),
     )
     R = res.radii.mean(axis=1)
