@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from elastocav.parameters import Parameters
-from elastocav.validation import Box, sample_droplets, simulate_droplets
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics, cavitated_mask
 
 __all__ = ["simulate_density"]
@@ -25,6 +25,7 @@ def simulate_density(
     grid_spacing: float,
     t_end_factor: float = 1.0,
     keep_history: bool = False,
+    config: dict | None = None,
 ) -> dict:
     """Droplets drawn with ``seed`` in a no-flux cube of side ``box`` (um), simulated with the
     default solver (fast integrator, sphere coupling) until ``t_end_factor * t_final``.
@@ -37,7 +38,12 @@ def simulate_density(
     droplets = sample_droplets(params, box, rng=seed)
     t_end = t_end_factor * params.t_final
     result = simulate_droplets(
-        params, geometry, droplets, t_end=t_end, save_times=np.linspace(0.0, t_end, 61)
+        params,
+        geometry,
+        droplets,
+        t_end=t_end,
+        save_times=np.linspace(0.0, t_end, 61),
+        config=None if config is None else SolverConfig(**config),
     )
     R = result.final_radii
     stats = DropletStatistics(params.R_cav, geometry.volume).compute(R)
@@ -59,6 +65,8 @@ def simulate_density(
         "wall_time": result.diagnostics["wall_time"],
         "conservation_error": result.diagnostics["conservation_error"],
         "stop_reason": result.diagnostics["stop_reason"],
+        "steps": result.diagnostics["steps"],
+        "config": result.config,
     }
     if keep_history:
         out["times"] = result.times.tolist()

@@ -1,0 +1,606 @@
+"""The 3D reference ensemble of issue 11: a space-filling design over the parameter space, each point
+simulated with the 3D solver on several seeds, shipped as ``elastocav/data/reference_ensemble.json``.
+
+Design (fixed before any model was fitted; :func:`design`):
+
+* 24 Breakage points from a scrambled Sobol sequence (``scipy.stats.qmc.Sobol``, d = 8, seed
+  :data:`SOBOL_SEED`), log-uniform over the ranges of :data:`RANGES`: alpha (1/s), eta/m in units
+  of E um^3, E (Pa), m (1/um^3), R_cav (um), D (um^2/s); even design indices use the paper's
+  stiffness scaling (``Parameters().with_stiffness(E)``: P_cav_min = E, P_inf = 5/6 E), odd ones
+  vary the pressures independently of E (P_cav_min / E log-uniform in [0.5, 2], P_inf / P_cav_min
+  uniform in [0.5, 0.95]). Sobol points that cannot give a countable 3D answer are skipped and
+  listed (:func:`_infeasible`): no cavitation in the theory, or a predicted final radius below
+  1.5 R_cav (droplets that never clearly pass R_cav are not counted as cavitated).
+* 3 Neo-Hookean points and 3 multi-rate protocols (:data:`EXTRA_POINTS`), chosen by hand to spread
+  over E, m and alpha / over the rate-change patterns (slow-fast, slow-faster-fastest, fast-slow).
+* Split: every third point (``index % 3 == 2``) is ``"test"`` (never used to fit a model), the
+  others ``"fit"``.
+
+Settings per point (:func:`settings`), from the point's own scales: the expected 3D density
+n_est = n_cell / 0.78 (the reduced cell model is 0.73-0.82 of 3D on the Fig. 2/3 sets, issue 11;
+n_SI / 1.6 where the cell model fails; m for Neo-Hookean), its droplet spacing d = n_est^(-1/3),
+grid spacing h = d / 10 (on the Fig. 2/3 sets d/h = 9-11 is within 1 % of h = 2.5 um in n and R,
+bench/tradeoff.md; and since a cavitated droplet holds about delta_c / n of material, R/h is then
+about 1.5 at every point), and :data:`SEEDS` seeds of a box holding together :data:`TARGET_DROPLETS` = 400 expected
+cavitated droplets (Poisson standard error 5 %) -- or, where that would cost more than
+:data:`POINT_BUDGET` s (many nucleation sites per cavitated droplet: the cost of a run grows
+with the sites m V, :func:`estimated_cost`), as many as the budget buys but at least
+:data:`MIN_DROPLETS`; those points are flagged (``n_se_below_5pc`` false). The solver: etd2 (error tolerance 1e-2, float32 transforms, one FFT
+thread) with dt_max = 2 s * t_final / 853 s -- the validated Fig. 2 choice (2 s for an 853 s quench,
+docs/validation_solver.md) kept as a fixed fraction of the quench, so that a 15900 s quench
+(alpha = 1e-6) does not take 8000 steps; ``--check`` halves dt_max and h on two points (same seed,
+same droplets) to test that choice.
+
+Run: ``python bench/reference_ensemble.py [--dry-run] [--check] [--cache DIR]``: runs the jobs
+through :func:`elastocav.app.sweep.run_sweep` (one local worker, cached per job: rerun to resume)
+and writes the ensemble file. ``--dry-run`` prints the design, its settings and estimated cost.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import qmc
+
+import elastocav
+from elastocav.parameters import Parameters, PressureLaw
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "elastocav" / "data" / "reference_ensemble.json"
+DEFAULT_CACHE = Path("/work/cache/ensemble")
+TASK = "elastocav.paper_figures._tasks:simulate_density"
+
+SOBOL_SEED = 20261215
+N_BREAKAGE = 24
+#: Ranges of the Breakage design (low, high); all log-uniform except P_inf_per_P_cav_min.
+RANGES = {
+    "alpha": (1e-6, 1e-4),
+    "eta_over_m_per_E": (1e4, 1e6),
+    "E": (30e3, 1e6),
+    "m": (3e-5, 3e-4),
+    "R_cav": (0.5, 3.0),
+    "D": (5.0, 200.0),
+    "P_cav_min_per_E": (0.5, 2.0),
+    "P_inf_per_P_cav_min": (0.5, 0.95),
+}
+LINEAR = ("P_inf_per_P_cav_min",)
+
+#: Seeds per point (see the module docstring).
+SEEDS = 4
+#: Grid spacing as a fraction of the expected droplet spacing n_est^(-1/3).
+SPACING_FRACTION = 0.1
+#: Ratio of the expected 3D density to the cell model's (issue 11: 0.73-0.82 on the Fig. 2/3 sets).
+CELL_TO_3D = 1 / 0.78
+SI_TO_3D = 1 / 1.6
+#: dt_max per second of quench: 2 s for the Fig. 2 set's 853 s (docs/validation_solver.md).
+DT_MAX_PER_QUENCH = 2.0 / 853.0
+ERROR_TOLERANCE = 1e-2
+
+
+def _base() -> Parameters:
+    return Parameters()
+
+
+def _extra_points() -> list[tuple[str, Parameters]]:
+    """The hand-picked Neo-Hookean and multi-rate points."""
+    from elastocav import get_preset
+
+    nh = get_preset("fig2_neo_hookean")
+    fig3 = get_preset("fig3_breakage")
+    return [
+        ("nh_fig2", nh),
+        ("nh_soft_dense_fast", nh.replace(E=60e3, m=2e-5, alpha=5e-5)),
+        ("nh_stiff_sparse_slow", nh.replace(E=500e3, m=3e-6, alpha=5e-6, D=20.0)),
+        ("multi_fig5_double", get_preset("fig5_double_quench")),
+        ("multi_si_triple", get_preset("si_triple_quench")),
+        # fast, then slow: half of delta_c at 4e-5 1/s, the rest at 4e-6 1/s
+        ("multi_fast_slow", fig3.replace(alpha=4e-5, rate_changes=((200.0, 4e-6),))),
+    ]
+
+
+def _scale(u: np.ndarray) -> dict[str, float]:
+    out = {}
+    for (name, (lo, hi)), x in zip(RANGES.items(), u, strict=True):
+        out[name] = lo + x * (hi - lo) if name in LINEAR else lo * (hi / lo) ** x
+    return out
+
+
+def _breakage_point(x: dict[str, float], independent: bool) -> Parameters:
+    base = _base()
+    E = x["E"]
+    if independent:
+        P_cav_min = x["P_cav_min_per_E"] * E
+        p = base.replace(E=E, P_cav_min=P_cav_min, P_inf=x["P_inf_per_P_cav_min"] * P_cav_min)
+    else:
+        p = base.with_stiffness(E)
+    return p.replace(
+        alpha=x["alpha"],
+        eta_over_m=x["eta_over_m_per_E"] * E,
+        m=x["m"],
+        R_cav=x["R_cav"],
+        D=x["D"],
+    )
+
+
+def _infeasible(params: Parameters) -> str | None:
+    """Why a design point cannot give a countable 3D answer (None: it can)."""
+    from elastocav.theory import NoCavitationError, predict_density
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pred = predict_density(params)
+    except (NoCavitationError, ValueError) as err:
+        return f"theory: {err}"
+    if not pred.R_final > 1.5 * params.R_cav:
+        return f"SI final radius {pred.R_final:.3g} um < 1.5 R_cav = {1.5 * params.R_cav:.3g} um"
+    return None
+
+
+def design() -> list[dict]:
+    """The design points: ``{"id", "index", "kind", "split", "pressures", "params", "unit_cube"}``."""
+    sobol = qmc.Sobol(d=len(RANGES), scramble=True, seed=SOBOL_SEED).random(64)
+    points, skipped = [], []
+    for row, u in enumerate(sobol):
+        if len(points) == N_BREAKAGE:
+            break
+        independent = len(points) % 2 == 1
+        params = _breakage_point(_scale(u), independent)
+        why = _infeasible(params)
+        if why is not None:
+            skipped.append({"sobol_row": row, "reason": why})
+            continue
+        points.append(
+            {
+                "kind": "breakage",
+                "pressures": "independent" if independent else "scaled",
+                "params": params,
+                "sobol_row": row,
+            }
+        )
+    for name, params in _extra_points():
+        kind = "neo_hookean" if params.pressure_law == PressureLaw.NEO_HOOKEAN else "multi_rate"
+        points.append({"kind": kind, "pressures": "scaled", "params": params, "name": name})
+    for i, point in enumerate(points):
+        point["index"] = i
+        point["id"] = point.get("name", f"br{i:02d}")
+        point["split"] = "test" if i % 3 == 2 else "fit"
+    design.skipped = skipped
+    return points
+
+
+def predictions(params: Parameters) -> dict:
+    """The fast models' answers at a point: SI theory and reduced cell model (n, R, wall time)."""
+    from elastocav.reduced import density_dynamic_details, simulate_cell
+    from elastocav.theory import predict_density
+
+    out: dict = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        start = time.perf_counter()
+        try:
+            pred = predict_density(params)
+            out["si"] = {
+                "n": pred.n,
+                "R_mean": pred.R_final,
+                "threshold_limited": pred.threshold_limited,
+                "wall_time": time.perf_counter() - start,
+            }
+        except Exception as err:  # recorded, not fatal: the error table shows it
+            out["si"] = {"error": f"{type(err).__name__}: {err}"}
+        start = time.perf_counter()
+        try:
+            d = density_dynamic_details(params)
+            run = simulate_cell(params, d.n)
+            out["reduced"] = {
+                "n": d.n,
+                "R_mean": float(run.R[-1]),
+                "error_estimate": d.error_estimate,
+                "wall_time": time.perf_counter() - start,
+            }
+        except Exception as err:
+            out["reduced"] = {"error": f"{type(err).__name__}: {err}"}
+    return out
+
+
+def settings(params: Parameters, pred: dict) -> dict:
+    """Box, grid spacing and solver settings of a point from its own scales (module docstring);
+    the box holds :func:`planned_droplets` / :data:`SEEDS` expected cavitated droplets."""
+    if params.pressure_law == PressureLaw.NEO_HOOKEAN:
+        n_est, source = params.m, "m (Neo-Hookean: every nucleated droplet grows)"
+    elif "n" in pred.get("reduced", {}):
+        n_est, source = pred["reduced"]["n"] * CELL_TO_3D, "cell model / 0.78"
+    else:
+        n_est, source = pred["si"]["n"] * SI_TO_3D, "SI theory / 1.6"
+    d = n_est ** (-1.0 / 3.0)
+    h = float(f"{SPACING_FRACTION * d:.2g}")
+    t_final = params.t_final
+    config = {
+        "integrator": "etd2",
+        "error_tolerance": ERROR_TOLERANCE,
+        "field_dtype": "float32",
+        "fft_workers": 1,
+        "dt_max": float(f"{DT_MAX_PER_QUENCH * t_final:.3g}"),
+    }
+    out = {"n_expected": n_est, "n_expected_from": source, "droplet_spacing": d, "config": config}
+
+    def sized(droplets_per_seed: float) -> dict:
+        cells = max(8, round((droplets_per_seed / n_est) ** (1.0 / 3.0) / h))
+        box = cells * h
+        return {
+            **out,
+            "box": box,
+            "grid_spacing": h,
+            "cells_per_side": cells,
+            "sites_per_seed": params.m * box**3,
+            "droplets_per_seed": n_est * box**3,
+        }
+
+    planned = planned_droplets(params, sized(TARGET_DROPLETS / SEEDS))
+    return {**sized(planned / SEEDS), "planned_droplets": planned}
+
+
+#: Cavitated droplets per point for a Poisson standard error of 5 % (1/sqrt(400)).
+TARGET_DROPLETS = 400
+#: Fewest droplets per point (Poisson 9 %), and the wall-time cap (s, all seeds) of a point.
+MIN_DROPLETS = 100
+POINT_BUDGET = 220.0
+
+
+def planned_droplets(params: Parameters, s: dict) -> int:
+    """Cavitated droplets planned at a point: :data:`TARGET_DROPLETS` where the estimated cost of
+    all seeds stays below :data:`POINT_BUDGET`, else as many as that budget buys, but at least
+    :data:`MIN_DROPLETS` (the one-core budget of the session is about 80 minutes; such points
+    get a standard error above 5 % and are flagged in the file)."""
+    cost = SEEDS * estimated_cost(params, s, s["droplets_per_seed"])
+    fraction = min(1.0, POINT_BUDGET / cost)
+    return int(max(MIN_DROPLETS, round(TARGET_DROPLETS * fraction)))
+
+
+def estimated_cost(params: Parameters, s: dict, droplets: float) -> float:
+    """Rough wall time (s) of one seed with ``droplets`` expected cavitated droplets: steps x
+    per-step cost, calibrated on two design points on this (loaded, 2-core) machine, 20:05 UTC
+    2026-12-15: br07 (141 sites, 40 cavitated, 39^3 cells, 507 steps) 9.3 s and br01 (6284 sites,
+    59 cavitated, 39^3 cells, 706 steps) 134 s give ~4 ms + 0.15 us per cell + 27 us per
+    nucleation site + 0.1 ms per cavitated droplet per step; steps ~1.4 t_final / dt_max."""
+    scale = droplets / s["droplets_per_seed"]
+    steps = 1.4 * params.t_final / s["config"]["dt_max"]
+    per_step = 4e-3 + scale * (
+        0.15e-6 * s["cells_per_side"] ** 3 + 27e-6 * s["sites_per_seed"] + 0.1e-3 * droplets
+    )
+    return steps * per_step
+
+
+def seeds_of(point: dict) -> list[int]:
+    return [1000 * point["index"] + k for k in range(1, SEEDS + 1)]
+
+
+def jobs_of(points: list[dict]):
+    """Sweep jobs, seed-round by seed-round (a stopped sweep leaves every point with some seeds)."""
+    from elastocav.app.sweep import Job
+
+    jobs = []
+    for k in range(SEEDS):
+        for point in points:
+            s = point["settings"]
+            jobs.append(
+                Job(
+                    TASK,
+                    point["params"],
+                    seed=seeds_of(point)[k],
+                    options={
+                        "box": s["box"],
+                        "grid_spacing": s["grid_spacing"],
+                        "config": s["config"],
+                    },
+                )
+            )
+    return jobs
+
+
+def check_jobs(points: list[dict]) -> list:
+    """The step/grid check: on two points (slow and fast quench) a smaller box (about 25
+    cavitated droplets), seed 1 of the point, at the ensemble's settings, with dt_max halved and
+    with h halved (same droplets: the box is a multiple of both spacings)."""
+    from elastocav.app.sweep import Job
+
+    jobs = []
+    for point in points:
+        if point["id"] not in CHECK_POINTS:
+            continue
+        s, params = point["settings"], point["params"]
+        h = s["grid_spacing"]
+        box = h * max(8, round((25 / s["n_expected"]) ** (1.0 / 3.0) / h))
+        variants = {
+            "base": (h, s["config"]),
+            "dt_max/2": (h, {**s["config"], "dt_max": s["config"]["dt_max"] / 2}),
+            "h/2": (h / 2, s["config"]),
+        }
+        for label, (spacing, config) in variants.items():
+            job = Job(
+                TASK,
+                params,
+                seed=seeds_of(point)[0],
+                options={"box": box, "grid_spacing": spacing, "config": config},
+            )
+            jobs.append((point["id"], label, job))
+    return jobs
+
+
+#: Points of the dt_max / h check (a slow and a fast quench, both cheap).
+CHECK_POINTS = ("br02", "br04")
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+#: The frozen design: points, split and per-point settings, written once by ``--redesign``. The
+#: settings depend on the cell model's density at each point; freezing them keeps the sweep's job
+#: keys (and so its cache) stable when the models change later.
+DESIGN_FILE = ROOT / "bench" / "reference_ensemble_design.json"
+
+
+def prepare(redesign: bool = False) -> list[dict]:
+    """The design points with their settings (from :data:`DESIGN_FILE` unless ``redesign``)."""
+    from elastocav.storage import write_json_atomic
+
+    if DESIGN_FILE.exists() and not redesign:
+        data = json.loads(DESIGN_FILE.read_text())
+        design.skipped = data["skipped"]
+        points = data["points"]
+        for point in points:
+            point["params"] = Parameters.from_dict(point["params"])
+        return points
+    points = design()
+    for point in points:
+        point["settings"] = settings(point["params"], predictions(point["params"]))
+    frozen = [{**p, "params": p["params"].to_dict()} for p in points]
+    write_json_atomic(
+        DESIGN_FILE,
+        {
+            "generated_by": "python bench/reference_ensemble.py --redesign",
+            "skipped": design.skipped,
+            "points": frozen,
+        },
+    )
+    return points
+
+
+def _relative_se(values) -> float | None:
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 2 or v.mean() == 0:
+        return None
+    return float(v.std(ddof=1) / math.sqrt(v.size) / abs(v.mean()))
+
+
+def summarise(point: dict, runs: list[dict]) -> dict:
+    """n, R and their standard errors over the seeds that finished (``runs``: task results)."""
+    s = point["settings"]
+    volume = s["box"] ** 3
+    counts = [r["count"] for r in runs]
+    total = int(sum(counts))
+    radii = np.concatenate([np.asarray(r["radii"], dtype=float) for r in runs]) if runs else []
+    n = total / (len(runs) * volume) if runs else math.nan
+    se_n = _relative_se([c / volume for c in counts])
+    se_poisson = 1 / math.sqrt(total) if total else None
+    # the standard error quoted is the seed scatter, but never below Poisson (3 or 4 seeds
+    # estimate a scatter to +-40 %, so a lucky small spread does not count as precision)
+    se = None if se_n is None else max(se_n, se_poisson or 0.0)
+    seed_means = [r["mean_radius"] for r in runs if r["mean_radius"] is not None]
+    R_mean = float(np.mean(radii)) if total else math.nan
+    std_R = float(np.std(radii)) if total else math.nan
+    return {
+        "n": n,
+        "n_se": se,
+        "n_se_seeds": se_n,
+        "n_se_poisson": se_poisson,
+        "n_se_below_5pc": bool(se is not None and se < 0.05),
+        "R_mean": R_mean,
+        "R_mean_se": _relative_se(seed_means),
+        "R_mean_se_pooled": std_R / math.sqrt(total) / R_mean if total > 1 else None,
+        "std_R": std_R,
+        "polydispersity": std_R / R_mean if total else math.nan,
+        "cavitated_counts": counts,
+        "cavitated_total": total,
+        "seeds_done": len(runs),
+        "seeds_planned": SEEDS,
+        "complete": len(runs) == SEEDS,
+    }
+
+
+def _run_record(r: dict) -> dict:
+    keys = (
+        "seed",
+        "count",
+        "n",
+        "mean_radius",
+        "std_radius",
+        "nucleated",
+        "wall_time",
+        "steps",
+        "stop_reason",
+        "conservation_error",
+        "radii",
+        "cavitation_times",
+    )
+    return {k: r.get(k) for k in keys}
+
+
+UNITS = {
+    "params": "see elastocav.storage.PARAMETER_UNITS",
+    "result.n": "1/um^3",
+    "result.n_se": "1 (relative)",
+    "result.n_se_seeds": "1 (relative)",
+    "result.n_se_poisson": "1 (relative)",
+    "result.R_mean": "um",
+    "result.R_mean_se": "1 (relative)",
+    "result.R_mean_se_pooled": "1 (relative)",
+    "result.std_R": "um",
+    "result.polydispersity": "1",
+    "settings.box": "um",
+    "settings.grid_spacing": "um",
+    "settings.droplet_spacing": "um",
+    "settings.n_expected": "1/um^3",
+    "settings.config.dt_max": "s",
+    "runs.n": "1/um^3",
+    "runs.mean_radius": "um",
+    "runs.std_radius": "um",
+    "runs.radii": "um",
+    "runs.cavitation_times": "s",
+    "runs.wall_time": "s",
+    "predictions.*.n": "1/um^3",
+    "predictions.*.R_mean": "um",
+    "predictions.*.wall_time": "s",
+    "check.*.n": "1/um^3",
+    "check.*.R_mean": "um",
+}
+
+
+def collect(points: list[dict], cache_dir: Path, command: str) -> dict:
+    """The ensemble file's content from whatever the cache holds (a partial ensemble is flagged)."""
+    from elastocav.app.sweep import ResultCache
+
+    cache = ResultCache(cache_dir)
+    jobs = jobs_of(points)
+    by_point: dict[int, list[dict]] = {}
+    per_point = len(points)
+    for i, job in enumerate(jobs):
+        result = cache.get(job.key())
+        if result is not None:
+            by_point.setdefault(i % per_point, []).append(result)
+    out_points = []
+    for i, point in enumerate(points):
+        runs = by_point.get(i, [])
+        out_points.append(
+            {
+                "id": point["id"],
+                "index": point["index"],
+                "kind": point["kind"],
+                "split": point["split"],
+                "pressures": point["pressures"],
+                "sobol_row": point.get("sobol_row"),
+                "params": point["params"].to_dict(),
+                "settings": point["settings"],
+                "seeds": seeds_of(point),
+                "result": summarise(point, runs),
+                "predictions": point["predictions"],
+                "wall_time": float(sum(r["wall_time"] for r in runs)),
+                "runs": [_run_record(r) for r in runs],
+            }
+        )
+    checks = []
+    for pid, label, job in check_jobs(points):
+        r = cache.get(job.key())
+        if r is not None:
+            checks.append(
+                {
+                    "point": pid,
+                    "variant": label,
+                    "box": job.options["box"],
+                    "grid_spacing": job.options["grid_spacing"],
+                    "dt_max": job.options["config"]["dt_max"],
+                    "seed": job.seed,
+                    "count": r["count"],
+                    "n": r["n"],
+                    "R_mean": r["mean_radius"],
+                    "std_R": r["std_radius"],
+                    "steps": r["steps"],
+                    "wall_time": r["wall_time"],
+                }
+            )
+    return {
+        "kind": "elastocav.reference_ensemble",
+        "schema_version": 1,
+        "generated_by": command,
+        "package_version": elastocav.__version__,
+        "git_commit": git_commit(),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "task": TASK,
+        "design": {
+            "sampler": "scipy.stats.qmc.Sobol(d=8, scramble=True)",
+            "seed": SOBOL_SEED,
+            "ranges": RANGES,
+            "linear": list(LINEAR),
+            "skipped": design.skipped,
+            "split_rule": "index % 3 == 2 -> test",
+            "target_droplets": TARGET_DROPLETS,
+            "min_droplets": MIN_DROPLETS,
+            "point_budget_s": POINT_BUDGET,
+            "seeds": SEEDS,
+            "spacing_fraction": SPACING_FRACTION,
+            "dt_max_per_quench_second": DT_MAX_PER_QUENCH,
+        },
+        "units": UNITS,
+        "complete": all(p["result"]["complete"] for p in out_points),
+        "points": out_points,
+        "check": checks,
+    }
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
+    parser.add_argument(
+        "--collect", action="store_true", help="write the file from the cache only (no runs)"
+    )
+    parser.add_argument(
+        "--redesign", action="store_true", help=f"recompute the frozen design ({DESIGN_FILE.name})"
+    )
+    parser.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    parser.add_argument("--out", type=Path, default=OUT)
+    args = parser.parse_args(argv)
+    points = prepare(args.redesign)
+    if args.dry_run or args.collect:
+        for point in points:
+            point["predictions"] = predictions(point["params"])
+    total = 0.0
+    for p in points:
+        s, q = p["settings"], p["params"]
+        cost = SEEDS * estimated_cost(q, s, s["droplets_per_seed"])
+        total += cost
+        pred = p.get("predictions", {})
+        si = pred.get("si", {}).get("n", math.nan)
+        red = pred.get("reduced", {}).get("n", math.nan)
+        print(
+            f"{p['id']:>22} {p['split']:4} a={q.alpha:.2e} eta/m/E={q.eta_over_m / q.E:.2e} "
+            f"E={q.E:.3g} Pc={q.P_cav_min:.3g} Pi={q.P_inf:.3g} m={q.m:.2e} Rc={q.R_cav:.2f} "
+            f"D={q.D:.3g} | nSI={si:.3g} nred={red:.3g} L={s['box']:.4g} h={s['grid_spacing']} "
+            f"sites={s['sites_per_seed']:.0f} dtmax={s['config']['dt_max']} N={s['planned_droplets']} cost~{cost:.0f}s",
+            flush=True,
+        )
+    print(f"skipped Sobol rows: {design.skipped}")
+    print(f"estimated total: {total / 60:.0f} min ({len(points)} points x {SEEDS} seeds)")
+    if args.dry_run:
+        return
+    from elastocav.app.sweep import run_sweep
+    from elastocav.storage import write_json_atomic
+
+    command = "python bench/reference_ensemble.py" + (" --collect" if args.collect else "")
+    if not args.collect:
+        # the step/grid check first (it decides whether the settings hold), then seed rounds
+        jobs = [job for _, _, job in check_jobs(points)] + jobs_of(points)
+        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
+        for o in outcomes:
+            if not o.ok:
+                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+    write_json_atomic(args.out, collect(points, args.cache, command))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
