@@ -177,6 +177,8 @@ class DropletCoupling:
         self.N = len(positions)
         self._hist_cache: dict[tuple[str, float], np.ndarray] = {}
         idx = np.arange(self.N)
+        self._groups_of: tuple | None = None  # (widths, groups) of the last call of groups()
+        self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
         if coupling is Coupling.POINT:
             js, ws = zip(
                 *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
@@ -210,32 +212,59 @@ class DropletCoupling:
         return s
 
     def groups(self, radii: np.ndarray) -> list[_Group]:
-        """Kernels for the current radii: one static group, plus groups of wider kernels."""
+        """Kernels for the current radii: one static group, plus groups of wider kernels.
+
+        Groups are kept while their widths stay on the same rung of the ladder (most steps, and
+        the second stage of a step): only groups whose members or widths changed are rebuilt.
+        """
         if self.coupling is Coupling.POINT:
             return [self._static]
         s = self.widths(radii)
+        last = self._groups_of
+        if last is not None and np.array_equal(s, last[0]):
+            return last[1]
         wide = s > self.width_cells * (1 + 1e-12)
         if not wide.any():
-            return [self._static]
-        narrow = ~wide
-        st = self._static
-        out = [
-            _Group(
-                st.idx[narrow],
-                st.flat[narrow],
-                st.wprod[narrow],
-                [a[narrow] for a in st.a],
-                st.g[narrow],
-                st.s[narrow],
-            )
-        ]
-        wide_idx = np.flatnonzero(wide)
-        # bin widths by window size so kernels of one group share an array shape
-        K = np.ceil(self.cutoff * s[wide_idx]).astype(int)
-        for k in np.unique(K):
-            sel = wide_idx[k == K]
-            out.append(self._build(sel, s[sel]))
+            out = [self._static]
+        else:
+            out = [self._narrow_group(~wide, last)]
+            wide_idx = np.flatnonzero(wide)
+            # bin widths by window size so kernels of one group share an array shape
+            K = np.ceil(self.cutoff * s[wide_idx]).astype(int)
+            cache = {}
+            for k in np.unique(K):
+                sel = wide_idx[k == K]
+                old = self._wide_cache.get(int(k))
+                if (
+                    old is not None
+                    and np.array_equal(old.idx, sel)
+                    and np.array_equal(old.s, s[sel])
+                ):
+                    cache[int(k)] = old
+                else:
+                    cache[int(k)] = self._build(sel, s[sel])
+                out.append(cache[int(k)])
+            self._wide_cache = cache
+        self._groups_of = (s, out)
         return out
+
+    def _narrow_group(self, narrow: np.ndarray, last: tuple | None) -> _Group:
+        """The static kernels of the droplets in ``narrow`` (reused if the set is unchanged)."""
+        if last is not None and len(last[1]) > 1:
+            old = last[1][0]
+            if len(old.idx) == int(narrow.sum()) and np.array_equal(
+                old.idx, np.flatnonzero(narrow)
+            ):
+                return old
+        st = self._static
+        return _Group(
+            st.idx[narrow],
+            st.flat[narrow],
+            st.wprod[narrow],
+            [a[narrow] for a in st.a],
+            st.g[narrow],
+            st.s[narrow],
+        )
 
     def read(self, field: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Kernel reads c_read (N,)."""
@@ -296,15 +325,17 @@ class DropletCoupling:
         dt: float,
         theta: float,
         active: np.ndarray | None = None,
+        g_hist: np.ndarray | None = None,
     ) -> np.ndarray:
         """Material fluxes q_i (material/s, > 0 into the droplet) of Eq. [radial_dynamics].
 
         Self-potential correction for every coupling but ``point``; for ``sphere`` also the
         overlap correction, solved as the sparse symmetric system of the module docstring.
         ``active``: droplets taking part (padding droplets neither feel nor exert corrections).
+        ``g_hist``: :meth:`self_potential` of these groups, if the caller has it already.
         """
         h = self.box.spacing
-        g = self.self_potential(groups, tau, scheme)
+        g = self.self_potential(groups, tau, scheme) if g_hist is None else g_hist
         if self._pairs is None:
             return compute_fluxes(
                 radii, c_read, c_eq, dc_dV, g, D=D, c_in=c_in, h=h, dt=dt, theta=theta

@@ -95,6 +95,7 @@ def compute_exchange(
         dt=dt,
         theta=theta,
         active=~pad if has_pad else None,
+        g_hist=g_hist,
     )
     # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
     q = np.maximum(q, -params.c_in * (V - V_min) / dt)

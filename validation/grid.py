@@ -198,16 +198,26 @@ class SpectralDiffusion:
         if f is not None:
             self._cache.move_to_end(dt)
         else:
-            z = -self.D * dt * self._lam.astype(float)
-            small = np.abs(z) < 1e-3
-            zs = np.where(small, 1.0, z)
-            em1 = np.expm1(z)
-            # Taylor series to z^3 below |z| = 1e-3: relative error < 1e-13
-            phi1 = np.where(small, 1 + z / 2 + z**2 / 6 + z**3 / 24, em1 / zs)
-            phi2 = np.where(small, 0.5 + z / 6 + z**2 / 24 + z**3 / 120, (em1 - z) / zs**2)
-            f = tuple(a.astype(self.dtype) for a in (em1, phi1, phi2))
+            f = tuple(a.astype(self.dtype, copy=False) for a in self._phi_functions(dt))
             if cache:
                 self._cache[dt] = f
                 if len(self._cache) > _CACHED_STEP_SIZES:
                     self._cache.popitem(last=False)
         return f
+
+    def _phi_functions(self, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(exp(z) - 1, phi1(z), phi2(z))`` in float64, z = -D lambda dt.
+
+        The Taylor series (to z^3 below |z| = 1e-3: relative error < 1e-13) is evaluated on those
+        few modes only: a cube (``pow``) over the whole grid cost more than two transforms.
+        """
+        z = -self.D * dt * self._lam.astype(float)
+        em1 = np.expm1(z)
+        small = np.abs(z) < 1e-3
+        zs = np.where(small, 1.0, z)
+        phi1 = em1 / zs
+        phi2 = (em1 - z) / zs**2
+        z = z[small]
+        phi1[small] = 1 + z / 2 + z**2 / 6 + z**3 / 24
+        phi2[small] = 0.5 + z / 6 + z**2 / 24 + z**3 / 120
+        return em1, phi1, phi2
