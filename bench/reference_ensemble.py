@@ -26,12 +26,13 @@ cavitated droplets (Poisson standard error 5 %) -- or, where that would cost mor
 :data:`POINT_BUDGET` s (many nucleation sites per cavitated droplet: the cost of a run grows
 with the sites m V, :func:`estimated_cost`), as many as the budget buys but at least
 :data:`MIN_DROPLETS`; those points are flagged (``n_se_below_5pc`` false). The solver: etd2 (error tolerance 1e-2, float32 transforms, one FFT
-thread) with dt_max = 2 s * t_final / 853 s -- the validated Fig. 2 choice (2 s for an 853 s quench,
-docs/validation_solver.md) kept as a fixed fraction of the quench, so that a 15900 s quench
-(alpha = 1e-6) does not take 8000 steps; ``--check`` halves dt_max and h on two points (same seed,
-same droplets) to test that choice.
+thread) with dt_max = 2 s, the validated value (docs/validation_solver.md): scaling it with the
+quench time was measured to move the final radii by 10 % at alpha = 1e-6 (:data:`DT_MAX`), so a slow
+quench takes t_final / 2 s steps and its point gets fewer droplets for the same cost. The sweep
+ends with a check on two points (:data:`CHECK_POINTS`; same seed, same droplets, a smaller box)
+with dt_max halved and with h halved.
 
-Run: ``python bench/reference_ensemble.py [--dry-run] [--check] [--cache DIR]``: runs the jobs
+Run: ``python bench/reference_ensemble.py [--dry-run] [--collect] [--cache DIR]``: runs the jobs
 through :func:`elastocav.app.sweep.run_sweep` (one local worker, cached per job: rerun to resume)
 and writes the ensemble file. ``--dry-run`` prints the design, its settings and estimated cost.
 """
@@ -80,8 +81,11 @@ SPACING_FRACTION = 0.1
 #: Ratio of the expected 3D density to the cell model's (issue 11: 0.73-0.82 on the Fig. 2/3 sets).
 CELL_TO_3D = 1 / 0.78
 SI_TO_3D = 1 / 1.6
-#: dt_max per second of quench: 2 s for the Fig. 2 set's 853 s (docs/validation_solver.md).
-DT_MAX_PER_QUENCH = 2.0 / 853.0
+#: dt_max in s: the validated absolute value (docs/validation_solver.md; converge 20:13 on the
+#: BOARD: at alpha = 1e-6 on the Fig. 3 set dt_max = 37 s, i.e. 2 s scaled with the quench time,
+#: moves the final radii by 10 % -- the jump at R_cav is not located by etd2's error control and the
+#: growth after it is diffusive, on a time scale set by R^2/D, not by the quench).
+DT_MAX = 2.0
 ERROR_TOLERANCE = 1e-2
 
 
@@ -222,13 +226,12 @@ def settings(params: Parameters, pred: dict) -> dict:
         n_est, source = pred["si"]["n"] * SI_TO_3D, "SI theory / 1.6"
     d = n_est ** (-1.0 / 3.0)
     h = float(f"{SPACING_FRACTION * d:.2g}")
-    t_final = params.t_final
     config = {
         "integrator": "etd2",
         "error_tolerance": ERROR_TOLERANCE,
         "field_dtype": "float32",
         "fft_workers": 1,
-        "dt_max": float(f"{DT_MAX_PER_QUENCH * t_final:.3g}"),
+        "dt_max": DT_MAX,
     }
     out = {"n_expected": n_est, "n_expected_from": source, "droplet_spacing": d, "config": config}
 
@@ -251,8 +254,8 @@ def settings(params: Parameters, pred: dict) -> dict:
 #: Cavitated droplets per point for a Poisson standard error of 5 % (1/sqrt(400)).
 TARGET_DROPLETS = 400
 #: Fewest droplets per point (Poisson 9 %), and the wall-time cap (s, all seeds) of a point.
-MIN_DROPLETS = 100
-POINT_BUDGET = 220.0
+MIN_DROPLETS = 48
+POINT_BUDGET = 170.0
 
 
 def planned_droplets(params: Parameters, s: dict) -> int:
@@ -267,14 +270,15 @@ def planned_droplets(params: Parameters, s: dict) -> int:
 
 def estimated_cost(params: Parameters, s: dict, droplets: float) -> float:
     """Rough wall time (s) of one seed with ``droplets`` expected cavitated droplets: steps x
-    per-step cost, calibrated on two design points on this (loaded, 2-core) machine, 20:05 UTC
-    2026-12-15: br07 (141 sites, 40 cavitated, 39^3 cells, 507 steps) 9.3 s and br01 (6284 sites,
-    59 cavitated, 39^3 cells, 706 steps) 134 s give ~4 ms + 0.15 us per cell + 27 us per
-    nucleation site + 0.1 ms per cavitated droplet per step; steps ~1.4 t_final / dt_max."""
+    per-step cost, calibrated on two design points on this (loaded, 2-core) machine, 20:25 UTC
+    2026-12-15, dt_max = 2 s: br07 (132.6 um, h 3.4 um, 141 sites, 40 cavitated, 430 steps) 17 ms
+    per step, br01 (280.8 um, h 7.2 um, 6284 sites, first 200 steps) 106 ms per step give ~4 ms +
+    0.15 us per cell + 15 us per nucleation site + 0.1 ms per cavitated droplet; steps ~150 +
+    0.6 t_final / dt_max (the Fig. 2 set: 591 steps for 853 s)."""
     scale = droplets / s["droplets_per_seed"]
-    steps = 1.4 * params.t_final / s["config"]["dt_max"]
+    steps = 150 + 1.2 * params.t_final / s["config"]["dt_max"]
     per_step = 4e-3 + scale * (
-        0.15e-6 * s["cells_per_side"] ** 3 + 27e-6 * s["sites_per_seed"] + 0.1e-3 * droplets
+        0.15e-6 * s["cells_per_side"] ** 3 + 15e-6 * s["sites_per_seed"] + 0.1e-3 * droplets
     )
     return steps * per_step
 
@@ -335,8 +339,9 @@ def check_jobs(points: list[dict]) -> list:
     return jobs
 
 
-#: Points of the dt_max / h check (a slow and a fast quench, both cheap).
-CHECK_POINTS = ("br02", "br04")
+#: Points of the dt_max / h check (a fast and a medium quench, both cheap: a slow one costs
+#: t_final / 1 s steps at dt_max / 2).
+CHECK_POINTS = ("br04", "br07")
 
 
 def git_commit() -> str:
@@ -543,7 +548,7 @@ def collect(points: list[dict], cache_dir: Path, command: str) -> dict:
             "point_budget_s": POINT_BUDGET,
             "seeds": SEEDS,
             "spacing_fraction": SPACING_FRACTION,
-            "dt_max_per_quench_second": DT_MAX_PER_QUENCH,
+            "dt_max": DT_MAX,
         },
         "units": UNITS,
         "complete": all(p["result"]["complete"] for p in out_points),
@@ -592,8 +597,8 @@ def main(argv=None) -> None:
 
     command = "python bench/reference_ensemble.py" + (" --collect" if args.collect else "")
     if not args.collect:
-        # the step/grid check first (it decides whether the settings hold), then seed rounds
-        jobs = [job for _, _, job in check_jobs(points)] + jobs_of(points)
+        # seed rounds, then the step/grid check
+        jobs = jobs_of(points) + [job for _, _, job in check_jobs(points)]
         outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
         for o in outcomes:
             if not o.ok:
