@@ -9,7 +9,7 @@ from elastocav.app.cli import main
 from elastocav.app.options import DEFAULT_PRESET, apply_overrides, parse_rate_changes
 from elastocav.app.output import UsageError
 from elastocav.storage import dumps_json
-from elastocav.theory import solve_density
+from elastocav.theory import DENSITY_MODELS, predict_density, solve_density
 
 
 def strict_json(text: str) -> dict:
@@ -163,3 +163,13 @@ def test_run_overrides_apply_on_top_of_the_scene(tmp_path, capsys):
     data = strict_json(capsys.readouterr().out)
     assert data["preset"] == "fig3_breakage"
     assert data["parameters"] == get_preset("fig3_breakage").to_dict()
+
+
+def test_density_model_option_picks_the_model(capsys):
+    for model in DENSITY_MODELS:
+        assert main(["density", "--json", "--density-model", model]) == 0
+        out = json.loads(capsys.readouterr().out)
+        assert out["density_model"] == model and out["model"] == "theory"
+        assert out["n"] == pytest.approx(predict_density(Parameters(), model=model).n, rel=1e-14)
+    assert main(["density", "--density-model", "nope"]) == 2
+    assert "si, absorber" in capsys.readouterr().err

@@ -4,10 +4,17 @@ Pressure laws and their closed forms live in :mod:`elastocav.materials`, c_eq in
 :mod:`elastocav.kinetics`, sphere and cell geometry in :mod:`elastocav.geometry`. The density theory
 follows the material: the SI self-consistency (:mod:`elastocav.theory.density`) for thresholds
 spread over droplets (Breakage), every nucleated droplet growing (:mod:`elastocav.theory.neo_hookean`)
-for one common growth pressure (Neo-Hookean). The symbolic derivations live in :mod:`elastocav.theory.symbolic` (imported on demand: sympy is
+for one common growth pressure (Neo-Hookean). Other density models (the grown absorber of
+:mod:`elastocav.theory.absorber`, which predicts the 3D solver) are chosen by name with
+:func:`predict_density` (:mod:`elastocav.theory.models`). The symbolic derivations live in :mod:`elastocav.theory.symbolic` (imported on demand: sympy is
 slow to import) and the SI estimates in :mod:`elastocav.theory.estimates`.
 """
 
+from elastocav.theory.absorber import (
+    predict_density_absorber,
+    solve_density_absorber,
+    solve_density_absorber_many,
+)
 from elastocav.theory.density import (
     DensityPrediction,
     NoCavitationError,
@@ -16,7 +23,6 @@ from elastocav.theory.density import (
     density_residual,
     first_cavitation_time,
     growth_law_volume,
-    predict_density,
     solve_density,
     solve_density_many,
     steady_profile,
@@ -30,6 +36,7 @@ from elastocav.theory.free_energy import (
     is_stable,
     stationary_states,
 )
+from elastocav.theory.models import DEFAULT_DENSITY_MODEL, DENSITY_MODELS, predict_density
 from elastocav.theory.neo_hookean import (
     common_growth_pressure,
     common_threshold_density,
@@ -38,6 +45,8 @@ from elastocav.theory.neo_hookean import (
 )
 
 __all__ = [
+    "DEFAULT_DENSITY_MODEL",
+    "DENSITY_MODELS",
     "DensityPrediction",
     "NoCavitationError",
     "StationaryState",
@@ -54,8 +63,11 @@ __all__ = [
     "has_common_threshold",
     "is_stable",
     "predict_density",
+    "predict_density_absorber",
     "quasi_static_final_radius",
     "solve_density",
+    "solve_density_absorber",
+    "solve_density_absorber_many",
     "solve_density_many",
     "stationary_states",
     "steady_profile",

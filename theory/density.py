@@ -361,13 +361,13 @@ def density_upper_bound(params: Parameters, *, linear_distribution: bool = False
     return float(_upper_bound(_flat(params), linear_distribution)[0])
 
 
-def _scan(log_hi: np.ndarray, b: _Arrays, linear_distribution: bool):
+def _scan(log_hi: np.ndarray, b: _Arrays, linear_distribution: bool, residual=_residual):
     """Log-spaced scan of G over 12 decades below the bound, moved down by 12 decades for the rows
     where G <= 0 at its lower end (the smallest root is lower still: very slow quenches), until
     n = 1e-280 1/um^3 (beyond which the row is unbracketed)."""
     window = np.linspace(-12.0 * np.log(10.0), 0.0, SCAN_POINTS)
     u = log_hi[:, None] + window
-    G = _residual(np.exp(u), b.expand(), linear_distribution)
+    G = residual(np.exp(u), b.expand(), linear_distribution)
     low = np.flatnonzero(G[:, 0] <= 0)
     while low.size:
         u_low = u[low, 0][:, None] + window - window[-1]
@@ -376,15 +376,19 @@ def _scan(log_hi: np.ndarray, b: _Arrays, linear_distribution: bool):
         if not low.size:
             break
         u[low] = u_low
-        G[low] = _residual(np.exp(u_low), b[low].expand(), linear_distribution)
+        G[low] = residual(np.exp(u_low), b[low].expand(), linear_distribution)
         low = low[G[low, 0] <= 0]
     return u, G
 
 
 def _solve(
-    a: _Arrays, linear_distribution: bool = False, bounded: bool = True
+    a: _Arrays, linear_distribution: bool = False, bounded: bool = True, residual=_residual
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Physical roots n (1/um^3) and status codes for every parameter point of ``a`` (1D arrays)."""
+    """Physical roots n (1/um^3) and status codes for every parameter point of ``a`` (1D arrays).
+
+    ``residual(n, arrays, linear_distribution)`` is the self-consistency residual G(n): the SI's
+    :func:`_residual` by default; :mod:`elastocav.theory.absorber` passes its own (same signs,
+    same bounds)."""
     size = a.alpha.size
     n_out = np.zeros(size)
     status = np.full(size, _OK)
@@ -399,7 +403,7 @@ def _solve(
     out_of_range = ~(np.isfinite(n_hi) & (n_hi > _N_HI_MIN))
     n_hi = np.where(out_of_range, 1.0, n_hi)
     log_hi = np.log(n_hi)
-    u, G = _scan(log_hi, b, linear_distribution)
+    u, G = _scan(log_hi, b, linear_distribution, residual)
     # G = +inf (a huge cell holds more droplets than floats count) is still positive; NaN is not
     out_of_range |= np.any(np.isnan(G), axis=1)
     crossing = (G[:, :-1] > 0) & (G[:, 1:] <= 0)
@@ -420,7 +424,7 @@ def _solve(
             c = hi[idx] - f_hi[idx] * (hi[idx] - lo[idx]) / (f_hi[idx] - f_lo[idx])
         # bisect while the left end's residual has overflowed
         c = np.where(np.isfinite(f_lo[idx]), c, 0.5 * (lo[idx] + hi[idx]))
-        f_c = _residual(np.exp(c), b[idx], linear_distribution)
+        f_c = residual(np.exp(c), b[idx], linear_distribution)
         flip = f_c * f_hi[idx] < 0
         lo[idx] = np.where(flip, hi[idx], lo[idx])
         f_lo[idx] = np.where(flip, f_hi[idx], 0.5 * f_lo[idx])
@@ -562,6 +566,12 @@ def solve_density_many(
             f"parameter pressure_law={material.name!r}: solve_density_many sweeps the SI "
             f"self-consistency; the {material.title} law has one growth threshold and n = m"
         )
+    return _sweep(params, arrays, linear_distribution, bounded, _residual)
+
+
+def _sweep(params: Parameters, arrays: dict, linear_distribution: bool, bounded: bool, residual):
+    """Body of :func:`solve_density_many` for any self-consistency residual (see :func:`_solve`)."""
+    material = params.material
     unknown = set(arrays) - set(_Arrays.__annotations__)
     if unknown:
         raise ValueError(
@@ -581,7 +591,7 @@ def solve_density_many(
         return np.zeros(shape)
     # chunks keep the (points, scan, quadrature) work arrays small (~5 MB) and in cache
     chunks = [
-        _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution, bounded)
+        _solve(flat[i : i + _SWEEP_CHUNK], linear_distribution, bounded, residual)
         for i in range(0, flat.alpha.size, _SWEEP_CHUNK)
     ]
     n = np.concatenate([c[0] for c in chunks])

@@ -1,4 +1,7 @@
-"""``elastocav density``: the SI theory's prediction (density n of cavitated droplets and what follows)."""
+"""``elastocav density``: a density model's prediction (density n of cavitated droplets and what follows).
+
+``--density-model`` picks the model (:data:`elastocav.theory.DENSITY_MODELS`; default the SI theory).
+"""
 
 from __future__ import annotations
 
@@ -25,12 +28,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``density`` subcommand to an ``argparse`` subparsers object and return its parser."""
     parser = subparsers.add_parser(
         "density",
-        help="SI theory: density n of cavitated droplets",
-        description="The SI theory's density n of cavitated droplets, cell radius, times and final "
-        "radius. Exit status 3: no droplet cavitates (n = 0).",
+        help="density n of cavitated droplets (SI theory or another density model)",
+        description="A density model's (default: the SI theory's) density n of cavitated "
+        "droplets, cell radius, times and final radius. Exit status 3: no droplet cavitates (n = 0).",
         allow_abbrev=False,
     )
     add_parameter_options(parser)
+    parser.add_argument(
+        "--density-model",
+        default="si",
+        metavar="NAME",
+        # no argparse choices: the names live in elastocav.theory.DENSITY_MODELS, which loads
+        # lazily; an unknown name is refused by predict_density (exit 2, naming the allowed ones)
+        help="density model (elastocav.theory.DENSITY_MODELS): 'si' the paper's SI theory "
+        "(default), 'absorber' the self-consistency around the grown absorber, calibrated against "
+        "the 3D reference ensemble (docs/beyond_si_theory.md)",
+    )
     parser.add_argument(
         "--json", action="store_true", help="print one JSON object instead of a table"
     )
@@ -49,37 +62,56 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Execute ``elastocav density``; returns the exit status (0 on success, 3: no cavitation)."""
     # lazy: the theory loads only when this subcommand runs (start-up time of `elastocav --help`)
-    from elastocav.theory.density import NoCavitationError, predict_density
+    from elastocav.theory import NoCavitationError, predict_density
     from elastocav.theory.plots import plot_density_prediction
 
     check_output_file(args.plot, "--plot", suffixes=PLOT_SUFFIXES)
     params = parameters_from_args(args)
     preset = args.preset or DEFAULT_PRESET
     try:
-        prediction = predict_density(params)
+        prediction = predict_density(params, model=args.density_model)
     except NoCavitationError as err:
         if args.json:
             bare = bare_summary("theory", params, n=0.0, R_mean=None)
-            print(dumps_json(json_summary("density", bare, preset=preset, error=str(err))))
+            print(
+                dumps_json(
+                    json_summary(
+                        "density",
+                        bare,
+                        preset=preset,
+                        density_model=args.density_model,
+                        error=str(err),
+                    )
+                )
+            )
         else:
             print(f"elastocav density: {err}", file=sys.stderr)
         return 3
     plot = None if args.plot is None else plot_density_prediction(params, args.plot)
     if args.json:
-        print(dumps_json(json_summary("density", prediction.summary(), preset=preset, plot=plot)))
+        summary = prediction.summary()
+        print(
+            dumps_json(
+                json_summary(
+                    "density", summary, preset=preset, density_model=args.density_model, plot=plot
+                )
+            )
+        )
         return 0
+    final_eq = "Eq. 9" if args.density_model == "si" else "Eq. A4, material balance"
     rows = [
         ("density of cavitated droplets n", f"{prediction.n:.4e}", "1/um^3"),
         ("cell radius L", f"{prediction.L:.3f}", "um"),
         ("first cavitation t_cav", f"{prediction.t_cav:.1f}", "s"),
         ("last cavitation (constraint) time t_bar", f"{prediction.t_bar:.1f}", "s"),
         ("end of quench t_final", f"{prediction.t_final:.1f}", "s"),
-        ("final radius R_final (Eq. 9)", f"{prediction.R_final:.3f}", "um"),
+        (f"final radius R_final ({final_eq})", f"{prediction.R_final:.3f}", "um"),
         ("final radius, V = dc/(n c_in)", f"{prediction.R_final_approx:.3f}", "um"),
         ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
     ]
+    title = "SI theory" if args.density_model == "si" else f"density model {args.density_model!r}"
     print(
-        f"SI theory for preset {preset!r} ({params.pressure_law},"
+        f"{title} for preset {preset!r} ({params.pressure_law},"
         f" alpha={params.alpha:g}, eta/m={params.eta_over_m:g} Pa um^3, E={params.E:g} Pa)"
     )
     for label, value, unit in rows:

@@ -1,0 +1,46 @@
+"""The menu of density models: ``predict_density(params, model=NAME)``.
+
+``"si"`` (default) is the paper's SI theory (:func:`elastocav.theory.density.predict_density`,
+:func:`~elastocav.theory.density.solve_density`); ``"absorber"`` evaluates the same
+self-consistency around the grown absorber (:mod:`elastocav.theory.absorber`,
+``docs/beyond_si_theory.md``), which predicts the converged 3D solver's n and final radius.
+"""
+
+from __future__ import annotations
+
+from elastocav.parameters import Parameters
+from elastocav.theory import absorber, density
+
+__all__ = ["DEFAULT_DENSITY_MODEL", "DENSITY_MODELS", "predict_density"]
+
+#: Names accepted by :func:`predict_density` (and ``elastocav density --density-model``).
+DENSITY_MODELS = ("si", "absorber")
+#: The paper's theory stays the default.
+DEFAULT_DENSITY_MODEL = "si"
+
+_PREDICTORS = {
+    "si": density.predict_density,
+    "absorber": absorber.predict_density_absorber,
+}
+
+
+def predict_density(
+    params: Parameters, model: str = DEFAULT_DENSITY_MODEL
+) -> density.DensityPrediction:
+    """Density n of cavitated droplets and what follows from it, by the density model ``model``.
+
+    Args:
+        params: the parameter set.
+        model: one of :data:`DENSITY_MODELS`: ``"si"`` (the SI theory, default) or ``"absorber"``
+            (the grown-absorber self-consistency, calibrated against the 3D reference ensemble).
+
+    Returns:
+        :class:`~elastocav.theory.DensityPrediction` (same fields for every model).
+    """
+    try:
+        predictor = _PREDICTORS[model]
+    except (KeyError, TypeError):
+        raise ValueError(
+            f"parameter model={model!r} outside the allowed range: one of {', '.join(DENSITY_MODELS)}"
+        ) from None
+    return predictor(params)
