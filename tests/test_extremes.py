@@ -28,3 +28,16 @@ def test_corner(corner, model):
     # volume can cavitate -- only droplets whose threshold the quench reaches; the reduced model
     # obeys it by construction of its thresholds, the theory by its root search (1e-12: root tolerance)
     assert 0 < outcome.n <= bound * (1 + 1e-12), (outcome.n, bound)
+
+
+def test_check_ordering_refuses_a_density_above_the_models_bound():
+    from elastocav.app.extremes import check_ordering
+    from elastocav.parameters import Parameters
+
+    p = Parameters()
+    bound = density_upper_bound(p)  # 1.43e-4 < m = 1.875e-4 on the Fig. 2 set
+    check_ordering(p, bound, upper=bound)
+    with pytest.raises(AssertionError, match="upper bound"):
+        check_ordering(p, 1.01 * bound, upper=bound)  # below m, above the bound
+    with pytest.raises(AssertionError):
+        check_ordering(p, 1.01 * p.m)  # default bound: m

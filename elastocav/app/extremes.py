@@ -5,7 +5,9 @@ MPa with pressures scaling with E, P_inf next to P_cav_min, R_cav next to ell, m
 droplets to dense). :func:`run_corner` runs one model on one corner and classifies the outcome:
 
 * ``ok`` -- finite results that obey the physical ordering checked by :func:`check_ordering`
-  (0 <= n <= m, cavitated radii above R_cav, material conserved to 1e-10 for the simulators);
+  (0 <= n <= the model's upper bound -- :func:`~elastocav.theory.density.density_upper_bound` for
+  theory and cell model, the sampled sites per volume for 3D --, finite
+  positive radii, material conserved to 1e-10 for the simulators);
 * ``no-cavitation`` -- :class:`~elastocav.theory.NoCavitationError`: the softest droplet never
   reaches its threshold (the physical answer n = 0);
 * ``rejected`` -- a ``ValueError`` that names the parameter and its allowed range;
@@ -28,6 +30,7 @@ import numpy as np
 from elastocav.parameters import Parameters
 from elastocav.reduced import simulate_cell, solve_density_dynamic
 from elastocav.theory import NoCavitationError, predict_density
+from elastocav.theory.density import density_upper_bound
 from elastocav.validation import Box, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics
 
@@ -71,10 +74,17 @@ class CornerOutcome:
     wall_time: float
 
 
-def check_ordering(params: Parameters, n: float, radii=None, conservation_error=None) -> None:
-    """Raise AssertionError unless the result is finite and physically ordered."""
-    assert math.isfinite(n) and 0.0 <= n <= params.m * (1 + 1e-9), (
-        f"n = {n} outside [0, m = {params.m}]"
+def check_ordering(
+    params: Parameters, n: float, radii=None, conservation_error=None, *, upper: float | None = None
+) -> None:
+    """Raise AssertionError unless the result is finite and physically ordered.
+
+    ``upper`` is the largest density the model can produce (default m); 1e-9 relative slack for
+    rounding.
+    """
+    upper = params.m if upper is None else upper
+    assert math.isfinite(n) and 0.0 <= n <= upper * (1 + 1e-9), (
+        f"n = {n} outside [0, {upper}] (the model's upper bound; m = {params.m})"
     )
     if radii is not None:
         radii = np.asarray(radii, dtype=float)
@@ -89,14 +99,15 @@ def _theory(params: Parameters):
             "ignore"
         )  # t_bar after the quench is warned about, not an outcome here
         pred = predict_density(params)
-    check_ordering(params, pred.n, [pred.R_final])
+    check_ordering(params, pred.n, [pred.R_final], upper=density_upper_bound(params))
     return "ok", pred.n, f"R_final = {pred.R_final:.3g} um"
 
 
 def _reduced(params: Parameters):
     n = solve_density_dynamic(params, n_cells=12, rtol=1e-2)
     run = simulate_cell(params, n, n_cells=12, rtol=1e-2)
-    check_ordering(params, n, run.R, run.balance_error)
+    # the cell model tends to the bound from below (no depletion), never above it
+    check_ordering(params, n, run.R, run.balance_error, upper=density_upper_bound(params))
     return "ok", n, f"R_final = {run.R[-1]:.3g} um, balance error {run.balance_error:.1e}"
 
 
@@ -106,7 +117,11 @@ def _three_d(params: Parameters):
     res = simulate_droplets(params, box, droplets, t_end=params.t_final, max_steps=STEPS_3D)
     stats = DropletStatistics(params.R_cav, BOX_3D**3).compute(res.radii[-1])
     err = res.diagnostics["conservation_error"]
-    check_ordering(params, stats.density, res.radii[-1] if len(droplets) else None, err)
+    # at most every sampled site cavitates (the sample, not its mean m, bounds a finite box)
+    upper = len(droplets) / BOX_3D**3
+    check_ordering(
+        params, stats.density, res.radii[-1] if len(droplets) else None, err, upper=upper
+    )
     status = "ok" if res.diagnostics["stop_reason"] == "t_end" else "budget"
     detail = f"{len(droplets)} droplets, {stats.count} cavitated, {res.diagnostics['steps']} steps, error {err:.1e}"
     if status == "budget":
