@@ -14,23 +14,31 @@ and writes, for each model setting, its wall time, its seed-to-seed scatter (3D:
 error of one run in that box) and its systematic relative error in n, R, polydispersity and
 the growth curve (rms relative deviation of R(t) from the reference mean over the second half of the
 quench), averaged over the two parameter sets (the larger of the two errors is kept, so the table
-is conservative). Outputs: ``elastocav/data/tradeoff.json`` (the table the scene runner reads),
-``bench/tradeoff.md`` (the table) and ``bench/tradeoff.png`` (Pareto plot of time vs error of n).
+is conservative). Outputs: ``elastocav/data/tradeoff.json`` (the table the scene runner reads) and
+``bench/tradeoff.md`` (the tables).
 
-Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--quick]``. Default: about 10 minutes on 2 cores.
+It then compares the fast models with the 3D reference ensemble (``elastocav/data/
+reference_ensemble.json``, ``bench/reference_ensemble.py``) region by region, with the error map's
+leave-one-out uncertainty (:mod:`elastocav.app.error_map`), and plots each model's n and R
+against the 3D ones (``bench/tradeoff.png``, log-log with the 1:1 line).
+
+Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--point-seeds K] [--quick]``; with
+``--ensemble-only`` the measured rows are kept and only the ensemble part is redone.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.storage import dumps_json, savefig_atomic, write_json_atomic, write_text_atomic
+from elastocav.storage import dumps_json, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
@@ -79,7 +87,7 @@ def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
 def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
     """Rows of (model, setting, errors, wall time) for one parameter set."""
     from elastocav.reduced import density_dynamic_details, simulate_cell
-    from elastocav.theory import predict_density
+    from elastocav.theory import DENSITY_MODELS, predict_density
 
     params = get_preset(name)
     finest, coarser = spacings[-1], spacings[:-1]
@@ -109,9 +117,11 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
             }
         )
 
-    start = time.perf_counter()
-    pred = predict_density(params)
-    row("theory", {}, pred.n, pred.R_final, None, None, time.perf_counter() - start)
+    for density_model in DENSITY_MODELS:
+        start = time.perf_counter()
+        pred = predict_density(params, model=density_model)
+        setting = {"density_model": density_model}
+        row("theory", setting, pred.n, pred.R_final, None, None, time.perf_counter() - start)
     for n_cells, rtol in ((8, 3e-2), (16, 1e-2), (24, 1e-3), (48, 1e-4)):
         start = time.perf_counter()
         d = density_dynamic_details(params, n_cells=n_cells, rtol=rtol)
@@ -194,51 +204,204 @@ def combine(rows):
     ]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--box", type=float, default=200.0)
-    parser.add_argument("--quick", action="store_true", help="100 um box, 2 seeds, h = 5 and 4 um")
-    parser.add_argument(
-        "--point-seeds", type=int, default=None, help="seeds of the forward-Euler point rows"
-    )
-    parser.add_argument("--out", type=Path, default=ROOT / "elastocav" / "data" / "tradeoff.json")
-    args = parser.parse_args()
-    if args.quick:
-        seeds, box, spacings = (1, 2), 100.0, (5.0, 4.0)
-    else:
-        seeds, box, spacings = tuple(range(1, args.seeds + 1)), args.box, (5.0, 4.0, 2.5)
-    rows, refs = [], []
-    for name in SETS:
-        r, ref = measure(name, seeds, box, spacings, args.quick, args.point_seeds)
-        rows += r
-        refs.append(ref)
-    table = combine(rows)
-    payload = {
-        "generated_by": f"python bench/tradeoff.py{' --quick' if args.quick else ''}",
-        "date": time.strftime("%Y-%m-%d"),
-        "reference": refs,
-        "note": "errors relative to the 3D sphere-coupling ensemble at the finest grid (same seeds); "
-        "the larger |error| of the Fig. 2 and Fig. 3 sets; wall times on the benchmark machine",
-        "rows": table,
-        "per_set": rows,
-        "units": {
-            "errors": "1 (relative)",
-            "scatter": "1 (relative)",
-            "wall_time": "s",
-            "setting.grid_spacing": "um",
-            "setting.box": "um",
-            "setting.n_cells": "1",
-            "setting.rtol": "1",
-            "setting.error_tolerance": "1",
-            "setting.growth_tolerance": "1",
-        },
+#: The fast models of the ensemble comparison: key in the error map -> label.
+FAST_MODELS = {
+    "theory:si": "SI theory",
+    "theory:absorber": "absorber (new)",
+    "reduced": "cell model",
+}
+
+
+def _regions(point) -> list[str]:
+    """The regions of the per-region table a design point belongs to."""
+    p = point.params
+    if point.kind == "neo_hookean":
+        return ["Neo-Hookean"]
+    if point.kind == "multi_rate":
+        return ["multi-rate protocols"]
+    alpha = p.alpha
+    speed = "slow" if alpha < 4.64e-6 else ("medium" if alpha < 2.15e-5 else "fast")
+    spread = "eta/m < 1e5 E" if p.eta_over_m / p.E < 1e5 else "eta/m >= 1e5 E"
+    pressures = point.record.get("pressures", "scaled")
+    return [
+        "Breakage, all linear quenches",
+        f"Breakage, {speed} quench (alpha {'< 4.6e-6' if speed == 'slow' else ('4.6e-6..2.2e-5' if speed == 'medium' else '>= 2.2e-5')} 1/s)",
+        f"Breakage, {spread}",
+        f"Breakage, pressures {'scaled with E' if pressures == 'scaled' else 'independent of E'}",
+    ]
+
+
+def _fmt_pair(values) -> str:
+    v = [abs(x) for x in values if math.isfinite(x)]
+    if not v:
+        return "-"
+    return f"{np.median(v):.0%} / {max(v):.0%}"
+
+
+def ensemble_section(ensemble, error_map) -> str:
+    """Markdown: per-region errors of the fast models against the 3D reference ensemble, the
+    error map's leave-one-out uncertainty, and the per-point table."""
+    models = [m for m in FAST_MODELS if m in error_map.models]
+    errors = {
+        (m, obs): error_map.design_errors.get((m, obs), {})
+        for m in models
+        for obs in ("density", "final_radius")
     }
-    write_json_atomic(args.out, payload)  # standard JSON: an unmeasured value is null
+    regions: dict[str, list] = {}
+    for point in ensemble:
+        if math.isfinite(point.n):
+            for region in _regions(point):
+                regions.setdefault(region, []).append(point)
+    head = "| region | points | " + " | ".join(
+        f"{FAST_MODELS[m]} n | {FAST_MODELS[m]} R" for m in models
+    )
     lines = [
+        "## Fast models against the 3D reference ensemble",
+        "",
+        f"Source: `{ensemble.source}` ({len(ensemble)} points, generated by "
+        f"`{ensemble.meta.get('generated_by')}`, commit {ensemble.meta.get('git_commit', '?')[:8]}"
+        f"{'' if ensemble.meta.get('complete') else '; PARTIAL: not every seed finished'}). "
+        "Entries: median / largest |relative error| of the model against the 3D answer over the "
+        "region's points (fit and test points together; the 3D answer's own standard error is in "
+        "the per-point table).",
+        "",
+        head + " |",
+        "|---|---|" + "---|---|" * len(models),
+    ]
+    for region, points in regions.items():
+        cells = []
+        for m in models:
+            for obs in ("density", "final_radius"):
+                cells.append(_fmt_pair([errors[m, obs].get(p.id, math.nan) for p in points]))
+        lines.append(f"| {region} | {len(points)} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Error map (elastocav.app.error_map; what the scene runner uses): leave-one-out rms of "
+        "the log error per group, as a relative uncertainty:",
+        "",
+        "| model | observable | group | points | LOO uncertainty |",
+        "|---|---|---|---|---|",
+    ]
+    for m in models:
+        for obs in ("density", "final_radius"):
+            for group in error_map.groups(m, obs):
+                est = error_map._maps[group, m, obs]
+                lines.append(
+                    f"| {FAST_MODELS[m]} | {obs} | {group} | {len(est.y)} | "
+                    f"{math.expm1(est.uncertainty):.0%} |"
+                )
+    lines += [
+        "",
+        "Per point (3D: n in 1/um^3 with its relative standard error SE (seed scatter, at least "
+        "Poisson), R in um; models: relative error):",
+        "",
+        "| point | split | 3D n | SE n | 3D R | "
+        + " | ".join(f"{FAST_MODELS[m]} n | {FAST_MODELS[m]} R" for m in models)
+        + " |",
+        "|---|---|---|---|---|" + "---|---|" * len(models),
+    ]
+    for p in ensemble:
+        cells = []
+        for m in models:
+            for obs in ("density", "final_radius"):
+                e = errors[m, obs].get(p.id, math.nan)
+                cells.append(f"{e:+.0%}" if math.isfinite(e) else "-")
+        se = "-" if p.n_se is None else f"{p.n_se:.1%}"
+        flag = "" if p.record["result"]["n_se_below_5pc"] else " (>5 %)"
+        lines.append(
+            f"| {p.id} | {p.split} | {p.n:.3g} | {se}{flag} | {p.R_mean:.3g} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    return "\n".join(lines)
+
+
+def plot_predicted_vs_3d(ensemble, error_map, path) -> None:
+    """Log-log predicted vs 3D n and R with the 1:1 line (filled: fit points, open: test)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), constrained_layout=True)
+    markers = {"theory:si": "o", "theory:absorber": "D", "reduced": "s"}
+    colors = {"theory:si": "C0", "theory:absorber": "C2", "reduced": "C1"}
+    for ax, obs, name, unit in (
+        (axes[0], "density", "n", "1/um^3"),
+        (axes[1], "final_radius", "R_mean", "um"),
+    ):
+        ref_all = []
+        for m in FAST_MODELS:
+            if m not in error_map.models:
+                continue
+            e = error_map.design_errors.get((m, obs), {})
+            for split, fill in (("fit", True), ("test", False)):
+                pts = [p for p in ensemble if p.split == split and p.id in e]
+                x = np.array([getattr(p, name) for p in pts])
+                y = x * (1 + np.array([e[p.id] for p in pts]))
+                ref_all += list(x) + list(y)
+                ax.loglog(
+                    x,
+                    y,
+                    markers[m],
+                    color=colors[m],
+                    mfc=colors[m] if fill else "none",
+                    ls="none",
+                    label=f"{FAST_MODELS[m]} ({split})",
+                )
+        # the 3D answer's standard error (seed scatter, at least Poisson) as a horizontal bar
+        done = [p for p in ensemble if math.isfinite(getattr(p, name))]
+        se = "n_se" if name == "n" else "R_mean_se"
+        x = np.array([getattr(p, name) for p in done])
+        xerr = x * np.array([p.record["result"][se] or 0.0 for p in done])
+        ax.errorbar(x, x, xerr=xerr, fmt="none", ecolor="0.6", elinewidth=0.8, zorder=0)
+        if ref_all:
+            lo, hi = min(ref_all) / 1.3, max(ref_all) * 1.3
+            ax.loglog([lo, hi], [lo, hi], "k-", lw=0.8, label="1:1")
+            for f in (0.9, 1.1):
+                ax.loglog([lo, hi], [lo * f, hi * f], "k:", lw=0.6)
+        ax.set(xlabel=f"3D {name} [{unit}]", ylabel=f"model {name} [{unit}]")
+        if name == "R_mean":  # a decade only: plain numbers instead of overlapping 10^x labels
+            from matplotlib.ticker import NullFormatter, ScalarFormatter
+
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.set_major_formatter(ScalarFormatter())
+                axis.set_minor_formatter(NullFormatter())
+            ax.set_xticks([2, 3, 5, 10, 20, 30])
+            ax.set_yticks([2, 3, 5, 10, 20, 30])
+    axes[0].set_title("density of cavitated droplets (dotted: +-10 %; grey: 3D SE)")
+    axes[1].set_title("mean final radius (dotted: +-10 %)")
+    axes[1].legend(fontsize=7, ncol=2)
+    from elastocav.storage import savefig_atomic
+
+    savefig_atomic(fig, path, dpi=110)
+    plt.close(fig)
+
+
+def _knob_table(payload) -> str:
+    table = payload["rows"]
+    lines = [
+        "## Model settings on the Fig. 2 / Fig. 3 Breakage sets",
+        "",
+        f"Generated by `{payload['generated_by']}` on {payload['date']}: errors against the 3D "
+        "sphere-coupling runs at the finest grid spacing (same seeds), the larger |error| of the two "
+        "sets; the scatter is that of one run in the benchmark's box. The scene runner takes the "
+        "fast models' errors of n and R from the error map below instead (at the scene's "
+        "parameters); it uses these rows for the 3D solver and for the other observables.",
+        "",
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    if any(r["model"] == "3d" and "integrator" not in r["setting"] for r in table):
+        lines[3:3] = [
+            "**Stale:** the 3D and cell-model rows (and the 3D references) were measured on "
+            f"{payload['date']} with the first-order `fast` integrator, before issue 10's "
+            "corrections; the point rows are NOT the paper's method (point + forward Euler). The "
+            f"theory rows are current ({payload.get('theory_rows_updated', 'not updated')}). "
+            "Regenerate with `python bench/tradeoff.py` (not done: in the session of 2026-12-15 "
+            "the machine's CPU went to the reference ensemble).",
+            "",
+        ]
     for r in table:
         e = r["errors"]
 
@@ -251,35 +414,125 @@ def main() -> None:
             f"{fmt('polydispersity')} | {fmt('growth_curve')} | "
             f"{r['scatter'].get('density') or 0.0:.1%} | {r['wall_time']:.3g} |"
         )
-    for ref in refs:
+    for ref in payload["reference"]:
         lines.append(
             f"\nreference {ref['set']}: n = {ref['reference']['n']:.4g} um^-3 "
             f"(standard error {ref['density_standard_error']:.1%}), R = {ref['reference']['R']:.3f} um, "
             f"polydispersity {ref['reference']['poly']:.3f}; box {ref['box']} um, h = {ref['grid_spacing']} um, "
             f"seeds {ref['seeds']}"
         )
-    text = "\n".join(lines)
-    print(text)
-    if not args.quick:
-        write_text_atomic(ROOT / "bench" / "tradeoff.md", text + "\n")
-        import matplotlib
+    return "\n".join(lines)
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(5, 4), constrained_layout=True)
-        for model, marker in (("theory", "o"), ("reduced", "s"), ("3d", "^")):
-            pts = [
-                (r["wall_time"], abs(r["errors"]["density"])) for r in table if r["model"] == model
-            ]
-            ax.loglog(*zip(*pts, strict=True), marker, label=model, ls="none")
-        ax.set(
-            xlabel="wall time [s]",
-            ylabel="|relative error of n|",
-            title="speed-accuracy trade (Fig. 2/3 sets)",
+def _refresh_theory_rows(payload: dict) -> dict:
+    """The theory rows of every density model recomputed against the stored 3D references (the
+    same arithmetic as :func:`measure`; milliseconds), the other measured rows kept."""
+    from elastocav.theory import DENSITY_MODELS, predict_density
+
+    per_set = [r for r in payload["per_set"] if r["model"] != "theory"]
+    for ref in payload["reference"]:
+        params = get_preset(ref["set"])
+        for density_model in DENSITY_MODELS:
+            start = time.perf_counter()
+            pred = predict_density(params, model=density_model)
+            wall = time.perf_counter() - start
+            per_set.append(
+                {
+                    "set": ref["set"],
+                    "model": "theory",
+                    "setting": {"density_model": density_model},
+                    "errors": {
+                        "density": pred.n / ref["reference"]["n"] - 1,
+                        "final_radius": pred.R_final / ref["reference"]["R"] - 1,
+                    },
+                    "scatter": {},
+                    "wall_time": wall,
+                }
+            )
+    order = {"theory": 0, "reduced": 1, "3d": 2}
+    per_set.sort(key=lambda r: order[r["model"]])
+    return {
+        **payload,
+        "per_set": per_set,
+        "rows": combine(per_set),
+        "theory_rows_updated": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+        + " by python bench/tradeoff.py --ensemble-only",
+    }
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--box", type=float, default=200.0)
+    parser.add_argument("--quick", action="store_true", help="100 um box, 2 seeds, h = 5 and 4 um")
+    parser.add_argument(
+        "--point-seeds", type=int, default=None, help="seeds of the forward-Euler point rows"
+    )
+    parser.add_argument(
+        "--ensemble-only",
+        action="store_true",
+        help="keep the measured rows of --out; redo only the ensemble table and the plot",
+    )
+    parser.add_argument("--out", type=Path, default=ROOT / "elastocav" / "data" / "tradeoff.json")
+    args = parser.parse_args(argv)
+    if args.ensemble_only:
+        payload = json.loads(args.out.read_text())
+        payload = _refresh_theory_rows(payload)
+        write_json_atomic(args.out, payload)
+    else:
+        if args.quick:
+            seeds, box, spacings = (1, 2), 100.0, (5.0, 4.0)
+        else:
+            seeds, box, spacings = tuple(range(1, args.seeds + 1)), args.box, (5.0, 4.0, 2.5)
+        rows, refs = [], []
+        for name in SETS:
+            r, ref = measure(name, seeds, box, spacings, args.quick, args.point_seeds)
+            rows += r
+            refs.append(ref)
+        command = "python bench/tradeoff.py" + "".join(
+            f" {a}" for a in (argv if argv is not None else sys.argv[1:])
         )
-        ax.legend()
-        savefig_atomic(fig, ROOT / "bench" / "tradeoff.png", dpi=110)
+        payload = {
+            "generated_by": command,
+            "date": time.strftime("%Y-%m-%d"),
+            "reference": refs,
+            "note": "errors relative to the 3D sphere-coupling ensemble at the finest grid (same "
+            "seeds); the larger |error| of the Fig. 2 and Fig. 3 sets; wall times on the benchmark "
+            "machine",
+            "rows": combine(rows),
+            "per_set": rows,
+            "units": {
+                "errors": "1 (relative)",
+                "scatter": "1 (relative)",
+                "wall_time": "s",
+                "setting.grid_spacing": "um",
+                "setting.box": "um",
+                "setting.n_cells": "1",
+                "setting.rtol": "1",
+                "setting.error_tolerance": "1",
+                "setting.growth_tolerance": "1",
+            },
+        }
+        if not args.quick:
+            write_json_atomic(args.out, payload)  # standard JSON: an unmeasured value is null
+    text = _knob_table(payload)
+    if not args.quick:
+        from elastocav.app.error_map import ErrorMap
+        from elastocav.ensemble import load_reference_ensemble
+
+        ensemble = load_reference_ensemble()
+        error_map = ErrorMap(ensemble)
+        text += "\n\n" + ensemble_section(ensemble, error_map)
+        text += (
+            "\n\n![predicted vs 3D](tradeoff.png)\n\n"
+            "`tradeoff.png`: each fast model's n and R against the 3D ensemble's, log-log, with the "
+            "1:1 line (filled markers: fit points, open: test points)."
+        )
+        write_text_atomic(
+            ROOT / "bench" / "tradeoff.md", "# Speed-accuracy trade\n\n" + text + "\n"
+        )
+        plot_predicted_vs_3d(ensemble, error_map, ROOT / "bench" / "tradeoff.png")
+    print(text)
 
 
 if __name__ == "__main__":

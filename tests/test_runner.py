@@ -12,7 +12,7 @@ import elastocav
 from elastocav.app.cli import main
 from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
 from elastocav.app.scene import SceneError, load_scene, parse_scene
-from elastocav.theory import solve_density
+from elastocav.theory import DENSITY_MODELS, predict_density, solve_density
 
 SCENES = sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml"))
 
@@ -53,6 +53,11 @@ def _table():
     return TradeoffTable(rows=rows, source="test table")
 
 
+def _si_table():
+    (row,) = [r for r in _table().rows if r["model"] == "theory"]
+    return TradeoffTable(rows=(row,), source="test table")
+
+
 @pytest.mark.parametrize(
     ("accuracy", "domain", "model", "meets"),
     [
@@ -91,8 +96,16 @@ def test_unmeasured_observable_is_not_called_accurate():
 
 
 def test_forced_theory_run_gives_the_theory(tmp_path):
+    # the theory's setting is its density model: the map picks the one that meets the target
+    # (since the error map, the absorber model on the default scene; the SI theory stays
+    # solve_density)
     result = run_scene(parse_scene({}), forced=Model.THEORY)
-    assert result.observables["density"] == solve_density(result.scene.params)
+    density_model = result.choice.setting["density_model"]
+    assert density_model in DENSITY_MODELS
+    expected = predict_density(result.scene.params, model=density_model)
+    assert result.observables["density"] == expected.n
+    si = run_scene(parse_scene({}), forced=Model.THEORY, table=_si_table())
+    assert si.observables["density"] == solve_density(si.scene.params)
     path = result.save(tmp_path / "run.h5")
     with h5py.File(path) as h5:
         assert h5.attrs["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
@@ -102,8 +115,9 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
 def test_shipped_table_is_from_the_benchmark():
     """Provenance of elastocav/data/tradeoff.json (written by ``python bench/tradeoff.py``): its
     rows are the benchmark's combine() of its per-set rows, the 3D references are whole droplet
-    counts, and the theory's errors recompute from the stored references with today's theory (so a
-    change of the theory that moves them requires regenerating the table)."""
+    counts, and every density model's errors recompute from the stored references with today's
+    theory (so a change of a density model that moves them requires
+    ``python bench/tradeoff.py --ensemble-only``)."""
     from importlib import resources
 
     from elastocav import get_preset
@@ -116,18 +130,25 @@ def test_shipped_table_is_from_the_benchmark():
     assert data["generated_by"] == "python bench/tradeoff.py"
     tradeoff = _load_bench("tradeoff")
     assert tradeoff.combine(data["per_set"]) == data["rows"]
-    errors = {"density": [], "final_radius": []}
-    for ref in data["reference"]:
-        # the reference density is the mean count of cavitated droplets over the seeds' boxes
-        count = ref["reference"]["n"] * ref["box"] ** 3 * len(ref["seeds"])
-        assert count == pytest.approx(round(count), abs=1e-6)
-        pred = predict_density(get_preset(ref["set"]))
-        errors["density"].append(pred.n / ref["reference"]["n"] - 1)
-        errors["final_radius"].append(pred.R_final / ref["reference"]["R"] - 1)
-    (theory_row,) = [r for r in data["rows"] if r["model"] == "theory"]
-    for obs, values in errors.items():
-        # combine() keeps the larger |error| of the two sets; same arithmetic, so to round-off
-        assert theory_row["errors"][obs] == pytest.approx(max(values, key=abs), rel=1e-9)
+    from elastocav.theory import DENSITY_MODELS
+
+    for density_model in DENSITY_MODELS:
+        errors = {"density": [], "final_radius": []}
+        for ref in data["reference"]:
+            # the reference density is the mean count of cavitated droplets over the seeds' boxes
+            count = ref["reference"]["n"] * ref["box"] ** 3 * len(ref["seeds"])
+            assert count == pytest.approx(round(count), abs=1e-6)
+            pred = predict_density(get_preset(ref["set"]), model=density_model)
+            errors["density"].append(pred.n / ref["reference"]["n"] - 1)
+            errors["final_radius"].append(pred.R_final / ref["reference"]["R"] - 1)
+        (theory_row,) = [
+            r
+            for r in data["rows"]
+            if r["model"] == "theory" and r["setting"] == {"density_model": density_model}
+        ]
+        for obs, values in errors.items():
+            # combine() keeps the larger |error| of the two sets; same arithmetic, so to round-off
+            assert theory_row["errors"][obs] == pytest.approx(max(values, key=abs), rel=1e-9)
 
 
 def _load_bench(name):

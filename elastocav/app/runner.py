@@ -8,9 +8,13 @@ Three models, from cheap to expensive:
 * ``3d`` -- the many-droplet solver (:mod:`elastocav.validation`): everything, spatial statistics
   and size distributions included.
 
-How accurate each model is, and what it costs, is measured by ``bench/tradeoff.py`` against a 3D
-reference ensemble and shipped as ``elastocav/data/tradeoff.json``; :func:`choose_model` reads that
-table and nothing else. A model whose measured error exceeds the target is not called accurate:
+How accurate each model is, and what it costs, is measured against 3D references: what each
+setting costs and the 3D solver's own (discretisation and statistical) error come from
+``bench/tradeoff.py`` (``elastocav/data/tradeoff.json``); the systematic error of the fast models
+(the theory's density models and the cell model) for the density and the final radius comes from
+the error map over the 3D reference ensemble (:mod:`elastocav.app.error_map`), evaluated at the
+scene's parameters, with its leave-one-out uncertainty; a scene outside the ensemble's design says
+so in its reason. A model whose measured error exceeds the target is not called accurate:
 when no model meets the target the most accurate one that can deliver runs, and the choice says so.
 """
 
@@ -28,12 +32,13 @@ from typing import ClassVar
 
 import numpy as np
 
+from elastocav.app.error_map import ErrorMap, default_error_map
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.progress import progress_enabled
 from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.results import SUMMARY_UNITS, Record, Result
 from elastocav.storage import savefig_atomic, to_json_compatible
-from elastocav.theory.density import predict_density
+from elastocav.theory import DEFAULT_DENSITY_MODEL, predict_density
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
 
@@ -99,26 +104,84 @@ class Choice:
     expected_errors: dict[str, float]
     expected_time: float
     meets_target: bool
+    systematic_errors: dict[str, float] = field(default_factory=dict)
+    """Observable -> the systematic part of ``expected_errors`` (the rest is statistical: a 3D run's
+    scatter, or the error map's leave-one-out uncertainty)."""
 
 
-def _expected_error(row: dict, observable: Observable, box: float | None = None) -> float:
-    """Systematic error plus the statistical scatter of one run; inf where nothing was measured.
+def _map_key(model: Model, setting: dict) -> str | None:
+    """The error map's key of a table row (None: the map does not cover the model)."""
+    if model is Model.THEORY:
+        return f"theory:{setting.get('density_model', DEFAULT_DENSITY_MODEL)}"
+    if model is Model.REDUCED:
+        return "reduced"
+    return None
 
-    The scatter of a 3D run was measured in the benchmark's box; in a box of side ``box`` it scales
-    like 1/sqrt(number of cavitated droplets), i.e. (box_benchmark / box)^(3/2).
+
+#: The cell model's setting the ensemble's predictions were made with (bench/reference_ensemble.py:
+#: density_dynamic_details' defaults).
+_MAPPED_REDUCED_SETTING = {"n_cells": 24, "rtol": 1e-3}
+
+
+def _error_parts(
+    row: dict,
+    observable: Observable,
+    box: float | None = None,
+    *,
+    params=None,
+    error_map: ErrorMap | None = None,
+    table: TradeoffTable | None = None,
+) -> tuple[float, float, object]:
+    """(systematic, statistical, map estimate or None) relative error of one table row.
+
+    With an error map that covers the row's model and the observable: the map's interpolated
+    |error| at ``params`` (plus, for a cell-model setting other than the mapped one, the difference
+    of the two settings' errors in the table) and its leave-one-out uncertainty. Otherwise the
+    table's error and the statistical scatter of one run; the scatter of a 3D run was measured in
+    the benchmark's box and scales like 1/sqrt(number of cavitated droplets), i.e.
+    (box_benchmark / box)^(3/2). inf where nothing was measured.
     """
+    model = Model(row["model"])
+    key = _map_key(model, row["setting"])
+    if error_map is not None and key is not None and params is not None:
+        estimate = error_map.estimate(params, key, observable.value)
+        if estimate is not None:
+            offset = 0.0
+            if model is Model.REDUCED and table is not None:
+                mapped = next(
+                    (
+                        r
+                        for r in table.settings(Model.REDUCED)
+                        if r["setting"] == _MAPPED_REDUCED_SETTING
+                    ),
+                    None,
+                )
+                own, ref = row["errors"].get(observable.value), None
+                if mapped is not None:
+                    ref = mapped["errors"].get(observable.value)
+                if own is not None and ref is not None:
+                    offset = abs(own - ref)
+            return abs(estimate.error) + offset, estimate.uncertainty, estimate
     error = row["errors"].get(observable.value)
     if error is None:
-        return math.inf
+        return math.inf, 0.0, None
     scatter = row.get("scatter", {}).get(observable.value) or 0.0  # null: not measured
     measured_box = row["setting"].get("box")
     if scatter and box is not None and measured_box is not None:
         scatter *= (measured_box / box) ** 1.5
-    return abs(error) + scatter
+    return abs(error), scatter, None
 
 
-def _worst_error(row: dict, observables, box: float | None = None) -> float:
-    return max(_expected_error(row, o, box) for o in observables)
+def _expected_error(
+    row: dict, observable: Observable, box: float | None = None, **map_args
+) -> float:
+    """Systematic error plus the statistical one (:func:`_error_parts`); inf where unmeasured."""
+    systematic, statistical, _ = _error_parts(row, observable, box, **map_args)
+    return systematic + statistical
+
+
+def _worst_error(row: dict, observables, box: float | None = None, **map_args) -> float:
+    return max(_expected_error(row, o, box, **map_args) for o in observables)
 
 
 #: How the report names each model.
@@ -138,6 +201,37 @@ _ERROR_ORIGINS = {
     "measured in a 200 um box and scaled to this one); the grid spacing adds below 1 %",
 }
 
+#: How the report names the theory's density models (elastocav.theory.DENSITY_MODELS) and where
+#: their errors come from; a model missing here is named by its key.
+_DENSITY_MODEL_NAMES = {
+    "si": "the SI's mean-field theory",
+    "absorber": "the SI self-consistency around the grown absorber, docs/beyond_si_theory.md",
+}
+_DENSITY_MODEL_ORIGINS = {
+    "absorber": "a closure of the SI theory calibrated on the fit points of the 3D reference "
+    "ensemble; its error map is built on the test points only (out of sample)",
+}
+
+
+def _density_model(choice: Choice) -> str | None:
+    if choice.model is not Model.THEORY:
+        return None
+    return choice.setting.get("density_model", DEFAULT_DENSITY_MODEL)
+
+
+def _model_title(choice: Choice) -> str:
+    """The model as the report names it (the theory with its density model)."""
+    name = _density_model(choice)
+    if name is None:
+        return _MODEL_NAMES[choice.model]
+    return f"theory ({_DENSITY_MODEL_NAMES.get(name, name)})"
+
+
+def _error_origin(choice: Choice) -> str:
+    name = _density_model(choice)
+    return _DENSITY_MODEL_ORIGINS.get(name, _ERROR_ORIGINS[choice.model])
+
+
 #: Label and unit of each observable in the report ("relative": a fraction, printed in %).
 _OBSERVABLE_LABELS = {
     "density": ("density of cavitated droplets n", "1/um^3"),
@@ -156,7 +250,8 @@ _OBSERVABLE_LABELS = {
 
 def _setting_text(setting: dict) -> str:
     """The model's resolution knobs (the benchmark's box is where its error was measured)."""
-    setting = {k: v for k, v in setting.items() if k != "box"}
+    # the box is where the benchmark measured; a density model is named in the model's title
+    setting = {k: v for k, v in setting.items() if k not in ("box", "density_model")}
     units = {"grid_spacing": " um"}
     return ", ".join(
         f"{k} = {v:g}{units.get(k, '')}" if isinstance(v, float) else f"{k} = {v}"
@@ -178,27 +273,47 @@ def _protocol_text(params) -> str:
 
 
 def _error_sources(choice: Choice) -> dict[str, tuple[float, float]]:
-    """observable -> (systematic, statistical) relative error of the chosen table row."""
-    try:
-        rows = TradeoffTable.load().settings(choice.model)
-    except (OSError, KeyError, ValueError):
-        return {}
-    row = next((r for r in rows if r["setting"] == choice.setting), None)
-    if row is None:
-        return {}
+    """observable -> (systematic, statistical) relative error of the choice."""
     out = {}
     for key, total in choice.expected_errors.items():
-        systematic = row["errors"].get(key)
+        systematic = choice.systematic_errors.get(key)
         if systematic is not None and math.isfinite(total):
-            out[key] = (abs(systematic), max(total - abs(systematic), 0.0))
+            out[key] = (systematic, max(total - systematic, 0.0))
     return out
 
 
-def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = None) -> Choice:
+def _map_note(estimates: list, error_map: ErrorMap) -> str:
+    """Where the fast models' errors come from, and whether the scene is inside the design."""
+    if not estimates:
+        return ""
+    first = estimates[0]
+    outside = sorted({name for e in estimates for name in e.outside})
+    text = (
+        f" [errors of the fast models from the error map over the 3D reference ensemble "
+        f"({error_map.source}; {first.points} {first.group.replace('_', '-')} points)"
+    )
+    if outside:
+        text += (
+            "; WARNING: the scene lies outside the ensemble's design in "
+            + ", ".join(outside)
+            + ", so these errors are extrapolated"
+        )
+    return text + "]"
+
+
+def choose_model(
+    scene: Scene,
+    table: TradeoffTable,
+    *,
+    forced: Model | None = None,
+    error_map: ErrorMap | None = None,
+) -> Choice:
     """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
 
     Only models that can run the scene's pressure law are candidates (``params.material.supports``;
-    a law that the cell model cannot run goes to the theory or the 3D solver).
+    a law that the cell model cannot run goes to the theory or the 3D solver). With ``error_map``
+    the fast models' errors of density and final radius are the map's at the scene's parameters
+    (:func:`_error_parts`); without, the table's.
     """
     wanted = set(scene.observables)
     material = scene.params.material
@@ -238,7 +353,8 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
             f"no measured setting in {table.source} for models {[m.value for m in candidates]}"
         )
     box = None if scene.domain is None else scene.domain.box
-    scored = [(m, r, _worst_error(r, scene.observables, box)) for m, r in rows]
+    map_args = {"params": scene.params, "error_map": error_map, "table": table}
+    scored = [(m, r, _worst_error(r, scene.observables, box, **map_args)) for m, r in rows]
     meeting = [s for s in scored if s[2] <= scene.accuracy]
     if meeting:
         model, row, worst = min(meeting, key=lambda s: s[1]["wall_time"])
@@ -262,9 +378,17 @@ def choose_model(scene: Scene, table: TradeoffTable, *, forced: Model | None = N
         ok = False
     if forced is not None:
         reason = f"forced with --model; {reason}"
-    reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
-    errors = {o.value: _expected_error(row, o, box) for o in scene.observables}
-    return Choice(model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok)
+    parts = {o.value: _error_parts(row, o, box, **map_args) for o in scene.observables}
+    estimates = [p[2] for p in parts.values() if p[2] is not None]
+    if len(estimates) < len(parts):
+        reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
+    if estimates:
+        reason += _map_note(estimates, error_map)
+    errors = {k: p[0] + p[1] for k, p in parts.items()}
+    systematic = {k: p[0] for k, p in parts.items() if math.isfinite(p[0])}
+    return Choice(
+        model, dict(row["setting"]), reason, errors, float(row["wall_time"]), ok, systematic
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -375,7 +499,7 @@ class RunResult(Result):
         )
         for ax, panel in zip(np.atleast_1d(axes), panels, strict=True):
             getattr(self, f"_plot_{panel}")(ax)
-        fig.suptitle(f"{self.scene.name}: {_MODEL_NAMES[self.choice.model]}")
+        fig.suptitle(f"{self.scene.name}: {_model_title(self.choice)}")
         try:
             return savefig_atomic(fig, path, dpi=110)
         finally:
@@ -469,11 +593,11 @@ class RunResult(Result):
         lines = [
             f"scene {scene.name!r}: {params.pressure_law} law, accuracy wanted "
             f"{scene.accuracy:.0%} relative",
-            f"model: {_MODEL_NAMES[choice.model]}"
-            + (f" ({_setting_text(choice.setting)})" if choice.setting else ""),
+            f"model: {_model_title(choice)}"
+            + (f" ({_setting_text(choice.setting)})" if _setting_text(choice.setting) else ""),
             f"  why: {choice.reason}",
-            "  expected error (relative; systematic against the 3D reference plus the scatter of "
-            "one run):",
+            "  expected error (relative; systematic against the 3D reference plus a statistical "
+            "part: the scatter of one 3D run, or the error map's leave-one-out uncertainty):",
         ]
         sources = _error_sources(choice)
         for key, value in choice.expected_errors.items():
@@ -487,7 +611,7 @@ class RunResult(Result):
                 else f" (systematic {systematic:.0%}, statistical {scatter:.0%})"
             )
             lines.append(f"    {key:<24s} {value:.0%} relative{detail}")
-        lines.append(f"  where it comes from: {_ERROR_ORIGINS[choice.model]}")
+        lines.append(f"  where it comes from: {_error_origin(choice)}")
         lines.append(f"protocol: {_protocol_text(params)}")
         lines.append("results:")
         for key, value in self.observables.items():
@@ -557,6 +681,7 @@ class RunResult(Result):
 
     def _units(self) -> dict[str, str]:
         errors = {f"expected_errors.{k}": "1" for k in self.choice.expected_errors}
+        errors |= {f"systematic_errors.{k}": "1" for k in self.choice.systematic_errors}
         vocabulary = {f"observables.{k}": u for k, u in SUMMARY_UNITS.items()}  # n, R_mean, ...
         return {**vocabulary, **self.UNITS, **errors}
 
@@ -589,6 +714,7 @@ class RunResult(Result):
             groups={
                 "setting": dict(choice.setting),
                 "expected_errors": dict(choice.expected_errors),
+                "systematic_errors": dict(choice.systematic_errors),
                 "observables": dict(self.observables),
             },
             diagnostics=None,
@@ -620,6 +746,7 @@ class RunResult(Result):
             expected_errors=g["expected_errors"],
             expected_time=s["expected_time"],
             meets_target=s["meets_target"],
+            systematic_errors=g.get("systematic_errors", {}),
         )
         return cls(scene, choice, g["observables"], s["wall_time"], record.arrays)
 
@@ -633,7 +760,7 @@ def _check_stop(stop_reason: str, complete: str, t: float) -> None:
 
 
 def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
-    pred = predict_density(scene.params)
+    pred = predict_density(scene.params, model=setting.get("density_model", DEFAULT_DENSITY_MODEL))
     return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
 
 
@@ -679,10 +806,14 @@ def _run_3d(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     )
     droplets = sample_droplets(params, box.length, rng=scene.seed)
     t_end = scene.t_end if scene.t_end is not None else params.t_final
-    config = SolverConfig(
-        coupling=setting.get("coupling", "sphere"),
-        growth_tolerance=float(setting.get("growth_tolerance", 0.01)),
-    )
+    # the table row's knobs: coupling, integrator (None: the coupling's default, explicit for the
+    # point sink) and etd2's error tolerance (growth_tolerance steers only integrator 'fast')
+    coupling = setting.get("coupling", "sphere")
+    knobs = {"coupling": coupling, "integrator": setting.get("integrator")}
+    if coupling != "point":
+        knobs["error_tolerance"] = float(setting.get("error_tolerance", 1e-2))
+        knobs["growth_tolerance"] = float(setting.get("growth_tolerance", 0.01))
+    config = SolverConfig(**knobs)
     result = simulate_droplets(params, box, droplets, t_end=t_end, config=config, progress=progress)
     _check_stop(result.diagnostics["stop_reason"], "t_end", result.diagnostics["t"])
     R = result.radii[-1]
@@ -726,15 +857,19 @@ def run_scene(
     forced: Model | None = None,
     table: TradeoffTable | None = None,
     progress: bool | None = False,
+    error_map: ErrorMap | None = None,
 ) -> RunResult:
     """Choose the model for ``scene`` (or take ``forced``) and run it.
 
     ``progress``: show the model's progress bars (None: when stderr is a terminal). A model run
     interrupted by Ctrl-C raises ``KeyboardInterrupt``, one that stops early ``RuntimeError``:
-    neither returns a partial result as if it were final.
+    neither returns a partial result as if it were final. Without ``table`` the shipped table and
+    error map are used; with a ``table`` only the given ``error_map`` (None: the table's errors).
     """
-    table = TradeoffTable.load() if table is None else table
-    choice = choose_model(scene, table, forced=forced)
+    if table is None:  # the shipped table goes with the shipped error map
+        table = TradeoffTable.load()
+        error_map = default_error_map() if error_map is None else error_map
+    choice = choose_model(scene, table, forced=forced, error_map=error_map)
     start = time.perf_counter()
     observables, arrays = _RUNNERS[choice.model](scene, choice.setting, progress_enabled(progress))
     return RunResult(scene, choice, observables, time.perf_counter() - start, arrays)

@@ -1,0 +1,110 @@
+"""The shipped 3D reference ensemble (elastocav/data/reference_ensemble.json, written by
+``python bench/reference_ensemble.py``): its design, split, statistics and provenance."""
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from elastocav.ensemble import load_reference_ensemble
+from elastocav.parameters import Parameters
+
+ROOT = Path(__file__).resolve().parents[1]
+#: The split as published on the notice board at 20:18 UTC 2026-12-15, before any model was fitted;
+#: pinned here so that it cannot move silently.
+TEST_POINTS = {
+    "br02",
+    "br05",
+    "br08",
+    "br11",
+    "br14",
+    "br17",
+    "br20",
+    "br23",
+    "nh_stiff_sparse_slow",
+    "multi_fast_slow",
+}
+
+
+@pytest.fixture(scope="module")
+def ensemble():
+    return load_reference_ensemble()
+
+
+def _bench():
+    path = ROOT / "bench" / "reference_ensemble.py"
+    spec = importlib.util.spec_from_file_location("bench_reference_ensemble", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_design_has_the_points_the_issue_asks_for(ensemble):
+    kinds = [p.kind for p in ensemble]
+    assert kinds.count("breakage") >= 24
+    assert kinds.count("neo_hookean") >= 3
+    assert kinds.count("multi_rate") >= 3
+    assert all(p.params.rate_changes for p in ensemble.select(kind="multi_rate"))
+    assert {p.id for p in ensemble.select(split="test")} == TEST_POINTS
+    assert all(p.split == ("test" if p.index % 3 == 2 else "fit") for p in ensemble)
+    # the Breakage design spans the issue's ranges: alpha 1e-6..1e-4, E 30 kPa..1 MPa,
+    # eta/m 1e4..1e6 E um^3, R_cav 0.5..3 um, D 5..200 um^2/s; half the points with independent
+    # pressures (P_cav_min != E)
+    breakage = ensemble.select(kind="breakage")
+    for name, lo, hi in (("alpha", 1e-6, 1e-4), ("E", 30e3, 1e6), ("R_cav", 0.5, 3), ("D", 5, 200)):
+        values = [getattr(p.params, name) for p in breakage]
+        assert lo <= min(values) and max(values) <= hi
+        assert math.log(max(values) / min(values)) > 0.7 * math.log(hi / lo), name
+    ratios = [p.params.eta_over_m / p.params.E for p in breakage]
+    assert 1e4 <= min(ratios) and max(ratios) <= 1e6
+    independent = [p for p in breakage if p.params.P_cav_min != pytest.approx(p.params.E)]
+    assert len(independent) == len(breakage) // 2
+    assert all(p.params.P_inf < p.params.P_cav_min for p in breakage)
+
+
+def test_the_file_is_the_frozen_design_of_the_bench_script(ensemble):
+    """The points are those of bench/reference_ensemble_design.json, and its Breakage points are
+    today's scipy Sobol draw of bench/reference_ensemble.py (same seed, same ranges)."""
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())["points"]
+    assert [p.id for p in ensemble] == [f["id"] for f in frozen]
+    for point, f in zip(ensemble, frozen, strict=True):
+        assert point.params == Parameters.from_dict(f["params"])
+        assert point.record["settings"]["box"] == f["settings"]["box"]
+    bench = _bench()
+    for row, f in enumerate(frozen[: bench.N_BREAKAGE]):
+        assert f["sobol_row"] == row  # no design point was skipped
+    sobol = bench.qmc.Sobol(d=len(bench.RANGES), scramble=True, seed=bench.SOBOL_SEED).random(64)
+    for i, f in enumerate(frozen[: bench.N_BREAKAGE]):
+        params = bench._breakage_point(bench._scale(sobol[f["sobol_row"]]), i % 2 == 1)
+        assert params == Parameters.from_dict(f["params"])
+
+
+def test_every_point_has_its_statistics_and_provenance(ensemble):
+    meta = ensemble.meta
+    assert meta["generated_by"].startswith("python bench/reference_ensemble.py")
+    assert meta["package_version"] and len(meta["git_commit"]) == 40
+    for p in ensemble:
+        r, s = p.record["result"], p.record["settings"]
+        runs = p.record["runs"]
+        assert r["seeds_done"] >= 1, p.id
+        if r["seeds_done"] < 2:  # no scatter to measure: no standard error, flagged
+            assert p.n_se is None and not r["n_se_below_5pc"] and not meta["complete"]
+            continue
+        assert len(runs) == r["seeds_done"] and {x["seed"] for x in runs} <= set(p.record["seeds"])
+        for run in runs:
+            assert run["stop_reason"] == "t_end" and run["conservation_error"] < 1e-10
+            assert run["wall_time"] > 0 and run["steps"] > 0
+        assert s["box"] > 0 and s["grid_spacing"] > 0 and s["config"]["dt_max"] > 0
+        # n is the pooled count over the seeds' boxes; the SE is the seed scatter but not below
+        # the Poisson 1/sqrt(N), and the 5 % flag says which
+        volume = s["box"] ** 3
+        assert p.n == pytest.approx(sum(r["cavitated_counts"]) / (len(runs) * volume), rel=1e-12)
+        assert r["n_se_poisson"] == pytest.approx(1 / math.sqrt(sum(r["cavitated_counts"])))
+        assert p.n_se is not None and p.n_se >= r["n_se_poisson"] - 1e-15
+        assert r["n_se_below_5pc"] == (p.n_se < 0.05)
+        assert p.R_mean > p.params.R_cav and p.R_mean_se is not None
+        # the fast models' predictions at the point are recorded (or why they failed)
+        for model in ("si", "reduced"):
+            assert "n" in p.predictions[model] or "error" in p.predictions[model]
