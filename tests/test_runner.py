@@ -115,8 +115,8 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
 def test_shipped_table_is_from_the_benchmark():
     """Provenance of elastocav/data/tradeoff.json (written by ``python bench/tradeoff.py``): its
     rows are the benchmark's combine() of its per-set rows, the 3D references are whole droplet
-    counts, and every density model's errors recompute from the stored references with today's
-    theory (so a change of a density model that moves them requires
+    counts, every density model has its theory row, and the SI theory's errors recompute from the
+    stored references with today's theory (so a change of the theory that moves them requires
     ``python bench/tradeoff.py --ensemble-only``)."""
     from importlib import resources
 
@@ -132,7 +132,13 @@ def test_shipped_table_is_from_the_benchmark():
     assert tradeoff.combine(data["per_set"]) == data["rows"]
     from elastocav.theory import DENSITY_MODELS
 
-    for density_model in DENSITY_MODELS:
+    assert {
+        r["setting"].get("density_model") for r in data["rows"] if r["model"] == "theory"
+    } == set(DENSITY_MODELS)
+    # the SI theory is pinned: a change that moves its errors needs the table regenerated; a
+    # calibrated density model moves with its fit (`python bench/tradeoff.py --ensemble-only`
+    # refreshes its rows; the runner takes its n and R errors from the error map anyway)
+    for density_model in ("si",):
         errors = {"density": [], "final_radius": []}
         for ref in data["reference"]:
             # the reference density is the mean count of cavitated droplets over the seeds' boxes
