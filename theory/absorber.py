@@ -16,47 +16,52 @@ and fewer droplets cavitate per cell.
 
 Equations (labels used in ``docs/beyond_si_theory.md``):
 
-[A1] Excess at :math:`\bar t`. At the SI time :math:`\bar t` (Eq. [bar_t]), an undepleted cell holds
-     the excess over the cavitated droplet's equilibrium :math:`c_\mathrm{eq}(P_\infty)=p_\infty c_\mathrm{sat}`,
+**[A1] Excess at** :math:`\bar t`. At the SI time :math:`\bar t` (Eq. [bar_t]) an undepleted cell
+holds the excess over the cavitated droplet's equilibrium
+:math:`c_\mathrm{eq}(P_\infty) = p_\infty c_\mathrm{sat}`:
 
-     .. math:: s(\bar t) = c_0 - p_\infty c_\mathrm{sat}(\bar t)
-        = c_0\left[1-\exp\left(-\frac{P_\mathrm{cav}^\mathrm{min}-P_\infty+\eta n/m}{c_\mathrm{in}k_BT}\right)\right].
+.. math:: s(\bar t) = c_0 - p_\infty c_\mathrm{sat}(\bar t)
+   = c_0\left[1-\exp\left(-\frac{P_\mathrm{cav}^\mathrm{min}-P_\infty+\eta n/m}{c_\mathrm{in}k_BT}\right)\right]
 
-[A2] Absorber volume. The absorber has taken the fraction :math:`\varphi` of the excess of its cell
-     (volume 1/n):
+**[A2] Absorber volume.** The absorber has taken the fraction :math:`\varphi` of the excess of its
+cell (volume 1/n):
 
-     .. math:: V_\mathrm{abs}(n) = V_\mathrm{cav} + \varphi\,\frac{s(\bar t)}{n\,c_\mathrm{in}},
-        \qquad R_\mathrm{abs} = \left(\frac{3V_\mathrm{abs}}{4\pi}\right)^{1/3} .
+.. math:: V_\mathrm{abs}(n) = V_\mathrm{cav} + \varphi\,\frac{s(\bar t)}{n\,c_\mathrm{in}},
+   \qquad R_\mathrm{abs} = \left(\frac{3V_\mathrm{abs}}{4\pi}\right)^{1/3}
 
-[A3] Self-consistency. The SI relation with :math:`R_\mathrm{cav} \to R_\mathrm{abs}(n)` in Eq.
-     [phi_of_r] (the profile's inner boundary and the lower end of the integral); roots, bounds and
-     the threshold-limited branch exactly as in :func:`~elastocav.theory.density.solve_density`.
+**[A3] Self-consistency.** The SI relation with :math:`R_\mathrm{cav} \to R_\mathrm{abs}(n)` in Eq.
+[phi_of_r] (the profile's inner boundary and the lower end of the integral); roots, bounds and the
+threshold-limited branch exactly as in :func:`~elastocav.theory.density.solve_density`.
 
-[A4] Final volume (material balance at the end of the quench). The dilute phase holds
-     :math:`p_\infty[c_0-\Delta c + \langle\Delta\rangle]` (the steady profile of Eq. [phi_of_r]
-     around the final droplet, averaged over the cell, with the last rate of the protocol), the
-     droplets that did not cavitate hold their ramp volume at the final driving, the rest is in the
-     n cavitated droplets:
+**[A4] Final volume** (material balance at the end of the quench). The dilute phase holds
+:math:`p_\infty[c_0-\Delta c + \langle\Delta\rangle]` (the steady profile of Eq. [phi_of_r] around
+the final droplet, averaged over the cell, with the last rate of the protocol), the droplets that did
+not cavitate hold their ramp volume at the final driving, the rest is in the n cavitated droplets:
 
-     .. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
-        - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle .
+.. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
+   - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle
 
-Dimensionless form. With the SI's groups -- :math:`\Pi_\eta = \eta n/(m\,c_\mathrm{in}k_BT)` (how far
-up the threshold distribution the n-th droplet sits), :math:`\Pi_D = \alpha L^2/(D\,s)` (supply
-during a diffusion time over the excess) and :math:`R/L` -- the absorber enters only via
-:math:`R_\mathrm{abs}/L = (n V_\mathrm{cav} + \varphi\, s/c_\mathrm{in})^{1/3}(4\pi/3)^{-1/3}`, i.e.
-through the one number :math:`\varphi` (a volume fraction of the cell's excess): :math:`\varphi = 0`
+**Dimensionless form.** The SI relation depends on the groups
+:math:`\Pi_\eta = \eta n/(m\,c_\mathrm{in}k_BT)` (how far up the threshold distribution the n-th
+droplet sits), :math:`\Pi_\mathrm{gap} = (P_\mathrm{cav}^\mathrm{min}-P_\infty)/c_\mathrm{in}k_BT`,
+:math:`\Pi_D = \alpha L^2/(D c_0)` (supply during one diffusion time over the cell, against the
+concentration scale) and :math:`R/L`. The absorber enters only through
+
+.. math:: \frac{R_\mathrm{abs}^3}{L^3} = \frac{R_\mathrm{cav}^3}{L^3} + \varphi\,\frac{s(\bar t)}{c_\mathrm{in}},
+
+i.e. through one number :math:`\varphi`, a volume fraction of the cell's excess: :math:`\varphi = 0`
 is the SI theory, :math:`\varphi = 1` an absorber that has taken all of it (the quasi-static limit,
-which overshoots: the profile then holds less than the cell's material). :math:`\varphi` is
-calibrated on the training points of the 3D reference ensemble (:data:`ABSORBED_FRACTION`, where its
-provenance is recorded); it also absorbs the effect of the random (gamma-distributed) cell volumes,
-which the single cell cannot represent.
+which overshoots: the steady profile then holds more than the material left in the cell).
+:math:`\varphi` is calibrated on the fit points of a 3D ensemble (:data:`ABSORBED_FRACTION`, where
+its provenance is recorded); it also absorbs the effect of the random (gamma-distributed) cell
+volumes, which one cell cannot represent.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 
 import numpy as np
 
@@ -79,6 +84,7 @@ from elastocav.theory.neo_hookean import common_threshold_density, has_common_th
 
 __all__ = [
     "ABSORBED_FRACTION",
+    "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
     "excess_at_t_bar",
@@ -89,10 +95,17 @@ __all__ = [
 ]
 
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
-#: when the constraint binds. Calibrated (least squares in log n) on the TRAINING points of the 3D
-#: reference ensemble only; see docs/beyond_si_theory.md for the fit, its command and the
-#: out-of-sample errors.
-ABSORBED_FRACTION = 0.2
+#: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
+#: errors) on the 14 Breakage FIT points of the provisional 3D runs, 0.2055 +- 0.039:
+#: ``python bench/absorber_fit.py --runs RUNS.jsonl --design DESIGN.json`` (docs/beyond_si_theory.md;
+#: the value chosen before any ensemble run, 0.2 from docs/figures/fig4_full.json, lies within).
+ABSORBED_FRACTION = 0.2055
+
+#: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
+#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of std/mean over
+#: the FIT points of the provisional 3D runs (docs/beyond_si_theory.md), 0.098 (range 0.06-0.19);
+#: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
+POLYDISPERSITY = 0.098
 
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 
@@ -192,28 +205,89 @@ def _mean_small_volume(params: Parameters, n: float, g_final: float) -> float:
     return float(0.5 * np.sum(_GL16_W * sphere_volume(R)))
 
 
-def final_mean_volume(n: float, params: Parameters) -> float:
-    """Mean volume (um^3) of a cavitated droplet at the end of the quench, Eq. [A4].
+def cell_screening(R, L):
+    """g(R/L) of Eq. [A4]: mean excess of the steady cell profile over the single-sink value.
 
-    Solved by fixed-point iteration for the final radius inside <Delta> (converges in a few steps:
-    <Delta> ~ alpha L^3/(3 D R) is a small part of the balance).
+    In the steady state of Eq. [phi_of_r] the droplet takes up the whole supply alpha v of its cell
+    (v = 4 pi L^3/3) and the cell's mean excess is g alpha v/(4 pi D R); g -> 1 for R << L.
     """
-    alpha_last = params.rate_changes[-1][1] if params.rate_changes else params.alpha
-    c_final = params.c0 - params.delta_c
-    kT = params.c_in_kT
-    p_inf = np.exp(params.material.cavitated_pressure() / kT)
+    k = 1.0 / 6.0  # alpha/(6D) with alpha = D = 1: g does not depend on them
+    return _mean_depletion(R, L, k) * 4.0 * np.pi * R / sphere_volume(L)
+
+
+def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
+    """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid."""
+    steps = len(S) - 1
+    h = (t_end - t_cav) / steps
+    A = 0.0
+    for i in range(steps):
+        t_mid = t_cav + (i + 0.5) * h
+        ramp = 1.0 if t_full <= t_cav else min(1.0, (t_mid - t_cav) / (t_full - t_cav))
+        n_now = max(n * ramp, 1e-300)
+        R = min(float(sphere_radius(v_cav + A / (n_now * c_in))), 0.999 * L)
+        lam = 4.0 * math.pi * D * R * n_now / float(cell_screening(R, L))
+        # exact step of A' = lam (S - A) with S linear: A -> S - S'/lam + (A - S + S'/lam) e^(-lam h)
+        lag = (S[i + 1] - S[i]) / (h * lam)
+        A = max(S[i + 1] - lag + (A - S[i] + lag) * math.exp(-lam * h), 0.0)
+    return A
+
+
+def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> float:
+    r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
+
+    [A4] The cavitated droplets (density n(t), rising linearly from 0 at t_cav to n at t_bar) take
+    up the excess of their cells as sinks of capacitance 4 pi D R (screened by the cell, g(R/L) of
+    :func:`cell_screening`), with the excess above c_eq of a cavitated droplet,
+    :math:`S(t) = c_0 - p_\infty c_\mathrm{sat}(t)` less what the nucleated droplets hold:
+
+    .. math:: \frac{\mathrm dA}{\mathrm dt} = \lambda(t)\,\bigl(S(t) - A\bigr),
+       \qquad \lambda = \frac{4\pi D R(t)\, n(t)}{g(R/L)}
+
+    (A: absorbed material per volume; at late times A lags S by the steady cell profile's mean
+    excess S'/lambda, the <Delta> of Eq. [phi_of_r]; early, and for fast quenches with slow
+    diffusion, the lag is the transient). Integrated exactly for S linear and lambda constant on
+    each of ``steps`` steps of the protocol's c_sat.
+
+    [A5] :math:`\bar V = V_\mathrm{cav} + A(t_\mathrm{final})/(n c_\mathrm{in})`; the mean
+    radius is :math:`\langle R\rangle = (3\bar V/4\pi)^{1/3}(1-\sigma^2)` (:func:`mean_radius`).
+
+    The droplets that did not cavitate hold their ramp volume at the final driving
+    (:func:`_mean_small_volume`, Breakage) and that material is not available.
+    """
+    protocol = CoolingProtocol.from_parameters(params)
+    c_in, kT = params.c_in, params.c_in_kT
+    P_cav = params.material.cavitated_pressure()
+    p_inf = math.exp(P_cav / kT)
     L = float(cell_radius(n))
-    k = alpha_last / (6.0 * params.D)
-    V = params.delta_c / (n * params.c_in)
-    for _ in range(8):
-        R = min(float(sphere_radius(V)), L)
-        depletion = float(_mean_depletion(R, L, k))
-        g_final = params.material.cavitated_pressure() + kT * np.log1p(depletion / c_final)
-        small = 0.0 if has_common_threshold(params) else _mean_small_volume(params, n, g_final)
-        V = (
-            params.c0 - p_inf * (c_final + depletion) - max(params.m - n, 0.0) * params.c_in * small
-        ) / (n * params.c_in)
-    return V
+    v_cav = float(sphere_volume(params.R_cav))
+    t_cav, t_end = first_cavitation_time(params), protocol.t_final
+    common = has_common_threshold(params)
+    t_full = t_cav if common else min(float(t_bar(n, params)), t_end)
+    c_sat = np.asarray(protocol.c_sat(np.linspace(t_cav, t_end, steps + 1)), dtype=float)
+    raw = params.c0 - p_inf * c_sat - n * c_in * v_cav  # S(t) before the nucleated droplets' share
+    # the share of the droplets that did not cavitate depends on the final driving, which depends
+    # on A: iterate, starting from the steady profile's mean excess (the share is a small part)
+    alpha_last = params.rate_changes[-1][1] if params.rate_changes else params.alpha
+    R_guess = min(float(sphere_radius(params.delta_c / (n * c_in))), L)
+    excess = float(_mean_depletion(R_guess, L, alpha_last / (6.0 * params.D)))
+    A = 0.0
+    for _ in range(1 if common else 3):
+        small = 0.0
+        if not common:
+            g_final = P_cav + kT * math.log1p(excess / (p_inf * (params.c0 - params.delta_c)))
+            small = max(params.m - n, 0.0) * c_in * _mean_small_volume(params, n, g_final)
+        A = _absorbed(raw - small, n, params.D, c_in, v_cav, L, t_cav, t_full, t_end)
+        excess = max(raw[-1] - small - A, 0.0)
+    return v_cav + max(A, 0.0) / (n * c_in)
+
+
+def mean_radius(V_mean, polydispersity: float = POLYDISPERSITY):
+    """<R> of droplets with mean volume V_mean (um^3) and std R/<R> = polydispersity, Eq. [A5].
+
+    With R = <R>(1 + e), <e^2> = sigma^2: <V> = (4 pi/3) <R>^3 (1 + 3 sigma^2) to second order,
+    so <R> = (3 <V>/4 pi)^(1/3) (1 - sigma^2).
+    """
+    return sphere_radius(V_mean) * (1.0 - polydispersity**2)
 
 
 def predict_density_absorber(
@@ -221,7 +295,7 @@ def predict_density_absorber(
 ) -> DensityPrediction:
     """The absorber model's prediction: n (Eq. [A3]), final radius (Eq. [A4]) and the SI's times.
 
-    ``R_final`` is the radius of the mean final volume of Eq. [A4]; ``V_final`` that volume;
+    ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     """
     n = solve_density_absorber(params, phi=phi)
@@ -238,7 +312,7 @@ def predict_density_absorber(
         t_cav=t_cav,
         t_final=protocol.t_final,
         V_final=v_final,
-        R_final=float(sphere_radius(v_final)),
+        R_final=float(mean_radius(v_final)),
         R_final_approx=float(sphere_radius(params.delta_c / (n * params.c_in))),
         material_fraction=n * params.c_in * v_final / params.c0,
         mean_distance=2.0 * L,

@@ -1,0 +1,279 @@
+"""Fit the absorber model's one constant on the FIT points of a 3D ensemble; errors on the TEST points.
+
+The absorbed fraction phi of Eq. [A2] (:data:`elastocav.theory.absorber.ABSORBED_FRACTION`) is the
+least-squares value of log(n_model / n_3D) over the fit points, each weighted by its 3D standard
+error (Poisson 1/sqrt(N) or the seed scatter, whichever is larger): the test points never enter.
+Prints the per-point table (fit and test separately) of the SI theory and the absorber model
+against 3D, for n and the mean radius R, and draws the predicted-vs-3D plot.
+
+Input: either the shipped ensemble (``elastocav/data/reference_ensemble.json``, format of
+``bench/reference_ensemble.py``) or a JSON-lines file of single 3D runs on the ensemble's design
+points (``--runs``, one object per run with id, split, count, n, R_mean, box; several seeds per
+point are pooled) together with the design file (``--design``).
+
+Run::
+
+    python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json --plot docs/figures/beyond_si_theory.png
+    python bench/absorber_fit.py --runs runs.jsonl --design reference_ensemble_design.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+import elastocav
+from elastocav.parameters import Parameters
+from elastocav.storage import write_json_atomic
+from elastocav.theory import NoCavitationError, predict_density
+from elastocav.theory.absorber import (
+    ABSORBED_FRACTION,
+    final_mean_volume,
+    mean_radius,
+    solve_density_absorber,
+)
+
+
+@dataclass
+class Point:
+    id: str
+    split: str
+    kind: str
+    params: Parameters
+    n: float
+    n_se: float  # relative
+    R: float
+    R_se: float  # relative
+    count: int
+
+
+def _from_ensemble(path: Path) -> list[Point]:
+    data = json.loads(path.read_text())
+    out = []
+    for rec in data["points"]:
+        res = rec["result"]
+        if res.get("n") is None:
+            continue
+        out.append(
+            Point(
+                rec["id"],
+                rec["split"],
+                rec["kind"],
+                Parameters.from_dict(rec["params"]),
+                float(res["n"]),
+                float(res.get("n_se") or math.nan),
+                float(res["R_mean"]),
+                float(res.get("R_mean_se") or math.nan),
+                int(res.get("count", 0) or 0),
+            )
+        )
+    return out
+
+
+def _from_runs(runs: Path, design: Path) -> list[Point]:
+    points = {p["id"]: p for p in json.loads(design.read_text())["points"]}
+    pooled: dict[str, list[dict]] = {}
+    for line in runs.read_text().splitlines():
+        if line.strip():
+            rec = json.loads(line)
+            pooled.setdefault(rec["id"], []).append(rec)
+    out = []
+    for pid, recs in pooled.items():
+        count = sum(r["count"] for r in recs)
+        volume = sum(r["box"] ** 3 for r in recs)
+        if count == 0:
+            continue
+        radii = np.concatenate([np.asarray(r["radii"], dtype=float) for r in recs])
+        per_seed = np.array([r["n"] for r in recs])
+        scatter = (
+            per_seed.std(ddof=1) / per_seed.mean() / math.sqrt(len(recs)) if len(recs) > 1 else 0
+        )
+        R_seed = np.array([r["R_mean"] for r in recs])
+        R_scatter = (
+            R_seed.std(ddof=1) / R_seed.mean() / math.sqrt(len(recs))
+            if len(recs) > 1
+            else radii.std() / radii.mean() / math.sqrt(count)
+        )
+        pt = points[pid]
+        out.append(
+            Point(
+                pid,
+                pt["split"],
+                pt["kind"],
+                Parameters.from_dict(pt["params"]),
+                count / volume,
+                max(1.0 / math.sqrt(count), scatter),
+                float(radii.mean()),
+                max(R_scatter, radii.std() / radii.mean() / math.sqrt(count)),
+                count,
+            )
+        )
+    return sorted(out, key=lambda p: (p.split, p.id))
+
+
+def absorber_n(point: Point, phi: float) -> float:
+    if point.params.rate_changes:
+        pass  # the density uses the first rate, as the SI theory does
+    return solve_density_absorber(point.params, phi=phi)
+
+
+def fit_phi(points: list[Point]) -> tuple[float, float]:
+    """Weighted least squares of log(n_model/n_3D) over ``points``; returns (phi, its 1-sigma)."""
+    fit = [p for p in points if p.kind == "breakage"]
+
+    def loss(phi):
+        return sum((math.log(absorber_n(p, phi) / p.n) / max(p.n_se, 1e-3)) ** 2 for p in fit)
+
+    best = minimize_scalar(loss, bounds=(0.0, 0.8), method="bounded", options={"xatol": 1e-4})
+    phi = float(best.x)
+    h = 0.01
+    curvature = (loss(phi + h) - 2 * loss(phi) + loss(phi - h)) / h**2
+    return phi, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
+
+
+def table(points: list[Point], phi: float) -> tuple[str, dict]:
+    rows = [
+        "| point | split | kind | N cav | n 3D (1/um^3) | se | SI err n | absorber err n | R 3D (um) | SI err R | absorber err R |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    errors: dict[str, dict[str, list[float]]] = {}
+    for p in points:
+        try:
+            si = predict_density(p.params, model="si")
+            n_abs = absorber_n(p, phi)
+            R_abs = float(mean_radius(final_mean_volume(n_abs, p.params)))
+        except NoCavitationError:
+            continue
+        e = {
+            "si_n": si.n / p.n - 1,
+            "abs_n": n_abs / p.n - 1,
+            "si_R": si.R_final / p.R - 1,
+            "abs_R": R_abs / p.R - 1,
+        }
+        for k, v in e.items():
+            errors.setdefault(p.split, {}).setdefault(k, []).append(v)
+        rows.append(
+            f"| {p.id} | {p.split} | {p.kind} | {p.count} | {p.n:.3e} | {p.n_se:.1%} | "
+            f"{e['si_n']:+.1%} | {e['abs_n']:+.1%} | {p.R:.2f} | {e['si_R']:+.1%} | {e['abs_R']:+.1%} |"
+        )
+    return "\n".join(rows), errors
+
+
+def summary(errors: dict) -> str:
+    lines = [
+        "| split | model | median abs err n | worst abs err n | median abs err R | worst abs err R |",
+        "|---|---|---|---|---|---|",
+    ]
+    for split, e in sorted(errors.items()):
+        for model in ("si", "abs"):
+            n = np.abs(e[f"{model}_n"])
+            R = np.abs(e[f"{model}_R"])
+            name = "SI theory" if model == "si" else "absorber"
+            lines.append(
+                f"| {split} | {name} | {np.median(n):.1%} | {n.max():.1%} | {np.median(R):.1%} | {R.max():.1%} |"
+            )
+    return "\n".join(lines)
+
+
+def plot(points: list[Point], phi: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    for split, marker in (("fit", "o"), ("test", "s")):
+        sel = [p for p in points if p.split == split]
+        x = np.array([p.n for p in sel])
+        xe = np.array([p.n * p.n_se for p in sel])
+        si = np.array([predict_density(p.params).n for p in sel])
+        ab = np.array([absorber_n(p, phi) for p in sel])
+        ax.errorbar(
+            x, si, xerr=xe, fmt=marker, mfc="none", color="tab:red", label=f"SI theory ({split})"
+        )
+        ax.errorbar(x, ab, xerr=xe, fmt=marker, color="tab:blue", label=f"absorber ({split})")
+    lo = min(p.n for p in points) / 2
+    hi = max(p.n for p in points) * 2
+    ax.plot([lo, hi], [lo, hi], "k-", lw=0.8, label="1:1")
+    ax.fill_between(
+        [lo, hi], [lo * 0.9, hi * 0.9], [lo * 1.1, hi * 1.1], color="0.9", label="+-10 %"
+    )
+    ax.set(xscale="log", yscale="log", xlim=(lo, hi), ylim=(lo, hi * 3))
+    ax.set_xlabel(r"3D solver: density $n$ of cavitated droplets ($\mu$m$^{-3}$)")
+    ax.set_ylabel(r"model: $n$ ($\mu$m$^{-3}$)")
+    ax.legend(fontsize=7, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--ensemble", type=Path)
+    parser.add_argument("--runs", type=Path)
+    parser.add_argument("--design", type=Path)
+    parser.add_argument("--phi", type=float, default=None, help="evaluate at this phi (no fit)")
+    parser.add_argument("--plot", type=Path)
+    parser.add_argument(
+        "--export", type=Path, help="write the pooled points (JSON) for the regression test"
+    )
+    args = parser.parse_args(argv)
+    if args.ensemble:
+        points = _from_ensemble(args.ensemble)
+    elif args.runs and args.design:
+        points = _from_runs(args.runs, args.design)
+    else:
+        parser.error("give --ensemble or --runs with --design")
+    fit_points = [p for p in points if p.split == "fit"]
+    if args.phi is None:
+        phi, phi_err = fit_phi(fit_points)
+        print(f"phi fitted on {len(fit_points)} fit points: {phi:.4f} +- {phi_err:.4f}")
+    else:
+        phi = args.phi
+        print(f"phi given: {phi} (module constant {ABSORBED_FRACTION})")
+    text, errors = table(points, phi)
+    print(text)
+    print()
+    print(summary(errors))
+    if args.export:
+        write_json_atomic(
+            args.export,
+            {
+                "provenance": {
+                    "command": " ".join(["python", "bench/absorber_fit.py", *sys.argv[1:]]),
+                    "runs": "bench/absorber_runs.py (one 3D run per design point and seed)",
+                    "design": "bench/reference_ensemble_design.json, ensemble branch 778c6f3",
+                    "version": elastocav.__version__,
+                    "phi_fit": phi,
+                },
+                "points": [
+                    {
+                        "id": p.id,
+                        "split": p.split,
+                        "kind": p.kind,
+                        "params": p.params.to_dict(),
+                        "n": p.n,
+                        "n_se": p.n_se,
+                        "R_mean": p.R,
+                        "R_mean_se": p.R_se,
+                        "count": p.count,
+                    }
+                    for p in points
+                ],
+            },
+        )
+        print(f"points: {args.export}")
+    if args.plot:
+        plot(points, phi, args.plot)
+        print(f"plot: {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
