@@ -211,21 +211,27 @@ def cell_screening(R, L):
     In the steady state of Eq. [phi_of_r] the droplet takes up the whole supply alpha v of its cell
     (v = 4 pi L^3/3) and the cell's mean excess is g alpha v/(4 pi D R); g -> 1 for R << L.
     """
-    k = 1.0 / 6.0  # alpha/(6D) with alpha = D = 1: g does not depend on them
-    return _mean_depletion(R, L, k) * 4.0 * np.pi * R / sphere_volume(L)
+    # <Delta> with alpha = D = 1 (k = 1/6; g depends on neither) over the single-sink value
+    # v/(4 pi R) = L^3/(3 R); plain arithmetic, for floats in the uptake loop and for arrays
+    return _mean_depletion(R, L, 1.0 / 6.0) * 3.0 * R / L**3
 
 
 def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
-    """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid."""
+    """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid.
+
+    Plain floats (a scalar loop of ``len(S) - 1`` steps; numpy's per-call overhead would dominate).
+    """
     steps = len(S) - 1
+    S = [float(x) for x in S]
     h = (t_end - t_cav) / steps
     A = 0.0
     for i in range(steps):
         t_mid = t_cav + (i + 0.5) * h
         ramp = 1.0 if t_full <= t_cav else min(1.0, (t_mid - t_cav) / (t_full - t_cav))
         n_now = max(n * ramp, 1e-300)
-        R = min(float(sphere_radius(v_cav + A / (n_now * c_in))), 0.999 * L)
-        lam = 4.0 * math.pi * D * R * n_now / float(cell_screening(R, L))
+        R = min((3.0 * (v_cav + A / (n_now * c_in)) / (4.0 * math.pi)) ** (1.0 / 3.0), 0.999 * L)
+        g = cell_screening(R, L)
+        lam = 4.0 * math.pi * D * R * n_now / g
         # exact step of A' = lam (S - A) with S linear: A -> S - S'/lam + (A - S + S'/lam) e^(-lam h)
         lag = (S[i + 1] - S[i]) / (h * lam)
         A = max(S[i + 1] - lag + (A - S[i] + lag) * math.exp(-lam * h), 0.0)
