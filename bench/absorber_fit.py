@@ -31,6 +31,7 @@ from scipy.optimize import minimize_scalar
 
 import elastocav
 from elastocav.parameters import Parameters
+from elastocav.reduced import solve_density_dynamic
 from elastocav.storage import write_json_atomic
 from elastocav.theory import NoCavitationError, predict_density
 from elastocav.theory.absorber import (
@@ -55,12 +56,16 @@ class Point:
 
 
 def _from_ensemble(path: Path) -> list[Point]:
+    """Points of an ensemble file (final or partial: a missing seed-scatter error falls back to the
+    Poisson error 1/sqrt(N), the pooled radius error likewise)."""
     data = json.loads(path.read_text())
     out = []
     for rec in data["points"]:
         res = rec["result"]
-        if res.get("n") is None:
+        if res.get("n") is None or not res.get("cavitated_total", 1):
             continue
+        n_se = res.get("n_se") or res.get("n_se_poisson") or math.nan
+        R_se = res.get("R_mean_se") or res.get("R_mean_se_pooled") or math.nan
         out.append(
             Point(
                 rec["id"],
@@ -68,22 +73,48 @@ def _from_ensemble(path: Path) -> list[Point]:
                 rec["kind"],
                 Parameters.from_dict(rec["params"]),
                 float(res["n"]),
-                float(res.get("n_se") or math.nan),
+                float(n_se),
                 float(res["R_mean"]),
-                float(res.get("R_mean_se") or math.nan),
-                int(res.get("count", 0) or 0),
+                float(R_se),
+                int(res.get("cavitated_total") or res.get("count") or 0),
             )
         )
-    return out
+    return sorted(out, key=lambda p: (p.split, p.id))
 
 
-def _from_runs(runs: Path, design: Path) -> list[Point]:
-    points = {p["id"]: p for p in json.loads(design.read_text())["points"]}
+def _runs_from_ensemble(path: Path) -> tuple[list[dict], dict]:
+    """The single runs of an ensemble file as run records, and its points by id (the design)."""
+    data = json.loads(path.read_text())
+    records = []
+    for rec in data["points"]:
+        for run in rec.get("runs", []):
+            records.append(
+                {
+                    "id": rec["id"],
+                    "seed": run["seed"],
+                    "count": run["count"],
+                    "n": run["n"],
+                    "R_mean": run["mean_radius"],
+                    "box": rec["settings"]["box"],
+                    "dt_max": rec["settings"]["config"]["dt_max"],
+                    "radii": run["radii"],
+                }
+            )
+    return records, {p["id"]: p for p in data["points"]}
+
+
+def _read_runs(runs: Path, max_dt: float | None = None) -> list[dict]:
+    """Run records of a runs file (bench/absorber_runs.py), those with dt_max <= max_dt if given."""
+    records = [json.loads(line) for line in runs.read_text().splitlines() if line.strip()]
+    return [r for r in records if max_dt is None or r["dt_max"] <= max_dt]
+
+
+def _from_runs(records: list[dict], points: dict) -> list[Point]:
+    """Pool the runs of each design point: n = total count / total volume, R over all radii;
+    standard errors: the seed scatter of the mean, but not below Poisson 1/sqrt(N)."""
     pooled: dict[str, list[dict]] = {}
-    for line in runs.read_text().splitlines():
-        if line.strip():
-            rec = json.loads(line)
-            pooled.setdefault(rec["id"], []).append(rec)
+    for rec in records:
+        pooled.setdefault(rec["id"], []).append(rec)
     out = []
     for pid, recs in pooled.items():
         count = sum(r["count"] for r in recs)
@@ -95,11 +126,9 @@ def _from_runs(runs: Path, design: Path) -> list[Point]:
         scatter = (
             per_seed.std(ddof=1) / per_seed.mean() / math.sqrt(len(recs)) if len(recs) > 1 else 0
         )
-        R_seed = np.array([r["R_mean"] for r in recs])
+        R_seed = np.array([r["R_mean"] for r in recs if r["count"]])
         R_scatter = (
-            R_seed.std(ddof=1) / R_seed.mean() / math.sqrt(len(recs))
-            if len(recs) > 1
-            else radii.std() / radii.mean() / math.sqrt(count)
+            R_seed.std(ddof=1) / R_seed.mean() / math.sqrt(len(R_seed)) if len(R_seed) > 1 else 0
         )
         pt = points[pid]
         out.append(
@@ -138,11 +167,11 @@ def fit_phi(points: list[Point]) -> tuple[float, float]:
     return phi, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
 
 
-def table(points: list[Point], phi: float) -> tuple[str, dict]:
-    rows = [
-        "| point | split | kind | N cav | n 3D (1/um^3) | se | SI err n | absorber err n | R 3D (um) | SI err R | absorber err R |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dict]:
+    head = "| point | split | kind | N cav | n 3D (1/um^3) | se | SI err n | absorber err n |"
+    head += " cell err n |" if cell else ""
+    head += " R 3D (um) | SI err R | absorber err R |"
+    rows = [head, "|" + "---|" * (head.count("|") - 1)]
     errors: dict[str, dict[str, list[float]]] = {}
     for p in points:
         try:
@@ -157,11 +186,16 @@ def table(points: list[Point], phi: float) -> tuple[str, dict]:
             "si_R": si.R_final / p.R - 1,
             "abs_R": R_abs / p.R - 1,
         }
+        cell_text = ""
+        if cell:
+            e["cell_n"] = solve_density_dynamic(p.params) / p.n - 1
+            cell_text = f" {e['cell_n']:+.1%} |"
         for k, v in e.items():
             errors.setdefault(p.split, {}).setdefault(k, []).append(v)
         rows.append(
             f"| {p.id} | {p.split} | {p.kind} | {p.count} | {p.n:.3e} | {p.n_se:.1%} | "
-            f"{e['si_n']:+.1%} | {e['abs_n']:+.1%} | {p.R:.2f} | {e['si_R']:+.1%} | {e['abs_R']:+.1%} |"
+            f"{e['si_n']:+.1%} | {e['abs_n']:+.1%} |{cell_text} {p.R:.2f} | {e['si_R']:+.1%} | "
+            f"{e['abs_R']:+.1%} |"
         )
     return "\n".join(rows), errors
 
@@ -172,13 +206,15 @@ def summary(errors: dict) -> str:
         "|---|---|---|---|---|---|",
     ]
     for split, e in sorted(errors.items()):
-        for model in ("si", "abs"):
+        for model in ("si", "abs", "cell"):
+            if f"{model}_n" not in e:
+                continue
             n = np.abs(e[f"{model}_n"])
-            R = np.abs(e[f"{model}_R"])
-            name = "SI theory" if model == "si" else "absorber"
-            lines.append(
-                f"| {split} | {name} | {np.median(n):.1%} | {n.max():.1%} | {np.median(R):.1%} | {R.max():.1%} |"
-            )
+            R = np.abs(e.get(f"{model}_R", [np.nan]))
+            name = {"si": "SI theory", "abs": "absorber", "cell": "cell model (reduced)"}[model]
+            R_text = "-" if np.all(np.isnan(R)) else f"{np.median(R):.1%} | {R.max():.1%}"
+            R_text = "- | -" if R_text == "-" else R_text
+            lines.append(f"| {split} | {name} | {np.median(n):.1%} | {n.max():.1%} | {R_text} |")
     return "\n".join(lines)
 
 
@@ -218,18 +254,36 @@ def main(argv=None) -> int:
     parser.add_argument("--ensemble", type=Path)
     parser.add_argument("--runs", type=Path)
     parser.add_argument("--design", type=Path)
+    parser.add_argument(
+        "--pool-max-dt",
+        type=float,
+        default=2.0,
+        help="with --ensemble and --runs: pool our runs whose dt_max (s) is at most this",
+    )
     parser.add_argument("--phi", type=float, default=None, help="evaluate at this phi (no fit)")
     parser.add_argument("--plot", type=Path)
+    parser.add_argument(
+        "--cell", action="store_true", help="add the reduced cell model's n (about 1 s per point)"
+    )
     parser.add_argument(
         "--export", type=Path, help="write the pooled points (JSON) for the regression test"
     )
     args = parser.parse_args(argv)
-    if args.ensemble:
+    if args.ensemble and args.runs:
+        # pool: the ensemble's runs and ours where our step rule matched its dt_max
+        records, design = _runs_from_ensemble(args.ensemble)
+        seen = {(r["id"], r["seed"]) for r in records}
+        ours = [
+            r for r in _read_runs(args.runs, args.pool_max_dt) if (r["id"], r["seed"]) not in seen
+        ]
+        points = _from_runs(records + ours, design)
+    elif args.ensemble:
         points = _from_ensemble(args.ensemble)
     elif args.runs and args.design:
-        points = _from_runs(args.runs, args.design)
+        design = {p["id"]: p for p in json.loads(args.design.read_text())["points"]}
+        points = _from_runs(_read_runs(args.runs), design)
     else:
-        parser.error("give --ensemble or --runs with --design")
+        parser.error("give --ensemble and/or --runs with --design")
     fit_points = [p for p in points if p.split == "fit"]
     if args.phi is None:
         phi, phi_err = fit_phi(fit_points)
@@ -237,7 +291,7 @@ def main(argv=None) -> int:
     else:
         phi = args.phi
         print(f"phi given: {phi} (module constant {ABSORBED_FRACTION})")
-    text, errors = table(points, phi)
+    text, errors = table(points, phi, cell=args.cell)
     print(text)
     print()
     print(summary(errors))
