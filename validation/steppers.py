@@ -260,7 +260,17 @@ class ExponentialRosenbrockStepper(Stepper):
 
         c^{n+1} = a - \Delta t\,\varphi_2\,\bigl(s(2k_1 + k_2) - s(k_1)\bigr),
 
-    with s(k) the sink field of droplet rates k (kernel scatter times c_in / h^3). Both parts are
+    with s(k) the sink field of droplet rates k (kernel scatter times c_in / h^3), and with the
+    non-autonomous terms of the W-method (the quench moves every c_eq through c_sat(t)):
+    :math:`k_1 = (f_1 + \gamma\Delta t\,f_t)/W` and :math:`k_2 = (f_2 - 2k_1 -
+    \gamma\Delta t\,f_t)/W`, :math:`f_t = -k_i\,c_\mathrm{eq,i}\,(d\ln c_\mathrm{sat}/dt) /
+    (dc_\mathrm{eq,i}/dV_i)` (the same conductance as k_i; 0 for a droplet with k_i = 0).
+    Without them ROS2 loses its order on the stiff droplets: an intact droplet on the Breakage
+    ramp (k dt >> 1) follows its moving equilibrium V_eq(t) with a lag of
+    :math:`(1 - \tfrac{1}{2\gamma})\,\dot V_\mathrm{eq}\Delta t` = 0.71 V_eq' dt (first order
+    in dt, where the exact lag V_eq'/k vanishes), which the embedded estimate does not see. Measured
+    (Fig. 3 set at alpha = 1e-6, 100 um, h 5, seed 3, dt_max 37 s instead of 2 s): final radii
+    1.06 um off without them, 0.30 um with (tol 1e-2), 0.012 um at tol 3e-3. Both parts are
     second order (ROS2 for any W; the field's total removal is exactly
     :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
     phi_2(0) = 1/2: material is conserved to rounding).
@@ -310,9 +320,26 @@ class ExponentialRosenbrockStepper(Stepper):
         self._modes = (None, None)  # a nucleation changed the field
 
     def _rates(self, field, V, t, dt):
-        """``(f, k, groups)``: q / c_in at theta = 0, the droplets' stiffness, their kernels."""
+        """``(f, k, groups, ex)``: q / c_in at theta = 0, the droplets' stiffness, their kernels,
+        the whole :class:`~elastocav.validation.exchange.Exchange`."""
         ex = self._exchange(field, V, t, dt, "euler", 0.0, dt)
-        return ex.q / self.params.c_in, ex.stiffness, ex.groups
+        return ex.q / self.params.c_in, ex.stiffness, ex.groups, ex
+
+    def _time_derivative(self, ex, k, t, dt):
+        """df/dt through the droplets' own c_eq(t) = c_sat(t) e^{P/c_in kT} (0 where k = 0).
+
+        df/dc_eq = -k / (dc_eq/dV) is the conductance that k is made of; dc_sat/dt is the
+        secant over the step (exact on each linear segment of the quench).
+        """
+        c_sat = float(self.protocol.c_sat(t))
+        rel = (float(self.protocol.c_sat(t + dt)) - c_sat) / (dt * c_sat)  # d ln c_sat / dt
+        out = np.zeros(len(k))
+        if rel == 0.0:
+            return out
+        c_eq, _ = compute_equilibrium(ex.radii, self.thresholds, c_sat, self.params)
+        stiff = (k > 0.0) & (ex.dc_dV > 0.0)
+        out[stiff] = -k[stiff] * c_eq[stiff] * rel / ex.dc_dV[stiff]
+        return out
 
     def _sink(self, rates, groups):
         return exchange_field(self.coupling, self.params.c_in * rates, groups)
@@ -333,9 +360,11 @@ class ExponentialRosenbrockStepper(Stepper):
             self._attempt = (field_new, spec + em1 * spec)
             return field_new, V, np.zeros(0), 0.0
         active = V > 0.0
-        f1, k, groups1 = self._rates(field, V, state.t, dt)
+        f1, k, groups1, ex1 = self._rates(field, V, state.t, dt)
         W = 1.0 + self.GAMMA * dt * np.maximum(k, 0.0)
-        k1 = f1 / W
+        # non-autonomous ROS2: + gamma dt df/dt in stage 1, - in stage 2 (see the class docstring)
+        f_t = self.GAMMA * dt * self._time_derivative(ex1, k, state.t, dt)
+        k1 = (f1 + f_t) / W
         # a droplet cannot give away more than it holds (V stays >= V_min; rates are per stage)
         k1 = np.maximum(k1, -(V - self.V_min) / dt)
         k1[~active] = 0.0
@@ -344,8 +373,8 @@ class ExponentialRosenbrockStepper(Stepper):
         spec_a = em1 * spec - dt * phi1 * s1
         V_a = V + dt * k1
         field_a = self._add(field, sd.inverse(spec_a), -dt * sink1.sum())
-        f2, _, groups2 = self._rates(field_a, V_a, state.t + dt, dt)
-        k2 = (f2 - 2.0 * k1) / W
+        f2, _, groups2, _ = self._rates(field_a, V_a, state.t + dt, dt)
+        k2 = (f2 - 2.0 * k1 - f_t) / W
         k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
         k2[~active] = 0.0
         sink2 = self._sink(2.0 * k1 + k2, groups2)
