@@ -57,6 +57,7 @@ def compute_exchange(
     tau: float,
     V_pad: float,
     V_min: float,
+    cap: bool = True,
 ) -> Exchange:
     """Fluxes q_i for the field and volumes given (see the module docstring).
 
@@ -72,6 +73,9 @@ def compute_exchange(
         tau: D dt_history / h^2 for the history sum.
         V_pad: stand-in volume of padding droplets (V = 0).
         V_min: smallest volume an active droplet keeps.
+        cap: clip q at -c_in (V - V_min)/dt (a droplet gives away at most what it holds in one
+            step). A scheme with a Jacobian (etd2) needs the true rate and limits its stages
+            instead: a clipped stiff droplet has a wrong rate, and its W-step goes wrong.
     """
     pad = volumes <= 0.0
     has_pad = bool(pad.any())
@@ -97,8 +101,9 @@ def compute_exchange(
         active=~pad if has_pad else None,
         g_hist=g_hist,
     )
-    # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
-    q = np.maximum(q, -params.c_in * (V - V_min) / dt)
+    if cap:
+        # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
+        q = np.maximum(q, -params.c_in * (V - V_min) / dt)
     if has_pad:
         q[pad] = 0.0
     stiffness = (

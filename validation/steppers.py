@@ -134,7 +134,9 @@ class Stepper:
         """``(field, volumes, q, dt_taken)``."""
         raise NotImplementedError
 
-    def _exchange(self, field, V, t_eq: float, dt: float, scheme: str, theta: float, dt_hist):
+    def _exchange(
+        self, field, V, t_eq: float, dt: float, scheme: str, theta: float, dt_hist, cap=True
+    ):
         return compute_exchange(
             self.coupling,
             self.params,
@@ -148,6 +150,7 @@ class Stepper:
             tau=self.params.D * dt_hist / self.box.spacing**2,
             V_pad=self.V_pad,
             V_min=self.V_min,
+            cap=cap,
         )
 
 
@@ -322,7 +325,8 @@ class ExponentialRosenbrockStepper(Stepper):
     def _rates(self, field, V, t, dt):
         """``(f, k, groups, ex)``: q / c_in at theta = 0, the droplets' stiffness, their kernels,
         the whole :class:`~elastocav.validation.exchange.Exchange`."""
-        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt)
+        # uncapped: the W-method needs the true rate (the stages keep V >= V_min)
+        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt, cap=False)
         return ex.q / self.params.c_in, ex.stiffness, ex.groups, ex
 
     def _time_derivative(self, ex, k, t, dt):
