@@ -11,6 +11,11 @@ Design (fixed before any model was fitted; :func:`design`):
   uniform in [0.5, 0.95]). Sobol points that cannot give a countable 3D answer are skipped and
   listed (:func:`_infeasible`): no cavitation in the theory, or a predicted final radius below
   1.5 R_cav (droplets that never clearly pass R_cav are not counted as cavitated).
+  KNOWN FLAW (found after the generation): the parity of a Sobol index fixes the first binary
+  digit of one coordinate -- here eta/m: every even (scaled) point has eta/m < 1e5 E um^3 and every
+  odd (independent) one eta/m >= 1e5 E um^3, so the effect of independent pressures cannot be told
+  apart from that of a wide threshold spread on this design (the other coordinates are balanced
+  between the halves). A next design should draw the pressure mode from its own coordinate.
 * 3 Neo-Hookean points and 3 multi-rate protocols (:data:`EXTRA_POINTS`), chosen by hand to spread
   over E, m and alpha / over the rate-change patterns (slow-fast, slow-faster-fastest, fast-slow).
 * Split: every third point (``index % 3 == 2``) is ``"test"`` (never used to fit a model), the

@@ -276,6 +276,9 @@ def ensemble_section(ensemble, error_map) -> str:
         lines.append(f"| {region} | {len(points)} | " + " | ".join(cells) + " |")
     lines += [
         "",
+        "The rows 'eta/m < 1e5 E' and 'pressures scaled with E' (and their complements) hold the "
+        "same points: the design confounds the two (bench/reference_ensemble.py, KNOWN FLAW).",
+        "",
         "Error map (elastocav.app.error_map; what the scene runner uses): leave-one-out rms of "
         "the log error per group, as a relative uncertainty:",
         "",
