@@ -34,7 +34,7 @@ with the sites m V, :func:`estimated_cost`), as many as the budget buys but at l
 thread) with dt_max = 2 s, the validated value (docs/validation_solver.md): scaling it with the
 quench time was measured to move the final radii by 10 % at alpha = 1e-6 (:data:`DT_MAX`), so a slow
 quench takes t_final / 2 s steps and its point gets fewer droplets for the same cost. The sweep
-ends with a check on two points (:data:`CHECK_POINTS`; same seed, same droplets, a smaller box)
+ends with a check on three points (:data:`CHECK_POINTS`; same seed, same droplets, a smaller box)
 with dt_max halved and with h halved.
 
 Run: ``python bench/reference_ensemble.py [--dry-run] [--collect] [--cache DIR]``: runs the jobs
@@ -344,9 +344,8 @@ def check_jobs(points: list[dict]) -> list:
     return jobs
 
 
-#: Points of the dt_max / h check (a fast and a medium quench, both cheap: a slow one costs
-#: t_final / 1 s steps at dt_max / 2).
-CHECK_POINTS = ("br04", "br07")
+#: Points of the dt_max / h check: a slow, a fast and a medium quench (cheap ones: few sites).
+CHECK_POINTS = ("br02", "br04", "br07")
 
 
 def git_commit() -> str:
