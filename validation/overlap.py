@@ -23,6 +23,7 @@ heat-kernel integral as the self-potential, steady or as the history sum of exac
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -59,6 +60,14 @@ def _transpose_ops(op: np.ndarray, periodic: bool) -> np.ndarray:
     return d[:, 0] + 3 * d[:, 1] + 9 * d[:, 2]
 
 
+def _ball(tree: scipy.spatial.cKDTree, y: np.ndarray, r: np.ndarray):
+    """``(rows, js)``: all points js of ``tree`` within r[k] of y[k], flattened (no per-row loop)."""
+    lists = tree.query_ball_point(y, r)
+    lengths = np.fromiter(map(len, lists), np.int64, len(lists))
+    js = np.fromiter(itertools.chain.from_iterable(lists), np.int64, int(lengths.sum()))
+    return np.repeat(np.arange(len(lists)), lengths), js
+
+
 def find_pairs(
     tree: scipy.spatial.cKDTree,
     x: np.ndarray,
@@ -77,64 +86,40 @@ def find_pairs(
 
     Returns:
         ``(i, j, op)``: target, source droplet and the image op of the source (0: the droplet
-        itself; never i = j with op 0). Overlap: ``|x_i - op(x_j)| < reach_i + reach_j``.
+        itself; never i = j with op 0). Overlap: ``|x_i - op(x_j)| < reach_i + reach_j``. One
+        ball query for all targets (and their wall images), then array operations only.
     """
-    out_i, out_j, out_op = [], [], []
+    targets = np.asarray(targets, dtype=np.int64)
     if len(targets) == 0:
         return (np.zeros(0, np.int64),) * 3
     r_max = float(reach.max())
-    xt = x[targets]
-    rt = reach[targets] + r_max
     L = box.length
     if box.periodic:
-        lists = tree.query_ball_point(np.mod(xt, L), rt)
-        for k, js in enumerate(lists):
-            js = np.asarray(js, dtype=np.int64)
-            i = targets[k]
-            js = js[js != i]
-            if not len(js):
-                continue
-            shift = np.round((x[i] - x[js]) / L).astype(np.int64)  # nearest periodic copy
-            digits = np.where(shift == -1, 1, np.where(shift == 1, 2, 0))
-            op = digits[:, 0] + 3 * digits[:, 1] + 9 * digits[:, 2]
-            dist = np.linalg.norm(x[i] - _image_positions(x[js], op, box), axis=1)
-            keep = dist < reach[i] + reach[js]
-            out_i.append(np.full(int(keep.sum()), i))
-            out_j.append(js[keep])
-            out_op.append(op[keep])
+        rows, js = _ball(tree, np.mod(x[targets], L), reach[targets] + r_max)
+        i = targets[rows]
+        other = js != i
+        i, js = i[other], js[other]
+        shift = np.round((x[i] - x[js]) / L).astype(np.int64)  # nearest periodic copy
+        digits = np.where(shift == -1, 1, np.where(shift == 1, 2, 0))
+        op = digits[:, 0] + 3 * digits[:, 1] + 9 * digits[:, 2]
+        dist = np.linalg.norm(x[i] - _image_positions(x[js], op, box), axis=1)
     else:
-        # per axis: which mirror images of the target lie within reach of the box
-        low = xt < rt[:, None]
-        high = L - xt < rt[:, None]
-        for op in range(_N_OPS):
-            d = np.array([op % 3, (op // 3) % 3, op // 9])
-            ok = np.ones(len(targets), bool)
-            for axis in range(3):
-                if d[axis] == 1:
-                    ok &= low[:, axis]
-                elif d[axis] == 2:
-                    ok &= high[:, axis]
-            if not ok.any():
-                continue
-            sel = targets[ok]
-            ops = np.full(len(sel), op)
-            y = _image_positions(x[sel], ops, box)  # |op(x_i) - x_j| = |x_i - op(x_j)|
-            lists = tree.query_ball_point(y, rt[ok])
-            for k, js in enumerate(lists):
-                js = np.asarray(js, dtype=np.int64)
-                i = sel[k]
-                if op == 0:
-                    js = js[js != i]
-                if not len(js):
-                    continue
-                dist = np.linalg.norm(y[k] - x[js], axis=1)
-                keep = dist < reach[i] + reach[js]
-                out_i.append(np.full(int(keep.sum()), i))
-                out_j.append(js[keep])
-                out_op.append(np.full(int(keep.sum()), op))
-    if not out_i:
-        return (np.zeros(0, np.int64),) * 3
-    return tuple(np.concatenate(a).astype(np.int64) for a in (out_i, out_j, out_op))
+        # per axis: which mirror images of each target lie within reach of the box
+        xt = x[targets]
+        rt = reach[targets] + r_max
+        near = np.stack([np.ones_like(xt, bool), xt < rt[:, None], L - xt < rt[:, None]])
+        d = _op_digits(np.arange(_N_OPS))  # (27, 3)
+        ok = near[d[:, 0], :, 0] & near[d[:, 1], :, 1] & near[d[:, 2], :, 2]  # (27, T)
+        ops, k = np.nonzero(ok)
+        sel = targets[k]
+        y = _image_positions(x[sel], ops, box)  # |op(x_i) - x_j| = |x_i - op(x_j)|
+        rows, js = _ball(tree, y, rt[k])
+        i, op = sel[rows], ops[rows]
+        other = (op != 0) | (js != i)
+        rows, i, js, op = rows[other], i[other], js[other], op[other]
+        dist = np.linalg.norm(y[rows] - x[js], axis=1)
+    keep = dist < reach[i] + reach[js]
+    return i[keep], js[keep], op[keep]
 
 
 def _windows(p: np.ndarray, s: np.ndarray, K: np.ndarray, width: int):
@@ -200,39 +185,59 @@ class PairTable:
         self._last_s: np.ndarray | None = None
         self._last: tuple | None = None
         self._static: tuple | None = None
-        self._dist_of: tuple | None = None
-        self._dist = np.zeros(0)
+        self._last_keys = np.zeros(0, np.int64)
+        self._dist = np.zeros(0)  # centre distances |x_i - op(x_j)| of the last pair list
         self._s_narrow = float(narrow_width)
 
     def half_widths(self, s: np.ndarray) -> np.ndarray:
         """Window half-widths K (cells) of kernels of widths s (cells)."""
         return np.maximum(1, np.ceil(self.cutoff * s - 1e-9)).astype(np.int64)
 
+    def _key(self, i, j, op):
+        return (i * self.N + j) * _N_OPS + op
+
+    def _part(self, i, j, op):
+        """A pair list as ``(keys, i, j, op, distance)``, sorted by key."""
+        key = self._key(i, j, op)
+        order = np.argsort(key)
+        i, j, op = i[order], j[order], op[order]
+        dist = np.linalg.norm(self.x[i] - _image_positions(self.x[j], op, self.box), axis=1)
+        return key[order], i, j, op, dist
+
     def pairs(self, s: np.ndarray):
         """``(i, j, op)`` of all overlapping (target, source) pairs for kernel widths s, both ways.
 
-        Pairs of two narrowest kernels are found once; pairs that involve a wider kernel are
-        searched from the wide droplets at each change of widths.
+        Sorted by key (i N + j) 27 + op. Pairs of two narrowest kernels are found (and their
+        distances computed) once; pairs that involve a wider kernel are searched from the wide
+        droplets at each change of widths.
         """
         if self._last_s is not None and np.array_equal(s, self._last_s):
             return self._last
         if self._static is None:
             reach = self.half_widths(np.full(self.N, self._s_narrow)) * self.box.spacing
-            self._static = find_pairs(self.tree, self.x, reach, np.arange(self.N), self.box)
+            self._static = self._part(
+                *find_pairs(self.tree, self.x, reach, np.arange(self.N), self.box)
+            )
         wide = s > self._s_narrow * (1 + 1e-12)
-        i, j, op = self._static
-        keep = ~(wide[i] | wide[j])
-        parts = [(i[keep], j[keep], op[keep])]
+        key, i, j, op, dist = self._static
         if wide.any():
+            keep = ~(wide[i] | wide[j])
             reach = self.half_widths(s) * self.box.spacing
             wi, wj, wop = find_pairs(self.tree, self.x, reach, np.flatnonzero(wide), self.box)
             # the transposes (narrow target, wide source); wide-wide pairs come twice: dedupe
             ti, tj, top = wj, wi, _transpose_ops(wop, self.box.periodic)
             one_way = ~wide[ti]
-            parts += [(wi, wj, wop), (ti[one_way], tj[one_way], top[one_way])]
-        i, j, op = (np.concatenate(a) for a in zip(*parts, strict=True))
-        order = np.argsort((i * self.N + j) * _N_OPS + op)
-        self._last_s, self._last = s.copy(), (i[order], j[order], op[order])
+            extra = self._part(
+                np.concatenate([wi, ti[one_way]]),
+                np.concatenate([wj, tj[one_way]]),
+                np.concatenate([wop, top[one_way]]),
+            )
+            parts = [(a[keep], b) for a, b in zip(self._static, extra, strict=True)]
+            key, i, j, op, dist = (np.concatenate(p) for p in parts)
+            order = np.argsort(key, kind="stable")  # two sorted runs: a merge (keys are unique)
+            key, i, j, op, dist = key[order], i[order], j[order], op[order], dist[order]
+        self._last_s, self._last = s.copy(), (i, j, op)
+        self._last_keys, self._dist = key, dist
         return self._last
 
     def _compute(self, i, j, op, s, tau):
@@ -266,7 +271,7 @@ class PairTable:
         Values are kept between calls and recomputed only for pairs whose widths changed.
         """
         i, j, op = self.pairs(s)  # sorted by key
-        keys = (i * self.N + j) * _N_OPS + op
+        keys = self._last_keys
         if not np.array_equal(keys, self._keys) or not (
             np.array_equal(self._si, s[i]) and np.array_equal(self._sj, s[j])
         ):
@@ -303,10 +308,7 @@ class PairTable:
         r is the centre distance, but at least R_i + R_j: spheres closer than touching are
         outside the point-droplet model, and the bound keeps the flux system positive definite.
         """
-        if self._dist_of is not self._last:  # distances of the current pair list
-            self._dist = np.linalg.norm(
-                self.x[i] - _image_positions(self.x[j], op, self.box), axis=1
-            )
-            self._dist_of = self._last
+        if i is not self._last[0]:
+            raise ValueError("point_potentials takes the pair list of the last pairs() call")
         r = np.maximum(self._dist, radii[i] + radii[j])
         return self.box.spacing / (4.0 * math.pi * r)
