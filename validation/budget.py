@@ -11,7 +11,9 @@ The memory model is measured, not derived: with ``tracemalloc`` on the Fig. 2 Br
 10-96 droplets, and 96 droplets cost 0.7 MB more than 10 at the same 8000 cells (about 8 kB
 each). :data:`BYTES_PER_CELL` and :data:`BYTES_PER_DROPLET` round these up, so the estimate is an
 upper estimate of the measured peak (``tests/validation/test_budget.py`` checks that it brackets a
-measured peak within a factor 2).
+measured peak within a factor 2). Not counted: what a process pays once, before any run --
+Python, numpy/scipy and, when installed, numba with its compiled kernels (about 0.1 GiB of
+resident memory in all, 18 MB of it Python objects that tracemalloc sees on the first run).
 """
 
 from __future__ import annotations

@@ -122,29 +122,97 @@ class Coupling(enum.Enum):
 WIDTH_LADDER = 16
 
 
-def _solve_coupled(diagonal: np.ndarray, C, b: np.ndarray, tol: float = 1e-13) -> np.ndarray:
-    """Solve (diag(a) - C) q = b: Jacobi iterations, sparse LU if they stall.
+class _PairSystem:
+    """Index structure of the coupled flux system of one pair list (module docstring).
 
-    The pair corrections are small against the diagonal (measured spectral radius of
-    diag(a)^-1 C below 0.3 in the Fig. 3 scenes), so 10-30 iterations reach ``tol`` (relative);
-    a cluster that does not contract gets the direct solve.
+    ``own``: pairs of a droplet with its own wall images (rows ``own_i``); ``off``: the other
+    pairs, as local rows ``li`` / columns ``lj`` among ``nodes`` (the droplets that have a partner).
+    ``active``: only pairs of two active droplets count (padding exerts and feels nothing).
     """
+
+    def __init__(self, i: np.ndarray, j: np.ndarray, active: np.ndarray | None):
+        use = np.ones(len(i), bool) if active is None else active[i] & active[j]
+        own = use & (i == j)
+        off = use & (i != j)
+        self.own, self.off = np.flatnonzero(own), np.flatnonzero(off)
+        self.own_i = i[self.own]
+        nodes, local = np.unique(np.concatenate([i[self.off], j[self.off]]), return_inverse=True)
+        self.nodes = nodes
+        self.li, self.lj = local[: len(self.off)], local[len(self.off) :]
+        self.li, self.lj = np.ascontiguousarray(self.li), np.ascontiguousarray(self.lj)
+
+
+_JACOBI_ITERATIONS = 100
+
+if kernels.numba is not None:
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _jacobi_compiled(diagonal, li, lj, c, b, tol, iterations):  # pragma: no cover
+        q = b / diagonal
+        acc = np.empty_like(b)
+        for _ in range(iterations):
+            acc[:] = b
+            for k in range(len(li)):
+                acc[li[k]] += c[k] * q[lj[k]]
+            change, size = 0.0, 0.0
+            for m in range(len(q)):
+                new = acc[m] / diagonal[m]
+                change = max(change, abs(new - q[m]))
+                size = max(size, abs(new))
+                q[m] = new
+            if change <= tol * size:
+                return q, True
+        return q, False
+
+
+def _jacobi_numpy(diagonal, C, b, tol, iterations):
     q = b / diagonal
-    for _ in range(100):
+    for _ in range(iterations):
         new = (b + C @ q) / diagonal
         change = float(np.max(np.abs(new - q)))
         q = new
         if change <= tol * float(np.max(np.abs(q))):
-            return q
+            return q, True
+    return q, False
+
+
+def _solve_coupled(
+    diagonal: np.ndarray, system: _PairSystem, c: np.ndarray, b: np.ndarray, tol: float = 1e-13
+) -> np.ndarray:
+    """Solve (diag(a) - C) q = b, C = the ``system``'s pairs with values c: Jacobi, sparse LU if
+    they stall.
+
+    The pair corrections are small against the diagonal (measured spectral radius of
+    diag(a)^-1 C below 0.3 in the Fig. 3 scenes), so 10-30 iterations reach ``tol`` (relative);
+    a cluster that does not contract gets the direct solve. Compiled (numba, on the pair list
+    itself) when installed, else scipy.sparse; the two agree to rounding.
+    """
+    n = len(system.nodes)
+    C = None
+    if kernels.numba is not None:
+        q, done = _jacobi_compiled(diagonal, system.li, system.lj, c, b, tol, _JACOBI_ITERATIONS)
+    else:
+        C = scipy.sparse.csr_matrix((c, (system.li, system.lj)), shape=(n, n))
+        q, done = _jacobi_numpy(diagonal, C, b, tol, _JACOBI_ITERATIONS)
+    if done:
+        return q
+    if C is None:
+        C = scipy.sparse.csr_matrix((c, (system.li, system.lj)), shape=(n, n))
     A = (scipy.sparse.diags(diagonal) - C).tocsc()
     return scipy.sparse.linalg.spsolve(A, b)
 
 
 class _Group:
-    """Kernels of a subset of droplets: folded flat indices, weights, autocorrelations, g."""
+    """Kernels of a subset of droplets: folded flat indices, weights, autocorrelations, g.
 
-    def __init__(self, idx, flat, wprod, a, g, s):
+    ``use``: None, or a mask of the rows that scatter (the static group keeps the rows of the
+    droplets whose wider kernels are in a later group: a later group overrides reads and
+    self-potentials, and the masked rows scatter nothing).
+    """
+
+    def __init__(self, idx, flat, wprod, a, g, s, use=None):
         self.idx, self.flat, self.wprod, self.a, self.g, self.s = idx, flat, wprod, a, g, s
+        self.use = use
 
 
 class DropletCoupling:
@@ -177,6 +245,8 @@ class DropletCoupling:
         self.N = len(positions)
         self._hist_cache: dict[tuple[str, float], np.ndarray] = {}
         idx = np.arange(self.N)
+        self._system_of: tuple | None = None  # (pair list, active, _PairSystem) of the last call
+        self._scratch_field: np.ndarray | None = None
         self._groups_of: tuple | None = None  # (widths, groups) of the last call of groups()
         self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
         if coupling is Coupling.POINT:
@@ -249,28 +319,19 @@ class DropletCoupling:
         return out
 
     def _narrow_group(self, narrow: np.ndarray, last: tuple | None) -> _Group:
-        """The static kernels of the droplets in ``narrow`` (reused if the set is unchanged)."""
-        if last is not None and len(last[1]) > 1:
+        """The static kernels, scattering for the droplets in ``narrow`` only (no copies)."""
+        if last is not None:
             old = last[1][0]
-            if len(old.idx) == int(narrow.sum()) and np.array_equal(
-                old.idx, np.flatnonzero(narrow)
-            ):
+            if old.use is not None and np.array_equal(old.use, narrow):
                 return old
         st = self._static
-        return _Group(
-            st.idx[narrow],
-            st.flat[narrow],
-            st.wprod[narrow],
-            [a[narrow] for a in st.a],
-            st.g[narrow],
-            st.s[narrow],
-        )
+        return _Group(st.idx, st.flat, st.wprod, st.a, st.g, st.s, use=narrow)
 
     def read(self, field: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Kernel reads c_read (N,)."""
         flat_field = field.reshape(-1)
         out = np.empty(self.N)
-        for gr in groups:
+        for gr in groups:  # later groups override
             out[gr.idx] = kernels.gather(flat_field, gr.flat, gr.wprod)
         return out
 
@@ -305,10 +366,21 @@ class DropletCoupling:
     def scatter(self, amounts: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Field (shape of the grid) with amounts[i] * w_ij put into the cells of droplet i."""
         out = np.zeros(self.size)
-        for gr in groups:
+        for k, gr in enumerate(groups):
             if len(gr.idx):
-                out += kernels.scatter(self.size, gr.flat, gr.wprod, amounts[gr.idx])
+                a = amounts[gr.idx]
+                if gr.use is not None:
+                    a = np.where(gr.use, a, 0.0)
+                # each group's sum is formed apart, then added (the same bits as before)
+                kernels.scatter_add(out, gr.flat, gr.wprod, a, None if k == 0 else self._scratch)
         return out.reshape(self.box.shape)
+
+    @property
+    def _scratch(self) -> np.ndarray:
+        """A zero field (flat) that the compiled scatter sums a group into (and leaves zero)."""
+        if self._scratch_field is None:
+            self._scratch_field = np.zeros(self.size)
+        return self._scratch_field
 
     def fluxes(
         self,
@@ -345,18 +417,29 @@ class DropletCoupling:
             s[gr.idx] = gr.s
         i, j, op, g_lattice = self._pairs.potentials(s, tau if scheme == "exact" else None)
         correction = g_lattice - self._pairs.point_potentials(i, j, op, radii)
-        if active is not None:
-            keep = active[i] & active[j]
-            i, j, correction = i[keep], j[keep], correction[keep]
-        own = i == j  # a droplet and its own wall images: a change of its self-potential
-        g = g + np.bincount(i[own], weights=correction[own], minlength=self.N)
+        system = self._system(i, j, active)
+        # a droplet and its own wall images: a change of its self-potential
+        g = g + np.bincount(system.own_i, correction[system.own], minlength=self.N)
         q = compute_fluxes(radii, c_read, c_eq, dc_dV, g, D=D, c_in=c_in, h=h, dt=dt, theta=theta)
-        i, j, correction = i[~own], j[~own], correction[~own]
-        if len(i):
-            nodes, local = np.unique(np.concatenate([i, j]), return_inverse=True)
-            li, lj = local[: len(i)], local[len(i) :]
+        if len(system.nodes):
+            nodes = system.nodes
             R = radii[nodes]
             diagonal = h / (4.0 * math.pi * R) - g[nodes] + theta * D * h * dt * dc_dV[nodes] / c_in
-            C = scipy.sparse.csr_matrix((correction, (li, lj)), shape=(len(nodes),) * 2)
-            q[nodes] = _solve_coupled(diagonal, C, D * h * (c_read[nodes] - c_eq[nodes]))
+            q[nodes] = _solve_coupled(
+                diagonal, system, correction[system.off], D * h * (c_read[nodes] - c_eq[nodes])
+            )
         return q
+
+    def _system(self, i: np.ndarray, j: np.ndarray, active: np.ndarray | None) -> _PairSystem:
+        """The index structure of the flux system for this pair list (kept while it is valid)."""
+        last = self._system_of
+        if (
+            last is not None
+            and last[0] is i
+            and (active is None) == (last[1] is None)
+            and (active is None or np.array_equal(active, last[1]))
+        ):
+            return last[2]
+        system = _PairSystem(i, j, active)
+        self._system_of = (i, None if active is None else active.copy(), system)
+        return system

@@ -27,6 +27,11 @@ import math
 import numpy as np
 import scipy.special
 
+try:  # optional (extra 'fast'): compiled scatter, bit for bit numpy's
+    import numba
+except ImportError:  # pragma: no cover - depends on the installation
+    numba = None
+
 __all__ = [
     "WATSON_G0",
     "compute_gaussian_weights",
@@ -37,6 +42,8 @@ __all__ = [
     "fold_indices",
     "gather",
     "scatter",
+    "scatter_add",
+    "scatter_add_numpy",
 ]
 
 #: Lattice Green's function of -Laplacian (7-point, unit spacing) at the origin (Watson's integral).
@@ -99,9 +106,59 @@ def gather(field_flat: np.ndarray, flat: np.ndarray, wprod: np.ndarray) -> np.nd
     return np.einsum("ij,ij->i", field_flat[flat], wprod)
 
 
+def scatter_add_numpy(out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts) -> None:
+    """:func:`scatter_add` in numpy (the reference of the compiled one)."""
+    out += np.bincount(flat.ravel(), weights=(amounts[:, None] * wprod).ravel(), minlength=out.size)
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _accumulate(out, flat, wprod, amounts):  # pragma: no cover - compiled
+        # the order of numpy's bincount: rows, then the cells of a row
+        for i in range(flat.shape[0]):
+            a = amounts[i]
+            if a != 0.0:  # adds nothing (padding; a wide droplet's row in the static group)
+                for m in range(flat.shape[1]):
+                    out[flat[i, m]] += a * wprod[i, m]
+
+    @numba.njit(cache=True, nogil=True)
+    def _flush(out, scratch, flat, amounts):  # pragma: no cover - compiled
+        # out += scratch at the touched cells, each once; scratch back to zero
+        for i in range(flat.shape[0]):
+            if amounts[i] != 0.0:
+                for m in range(flat.shape[1]):
+                    c = flat[i, m]
+                    out[c] += scratch[c]
+                    scratch[c] = 0.0
+
+
+def scatter_add(
+    out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts, scratch=None
+) -> None:
+    """``out += bincount(...)``: ``amounts[i] * w_ij`` added at cells ``flat[i, j]``, in place.
+
+    Bit for bit the numpy version (:func:`scatter_add_numpy`: the group's sums are formed first,
+    in bincount's order, then added), compiled with numba when it is installed: no full-size
+    temporaries. ``scratch``: a zero array of out's size that the compiled version sums into
+    (and leaves zero); None when ``out`` is all zeros (the sums are then formed in place).
+    """
+    if numba is None or not len(flat):
+        scatter_add_numpy(out, flat, wprod, amounts)
+        return
+    amounts = np.ascontiguousarray(amounts, dtype=float)
+    if scratch is None:
+        _accumulate(out, flat, wprod, amounts)
+    else:
+        _accumulate(scratch, flat, wprod, amounts)
+        _flush(out, scratch, flat, amounts)
+
+
 def scatter(size: int, flat: np.ndarray, wprod: np.ndarray, amounts: np.ndarray) -> np.ndarray:
     """Flat field of length ``size`` with ``amounts[i] * w_ij`` added at cells ``flat[i, j]``."""
-    return np.bincount(flat.ravel(), weights=(amounts[:, None] * wprod).ravel(), minlength=size)
+    out = np.zeros(size)
+    scatter_add(out, flat, wprod, amounts)  # out is zero: no scratch needed
+    return out
 
 
 def compute_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):

@@ -185,6 +185,7 @@ class PairTable:
         self._last_s: np.ndarray | None = None
         self._last: tuple | None = None
         self._static: tuple | None = None
+        self._g_of: tuple | None = None  # the pair list that _g belongs to
         self._last_keys = np.zeros(0, np.int64)
         self._dist = np.zeros(0)  # centre distances |x_i - op(x_j)| of the last pair list
         self._s_narrow = float(narrow_width)
@@ -272,8 +273,10 @@ class PairTable:
         """
         i, j, op = self.pairs(s)  # sorted by key
         keys = self._last_keys
-        if not np.array_equal(keys, self._keys) or not (
-            np.array_equal(self._si, s[i]) and np.array_equal(self._sj, s[j])
+        # the values belong to the pair list of the last call unless pairs() made a new one
+        if self._g_of is not self._last and (
+            not np.array_equal(keys, self._keys)
+            or not (np.array_equal(self._si, s[i]) and np.array_equal(self._sj, s[j]))
         ):
             pos = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
             hit = np.zeros(len(keys), bool)
@@ -290,6 +293,7 @@ class PairTable:
                 new[hit] = old[pos[hit]]
                 hist[t] = new
             self._keys, self._si, self._sj, self._g, self._hist = keys, s[i], s[j], g, hist
+        self._g_of = self._last
         if tau is None:
             return i, j, op, self._g
         h = self._hist.get(tau)

@@ -13,6 +13,10 @@ def test_memory_estimate_is_an_upper_estimate_within_a_factor_two():
     params = get_preset("fig2_breakage")
     box = Box(length=60.0, spacing=1.5)  # 64000 cells: the field dominates
     droplets = sample_droplets(params, box.length, rng=3)
+    # warm up: the first run of a process loads numba's compiled kernels (~18 MB of Python
+    # objects seen by tracemalloc, once per process, not per run; see validation/budget.py)
+    warm = Box(length=36.0, spacing=3.0)
+    simulate_droplets(params, warm, sample_droplets(params, warm.length, rng=3), t_end=1.0)
     peaks = {}
     for integrator in ("fast", "etd2"):
         tracemalloc.start()

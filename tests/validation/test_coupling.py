@@ -17,9 +17,12 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.sparse
+import scipy.sparse.linalg
 
 from elastocav import Parameters, get_preset
 from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation import coupling as coupling_module
+from tests.extras import require
 
 XI_CUBIC = 2.837297
 
@@ -269,3 +272,26 @@ def test_droplet_pair_without_overlap_correction_misses_it():
     # weaker than 1/(4 pi D r): the pair grows too fast, by 5.7 / 11 % (width 1.2 / 3 R)
     errors = [droplet_pair_error("sphere_self", w) for w in (1.2, 3.0)]
     assert min(errors) > 0.045
+
+
+def test_compiled_jacobi_solve_equals_the_scipy_one_and_the_direct_solve():
+    # a flux system like the overlap correction's: diagonal h/(4 pi R) - g ~ 0.1-0.3, pair
+    # couplings ~ 0.01 between random partners (duplicate (i, j) entries: a droplet and an image)
+    require("numba")
+    rng = np.random.default_rng(3)
+    n, pairs = 200, 1200
+    i, j = rng.integers(0, n, pairs), rng.integers(0, n, pairs)
+    i, j = i[i != j], j[i != j]
+    c = rng.uniform(0.0, 0.02, len(i))
+    li, lj, c = np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([c, c])
+    diagonal = rng.uniform(0.1, 0.3, n)
+    b = rng.normal(size=n)
+    C = scipy.sparse.csr_matrix((c, (li, lj)), shape=(n, n))
+    direct = scipy.sparse.linalg.spsolve((scipy.sparse.diags(diagonal) - C).tocsc(), b)
+    compiled, done = coupling_module._jacobi_compiled(diagonal, li, lj, c, b, 1e-13, 100)
+    reference, done_ref = coupling_module._jacobi_numpy(diagonal, C, b, 1e-13, 100)
+    assert done and done_ref
+    # 1e-11: both iterate to a relative change of 1e-13; the contraction (spectral radius ~0.5
+    # here) leaves at most ~1e-13 / (1 - 0.5) per component, well below
+    np.testing.assert_allclose(compiled, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
+    np.testing.assert_allclose(reference, direct, rtol=0, atol=1e-11 * np.abs(direct).max())

@@ -5,15 +5,18 @@ import math
 import numpy as np
 import pytest
 
+from elastocav.validation import kernels
 from elastocav.validation.grid import Box, laplacian, make_propagator
 from elastocav.validation.kernels import (
     WATSON_G0,
     autocorrelation,
+    compute_flat,
     compute_gaussian_weights,
     compute_history_potential,
     compute_self_potential,
     fold_indices,
 )
+from tests.extras import require
 
 
 def test_point_kernel_self_potential_is_watsons_integral():
@@ -62,3 +65,34 @@ def test_propagator_matches_taylor_series_of_the_7_point_laplacian(rng, periodic
     np.testing.assert_allclose(propagate(c, dt), taylor, atol=1e-10)
     # the k = 0 mode is exact: total material is kept to rounding
     assert propagate(c, 50.0).sum() == pytest.approx(c.sum(), rel=1e-13)
+
+
+def _random_kernels(seed, N=300, n=20, K=3):
+    """Folded flat indices and weight products of N Gaussian kernels in an n^3 no-flux grid."""
+    rng = np.random.default_rng(seed)
+    p = rng.random((N, 3)) * n - 0.5
+    s = rng.uniform(1.0, 1.5, N)
+    js, ws = zip(*(compute_gaussian_weights(p[:, d], s, K) for d in range(3)), strict=True)
+    return compute_flat(*js, *ws, n, False)
+
+
+def test_compiled_scatter_is_bit_for_bit_the_numpy_one():
+    require("numba")  # the compiled path must be the one tested (extra 'fast', in 'dev')
+    flat, wprod = _random_kernels(0)
+    rng = np.random.default_rng(1)
+    amounts = rng.normal(size=len(flat))
+    amounts[::7] = 0.0  # rows that scatter nothing (padding, masked rows) are skipped
+    # into zeros (the first group of a scatter: summed in place)
+    compiled, reference = np.zeros(20**3), np.zeros(20**3)
+    kernels.scatter_add(compiled, flat, wprod, amounts)
+    kernels.scatter_add_numpy(reference, flat, wprod, amounts)
+    np.testing.assert_array_equal(compiled, reference)
+    # onto a field (a later group: summed apart in the scratch, then added)
+    field = rng.random(20**3)
+    compiled, reference, scratch = field.copy(), field.copy(), np.zeros(20**3)
+    kernels.scatter_add(compiled, flat, wprod, amounts, scratch)
+    kernels.scatter_add_numpy(reference, flat, wprod, amounts)
+    np.testing.assert_array_equal(compiled, reference)
+    assert not scratch.any()  # left zero for the next group
+    # what is scattered is what the amounts were (material conservation)
+    assert kernels.scatter(field.size, flat, wprod, amounts).sum() == pytest.approx(amounts.sum())
