@@ -62,7 +62,7 @@ With :math:`q_i = 4\pi D R_i (c_\mathrm{bg,i} - c_\mathrm{eq,i})` and the linear
    + \theta\,\frac{D h\,\Delta t\,c_\mathrm{eq,i}'}{c_\mathrm{in}}\Bigr] q_i
    - \sum_{j\ne i} M_{ij}\,q_j = D h\,(c_\mathrm{read,i} - c_\mathrm{eq,i}),
 
-:math:`M_{ii}` the droplet's own wall images; solved by Jacobi iterations (sparse LU if they
+:math:`M_{ii}` the droplet's own wall images; solved by conjugate gradients (sparse LU if they
 stall). Droplets without overlapping partners keep the closed form above. The bound
 :math:`r \ge R_i + R_j` (touching spheres) keeps the system positive definite; closer droplets are
 outside the point-droplet model anyway.
@@ -126,78 +126,116 @@ class _PairSystem:
     """Index structure of the coupled flux system of one pair list (module docstring).
 
     ``own``: pairs of a droplet with its own wall images (rows ``own_i``); ``off``: the other
-    pairs, as local rows ``li`` / columns ``lj`` among ``nodes`` (the droplets that have a partner).
+    pairs with i < j, as local rows ``li`` / columns ``lj`` among ``nodes`` (the droplets that
+    have a partner), sorted by row. The system is symmetric (M_ij = M_ji: the lattice and the
+    point potentials of a pair are), so each pair is stored once and acts both ways.
     ``active``: only pairs of two active droplets count (padding exerts and feels nothing).
     """
 
     def __init__(self, i: np.ndarray, j: np.ndarray, active: np.ndarray | None):
         use = np.ones(len(i), bool) if active is None else active[i] & active[j]
-        own = use & (i == j)
-        off = use & (i != j)
-        self.own, self.off = np.flatnonzero(own), np.flatnonzero(off)
+        self.own = np.flatnonzero(use & (i == j))
         self.own_i = i[self.own]
-        nodes, local = np.unique(np.concatenate([i[self.off], j[self.off]]), return_inverse=True)
-        self.nodes = nodes
-        self.li, self.lj = local[: len(self.off)], local[len(self.off) :]
-        self.li, self.lj = np.ascontiguousarray(self.li), np.ascontiguousarray(self.lj)
+        off = np.flatnonzero(use & (i < j))  # the transposes (j, i) carry the same values
+        nodes, local = np.unique(np.concatenate([i[off], j[off]]), return_inverse=True)
+        li, lj = local[: len(off)].astype(np.int32), local[len(off) :].astype(np.int32)
+        order = np.argsort(li, kind="stable")  # rows in order: the solve writes sequentially
+        self.nodes, self.off, self.li, self.lj = nodes, off[order], li[order], lj[order]
+
+    def matrix(self, c: np.ndarray):
+        """The symmetric coupling matrix C (scipy.sparse) with pair values c."""
+        n = len(self.nodes)
+        rows, cols = np.concatenate([self.li, self.lj]), np.concatenate([self.lj, self.li])
+        return scipy.sparse.csr_matrix((np.concatenate([c, c]), (rows, cols)), shape=(n, n))
 
 
-_JACOBI_ITERATIONS = 100
+_ITERATIONS = 100
 
 if kernels.numba is not None:
 
     @kernels.numba.njit(cache=True, nogil=True)
-    def _jacobi_compiled(diagonal, li, lj, c, b, tol, iterations):  # pragma: no cover
+    def _couple(out, li, lj, c, x):  # pragma: no cover - compiled
+        # out = C x, each stored pair acting both ways (C symmetric)
+        out[:] = 0.0
+        for k in range(len(li)):
+            out[li[k]] += c[k] * x[lj[k]]
+            out[lj[k]] += c[k] * x[li[k]]
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _cg_compiled(diagonal, li, lj, c, b, tol, iterations):  # pragma: no cover - compiled
         q = b / diagonal
-        acc = np.empty_like(b)
+        Cp = np.empty_like(b)
+        _couple(Cp, li, lj, c, q)
+        r = Cp.copy()  # b - (D - C) q with D q = b
+        z = r / diagonal
+        p = z.copy()
+        rz = np.dot(r, z)
         for _ in range(iterations):
-            acc[:] = b
-            for k in range(len(li)):
-                acc[li[k]] += c[k] * q[lj[k]]
-            change, size = 0.0, 0.0
-            for m in range(len(q)):
-                new = acc[m] / diagonal[m]
-                change = max(change, abs(new - q[m]))
-                size = max(size, abs(new))
-                q[m] = new
-            if change <= tol * size:
+            if np.max(np.abs(z)) <= tol * np.max(np.abs(q)):
                 return q, True
+            _couple(Cp, li, lj, c, p)
+            Ap = diagonal * p - Cp
+            curvature = np.dot(p, Ap)
+            if not curvature > 0.0:  # not positive definite: let the direct solve decide
+                return q, False
+            step = rz / curvature
+            q += step * p
+            r -= step * Ap
+            z = r / diagonal
+            rz_new = np.dot(r, z)
+            p = z + (rz_new / rz) * p
+            rz = rz_new
         return q, False
 
 
-def _jacobi_numpy(diagonal, C, b, tol, iterations):
+def _cg_numpy(diagonal, C, b, tol, iterations):
+    """:func:`_cg_compiled` with a scipy.sparse C (the same iterations, to rounding)."""
     q = b / diagonal
+    r = C @ q
+    z = r / diagonal
+    p = z.copy()
+    rz = float(r @ z)
     for _ in range(iterations):
-        new = (b + C @ q) / diagonal
-        change = float(np.max(np.abs(new - q)))
-        q = new
-        if change <= tol * float(np.max(np.abs(q))):
+        if np.max(np.abs(z)) <= tol * np.max(np.abs(q)):
             return q, True
+        Ap = diagonal * p - C @ p
+        curvature = float(p @ Ap)
+        if not curvature > 0.0:
+            return q, False
+        step = rz / curvature
+        q = q + step * p
+        r = r - step * Ap
+        z = r / diagonal
+        rz_new = float(r @ z)
+        p = z + (rz_new / rz) * p
+        rz = rz_new
     return q, False
 
 
 def _solve_coupled(
     diagonal: np.ndarray, system: _PairSystem, c: np.ndarray, b: np.ndarray, tol: float = 1e-13
 ) -> np.ndarray:
-    """Solve (diag(a) - C) q = b, C = the ``system``'s pairs with values c: Jacobi, sparse LU if
-    they stall.
+    """Solve (diag(a) - C) q = b, C = the ``system``'s pairs with values c.
 
-    The pair corrections are small against the diagonal (measured spectral radius of
-    diag(a)^-1 C below 0.3 in the Fig. 3 scenes), so 10-30 iterations reach ``tol`` (relative);
-    a cluster that does not contract gets the direct solve. Compiled (numba, on the pair list
-    itself) when installed, else scipy.sparse; the two agree to rounding.
+    Conjugate gradients preconditioned with the diagonal (the matrix is symmetric positive
+    definite: module docstring), started from diag(a)^-1 b and stopped when the preconditioned
+    residual diag(a)^-1 (b - A q) -- the change a Jacobi sweep would make -- is below ``tol``
+    relative to q. Measured spectral radius of diag(a)^-1 C: 0.12-0.26 in the Fig. 3 200 um
+    scene, 0.45 in the dense corner m = 1e-2 of app/extremes.py (every kernel overlaps ~340
+    others), where Jacobi sweeps needed 36 iterations and conjugate gradients about 20. A
+    system that does not converge in 100 iterations gets the sparse direct solve. Compiled
+    (numba, on the pair list itself) when installed, else scipy.sparse; the two agree to rounding.
     """
-    n = len(system.nodes)
     C = None
     if kernels.numba is not None:
-        q, done = _jacobi_compiled(diagonal, system.li, system.lj, c, b, tol, _JACOBI_ITERATIONS)
+        q, done = _cg_compiled(diagonal, system.li, system.lj, c, b, tol, _ITERATIONS)
     else:
-        C = scipy.sparse.csr_matrix((c, (system.li, system.lj)), shape=(n, n))
-        q, done = _jacobi_numpy(diagonal, C, b, tol, _JACOBI_ITERATIONS)
+        C = system.matrix(c)
+        q, done = _cg_numpy(diagonal, C, b, tol, _ITERATIONS)
     if done:
         return q
     if C is None:
-        C = scipy.sparse.csr_matrix((c, (system.li, system.lj)), shape=(n, n))
+        C = system.matrix(c)
     A = (scipy.sparse.diags(diagonal) - C).tocsc()
     return scipy.sparse.linalg.spsolve(A, b)
 

@@ -228,8 +228,20 @@ def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     return out
 
 
+_ROWS = 8192  # kernels per block of the quadratures: temporaries of rows x points stay small
+
+
 def _integral(ax, ay, az, tau_end: float, points: int = _N_QUAD) -> np.ndarray:
-    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0)."""
+    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0).
+
+    In blocks of ``_ROWS`` kernels (or pairs): a dense scene has ~1e6 pairs, and rows x points
+    temporaries of that size cost more in memory traffic (and GiB) than the arithmetic.
+    """
+    if len(ax) > _ROWS:
+        blocks = range(0, len(ax), _ROWS)
+        return np.concatenate(
+            [_integral(*(a[k : k + _ROWS] for a in (ax, ay, az)), tau_end, points) for k in blocks]
+        )
     u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), points)
     taus = np.exp(u)
     vals = _overlap(ax, ay, az, taus) * taus[None, :]
@@ -265,6 +277,20 @@ def compute_history_potential(
     rule for the smooth tail n > M). Tends to g_self as tau -> 0. With cross-correlations and the
     pair potential in place of g_self, the same sum is the pair's history field.
     """
+    if len(ax) > _ROWS:
+        blocks = range(0, len(ax), _ROWS)
+        return np.concatenate(
+            [
+                compute_history_potential(
+                    *(a[k : k + _ROWS] for a in (ax, ay, az)),
+                    tau,
+                    g_self[k : k + _ROWS],
+                    terms,
+                    points,
+                )
+                for k in blocks
+            ]
+        )
     n = np.arange(1, terms + 1) * tau
     partial_sum = tau * _overlap(ax, ay, az, n).sum(axis=1)
     # fewer points suffice here: the result is a small correction to g_self

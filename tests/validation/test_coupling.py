@@ -274,7 +274,7 @@ def test_droplet_pair_without_overlap_correction_misses_it():
     assert min(errors) > 0.045
 
 
-def test_compiled_jacobi_solve_equals_the_scipy_one_and_the_direct_solve():
+def test_compiled_flux_solve_equals_the_scipy_one_and_the_direct_solve():
     # a flux system like the overlap correction's: diagonal h/(4 pi R) - g ~ 0.1-0.3, pair
     # couplings ~ 0.01 between random partners (duplicate (i, j) entries: a droplet and an image)
     require("numba")
@@ -283,15 +283,16 @@ def test_compiled_jacobi_solve_equals_the_scipy_one_and_the_direct_solve():
     i, j = rng.integers(0, n, pairs), rng.integers(0, n, pairs)
     i, j = i[i != j], j[i != j]
     c = rng.uniform(0.0, 0.02, len(i))
-    li, lj, c = np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([c, c])
     diagonal = rng.uniform(0.1, 0.3, n)
     b = rng.normal(size=n)
-    C = scipy.sparse.csr_matrix((c, (li, lj)), shape=(n, n))
+    # the compiled solve stores each pair once and applies it both ways (C is symmetric)
+    li, lj = i.astype(np.int32), j.astype(np.int32)
+    C = scipy.sparse.csr_matrix((np.r_[c, c], (np.r_[i, j], np.r_[j, i])), shape=(n, n))
     direct = scipy.sparse.linalg.spsolve((scipy.sparse.diags(diagonal) - C).tocsc(), b)
-    compiled, done = coupling_module._jacobi_compiled(diagonal, li, lj, c, b, 1e-13, 100)
-    reference, done_ref = coupling_module._jacobi_numpy(diagonal, C, b, 1e-13, 100)
+    compiled, done = coupling_module._cg_compiled(diagonal, li, lj, c, b, 1e-13, 100)
+    reference, done_ref = coupling_module._cg_numpy(diagonal, C, b, 1e-13, 100)
     assert done and done_ref
-    # 1e-11: both iterate to a relative change of 1e-13; the contraction (spectral radius ~0.5
-    # here) leaves at most ~1e-13 / (1 - 0.5) per component, well below
+    # 1e-11: both stop at a preconditioned residual of 1e-13 relative to q; the error is at most
+    # that times the condition number of diag^-1 A (~3 here: spectral radius of diag^-1 C ~0.5)
     np.testing.assert_allclose(compiled, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
     np.testing.assert_allclose(reference, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
