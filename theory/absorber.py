@@ -41,6 +41,12 @@ not cavitate hold their ramp volume at the final driving, the rest is in the n c
 .. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
    - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle
 
+**[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
+:math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
+ramp's relaxation time :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}Dc_0)`
+is comparable to t_cav; the uptake window of [A4] starts (and the cavitation ramp ends) that much
+later. It does not enter n, which the self-consistency writes in the thresholds.
+
 **Dimensionless form.** The SI relation depends on the groups
 :math:`\Pi_\eta = \eta n/(m\,c_\mathrm{in}k_BT)` (how far up the threshold distribution the n-th
 droplet sits), :math:`\Pi_\mathrm{gap} = (P_\mathrm{cav}^\mathrm{min}-P_\infty)/c_\mathrm{in}k_BT`,
@@ -87,8 +93,11 @@ __all__ = [
     "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
+    "cell_screening",
     "excess_at_t_bar",
     "final_mean_volume",
+    "kinetic_cavitation_time",
+    "mean_radius",
     "predict_density_absorber",
     "solve_density_absorber",
     "solve_density_absorber_many",
@@ -238,6 +247,39 @@ def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
     return A
 
 
+def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
+    r"""Time (s) at which the softest droplet reaches R_cav growing by diffusion, Eq. [A6].
+
+    The SI's t_cav assumes the droplet follows its ramp quasi-statically. It grows by diffusion,
+    :math:`R\,\dot R = (D/c_\mathrm{in})(c - c_\mathrm{eq}) \approx a\,(g(t) - P(R))` with
+    :math:`a = D c_0/(c_\mathrm{in}k_BT)` and the undepleted driving
+    :math:`g = c_\mathrm{in}k_BT\log(c_0/c_\mathrm{sat}(t))`, from R = ell at t = 0 (the paper's
+    initial condition), and lags its ramp when the relaxation time
+    :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}D c_0)`
+    is comparable to t_cav (fast quenches, slow diffusion, large R_cav). Implicit Euler on the
+    Breakage ramp (a quadratic per step). Laws without a ramp (Neo-Hookean): :func:`first_cavitation_time`.
+    """
+    t_cav = first_cavitation_time(params)
+    if has_common_threshold(params):
+        return t_cav
+    protocol = CoolingProtocol.from_parameters(params)
+    kT = params.c_in_kT
+    a = params.D * params.c0 / (kT * params.c_in)
+    b = params.material.growth_thresholds().low / (params.R_cav - params.ell)
+    t_end = protocol.t_final
+    h = 2.0 * min(t_cav, t_end) / steps
+    R, t = params.ell, 0.0
+    while t < t_end:
+        t = min(t + h, t_end)
+        g = kT * math.log(params.c0 / float(protocol.c_sat(t)))
+        # R (R - R_old)/h = a (g - b (R - ell)) solved for R (the positive root)
+        B = h * a * b - R
+        R = 0.5 * (-B + math.sqrt(B * B + 4.0 * h * a * (g + b * params.ell)))
+        if R >= params.R_cav:
+            return t
+    return t_end
+
+
 def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> float:
     r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
 
@@ -266,9 +308,12 @@ def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> floa
     p_inf = math.exp(P_cav / kT)
     L = float(cell_radius(n))
     v_cav = float(sphere_volume(params.R_cav))
-    t_cav, t_end = first_cavitation_time(params), protocol.t_final
+    # the SI times shifted by the diffusive lag of the pre-cavitation growth, Eq. [A6]
+    t_end = protocol.t_final
+    delay = kinetic_cavitation_time(params) - first_cavitation_time(params)
+    t_cav = min(first_cavitation_time(params) + delay, t_end)
     common = has_common_threshold(params)
-    t_full = t_cav if common else min(float(t_bar(n, params)), t_end)
+    t_full = t_cav if common else min(float(t_bar(n, params)) + delay, t_end)
     c_sat = np.asarray(protocol.c_sat(np.linspace(t_cav, t_end, steps + 1)), dtype=float)
     raw = params.c0 - p_inf * c_sat - n * c_in * v_cav  # S(t) before the nucleated droplets' share
     # the share of the droplets that did not cavitate depends on the final driving, which depends
