@@ -267,7 +267,10 @@ def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
     a = params.D * params.c0 / (kT * params.c_in)
     b = params.material.growth_thresholds().low / (params.R_cav - params.ell)
     t_end = protocol.t_final
-    h = 2.0 * min(t_cav, t_end) / steps
+    # step: a fraction of t_cav plus the free-growth time sqrt((R_cav^2 - ell^2) c_in/(D alpha)),
+    # which bounds the lag from above (about 200-400 steps to reach R_cav)
+    t_free = math.sqrt((params.R_cav**2 - params.ell**2) * params.c_in / (params.D * params.alpha))
+    h = 2.0 * min(t_cav + t_free, t_end) / steps
     R, t = params.ell, 0.0
     while t < t_end:
         t = min(t + h, t_end)
