@@ -96,6 +96,7 @@ __all__ = [
     "cell_screening",
     "excess_at_t_bar",
     "final_mean_volume",
+    "generation_densities",
     "kinetic_cavitation_time",
     "mean_radius",
     "predict_density_absorber",
@@ -177,6 +178,49 @@ def solve_density_absorber_many(
             "self-consistency; this law has one growth threshold and n = m"
         )
     return _sweep(params, arrays, False, True, _residual_for(params, phi))
+
+
+def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> tuple:
+    r"""Cumulative densities N_1 <= N_2 <= ... (1/um^3) after each rate increase, Eq. [A7].
+
+    N_1 is Eq. [A3] with the first rate. When the rate rises to :math:`\alpha_k` at
+    :math:`t_k`, the steady profile of Eq. [phi_of_r] steepens around the droplets already there:
+    its excess at the cell wall, :math:`\alpha_k L^3/(3DR)`, may exceed thresholds again (SI
+    "Temperature protocol changes"). As in Eq. [A2], the absorber the profile sees has the volume
+    :math:`V_\mathrm{cav} + \varphi\,(V_{k-1}(t_k) - V_\mathrm{cav})` (V_{k-1}(t_k): the droplets'
+    mean volume at the switch, Eq. [A4]; the same phi, no new constant). N_k is the root of the SI
+    relation with :math:`\alpha \to \alpha_k` and that absorber, if above N_{k-1} (a new
+    generation); rate decreases and switches after the end of the quench add none. (With the full
+    volume V_{k-1} no second generation appears on the Fig. 5 set, where the 3D solver finds one.)
+    """
+    densities = [solve_density_absorber(params, phi=phi)]
+    if has_common_threshold(params) or not params.rate_changes:
+        return tuple(densities)
+    t_end = CoolingProtocol.from_parameters(params).t_final
+    alpha_max = params.alpha
+    for t_k, alpha_k in params.rate_changes:
+        if t_k >= t_end or alpha_k <= alpha_max:
+            continue
+        alpha_max = alpha_k
+        # the absorber the steeper profile sees: as in Eq. [A2], V_cav plus the fraction phi of
+        # what the droplets have taken up (their mean volume at t_k, Eq. [A4])
+        v_cav = float(sphere_volume(params.R_cav))
+        V_prev = final_mean_volume(densities[-1], params, until=t_k)
+        R_prev = float(sphere_radius(v_cav + phi * max(V_prev - v_cav, 0.0)))
+
+        def residual(n, a, linear_distribution=False, alpha_k=alpha_k, R_prev=R_prev):
+            n = np.asarray(n, dtype=float)
+            shape = np.broadcast_shapes(n.shape, a.R_cav.shape)
+            steeper = dataclasses.replace(
+                a,
+                alpha=np.broadcast_to(alpha_k, a.alpha.shape),
+                R_cav=np.broadcast_to(np.maximum(R_prev, a.R_cav), shape),
+            )
+            return _residual(n, steeper, linear_distribution)
+
+        n_k = float(_sweep(params, {}, False, True, residual)[()])
+        densities.append(max(densities[-1], n_k))
+    return tuple(densities)
 
 
 def _mean_depletion(R, L, k):
@@ -283,7 +327,9 @@ def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
     return t_end
 
 
-def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> float:
+def final_mean_volume(
+    n: float, params: Parameters, *, steps: int = 100, until: float | None = None
+) -> float:
     r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
 
     [A4] The cavitated droplets (density n(t), rising linearly from 0 at t_cav to n at t_bar) take
@@ -303,7 +349,8 @@ def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> floa
     radius is :math:`\langle R\rangle = (3\bar V/4\pi)^{1/3}(1-\sigma^2)` (:func:`mean_radius`).
 
     The droplets that did not cavitate hold their ramp volume at the final driving
-    (:func:`_mean_small_volume`, Breakage) and that material is not available.
+    (:func:`_mean_small_volume`, Breakage) and that material is not available. ``until``: the
+    mean volume at that time instead of the end of the protocol.
     """
     protocol = CoolingProtocol.from_parameters(params)
     c_in, kT = params.c_in, params.c_in_kT
@@ -312,7 +359,7 @@ def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> floa
     L = float(cell_radius(n))
     v_cav = float(sphere_volume(params.R_cav))
     # the SI times shifted by the diffusive lag of the pre-cavitation growth, Eq. [A6]
-    t_end = protocol.t_final
+    t_end = protocol.t_final if until is None else min(until, protocol.t_final)
     delay = kinetic_cavitation_time(params) - first_cavitation_time(params)
     t_cav = min(first_cavitation_time(params) + delay, t_end)
     common = has_common_threshold(params)
@@ -352,7 +399,7 @@ def predict_density_absorber(
     ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     """
-    n = solve_density_absorber(params, phi=phi)
+    n = generation_densities(params, phi=phi)[-1]
     protocol = CoolingProtocol.from_parameters(params)
     t_cav = first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))

@@ -20,8 +20,13 @@ from elastocav.theory import (
     solve_density_absorber,
     solve_density_absorber_many,
 )
-from elastocav.theory.absorber import ABSORBED_FRACTION, final_mean_volume
-from elastocav.theory.density import density_upper_bound
+from elastocav.theory.absorber import (
+    ABSORBED_FRACTION,
+    final_mean_volume,
+    generation_densities,
+    kinetic_cavitation_time,
+)
+from elastocav.theory.density import density_upper_bound, first_cavitation_time
 
 
 @pytest.mark.parametrize("name", ["fig2_breakage", "fig3_breakage", "fig5_double_quench"])
@@ -103,3 +108,28 @@ def test_default_model_is_the_si_theory():
 
 def test_absorbed_fraction_is_a_fraction():
     assert 0.0 < ABSORBED_FRACTION < 1.0
+
+
+def test_a_rate_increase_cavitates_a_new_generation():
+    # Fig. 5: the fourfold rate at 960 s steepens the profile around the grown droplets enough to
+    # exceed thresholds again (the 3D solver finds a second generation there, BOARD/ensemble);
+    # the first generation is the single-rate density of the first rate
+    p = get_preset("fig5_double_quench")
+    n1, n2 = generation_densities(p)
+    assert n1 == pytest.approx(solve_density_absorber(p.replace(rate_changes=())), rel=1e-12)
+    assert n2 > 1.1 * n1
+    assert predict_density(p, model="absorber").n == n2
+
+
+def test_a_rate_decrease_adds_no_generation():
+    p = get_preset("fig3_breakage")
+    slower = p.replace(rate_changes=((0.5 * p.t_final, 0.5 * p.alpha),))
+    assert generation_densities(slower) == (solve_density_absorber(slower),)
+
+
+def test_kinetic_cavitation_is_later_than_the_quasi_static_one():
+    # diffusion-limited growth lags the ramp; with fast diffusion it follows it (the SI's t_cav)
+    p = get_preset("fig2_breakage")
+    t_si = first_cavitation_time(p)
+    assert kinetic_cavitation_time(p) > t_si
+    assert kinetic_cavitation_time(p.replace(D=1e6)) == pytest.approx(t_si, rel=2e-2)
