@@ -37,8 +37,8 @@ from elastocav.theory import NoCavitationError, predict_density
 from elastocav.theory.absorber import (
     ABSORBED_FRACTION,
     final_mean_volume,
+    generation_densities,
     mean_radius,
-    solve_density_absorber,
 )
 
 
@@ -80,6 +80,15 @@ def _from_ensemble(path: Path) -> list[Point]:
             )
         )
     return sorted(out, key=lambda p: (p.split, p.id))
+
+
+def _ensemble_meta(path: Path | None) -> dict | None:
+    """Provenance of an ensemble file (its date, commit, command, completeness)."""
+    if path is None:
+        return None
+    data = json.loads(path.read_text())
+    keys = ("date", "git_commit", "generated_by", "package_version", "complete")
+    return {"file": str(path), **{k: data.get(k) for k in keys}}
 
 
 def _runs_from_ensemble(path: Path) -> tuple[list[dict], dict]:
@@ -148,9 +157,8 @@ def _from_runs(records: list[dict], points: dict) -> list[Point]:
 
 
 def absorber_n(point: Point, phi: float) -> float:
-    if point.params.rate_changes:
-        pass  # the density uses the first rate, as the SI theory does
-    return solve_density_absorber(point.params, phi=phi)
+    """The absorber model's n (with its generations for a multi-rate protocol, Eq. [A7])."""
+    return generation_densities(point.params, phi=phi)[-1]
 
 
 def fit_phi(points: list[Point]) -> tuple[float, float]:
@@ -287,7 +295,10 @@ def main(argv=None) -> int:
     fit_points = [p for p in points if p.split == "fit"]
     if args.phi is None:
         phi, phi_err = fit_phi(fit_points)
-        print(f"phi fitted on {len(fit_points)} fit points: {phi:.4f} +- {phi_err:.4f}")
+        used = sum(p.kind == "breakage" for p in fit_points)
+        print(
+            f"phi fitted on the {used} single-rate Breakage fit points: {phi:.4f} +- {phi_err:.4f}"
+        )
     else:
         phi = args.phi
         print(f"phi given: {phi} (module constant {ABSORBED_FRACTION})")
@@ -303,6 +314,7 @@ def main(argv=None) -> int:
                     "command": " ".join(["python", "bench/absorber_fit.py", *sys.argv[1:]]),
                     "runs": "bench/absorber_runs.py (one 3D run per design point and seed)",
                     "design": "bench/reference_ensemble_design.json, ensemble branch 778c6f3",
+                    "ensemble": _ensemble_meta(args.ensemble),
                     "version": elastocav.__version__,
                     "phi_fit": phi,
                 },

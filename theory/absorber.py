@@ -106,16 +106,17 @@ __all__ = [
 
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
-#: errors) on the 14 Breakage FIT points of the provisional 3D runs, 0.2055 +- 0.039:
-#: ``python bench/absorber_fit.py --runs RUNS.jsonl --design DESIGN.json`` (docs/beyond_si_theory.md;
-#: the value chosen before any ensemble run, 0.2 from docs/figures/fig4_full.json, lies within).
-ABSORBED_FRACTION = 0.2055
+#: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble (partial file of
+#: 20:56 UTC, 1-2 seeds per point, pooled with our runs of the same settings), 0.160 +- 0.027:
+#: ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl``
+#: (docs/beyond_si_theory.md). Chosen before any 3D run on the design: 0.2 (docs/figures/fig4_full.json).
+ABSORBED_FRACTION = 0.160
 
 #: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
-#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of std/mean over
-#: the FIT points of the provisional 3D runs (docs/beyond_si_theory.md), 0.098 (range 0.06-0.19);
+#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of the 16 Breakage
+#: FIT points of the 3D reference ensemble (partial file of 20:56 UTC), 0.114 (range 0.078-0.245);
 #: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
-POLYDISPERSITY = 0.098
+POLYDISPERSITY = 0.114
 
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 

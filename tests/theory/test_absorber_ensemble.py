@@ -1,13 +1,14 @@
 """The absorber model against 3D runs it was NOT fitted to (the test split of the design).
 
-Reference: tests/theory/data/absorber_provisional_3d.json, written by
-``python bench/absorber_fit.py --runs RUNS.jsonl --design DESIGN.json --export ...`` from the
-single-seed 3D runs of ``bench/absorber_runs.py`` on the reference ensemble's design points (its
-box, grid and solver settings; provenance in the file). Only the fit points entered the fit of
-ABSORBED_FRACTION (0.2055 +- 0.039 there); the test points are used here and nowhere else.
+Reference: tests/theory/data/absorber_reference_3d.json, written by
+``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl --phi 0.160 --export ...``:
+the 3D reference ensemble of issue 11 (bench/reference_ensemble.py; its partial file of 20:56 UTC,
+1-2 seeds per point, dt_max 2 s) pooled with our runs of the same settings (bench/absorber_runs.py,
+dt_max <= 2 s only); provenance in the file. Only the fit points entered the fit of
+ABSORBED_FRACTION; the test points (the ensemble's fixed split) are used here and in the docs table.
 
 Tolerances come from the reference's statistical error: each point's relative standard error se
-(Poisson 1/sqrt(N) of its N cavitated droplets, 10-17 % for one seed). Worst point: the issue's
+(the seed scatter, but not below Poisson 1/sqrt(N) of its N cavitated droplets: 7-26 %). Worst point: the issue's
 10 % plus 2.5 se (a point further off than that is a model error at the 1 % level of a normal
 scatter, not a sampling accident). Median over the test points: the issue's 5 % plus the median of
 |e| for pure sampling noise, 0.674 median(se) (half-normal median). For R the reference's standard
@@ -24,12 +25,12 @@ import pytest
 from elastocav.parameters import Parameters
 from elastocav.theory import predict_density
 
-DATA = Path(__file__).parent / "data" / "absorber_provisional_3d.json"
+DATA = Path(__file__).parent / "data" / "absorber_reference_3d.json"
 
 
 def _points(split):
     records = json.loads(DATA.read_text())["points"]
-    return [r for r in records if r["split"] == split and r["kind"] == "breakage"]
+    return [r for r in records if r["split"] == split]
 
 
 TEST = _points("test")
