@@ -41,6 +41,12 @@ not cavitate hold their ramp volume at the final driving, the rest is in the n c
 .. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
    - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle
 
+**[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
+:math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
+ramp's relaxation time :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}Dc_0)`
+is comparable to t_cav; the uptake window of [A4] starts (and the cavitation ramp ends) that much
+later. It does not enter n, which the self-consistency writes in the thresholds.
+
 **Dimensionless form.** The SI relation depends on the groups
 :math:`\Pi_\eta = \eta n/(m\,c_\mathrm{in}k_BT)` (how far up the threshold distribution the n-th
 droplet sits), :math:`\Pi_\mathrm{gap} = (P_\mathrm{cav}^\mathrm{min}-P_\infty)/c_\mathrm{in}k_BT`,
@@ -87,8 +93,12 @@ __all__ = [
     "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
+    "cell_screening",
     "excess_at_t_bar",
     "final_mean_volume",
+    "generation_densities",
+    "kinetic_cavitation_time",
+    "mean_radius",
     "predict_density_absorber",
     "solve_density_absorber",
     "solve_density_absorber_many",
@@ -96,16 +106,17 @@ __all__ = [
 
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
-#: errors) on the 14 Breakage FIT points of the provisional 3D runs, 0.2055 +- 0.039:
-#: ``python bench/absorber_fit.py --runs RUNS.jsonl --design DESIGN.json`` (docs/beyond_si_theory.md;
-#: the value chosen before any ensemble run, 0.2 from docs/figures/fig4_full.json, lies within).
-ABSORBED_FRACTION = 0.2055
+#: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble (partial file of
+#: 20:56 UTC, 1-2 seeds per point, pooled with our runs of the same settings), 0.160 +- 0.027:
+#: ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl``
+#: (docs/beyond_si_theory.md). Chosen before any 3D run on the design: 0.2 (docs/figures/fig4_full.json).
+ABSORBED_FRACTION = 0.160
 
 #: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
-#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of std/mean over
-#: the FIT points of the provisional 3D runs (docs/beyond_si_theory.md), 0.098 (range 0.06-0.19);
+#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of the 16 Breakage
+#: FIT points of the 3D reference ensemble (partial file of 20:56 UTC), 0.114 (range 0.078-0.245);
 #: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
-POLYDISPERSITY = 0.098
+POLYDISPERSITY = 0.114
 
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 
@@ -168,6 +179,49 @@ def solve_density_absorber_many(
             "self-consistency; this law has one growth threshold and n = m"
         )
     return _sweep(params, arrays, False, True, _residual_for(params, phi))
+
+
+def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> tuple:
+    r"""Cumulative densities N_1 <= N_2 <= ... (1/um^3) after each rate increase, Eq. [A7].
+
+    N_1 is Eq. [A3] with the first rate. When the rate rises to :math:`\alpha_k` at
+    :math:`t_k`, the steady profile of Eq. [phi_of_r] steepens around the droplets already there:
+    its excess at the cell wall, :math:`\alpha_k L^3/(3DR)`, may exceed thresholds again (SI
+    "Temperature protocol changes"). As in Eq. [A2], the absorber the profile sees has the volume
+    :math:`V_\mathrm{cav} + \varphi\,(V_{k-1}(t_k) - V_\mathrm{cav})` (V_{k-1}(t_k): the droplets'
+    mean volume at the switch, Eq. [A4]; the same phi, no new constant). N_k is the root of the SI
+    relation with :math:`\alpha \to \alpha_k` and that absorber, if above N_{k-1} (a new
+    generation); rate decreases and switches after the end of the quench add none. (With the full
+    volume V_{k-1} no second generation appears on the Fig. 5 set, where the 3D solver finds one.)
+    """
+    densities = [solve_density_absorber(params, phi=phi)]
+    if has_common_threshold(params) or not params.rate_changes:
+        return tuple(densities)
+    t_end = CoolingProtocol.from_parameters(params).t_final
+    alpha_max = params.alpha
+    for t_k, alpha_k in params.rate_changes:
+        if t_k >= t_end or alpha_k <= alpha_max:
+            continue
+        alpha_max = alpha_k
+        # the absorber the steeper profile sees: as in Eq. [A2], V_cav plus the fraction phi of
+        # what the droplets have taken up (their mean volume at t_k, Eq. [A4])
+        v_cav = float(sphere_volume(params.R_cav))
+        V_prev = final_mean_volume(densities[-1], params, until=t_k)
+        R_prev = float(sphere_radius(v_cav + phi * max(V_prev - v_cav, 0.0)))
+
+        def residual(n, a, linear_distribution=False, alpha_k=alpha_k, R_prev=R_prev):
+            n = np.asarray(n, dtype=float)
+            shape = np.broadcast_shapes(n.shape, a.R_cav.shape)
+            steeper = dataclasses.replace(
+                a,
+                alpha=np.broadcast_to(alpha_k, a.alpha.shape),
+                R_cav=np.broadcast_to(np.maximum(R_prev, a.R_cav), shape),
+            )
+            return _residual(n, steeper, linear_distribution)
+
+        n_k = float(_sweep(params, {}, False, True, residual)[()])
+        densities.append(max(densities[-1], n_k))
+    return tuple(densities)
 
 
 def _mean_depletion(R, L, k):
@@ -238,7 +292,45 @@ def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
     return A
 
 
-def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> float:
+def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
+    r"""Time (s) at which the softest droplet reaches R_cav growing by diffusion, Eq. [A6].
+
+    The SI's t_cav assumes the droplet follows its ramp quasi-statically. It grows by diffusion,
+    :math:`R\,\dot R = (D/c_\mathrm{in})(c - c_\mathrm{eq}) \approx a\,(g(t) - P(R))` with
+    :math:`a = D c_0/(c_\mathrm{in}k_BT)` and the undepleted driving
+    :math:`g = c_\mathrm{in}k_BT\log(c_0/c_\mathrm{sat}(t))`, from R = ell at t = 0 (the paper's
+    initial condition), and lags its ramp when the relaxation time
+    :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}D c_0)`
+    is comparable to t_cav (fast quenches, slow diffusion, large R_cav). Implicit Euler on the
+    Breakage ramp (a quadratic per step). Laws without a ramp (Neo-Hookean): :func:`first_cavitation_time`.
+    """
+    t_cav = first_cavitation_time(params)
+    if has_common_threshold(params):
+        return t_cav
+    protocol = CoolingProtocol.from_parameters(params)
+    kT = params.c_in_kT
+    a = params.D * params.c0 / (kT * params.c_in)
+    b = params.material.growth_thresholds().low / (params.R_cav - params.ell)
+    t_end = protocol.t_final
+    # step: a fraction of t_cav plus the free-growth time sqrt((R_cav^2 - ell^2) c_in/(D alpha)),
+    # which bounds the lag from above (about 200-400 steps to reach R_cav)
+    t_free = math.sqrt((params.R_cav**2 - params.ell**2) * params.c_in / (params.D * params.alpha))
+    h = 2.0 * min(t_cav + t_free, t_end) / steps
+    R, t = params.ell, 0.0
+    while t < t_end:
+        t = min(t + h, t_end)
+        g = kT * math.log(params.c0 / float(protocol.c_sat(t)))
+        # R (R - R_old)/h = a (g - b (R - ell)) solved for R (the positive root)
+        B = h * a * b - R
+        R = 0.5 * (-B + math.sqrt(B * B + 4.0 * h * a * (g + b * params.ell)))
+        if R >= params.R_cav:
+            return t
+    return t_end
+
+
+def final_mean_volume(
+    n: float, params: Parameters, *, steps: int = 100, until: float | None = None
+) -> float:
     r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
 
     [A4] The cavitated droplets (density n(t), rising linearly from 0 at t_cav to n at t_bar) take
@@ -258,7 +350,8 @@ def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> floa
     radius is :math:`\langle R\rangle = (3\bar V/4\pi)^{1/3}(1-\sigma^2)` (:func:`mean_radius`).
 
     The droplets that did not cavitate hold their ramp volume at the final driving
-    (:func:`_mean_small_volume`, Breakage) and that material is not available.
+    (:func:`_mean_small_volume`, Breakage) and that material is not available. ``until``: the
+    mean volume at that time instead of the end of the protocol.
     """
     protocol = CoolingProtocol.from_parameters(params)
     c_in, kT = params.c_in, params.c_in_kT
@@ -266,9 +359,12 @@ def final_mean_volume(n: float, params: Parameters, *, steps: int = 100) -> floa
     p_inf = math.exp(P_cav / kT)
     L = float(cell_radius(n))
     v_cav = float(sphere_volume(params.R_cav))
-    t_cav, t_end = first_cavitation_time(params), protocol.t_final
+    # the SI times shifted by the diffusive lag of the pre-cavitation growth, Eq. [A6]
+    t_end = protocol.t_final if until is None else min(until, protocol.t_final)
+    delay = kinetic_cavitation_time(params) - first_cavitation_time(params)
+    t_cav = min(first_cavitation_time(params) + delay, t_end)
     common = has_common_threshold(params)
-    t_full = t_cav if common else min(float(t_bar(n, params)), t_end)
+    t_full = t_cav if common else min(float(t_bar(n, params)) + delay, t_end)
     c_sat = np.asarray(protocol.c_sat(np.linspace(t_cav, t_end, steps + 1)), dtype=float)
     raw = params.c0 - p_inf * c_sat - n * c_in * v_cav  # S(t) before the nucleated droplets' share
     # the share of the droplets that did not cavitate depends on the final driving, which depends
@@ -304,7 +400,7 @@ def predict_density_absorber(
     ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     """
-    n = solve_density_absorber(params, phi=phi)
+    n = generation_densities(params, phi=phi)[-1]
     protocol = CoolingProtocol.from_parameters(params)
     t_cav = first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))

@@ -27,6 +27,11 @@ import math
 import numpy as np
 import scipy.special
 
+try:  # optional (extra 'fast'): compiled scatter, bit for bit numpy's
+    import numba
+except ImportError:  # pragma: no cover - depends on the installation
+    numba = None
+
 __all__ = [
     "WATSON_G0",
     "compute_gaussian_weights",
@@ -37,6 +42,8 @@ __all__ = [
     "fold_indices",
     "gather",
     "scatter",
+    "scatter_add",
+    "scatter_add_numpy",
 ]
 
 #: Lattice Green's function of -Laplacian (7-point, unit spacing) at the origin (Watson's integral).
@@ -99,9 +106,59 @@ def gather(field_flat: np.ndarray, flat: np.ndarray, wprod: np.ndarray) -> np.nd
     return np.einsum("ij,ij->i", field_flat[flat], wprod)
 
 
+def scatter_add_numpy(out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts) -> None:
+    """:func:`scatter_add` in numpy (the reference of the compiled one)."""
+    out += np.bincount(flat.ravel(), weights=(amounts[:, None] * wprod).ravel(), minlength=out.size)
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _accumulate(out, flat, wprod, amounts):  # pragma: no cover - compiled
+        # the order of numpy's bincount: rows, then the cells of a row
+        for i in range(flat.shape[0]):
+            a = amounts[i]
+            if a != 0.0:  # adds nothing (padding; a wide droplet's row in the static group)
+                for m in range(flat.shape[1]):
+                    out[flat[i, m]] += a * wprod[i, m]
+
+    @numba.njit(cache=True, nogil=True)
+    def _flush(out, scratch, flat, amounts):  # pragma: no cover - compiled
+        # out += scratch at the touched cells, each once; scratch back to zero
+        for i in range(flat.shape[0]):
+            if amounts[i] != 0.0:
+                for m in range(flat.shape[1]):
+                    c = flat[i, m]
+                    out[c] += scratch[c]
+                    scratch[c] = 0.0
+
+
+def scatter_add(
+    out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts, scratch=None
+) -> None:
+    """``out += bincount(...)``: ``amounts[i] * w_ij`` added at cells ``flat[i, j]``, in place.
+
+    Bit for bit the numpy version (:func:`scatter_add_numpy`: the group's sums are formed first,
+    in bincount's order, then added), compiled with numba when it is installed: no full-size
+    temporaries. ``scratch``: a zero array of out's size that the compiled version sums into
+    (and leaves zero); None when ``out`` is all zeros (the sums are then formed in place).
+    """
+    if numba is None or not len(flat):
+        scatter_add_numpy(out, flat, wprod, amounts)
+        return
+    amounts = np.ascontiguousarray(amounts, dtype=float)
+    if scratch is None:
+        _accumulate(out, flat, wprod, amounts)
+    else:
+        _accumulate(scratch, flat, wprod, amounts)
+        _flush(out, scratch, flat, amounts)
+
+
 def scatter(size: int, flat: np.ndarray, wprod: np.ndarray, amounts: np.ndarray) -> np.ndarray:
     """Flat field of length ``size`` with ``amounts[i] * w_ij`` added at cells ``flat[i, j]``."""
-    return np.bincount(flat.ravel(), weights=(amounts[:, None] * wprod).ravel(), minlength=size)
+    out = np.zeros(size)
+    scatter_add(out, flat, wprod, amounts)  # out is zero: no scratch needed
+    return out
 
 
 def compute_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):
@@ -171,8 +228,20 @@ def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     return out
 
 
+_ROWS = 8192  # kernels per block of the quadratures: temporaries of rows x points stay small
+
+
 def _integral(ax, ay, az, tau_end: float, points: int = _N_QUAD) -> np.ndarray:
-    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0)."""
+    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0).
+
+    In blocks of ``_ROWS`` kernels (or pairs): a dense scene has ~1e6 pairs, and rows x points
+    temporaries of that size cost more in memory traffic (and GiB) than the arithmetic.
+    """
+    if len(ax) > _ROWS:
+        blocks = range(0, len(ax), _ROWS)
+        return np.concatenate(
+            [_integral(*(a[k : k + _ROWS] for a in (ax, ay, az)), tau_end, points) for k in blocks]
+        )
     u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), points)
     taus = np.exp(u)
     vals = _overlap(ax, ay, az, taus) * taus[None, :]
@@ -208,6 +277,20 @@ def compute_history_potential(
     rule for the smooth tail n > M). Tends to g_self as tau -> 0. With cross-correlations and the
     pair potential in place of g_self, the same sum is the pair's history field.
     """
+    if len(ax) > _ROWS:
+        blocks = range(0, len(ax), _ROWS)
+        return np.concatenate(
+            [
+                compute_history_potential(
+                    *(a[k : k + _ROWS] for a in (ax, ay, az)),
+                    tau,
+                    g_self[k : k + _ROWS],
+                    terms,
+                    points,
+                )
+                for k in blocks
+            ]
+        )
     n = np.arange(1, terms + 1) * tau
     partial_sum = tau * _overlap(ax, ay, az, n).sum(axis=1)
     # fewer points suffice here: the result is a small correction to g_self
