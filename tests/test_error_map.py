@@ -174,3 +174,20 @@ def test_a_calibrated_model_is_mapped_on_the_test_points_only():
     assert est.points == len(tests) == 4
     # ...while its errors are still reported at every design point
     assert len(error_map.design_errors["theory:absorber", "density"]) == len(ensemble)
+
+
+def test_the_shipped_map_covers_every_group_and_flags_a_far_scene():
+    """On the shipped ensemble: every fast model is mapped for n and R in the Breakage group, and
+    a scene far outside the design (alpha = 1e-7 1/s, below the design's 1e-6) says so."""
+    from elastocav.app.error_map import MODEL_KEYS, default_error_map
+
+    error_map = default_error_map()
+    for model in MODEL_KEYS:
+        for obs in ("density", "final_radius"):
+            assert "breakage" in error_map.groups(model, obs)
+    scene = parse_scene({"accuracy": 0.5})
+    far = dataclasses.replace(scene, params=scene.params.replace(alpha=1e-7))
+    choice = choose_model(far, TradeoffTable.load(), error_map=error_map)
+    assert "outside the ensemble's design in alpha" in choice.reason
+    near = choose_model(scene, TradeoffTable.load(), error_map=error_map)
+    assert "error map" in near.reason and "outside" not in near.reason
