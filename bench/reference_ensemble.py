@@ -574,7 +574,7 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
     points = prepare(args.redesign)
-    if args.dry_run or args.collect:
+    if args.dry_run or args.collect:  # (a run computes them after its jobs)
         for point in points:
             point["predictions"] = predictions(point["params"])
     total = 0.0
@@ -607,6 +607,9 @@ def main(argv=None) -> None:
         for o in outcomes:
             if not o.ok:
                 print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+    if not args.collect:  # after the runs: the fast models' answers for the file
+        for point in points:
+            point["predictions"] = predictions(point["params"])
     write_json_atomic(args.out, collect(points, args.cache, command))
     print(f"wrote {args.out}")
 
