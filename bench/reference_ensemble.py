@@ -480,7 +480,9 @@ UNITS = {
 }
 
 
-def collect(points: list[dict], cache_dir: Path, command: str) -> dict:
+def collect(
+    points: list[dict], cache_dir: Path, command: str, runs_commit: str | None = None
+) -> dict:
     """The ensemble file's content from whatever the cache holds (a partial ensemble is flagged)."""
     from elastocav.app.sweep import ResultCache
 
@@ -538,6 +540,8 @@ def collect(points: list[dict], cache_dir: Path, command: str) -> dict:
         "generated_by": command,
         "package_version": elastocav.__version__,
         "git_commit": git_commit(),
+        # the code the 3D runs ran with (the cache holds results of that commit's solver)
+        "runs_git_commit": runs_commit or git_commit(),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "task": TASK,
         "design": {
@@ -572,6 +576,9 @@ def main(argv=None) -> None:
     )
     parser.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
     parser.add_argument("--out", type=Path, default=OUT)
+    parser.add_argument(
+        "--runs-commit", default=None, help="git commit the cached runs were made with (--collect)"
+    )
     args = parser.parse_args(argv)
     points = prepare(args.redesign)
     if args.dry_run or args.collect:  # (a run computes them after its jobs)
@@ -610,7 +617,7 @@ def main(argv=None) -> None:
     if not args.collect:  # after the runs: the fast models' answers for the file
         for point in points:
             point["predictions"] = predictions(point["params"])
-    write_json_atomic(args.out, collect(points, args.cache, command))
+    write_json_atomic(args.out, collect(points, args.cache, command, args.runs_commit))
     print(f"wrote {args.out}")
 
 

@@ -155,7 +155,10 @@ def test_run_overrides_apply_on_top_of_the_scene(tmp_path, capsys):
     assert main(argv) == 0
     data = strict_json(capsys.readouterr().out)
     assert data["parameters"]["alpha"] == 3e-5
-    assert data["n"] == pytest.approx(solve_density(Parameters(alpha=3e-5)), rel=1e-12)
+    # the theory runs the density model the error map picks (the SI theory or the absorber)
+    density_model = data["setting"].get("density_model", "si")
+    expected = predict_density(Parameters(alpha=3e-5), model=density_model).n
+    assert data["n"] == pytest.approx(expected, rel=1e-12)
     assert (
         main(["run", "--model", "theory", "--preset", "fig3_breakage", "--json", "--out", str(out)])
         == 0
