@@ -185,6 +185,12 @@ def compare(args) -> list[dict]:
         f"{len(droplets)} droplets, t_end = {t_end:.1f} s, seed {droplets.seed}",
         flush=True,
     )
+    # load numba's compiled kernels (once per process) before the first timed run
+    start = time.perf_counter()
+    warm = Box(length=10 * box.spacing, spacing=box.spacing)
+    simulate_droplets(PARAMS, warm, sample_droplets(PARAMS, warm.length, rng=1), t_end=20.0)
+    args.warm_up_s = time.perf_counter() - start
+    print(f"  warm-up (loads the compiled kernels once per process): {args.warm_up_s:.2f} s")
     rows = [
         run_full("ours, default (etd2)", box, droplets, t_end, SolverConfig()),
         run_full(
@@ -293,7 +299,9 @@ def markdown(rows1, rows2, args) -> str:
         "-- a shared machine: compare ratios within a table, not absolute times). "
         f"Command: `python bench/bench_validation.py {' '.join(args.argv)}`.",
         "",
-        f"Fig. 3 scene, L = {args.box} um, h = {args.grid_spacing} um, seed {args.seed}, one process:",
+        f"Fig. 3 scene, L = {args.box} um, h = {args.grid_spacing} um, seed {args.seed}, one process "
+        f"(after a warm-up run of {args.warm_up_s:.2f} s that loads the compiled kernels, "
+        "numba, once per process; the scaling rows below include it):",
         "",
         "| method | integrator | coupling | wall (s) | x default | steps | ms/step | cavitated "
         "| mean R (um) | std R (um) | conservation | note |",

@@ -148,6 +148,9 @@ def make_propagator(box: Box, D: float):
 
 
 _CACHED_STEP_SIZES = 6
+#: memory the cached factors may take: a 1 mm box at h = 5 um (8e6 modes) keeps 2 step sizes
+#: (3 x 64 MB each) instead of 6 (1.15 GB); a miss costs about one transform's time
+_CACHE_BYTES = 2**29
 
 
 class SpectralDiffusion:
@@ -172,6 +175,8 @@ class SpectralDiffusion:
         self.box, self.D, self.workers, self.dtype = box, D, workers, np.dtype(dtype)
         self._lam = _eigenvalues(box, half=True).astype(self.dtype)
         self._cache: collections.OrderedDict = collections.OrderedDict()  # dt -> factors, LRU
+        per_step = 3 * self._lam.size * self.dtype.itemsize
+        self._cache_size = max(2, min(_CACHED_STEP_SIZES, _CACHE_BYTES // per_step))
 
     def forward(self, c: np.ndarray) -> np.ndarray:
         """Field -> modes."""
@@ -190,9 +195,9 @@ class SpectralDiffusion:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(exp(z) - 1, phi1(z), phi2(z))`` per mode for the step dt.
 
-        ``cache``: keep them for the next calls with the same dt (the 6 step sizes used last: the
-        step control moves along a ladder of sizes, so few are in use at a time; 18 doubles per
-        cell at most); pass False for a one-off dt, e.g. a step shortened to land on a time.
+        ``cache``: keep them for the next calls with the same dt (the 6 step sizes used last, fewer
+        where they would take more than 512 MiB: the step control moves along a ladder of sizes,
+        so few are in use at a time; 18 doubles per cell at most); pass False for a one-off dt, e.g. a step shortened to land on a time.
         """
         f = self._cache.get(dt)
         if f is not None:
@@ -201,7 +206,7 @@ class SpectralDiffusion:
             f = tuple(a.astype(self.dtype, copy=False) for a in self._phi_functions(dt))
             if cache:
                 self._cache[dt] = f
-                if len(self._cache) > _CACHED_STEP_SIZES:
+                if len(self._cache) > self._cache_size:
                     self._cache.popitem(last=False)
         return f
 
