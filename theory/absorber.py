@@ -107,7 +107,8 @@ __all__ = [
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
 #: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble (partial file of
-#: 20:56 UTC, 1-2 seeds per point, pooled with our runs of the same settings), 0.160 +- 0.027:
+#: 20:56 UTC, 1-2 seeds per point, pooled with our runs of the same settings), 0.160 +- 0.027
+#: (0.164 +- 0.024 on its file of 21:13 UTC, 2 seeds at 26 points: kept, within the error):
 #: ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl``
 #: (docs/beyond_si_theory.md). Chosen before any 3D run on the design: 0.2 (docs/figures/fig4_full.json).
 ABSORBED_FRACTION = 0.160

@@ -2,8 +2,8 @@
 
 Reference: tests/theory/data/absorber_reference_3d.json, written by
 ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl --phi 0.160 --export ...``:
-the 3D reference ensemble of issue 11 (bench/reference_ensemble.py; its partial file of 20:56 UTC,
-1-2 seeds per point, dt_max 2 s) pooled with our runs of the same settings (bench/absorber_runs.py,
+the 3D reference ensemble of issue 11 (bench/reference_ensemble.py; its partial file of 21:13 UTC,
+2 seeds at 26 of 30 points, dt_max 2 s) pooled with our runs of the same settings (bench/absorber_runs.py,
 dt_max <= 2 s only); provenance in the file. Only the fit points entered the fit of
 ABSORBED_FRACTION; the test points (the ensemble's fixed split) are used here and in the docs table.
 
