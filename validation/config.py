@@ -33,9 +33,14 @@ class SolverConfig:
     coupling: Coupling = Coupling.SPHERE
     """Droplet-grid coupling."""
     dt_max: float = 2.0
-    """Largest step of the fast and etd2 integrators, in s. (etd2 with 4 s: the Fig. 3 100 um
-    scene's final radii move by up to 4 % although the error estimate is met; see
-    docs/validation_solver.md.)"""
+    """Largest step of the fast and etd2 integrators, in s. The fast (first-order) integrator
+    needs it for accuracy. etd2's error control sets its step by itself since the fixes of
+    docs/validation_solver.md ("etd2's answer depended on dt_max"): with dt_max = 1e9 the
+    final radii of the Fig. 3 100 um scene move by 3e-3 um at tol 1e-2 and 1.4e-3 um at tol
+    3e-3, of its alpha = 1e-6 version (t_final 15900 s) by 0.009 / 0.001 um, against the
+    reference (bench/bench_convergence.md has the whole table). The 2 s default is kept so that
+    recorded default results and budget.minimum_steps stay valid; for slow quenches pass
+    dt_max=1e9 (with error_tolerance 3e-3 where 0.1 % matters)."""
     dt_initial: float = 0.01
     """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01

@@ -58,6 +58,7 @@ def compute_exchange(
     V_pad: float,
     V_min: float,
     cap: bool = True,
+    carried: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Exchange:
     """Fluxes q_i for the field and volumes given (see the module docstring).
 
@@ -76,6 +77,12 @@ def compute_exchange(
         cap: clip q at -c_in (V - V_min)/dt (a droplet gives away at most what it holds in one
             step). A scheme with a Jacobian (etd2) needs the true rate and limits its stages
             instead: a clipped stiff droplet has a wrong rate, and its W-step goes wrong.
+        carried: ``(rho, r)``: the fraction rho_i of droplet i's steady self-field g that the
+            field holds from a known recent sink of rate r_i (material/s) instead of from the
+            current flux (the steady assumption for that part only). The read then carries
+            rho g r/(D h) of own depletion, and the rest (1 - rho) g stays implicit:
+            q = 4 pi D R (c_read + rho g r/(D h) - c_eq) / (1 - 4 pi (1 - rho) g R / h). Same q
+            as without it when r = q (a steady sink). Used by etd2 (see its stepper).
     """
     pad = volumes <= 0.0
     has_pad = bool(pad.any())
@@ -85,6 +92,10 @@ def compute_exchange(
     c_read = coupling.read(field, groups)
     c_eq, dc_dV = compute_equilibrium(R, thresholds, c_sat, params)
     g_hist = coupling.self_potential(groups, tau, scheme)
+    if carried is not None:
+        rho, r = carried
+        c_read = c_read + rho * g_hist * r / (params.D * coupling.box.spacing)
+        g_hist = g_hist * (1.0 - rho)
     # self-potential and (sphere) overlap correction: pairs and wall images, a sparse solve
     q = coupling.fluxes(
         groups,

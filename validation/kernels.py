@@ -33,6 +33,7 @@ __all__ = [
     "compute_history_potential",
     "compute_point_weights",
     "compute_self_potential",
+    "compute_step_potentials",
     "cross_correlation",
     "fold_indices",
     "gather",
@@ -213,3 +214,25 @@ def compute_history_potential(
     # fewer points suffice here: the result is a small correction to g_self
     head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX), points=points)
     return g_self - (head - partial_sum)
+
+
+def compute_step_potentials(ax, ay, az, tau: float, points: int = _N_QUAD // 3):
+    r"""Self-field at the read left by one exponential step tau = D dt/h^2 of a sink, per unit rate.
+
+    A sink released continuously over the step (the exponential integrator's
+    :math:`\Delta t\,\varphi_1`) with rate :math:`r_0 + (r_1 - r_0)\,s/\Delta t` leaves at the
+    read at the end of the step :math:`-\frac{1}{Dh}\,[r_0 G_1 + (r_1 - r_0) G_2]`, with
+
+    .. math:: G_1(\tau) = \int_0^\tau \prod_d f_d(u)\,du,\qquad
+              G_2(\tau) = \int_0^\tau \prod_d f_d(u)\,(1 - u/\tau)\,du
+
+    (u: time since release). G_1 tends to the self-potential g as tau -> oo (a steady sink)
+    and to tau a_0 as tau -> 0. Returns ``(G1, G2)``.
+    """
+    u = np.linspace(math.log(_TAU_MIN), math.log(min(tau, _TAU_MAX)), points)
+    taus = np.exp(u)
+    vals = _overlap(ax, ay, az, taus) * taus[None, :]
+    head = _TAU_MIN * (ax[:, 0] * ay[:, 0] * az[:, 0])
+    G1 = head + np.trapezoid(vals, u, axis=1)
+    G2 = head + np.trapezoid(vals * (1.0 - taus / tau)[None, :], u, axis=1)
+    return G1, G2

@@ -43,6 +43,7 @@ from typing import ClassVar
 import numpy as np
 
 from elastocav.geometry import sphere_radius, sphere_volume
+from elastocav.validation import kernels
 from elastocav.validation.config import Integrator, SolverConfig
 from elastocav.validation.coupling import DropletCoupling
 from elastocav.validation.dynamics import compute_equilibrium
@@ -135,7 +136,16 @@ class Stepper:
         raise NotImplementedError
 
     def _exchange(
-        self, field, V, t_eq: float, dt: float, scheme: str, theta: float, dt_hist, cap=True
+        self,
+        field,
+        V,
+        t_eq: float,
+        dt: float,
+        scheme: str,
+        theta: float,
+        dt_hist,
+        cap=True,
+        carried=None,
     ):
         return compute_exchange(
             self.coupling,
@@ -151,6 +161,7 @@ class Stepper:
             V_pad=self.V_pad,
             V_min=self.V_min,
             cap=cap,
+            carried=carried,
         )
 
 
@@ -160,7 +171,22 @@ def make_stepper(problem: DropletProblem, config: SolverConfig) -> Stepper:
 
 
 class ExplicitEulerStepper(Stepper):
-    """Forward Euler for field and droplets (the paper's method); see the module docstring."""
+    """Forward Euler for field and droplets (the paper's method); see the module docstring.
+
+    The step limit takes each droplet alone: the kernel cells relax at its exchange rate
+    conductance (S/h^3 + c_eq'/c_in), S = sum_j w_j^2. Overlapping kernels (and the overlap
+    correction of ``sphere``) couple them, which this limit ignores. Checked (issue 10.5): the
+    overlap correction's pair terms M_ij = g_lattice - g_point are <= 0 for overlapping kernels
+    (the smoothed sinks see each other less than points do), so the coupled response
+    (diag - M)^-1 of the sum mode is below the diagonal one; kernels that share cells add their
+    rates, but for a narrow kernel the S/h^3 term is ~18/h^2 1/s against the diffusion limit
+    333/h^2 1/s (D = 50), so some 40 droplets would have to sit in one cell's kernel window before
+    the shared uptake decides the step -- far above any density here (wide kernels scale with R
+    and are less stiff still). Measured: 10 broken droplets of R = 2 um in a 6 um cube (kernels
+    overlapping), h = 2 um: explicit + sphere stays stable at its limit and matches etd2 at tol
+    1e-5 to 5e-5 um; the dense m = 3e-3 scene (81 sites in 20 um) likewise. The limit is kept (and
+    with it the pinned results of tests/validation/test_loop_identity.py).
+    """
 
     integrator = Integrator.EXPLICIT
 
@@ -278,9 +304,29 @@ class ExponentialRosenbrockStepper(Stepper):
     :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
     phi_2(0) = 1/2: material is conserved to rounding).
 
-    The exponential integrator releases each step's sink continuously over the step, so a
-    steady sink builds exactly the steady self-field: the coupling's self-potential is the
-    steady g at every dt (no history sums), the same limit as forward Euler.
+    Self-field carried by the stages. The coupling's flux assumes that the read holds the
+    steady self-field g q/(D h) of the droplet's *current* flux q. A stage, however, reads a
+    field whose near part (relaxing in ~h^2/D) holds the response to the sink it was last given:
+    k_1 over the step for stage 2, the ramp k_1 -> 2k_1 + k_2 of the previous step for stage 1.
+    With D dt/h^2 >> 1 the steady assumption then turns each stage into a Jacobi iteration with
+    factor -beta/(1 - beta), beta = 4 pi g R/h (0.46 / 0.36 for the two droplets of the
+    equilibrium test, ~1 with their wall images): a stage 2-cycle that decays slowly or not at
+    all, and met the error estimate while the state stood 0.66 % short of the equilibrium
+    (tests/validation/test_dynamics.py, dt_max 10 s). So the part G_1(tau)/g of the self-field
+    that the last window built (kernels.compute_step_potentials, tau = D dt/h^2) is taken with
+    the rate it was built with (``carried`` of compute_exchange); only the older rest keeps the
+    steady assumption. For a steady sink this is the coupling's flux exactly (fixed points are
+    kept at every dt); as dt -> 0, G_1 = O(dt) and the change is O(dt^2) in the flux (second
+    order kept: tests/validation/test_time_convergence.py). Measured, Fig. 3 set at
+    alpha = 1e-6, 100 um, h 5, seed 3, dt_max unbounded: final radii 0.24 -> 0.009 um off at tol
+    1e-2 and 0.022 -> 0.001 um at tol 3e-3 (against tol 1e-3, dt_max 2 s).
+
+    Not in W: the droplets' common draw on the field's mean (a rank-one Jacobian, Sherman-
+    Morrison would do): tried, it keeps the tiny closed box of the equilibrium test exact at any
+    dt, but in a 100 um box the mean is a poor Jacobian (a sink's depletion reaches far droplets
+    only after L^2/D) and the W-filtered error estimate then let the Fig. 3 scene's radii move
+    15x more at tol 1e-2. Steps beyond ~2x the collective relaxation time 1/(sum_i 4 pi D R_i/V)
+    are therefore stability-limited, and the error control keeps them there.
 
     Step control: the embedded first-order solution V^n + dt k_1 gives the local error
     :math:`\Delta t\,|k_1 + k_2|/2` of every droplet; a step is accepted when the largest,
@@ -298,18 +344,31 @@ class ExponentialRosenbrockStepper(Stepper):
             problem.box, problem.params.D, workers=config.fft_workers, dtype=config.field_dtype
         )
         self.error_last: float | None = None  # relative local error of the last completed step
+        # sink rates (material/s) at the start and end of the last completed step, the ramp the
+        # field was given: what its read holds of each droplet's own recent sink
+        self.ramp: tuple[np.ndarray, np.ndarray] | None = None
+        self._step_cache: dict = {}
         self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
         self._attempt: tuple = (None, None)
 
     def memory(self) -> dict:
         # the modes of the last field too, so that a resumed run repeats the same arithmetic
         modes = self._modes[1]
-        return {**super().memory(), "error_last": self.error_last, "modes": modes}
+        r0, r1 = self.ramp if self.ramp is not None else (None, None)
+        return {
+            **super().memory(),
+            "error_last": self.error_last,
+            "modes": modes,
+            "ramp_start": r0,
+            "ramp_end": r1,
+        }
 
     def restore(self, memory: dict) -> None:
         super().restore(memory)
         self.error_last = memory.get("error_last")
         self._restored_modes = memory.get("modes")
+        r0, r1 = memory.get("ramp_start"), memory.get("ramp_end")
+        self.ramp = None if r0 is None or r1 is None else (r0, r1)
 
     def advance(self, state, dt):
         restored = getattr(self, "_restored_modes", None)
@@ -320,14 +379,40 @@ class ExponentialRosenbrockStepper(Stepper):
     def restart(self) -> None:
         super().restart()
         self.error_last = None
+        self.ramp = None  # the new droplet has no sink history
         self._modes = (None, None)  # a nucleation changed the field
 
-    def _rates(self, field, V, t, dt):
+    def _rates(self, field, V, t, dt, ramp=None, window=None):
         """``(f, k, groups, ex)``: q / c_in at theta = 0, the droplets' stiffness, their kernels,
-        the whole :class:`~elastocav.validation.exchange.Exchange`."""
+        the whole :class:`~elastocav.validation.exchange.Exchange`; ``ramp = (r0, r1)``: the
+        sink rates the field was last given over ``window`` s (see the class docstring)."""
+        carried = None if ramp is None else self._carried(V, ramp, window)
         # uncapped: the W-method needs the true rate (the stages keep V >= V_min)
-        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt, cap=False)
+        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt, cap=False, carried=carried)
         return ex.q / self.params.c_in, ex.stiffness, ex.groups, ex
+
+    def _carried(self, V, ramp, window):
+        """``(rho, r)`` of :func:`~elastocav.validation.exchange.compute_exchange`: the part
+        G_1/g of each droplet's steady self-field that the last ``window`` s built, and the rate
+        r0 + (r1 - r0) G_2/G_1 it was built with (kernels.compute_step_potentials)."""
+        r0, r1 = ramp
+        R = sphere_radius(np.where(V > 0.0, V, self.V_pad))
+        tau = self.params.D * window / self.box.spacing**2
+        rho, r = np.zeros(len(V)), np.zeros(len(V))
+        for gr in self.coupling.groups(R):
+            if not len(gr.idx):
+                continue
+            key = (id(gr), tau)
+            hit = self._step_cache.get(key)
+            if hit is None or hit[0] is not gr:
+                if len(self._step_cache) > 64:
+                    self._step_cache.clear()
+                hit = self._step_cache[key] = (gr, *kernels.compute_step_potentials(*gr.a, tau))
+            _, G1, G2 = hit
+            i = gr.idx
+            rho[i] = np.minimum(G1 / gr.g, 1.0)
+            r[i] = r0[i] + (r1[i] - r0[i]) * (G2 / G1)
+        return rho, r
 
     def _time_derivative(self, ex, k, t, dt):
         """df/dt through the droplets' own c_eq(t) = c_sat(t) e^{P/c_in kT} (0 where k = 0).
@@ -361,10 +446,13 @@ class ExponentialRosenbrockStepper(Stepper):
         spec = self._spectrum(field)
         if not len(V):
             field_new = self._add(field, sd.inverse(em1 * spec), 0.0)
-            self._attempt = (field_new, spec + em1 * spec)
+            self._attempt = (field_new, spec + em1 * spec, None)
             return field_new, V, np.zeros(0), 0.0
         active = V > 0.0
-        f1, k, groups1, ex1 = self._rates(field, V, state.t, dt)
+        # stage 1 reads c^n, which holds the last step's sink ramp; stage 2 the predictor, which
+        # holds k1 released over this step (the steady assumption only for older sinks)
+        ramp = self.ramp if self.dt_prev is not None else None
+        f1, k, groups1, ex1 = self._rates(field, V, state.t, dt, ramp, self.dt_prev)
         W = 1.0 + self.GAMMA * dt * np.maximum(k, 0.0)
         # non-autonomous ROS2: + gamma dt df/dt in stage 1, - in stage 2 (see the class docstring)
         f_t = self.GAMMA * dt * self._time_derivative(ex1, k, state.t, dt)
@@ -377,7 +465,8 @@ class ExponentialRosenbrockStepper(Stepper):
         spec_a = em1 * spec - dt * phi1 * s1
         V_a = V + dt * k1
         field_a = self._add(field, sd.inverse(spec_a), -dt * sink1.sum())
-        f2, _, groups2, _ = self._rates(field_a, V_a, state.t + dt, dt)
+        recent = (c_in * k1, c_in * k1)
+        f2, _, groups2, _ = self._rates(field_a, V_a, state.t + dt, dt, recent, dt)
         k2 = (f2 - 2.0 * k1 - f_t) / W
         k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
         k2[~active] = 0.0
@@ -386,7 +475,7 @@ class ExponentialRosenbrockStepper(Stepper):
         removed = 0.5 * dt * (sink1.sum() + sink2.sum())
         increment = spec_a - dt * phi2 * (s2 - s1)
         field_new = self._add(field, sd.inverse(increment), -removed)
-        self._attempt = (field_new, spec + increment)
+        self._attempt = (field_new, spec + increment, (c_in * k1, c_in * (2.0 * k1 + k2)))
         V_new = V + dt * (1.5 * k1 + 0.5 * k2)
         V_new[~active] = 0.0
         error_V = 0.5 * dt * np.abs(k1 + k2)
@@ -414,7 +503,7 @@ class ExponentialRosenbrockStepper(Stepper):
             if err <= tol or dt <= 1e-9 * self.config.dt_max:
                 self.error_last = err
                 # the next step starts from field: reuse its modes (the mean, mode 0, is dropped)
-                field_new, spec = self._attempt
+                field_new, spec, self.ramp = self._attempt
                 spec.flat[0] = 0.0
                 self._modes = (field_new, spec)
                 return field, V, q, dt

@@ -194,7 +194,7 @@ def radial_reference(R0, b, D, c_in, c_eq, c_init, times, nodes=400, stretch=4.0
     return sol.y[0]
 
 
-@pytest.mark.parametrize("h", [4.0, 2.5])
+@pytest.mark.parametrize("h", [8.0, 4.0, 2.5])
 def test_single_droplet_matches_resolved_radial_reference(h):
     """R0 = 2 um in a 160 um no-flux box, c_eq fixed, 300 s (issue 10: within 0.5 %)."""
     params = Parameters(R_cav=0.5)  # cavitated from the start: P = P_inf, c_eq constant
@@ -216,9 +216,10 @@ def test_single_droplet_matches_resolved_radial_reference(h):
     b = L * (3.0 / (4.0 * math.pi)) ** (1.0 / 3.0)
     R_ref = radial_reference(2.0, b, params.D, params.c_in, c_eq, c_eq + excess, times)
     err = np.max(np.abs(res.radii[1:, 0] / R_ref[1:] - 1.0))
-    # 0.5 % (issue 10). Measured max |R/R_ref - 1| over t = 50-300 s: 0.41 / 0.39 % at h = 4 /
-    # 2.5 um (0.27 % with growth_tolerance 0.002: the rest is the first-order splitting; h = 8
-    # gives 0.51 %, 0.30 %). c_eq/c_in = 0.01 keeps the point model's field inside the droplet volume
+    # 0.5 % (issue 10). Measured max |R/R_ref - 1| over t = 50-300 s with the default etd2:
+    # 0.32 / 0.26 / 0.27 % at h = 8 / 4 / 2.5 um (explicit Euler: 0.33 / 0.23 % at h = 8 / 4; etd2
+    # at tol 1e-4: 0.30 / 0.25 %); the 0.41 % and the 0.51 % at h = 8 recorded before were the first-order
+    # 'fast' integrator's time error. c_eq/c_in = 0.01 keeps the point model's field inside the droplet volume
     # (c_eq V, which the sharp reference excludes) below 0.05 % of the absorbed material.
     assert err < 0.005, f"h = {h}: max |R/R_ref - 1| = {err:.2e}"
 

@@ -133,13 +133,12 @@ def test_3d_run_relaxes_to_the_equilibrium_of_eq_phi_eq(integrator):
     assert abs(deviation) < 1e-9, deviation
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="etd2's fixed point depends on dt_max: at dt_max = 10 s it settles 0.66 % of the growth "
-    "short of the equilibrium (0.73 % at 200 s, 0.66 % at 800 s; 2.7e-14 at its default 2 s); "
-    "found by the reliability helper, reported on BOARD.md",
-)
 def test_etd2_equilibrium_does_not_depend_on_the_step():
+    """Was a strict xfail: at dt_max = 10 s etd2 settled 0.66 % of the growth short (a stage
+    2-cycle of the self-field: at D dt/h^2 >> 1 the field read in a stage holds the steady
+    self-field of the LAST stage's sink, not of the current flux; the steady-g coupling then
+    over-corrects by beta/(1 - beta) ~ 0.9 per stage). Fixed by the carried self-field of the
+    etd2 stepper (validation/steppers.py); measured now 7e-15, same bound as the default step."""
     from elastocav.validation import SolverConfig
 
     deviation = _equilibrium_deviation(SolverConfig(integrator="etd2", dt_max=10.0), 800.0)

@@ -97,14 +97,19 @@ def test_etd2_is_second_order_in_dt():
     dts = [0.8, 0.4, 0.2, 0.1]
     errors = [np.abs(run_two_droplets(2.0, dt, 3.0, 10.0, "etd2") - ref).max() for dt in dts]
     order, _ = np.polyfit(np.log(dts), np.log(errors), 1)
-    # measured 1.99 (errors 1.19e-3, 3.01e-4, 7.59e-5, 1.91e-5 um on a growth of 0.23 um; each
-    # halving divides by 3.96-3.97). The reference at dt = 0.0125 carries (0.0125/0.1)^2 = 1/64
-    # of the finest error, which lowers the fit by < 0.01; +-0.2 allows the measured ratios to
-    # drift by 15 % (pre-asymptotic terms) before the test fails, and excludes first order.
-    assert 1.8 < order < 2.2
-    # at the same dt, the first-order Lie splitting is 26x less accurate (measured 5.0e-4 um)
+    # measured 1.65 (local orders 1.54 / 1.63 / 1.76 / 1.90 towards dt -> 0, against dt =
+    # 0.003125: errors 1.32e-3, 4.53e-4, 1.47e-4, 4.33e-5 um on a growth of 0.23 um). It was 1.99
+    # (1.12e-3, 2.82e-4, 7.24e-5, 2.05e-5) before etd2's carried self-field (steppers.py): that
+    # takes the self-field of the last window with the rate it was built with, exact in the slaved
+    # limit D dt/h^2 >> 1 (it removed a stage 2-cycle that froze the state 0.66 % short of the
+    # equilibrium, tests/validation/test_dynamics.py) but an O(rho dt) change of the stage flux
+    # where D dt/h^2 = 1.25-10 as here (rho = G_1/g = 0.5-0.9); O(dt^2) only once D dt/h^2 << 1.
+    # Bound: > 1.5 still excludes first order (Lie: 1.24); < 2.2 as before.
+    assert 1.5 < order < 2.2
+    # at the same dt the first-order Lie splitting is less accurate: measured 1.12e-4 um against
+    # etd2's 4.24e-5 (2.6x; 5.9x before the carried self-field, see above): bound 2x
     lie = np.abs(run_two_droplets(2.0, 0.1, 3.0, 10.0) - run_two_droplets(2.0, 0.0125, 3.0, 10.0))
-    assert errors[-1] < lie.max() / 5
+    assert errors[-1] < lie.max() / 2
 
 
 def test_fast_integrator_converges_in_grid_spacing():

@@ -1,0 +1,108 @@
+"""CI-sized convergence of the 3D solver (issue 10, item 1): each numerical knob changed on one
+small scene, the observable must not move by more than the measured scatter allows; and etd2's
+order in time on stiff droplets under a quench. The full table is bench/bench_convergence.py.
+
+Scene: preset fig3_breakage, 60 um cube, sites of seed 8, the whole quench (853 s): two droplets
+cavitate and grow to 6.30 / 7.92 um, so std R / <R> = 0.114 measures the competition between
+them, the observable that the overlap correction fixed (sphere_self: 0.085 at s_R 1.5, 0.036 at
+s_R 3).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from elastocav import CoolingProtocol, get_preset
+from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
+
+PARAMS = get_preset("fig3_breakage")
+
+
+def polydispersity(h, **config):
+    box = Box(length=60.0, spacing=h)
+    droplets = sample_droplets(PARAMS, 60.0, rng=8)
+    t_end = PARAMS.t_final
+    res = simulate_droplets(
+        PARAMS, box, droplets, t_end=t_end, save_times=[t_end], config=SolverConfig(**config)
+    )
+    big = res.final_radii[res.final_radii > PARAMS.R_cav]
+    assert len(big) == 2  # the same two droplets cavitate at every setting (measured)
+    return big.std() / big.mean(), big.mean()
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return polydispersity(4.0)
+
+
+def test_polydispersity_does_not_depend_on_the_kernel_width(reference):
+    """s_R = 1.2 and 3 against the default 1.5. Measured: 0.11400 / 0.11367 / 0.11157 (spread
+    2.1 %, the widest kernel reaches the neighbour and the wall); issue 10's target is 3 %, which
+    is the bound. Without the overlap correction the same widths give 0.085 -> 0.036."""
+    poly_ref, _ = reference
+    for width in (1.2, 3.0):
+        poly, _ = polydispersity(4.0, kernel_width_radii=width)
+        assert abs(poly / poly_ref - 1.0) < 0.03, (width, poly, poly_ref)
+
+
+def test_polydispersity_without_overlap_correction_depends_on_the_kernel_width():
+    """The test above can fail: sphere_self (self-potential only) at s_R 1.5 vs 3 measured
+    0.0849 vs 0.0360 (-58 %); asserted: more than 30 % apart."""
+    narrow, _ = polydispersity(4.0, coupling="sphere_self")
+    wide, _ = polydispersity(4.0, coupling="sphere_self", kernel_width_radii=3.0)
+    assert wide < 0.7 * narrow, (narrow, wide)
+
+
+def test_grid_halving_keeps_the_observables(reference):
+    """h = 6 -> 3 um (10^3 -> 20^3 cells). Measured over h = 6 / 5 / 4 / 3 / 2.5 um: std/<R> =
+    0.11306 / 0.11431 / 0.11367 / 0.11367 / 0.11346 and <R> = 7.1103 / 7.1081 / 7.1090 /
+    7.1090 / 7.1094 um: no systematic trend above a +-0.6 % scatter of std/<R> (the kernels'
+    lattice sampling) and +-0.02 % of <R>. Bounds: 2 % and 0.1 % (about 3x the scatter; issue
+    10's target for the polydispersity is 3 %)."""
+    coarse, mean_coarse = polydispersity(6.0)
+    fine, mean_fine = polydispersity(3.0)
+    assert abs(coarse / fine - 1.0) < 0.02, (coarse, fine)
+    assert abs(mean_coarse / mean_fine - 1.0) < 1e-3, (mean_coarse, mean_fine)
+    poly_ref, _ = reference
+    assert abs(fine / poly_ref - 1.0) < 0.02, (fine, poly_ref)
+
+
+def stiff_quench_radii(dt):
+    """Three intact droplets on the Breakage ramp (thresholds 2-3 MPa: none cavitates) follow
+    their moving equilibrium under the Fig. 3 quench for 400 s; fixed steps dt (k dt up to 160:
+    stiff), 32 um box, h = 4 um."""
+    droplets = Droplets(
+        positions=[[10.0, 12.0, 14.0], [22.0, 20.0, 18.0], [6.0, 25.0, 26.0]],
+        thresholds=[3e6, 2e6, 2.5e6],
+    )
+    res = simulate_droplets(
+        PARAMS,
+        Box(length=32.0, spacing=4.0),
+        droplets,
+        t_end=400.0,
+        save_times=[400.0],
+        protocol=CoolingProtocol.from_parameters(PARAMS),
+        initial_radii=0.3,
+        config=SolverConfig(
+            integrator="etd2", error_tolerance=10.0, dt_max=dt, dt_initial=dt
+        ),  # every step is dt
+    )
+    return res.final_radii
+
+
+def test_etd2_is_second_order_on_stiff_droplets_under_a_quench():
+    """The non-autonomous ROS2 terms (gamma dt df/dt through c_sat(t)) keep etd2 second order
+    where k dt >> 1. Measured errors against dt = 1.25 s at dt = 40 / 20 / 10 s: 2.1e-3 / 1.8e-4 /
+    3.6e-5 um (fitted order 2.9: pre-asymptotic, the ramp's c_eq is exponential in R); without
+    the terms (and with the old flux cap) 4.3e-2 / 2.0e-2 / 8.9e-3 (order 1.1); without them and
+    uncapped the 40 s run cavitates spuriously (2.7 um). Bounds: order > 1.6 and error(10 s) <
+    3e-4 um (8x the measured; first order gives ~1e-2)."""
+    ref = stiff_quench_radii(1.25)
+    assert np.all((ref > 0.4) & (ref < 0.7))  # intact, on the ramp (0.47 / 0.65 / 0.54 um)
+    dts = [40.0, 20.0, 10.0]
+    errors = [np.abs(stiff_quench_radii(dt) - ref).max() for dt in dts]
+    order = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    assert order > 1.6, (order, errors)
+    assert errors[-1] < 3e-4, errors
+    assert math.isfinite(order)
