@@ -15,8 +15,20 @@ EXPECTED = {
 }
 
 
-@pytest.mark.parametrize("model", MODELS)
-@pytest.mark.parametrize("corner", list(CORNERS))
+# The dense corner on the 3D solver holds ~2160 sites in 1728 cells, every kernel overlapping ~340
+# others: 688 s of a 1196 s quick suite (loaded machine, before the vectorised overlap system), still
+# minutes after it. It runs in the benchmark instead (python bench/extremes.py -> docs/extremes.md).
+_SLOW = {("m=1e-2 (dense)", "3d")}
+
+
+def _cases():
+    for corner in CORNERS:
+        for model in MODELS:
+            marks = [pytest.mark.slow] if (corner, model) in _SLOW else []
+            yield pytest.param(corner, model, marks=marks, id=f"{corner}-{model}")
+
+
+@pytest.mark.parametrize(("corner", "model"), list(_cases()))
 def test_corner(corner, model):
     outcome = run_corner(corner, model)  # ordering and conservation are asserted inside
     assert outcome.status == EXPECTED.get((corner, model), "ok"), outcome.detail
