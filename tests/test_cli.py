@@ -155,7 +155,11 @@ def test_run_overrides_apply_on_top_of_the_scene(tmp_path, capsys):
     assert main(argv) == 0
     data = strict_json(capsys.readouterr().out)
     assert data["parameters"]["alpha"] == 3e-5
-    assert data["n"] == pytest.approx(solve_density(Parameters(alpha=3e-5)), rel=1e-12)
+    # the theory row runs the density model the error map picked; the override reaches it
+    chosen = data["setting"]["density_model"]
+    expected = predict_density(Parameters(alpha=3e-5), model=chosen).n
+    assert data["n"] == pytest.approx(expected, rel=1e-12)
+    assert expected != pytest.approx(predict_density(Parameters(), model=chosen).n, rel=1e-3)
     assert (
         main(["run", "--model", "theory", "--preset", "fig3_breakage", "--json", "--out", str(out)])
         == 0
