@@ -17,9 +17,12 @@ import numpy as np
 import pytest
 import scipy.integrate
 import scipy.sparse
+import scipy.sparse.linalg
 
 from elastocav import Parameters, get_preset
 from elastocav.validation import Box, Droplets, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation import coupling as coupling_module
+from tests.extras import require
 
 XI_CUBIC = 2.837297
 
@@ -194,7 +197,7 @@ def radial_reference(R0, b, D, c_in, c_eq, c_init, times, nodes=400, stretch=4.0
     return sol.y[0]
 
 
-@pytest.mark.parametrize("h", [4.0, 2.5])
+@pytest.mark.parametrize("h", [8.0, 4.0, 2.5])
 def test_single_droplet_matches_resolved_radial_reference(h):
     """R0 = 2 um in a 160 um no-flux box, c_eq fixed, 300 s (issue 10: within 0.5 %)."""
     params = Parameters(R_cav=0.5)  # cavitated from the start: P = P_inf, c_eq constant
@@ -216,9 +219,10 @@ def test_single_droplet_matches_resolved_radial_reference(h):
     b = L * (3.0 / (4.0 * math.pi)) ** (1.0 / 3.0)
     R_ref = radial_reference(2.0, b, params.D, params.c_in, c_eq, c_eq + excess, times)
     err = np.max(np.abs(res.radii[1:, 0] / R_ref[1:] - 1.0))
-    # 0.5 % (issue 10). Measured max |R/R_ref - 1| over t = 50-300 s: 0.41 / 0.39 % at h = 4 /
-    # 2.5 um (0.27 % with growth_tolerance 0.002: the rest is the first-order splitting; h = 8
-    # gives 0.51 %, 0.30 %). c_eq/c_in = 0.01 keeps the point model's field inside the droplet volume
+    # 0.5 % (issue 10). Measured max |R/R_ref - 1| over t = 50-300 s with the default etd2:
+    # 0.32 / 0.26 / 0.27 % at h = 8 / 4 / 2.5 um (explicit Euler: 0.33 / 0.23 % at h = 8 / 4; etd2
+    # at tol 1e-4: 0.30 / 0.25 %); the 0.41 % and the 0.51 % at h = 8 recorded before were the first-order
+    # 'fast' integrator's time error. c_eq/c_in = 0.01 keeps the point model's field inside the droplet volume
     # (c_eq V, which the sharp reference excludes) below 0.05 % of the absorbed material.
     assert err < 0.005, f"h = {h}: max |R/R_ref - 1| = {err:.2e}"
 
@@ -269,3 +273,27 @@ def test_droplet_pair_without_overlap_correction_misses_it():
     # weaker than 1/(4 pi D r): the pair grows too fast, by 5.7 / 11 % (width 1.2 / 3 R)
     errors = [droplet_pair_error("sphere_self", w) for w in (1.2, 3.0)]
     assert min(errors) > 0.045
+
+
+def test_compiled_flux_solve_equals_the_scipy_one_and_the_direct_solve():
+    # a flux system like the overlap correction's: diagonal h/(4 pi R) - g ~ 0.1-0.3, pair
+    # couplings ~ 0.01 between random partners (duplicate (i, j) entries: a droplet and an image)
+    require("numba")
+    rng = np.random.default_rng(3)
+    n, pairs = 200, 1200
+    i, j = rng.integers(0, n, pairs), rng.integers(0, n, pairs)
+    i, j = i[i != j], j[i != j]
+    c = rng.uniform(0.0, 0.02, len(i))
+    diagonal = rng.uniform(0.1, 0.3, n)
+    b = rng.normal(size=n)
+    # the compiled solve stores each pair once and applies it both ways (C is symmetric)
+    li, lj = i.astype(np.int32), j.astype(np.int32)
+    C = scipy.sparse.csr_matrix((np.r_[c, c], (np.r_[i, j], np.r_[j, i])), shape=(n, n))
+    direct = scipy.sparse.linalg.spsolve((scipy.sparse.diags(diagonal) - C).tocsc(), b)
+    compiled, done = coupling_module._cg_compiled(diagonal, li, lj, c, b, 1e-13, 100)
+    reference, done_ref = coupling_module._cg_numpy(diagonal, C, b, 1e-13, 100)
+    assert done and done_ref
+    # 1e-11: both stop at a preconditioned residual of 1e-13 relative to q; the error is at most
+    # that times the condition number of diag^-1 A (~3 here: spectral radius of diag^-1 C ~0.5)
+    np.testing.assert_allclose(compiled, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
+    np.testing.assert_allclose(reference, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
