@@ -106,16 +106,17 @@ __all__ = [
 
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
-#: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble (partial file of
-#: 20:56 UTC, 1-2 seeds per point, pooled with our runs of the same settings), 0.160 +- 0.027
-#: (0.164 +- 0.024 on its file of 21:13 UTC, 2 seeds at 26 points: kept, within the error):
+#: errors) on the 16 single-rate Breakage FIT points of the final 3D reference ensemble (4 seeds,
+#: file of 21:47 UTC, commit 7633a87; pooled with our runs of the same step rule), 0.182 +- 0.019
+#: (the ensemble alone 0.184 +- 0.020; its partial files gave 0.160 and 0.164):
 #: ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl``
 #: (docs/beyond_si_theory.md). Chosen before any 3D run on the design: 0.2 (docs/figures/fig4_full.json).
-ABSORBED_FRACTION = 0.160
+ABSORBED_FRACTION = 0.182
 
 #: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
 #: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of the 16 Breakage
-#: FIT points of the 3D reference ensemble (partial file of 20:56 UTC), 0.114 (range 0.078-0.245);
+#: FIT points of the 3D reference ensemble (partial file of 20:56 UTC; not refitted on the final
+#: file), 0.114 (range 0.078-0.245);
 #: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
 POLYDISPERSITY = 0.114
 
