@@ -56,7 +56,7 @@ class Box:
 
     @property
     def cells(self) -> int:
-        """n: number of cells along each axis."""
+        """Number n of cells along each axis."""
         return round(self.length / self.spacing)
 
     @property

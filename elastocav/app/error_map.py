@@ -18,7 +18,7 @@ error *at the scene's parameters* instead of at the two Breakage sets it was onc
   points (the three Neo-Hookean ones).
 * Uncertainty: the root mean square of the leave-one-out residuals of the group (each point
   predicted from the others), which contains both the interpolation error and the 3D reference's
-  statistical error (a group of one point: that point's |e|). The runner's expected error is
+  statistical error (a group of one point: that point's ``|e|``). The runner's expected error is
   ``|e_interpolated| + uncertainty``.
 * Out of sample: a model calibrated on the ensemble's fit points (:data:`CALIBRATED_MODELS`) is
   mapped on the test points only, so that its map does not report the fit's own residuals.
