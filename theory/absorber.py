@@ -403,23 +403,16 @@ def predict_density_absorber(
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     """
     n = generation_densities(params, phi=phi)[-1]
-    protocol = CoolingProtocol.from_parameters(params)
     t_cav = first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
     v_final = final_mean_volume(n, params)
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
-    L = float(cell_radius(n))
-    return DensityPrediction(
-        n=n,
-        L=L,
+    return DensityPrediction.from_density(
+        params,
+        n,
         t_bar=tb,
         t_cav=t_cav,
-        t_final=protocol.t_final,
         V_final=v_final,
         R_final=float(mean_radius(v_final)),
-        R_final_approx=float(sphere_radius(params.delta_c / (n * params.c_in))),
-        material_fraction=n * params.c_in * v_final / params.c0,
-        mean_distance=2.0 * L,
         threshold_limited=bool(limited),
-        params=params,
     )

@@ -659,6 +659,37 @@ class DensityPrediction(Result):
     params: Parameters | None = None
     """The parameters of the prediction (None where built by hand)."""
 
+    @classmethod
+    def from_density(
+        cls,
+        params: Parameters,
+        n: float,
+        *,
+        t_bar: float,
+        t_cav: float,
+        V_final: float,
+        R_final: float,
+        threshold_limited: bool,
+    ) -> DensityPrediction:
+        """A model's prediction from its n, times and final size; the rest follows from n:
+        the cell radius L (4 pi L^3 / 3 = 1/n), the mean distance 2 L, the SI's approximate final
+        radius (delta_c / (n c_in) per droplet) and the material fraction."""
+        L = float(cell_radius(n))
+        return cls(
+            n=n,
+            L=L,
+            t_bar=t_bar,
+            t_cav=t_cav,
+            t_final=CoolingProtocol.from_parameters(params).t_final,
+            V_final=V_final,
+            R_final=R_final,
+            R_final_approx=float(sphere_radius(params.delta_c / (n * params.c_in))),
+            material_fraction=n * params.c_in * V_final / params.c0,
+            mean_distance=2.0 * L,
+            threshold_limited=threshold_limited,
+            params=params,
+        )
+
     def as_dict(self) -> dict[str, float | bool]:
         """The predicted quantities (not ``params``) as a plain dict; units in :attr:`UNITS`."""
         return {k: v for k, v in self.__dict__.items() if k != "params"}
@@ -692,18 +723,12 @@ def predict_density(params: Parameters) -> DensityPrediction:
             "the density uses alpha of the first segment only",
             stacklevel=2,
         )
-    L = float(cell_radius(n))
-    return DensityPrediction(
-        n=n,
-        L=L,
+    return DensityPrediction.from_density(
+        params,
+        n,
         t_bar=tb,
         t_cav=t_cav,
-        t_final=protocol.t_final,
         V_final=v_final,
         R_final=float(sphere_radius(v_final)),
-        R_final_approx=float(sphere_radius(params.delta_c / (n * params.c_in))),
-        material_fraction=n * params.c_in * v_final / params.c0,
-        mean_distance=2.0 * L,
         threshold_limited=bool(limited),
-        params=params,
     )
