@@ -16,19 +16,14 @@ from scipy.interpolate import RBFInterpolator
 from elastocav.app.error_map import ErrorMap, coordinates, group_of
 from elastocav.app.runner import Model, TradeoffTable, choose_model
 from elastocav.app.scene import parse_scene
-from elastocav.ensemble import ReferenceEnsemble, _point
+from elastocav.ensemble import ReferenceEnsemble, _point, load_reference_ensemble
 from elastocav.parameters import Parameters
 from elastocav.storage import to_json_compatible
 
+# the design's ranges as the shipped ensemble records them (bench/reference_ensemble.py writes them)
 RANGES = {
-    "alpha": (1e-6, 1e-4),
-    "eta_over_m_per_E": (1e4, 1e6),
-    "E": (30e3, 1e6),
-    "m": (3e-5, 3e-4),
-    "R_cav": (0.5, 3.0),
-    "D": (5.0, 200.0),
-    "P_cav_min_per_E": (0.5, 2.0),
-    "P_inf_per_P_cav_min": (0.5, 0.95),
+    name: tuple(bounds)
+    for name, bounds in load_reference_ensemble().meta["design"]["ranges"].items()
 }
 
 
