@@ -31,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -45,7 +46,7 @@ SETS = ("fig2_breakage", "fig3_breakage")
 
 
 def _run_3d(params, box_length, spacing, seed, coupling="sphere", error_tolerance=1e-2):
-    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+    from elastocav.validation import Box, sample_droplets, simulate_droplets
     from elastocav.validation.analysis import DropletStatistics
 
     box = Box(length=box_length, spacing=spacing)
@@ -57,11 +58,7 @@ def _run_3d(params, box_length, spacing, seed, coupling="sphere", error_toleranc
         box,
         droplets,
         t_end=t_end,
-        config=(
-            SolverConfig(coupling=coupling)
-            if coupling == "point"
-            else SolverConfig(coupling=coupling, error_tolerance=error_tolerance)
-        ),
+        config=_config(coupling, error_tolerance),
         save_times=np.linspace(0, t_end, 41),
     )
     wall = time.perf_counter() - start
@@ -78,6 +75,74 @@ def _run_3d(params, box_length, spacing, seed, coupling="sphere", error_toleranc
     }
 
 
+def _config(coupling, error_tolerance):
+    """The solver settings of a row: the paper's method (point coupling, whose default integrator
+    is forward Euler) or etd2 with sphere coupling at ``error_tolerance``."""
+    from elastocav.validation import SolverConfig
+
+    if coupling == "point":
+        return SolverConfig(coupling=coupling)
+    return SolverConfig(coupling=coupling, error_tolerance=error_tolerance)
+
+
+def git_commit() -> str:
+    """HEAD of the checkout that runs the benchmark ("unknown" outside git)."""
+    import subprocess
+
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+#: ``--cache DIR``: finished 3D runs (one JSON file each, elastocav.app.sweep.ResultCache), so
+#: that an interrupted or split benchmark recomputes only what is missing. The key is the run's
+#: parameters, box, grid, seed and every SolverConfig field (defaults included) and the package
+#: version -- not the solver's source: each run records the commit it ran on, and the table
+#: lists them. Empty the folder after a change of the solver.
+CACHE: list[Path] = []
+
+
+def _run_3d_cached(params, box_length, spacing, seed, coupling="sphere", error_tolerance=1e-2):
+    """:func:`_run_3d` through the ``--cache`` folder (if any); adds the run's solver commit."""
+    if not CACHE:
+        return {
+            **_run_3d(params, box_length, spacing, seed, coupling, error_tolerance),
+            "git_commit": git_commit(),
+        }
+    import dataclasses
+
+    from elastocav.app.sweep import Job, ResultCache
+
+    config = dataclasses.asdict(_config(coupling, error_tolerance))
+    job = Job(
+        "bench/tradeoff.py:_run_3d",
+        params,
+        seed=int(seed),
+        options={"box": float(box_length), "grid_spacing": float(spacing), "config": config},
+    )
+    cache = ResultCache(CACHE[0])
+    stored = cache.get(job.key())
+    if stored is None:
+        run = _run_3d(params, box_length, spacing, seed, coupling, error_tolerance)
+        stored = {
+            **run,
+            "git_commit": git_commit(),
+            "finished": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "load": os.getloadavg()[0],
+        }
+        cache.put(job, stored)
+        stored = json.loads(dumps_json(stored))  # as a later read gives it back
+    # JSON null (a NaN of the growth curve: no droplet cavitated yet) -> NaN
+    for key in ("times", "R_t"):
+        stored[key] = np.array(stored[key], dtype=float)
+    for key in ("n", "R", "poly"):
+        stored[key] = math.nan if stored[key] is None else stored[key]
+    return stored
+
+
 def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
     late = ref_times >= 0.5 * t_final
     model = np.interp(ref_times[late], times, R_t)
@@ -91,11 +156,12 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
 
     params = get_preset(name)
     finest, coarser = spacings[-1], spacings[:-1]
-    ref_runs = [_run_3d(params, box_length, finest, s) for s in seeds]
+    ref_runs = [_run_3d_cached(params, box_length, finest, s) for s in seeds]
     ref = {k: float(np.mean([r[k] for r in ref_runs])) for k in ("n", "R", "poly")}
     ref_times = ref_runs[0]["times"]
     ref_R_t = np.nanmean([r["R_t"] for r in ref_runs], axis=0)
     scatter = float(np.std([r["n"] for r in ref_runs]) / ref["n"] / math.sqrt(len(seeds)))
+    commits = set()
     t_final = params.t_final
     rows = []
 
@@ -139,7 +205,7 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         runs = (
             ref_runs
             if (coupling == "sphere" and h == finest and tol == 1e-2)
-            else [_run_3d(params, box_length, h, s, coupling, tol) for s in some]
+            else [_run_3d_cached(params, box_length, h, s, coupling, tol) for s in some]
         )
         means = {k: float(np.mean([r[k] for r in runs])) for k in ("n", "R", "poly")}
         R_t = np.nanmean([r["R_t"] for r in runs], axis=0)
@@ -160,6 +226,7 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         if tol is not None:
             setting["error_tolerance"] = tol
         row("3d", setting, means["n"], means["R"], means["poly"], growth, wall, spread)
+        commits.update(r["git_commit"] for r in runs)
     return rows, {
         "set": name,
         "reference": ref,
@@ -167,6 +234,7 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         "box": box_length,
         "grid_spacing": finest,
         "density_standard_error": scatter,
+        "runs_git_commit": sorted(commits),
     }
 
 
@@ -392,6 +460,14 @@ def _knob_table(payload) -> str:
         "fast models' errors of n and R from the error map below instead (at the scene's "
         "parameters); it uses these rows for the 3D solver and for the other observables.",
         "",
+        "3D runs on solver commit(s) "
+        + ", ".join(
+            sorted({c[:8] for ref in payload["reference"] for c in ref.get("runs_git_commit", [])})
+            or ["not recorded"]
+        )
+        + "; times: single-core wall time of one run on the shared benchmark machine (load in "
+        "the commit message).",
+        "",
         "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -476,8 +552,16 @@ def main(argv=None) -> None:
         action="store_true",
         help="keep the measured rows of --out; redo only the ensemble table and the plot",
     )
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="folder of finished 3D runs (reused; not part of the recorded command: the numbers "
+        "are those of an uncached run)",
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "elastocav" / "data" / "tradeoff.json")
     args = parser.parse_args(argv)
+    CACHE[:] = [] if args.cache is None else [args.cache]
     if args.ensemble_only:
         payload = json.loads(args.out.read_text())
         payload = _refresh_theory_rows(payload)
@@ -492,9 +576,12 @@ def main(argv=None) -> None:
             r, ref = measure(name, seeds, box, spacings, args.quick, args.point_seeds)
             rows += r
             refs.append(ref)
-        command = "python bench/tradeoff.py" + "".join(
-            f" {a}" for a in (argv if argv is not None else sys.argv[1:])
-        )
+        given = list(argv if argv is not None else sys.argv[1:])
+        if "--cache" in given:  # the cache does not change a number: not part of the command
+            i = given.index("--cache")
+            del given[i : i + 2]
+        given = [a for a in given if not a.startswith("--cache=")]
+        command = "python bench/tradeoff.py" + "".join(f" {a}" for a in given)
         payload = {
             "generated_by": command,
             "date": time.strftime("%Y-%m-%d"),

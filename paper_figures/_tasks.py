@@ -27,8 +27,9 @@ def simulate_density(
     keep_history: bool = False,
     config: dict | None = None,
 ) -> dict:
-    """Droplets drawn with ``seed`` in a no-flux cube of side ``box`` (um), simulated with the
-    default solver (fast integrator, sphere coupling) until ``t_end_factor * t_final``.
+    """Droplets drawn with ``seed`` in a no-flux cube of side ``box`` (um), simulated until
+    ``t_end_factor * t_final`` with the default solver (etd2 integrator, sphere coupling) or the
+    SolverConfig fields in ``config``.
 
     Returns count and density n of cavitated droplets (R > R_cav), their mean radius, standard
     deviation and polydispersity, their positions, radii and cavitation times, and diagnostics;

@@ -1,7 +1,7 @@
 """Fig. 4: density n of cavitated droplets vs the mesh heterogeneity eta/m (A) and the rate alpha (B).
 
-Black symbols: 3D simulations (:mod:`elastocav.validation`, default sphere coupling, fast
-integrator, no-flux cube), mean over seeds; the error bar is the larger of the seed-to-seed standard
+Black symbols: 3D simulations (:mod:`elastocav.validation`, default solver: sphere coupling with
+the overlap correction, etd2 integrator, no-flux cube), mean over seeds; the error bar is the larger of the seed-to-seed standard
 error and the Poisson error of the pooled count (:func:`~elastocav.paper_figures._common.density_and_error`). Red line: the SI theory
 (:func:`elastocav.theory.solve_density_many`). Blue dashed line: the dynamic reduced cell model
 (:func:`elastocav.reduced.solve_density_dynamic`, absorber moving with R(t)). Panel A varies eta/m
@@ -104,7 +104,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = _settings(quick)
-    meta: dict[str, object] = {"settings": s, "solver": "fast integrator, sphere coupling"}
+    meta: dict[str, object] = {"settings": s}
     columns: dict[str, list[float]] = {
         k: [] for k in ("panel", "x", "n_sim", "n_sim_err", "n_theory", "n_dynamic", "box_um")
     }
@@ -162,6 +162,12 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             for key, v in zip(columns, ("AB".index(label), x, a, b, c, d, L), strict=True):
                 columns[key].append(v)
     axes[0].legend(fontsize=8)
+    # the solver settings the runs report (each run records its SolverConfig)
+    meta["solver_config"] = panel["runs"][0][0]["config"]
+    meta["solver"] = (
+        f"{meta['solver_config']['integrator']} integrator, "
+        f"{meta['solver_config']['coupling']} coupling"
+    )
     ratios = np.concatenate([meta[k]["ratio_theory_over_sim"] for k in "AB"])
     meta["ratio_theory_over_sim_median"] = float(np.nanmedian(ratios))
     png = save_figure(fig, out, "fig4")
