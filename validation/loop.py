@@ -4,7 +4,8 @@ Modelled on py-pde's ``Controller``: the loop asks the stepper (:mod:`~elastocav
 for a step, shortens it to land exactly on the next time that an observer or an event asks for,
 advances (a stepper with error control may take less than asked), applies the events due (droplets nucleating, cavitation clocks), checks the state is
 finite and calls the observers whose schedule is due (:mod:`~elastocav.validation.observers`). It
-stops at t_end, after ``max_steps`` or on a non-finite state; Ctrl-C (KeyboardInterrupt) stops it
+stops at t_end, after ``max_steps`` or on a non-finite state; Ctrl-C (KeyboardInterrupt, also when it
+surfaces from a compiled call as a SystemError: :func:`elastocav.errors.is_interrupt`) stops it
 cleanly with the last completed state and stop reason ``"interrupted"``. The observers' ``finish``
 runs in every case (a checkpointer writes the final state there).
 
@@ -21,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from elastocav.errors import is_interrupt
 from elastocav.validation.state import DropletState
 
 __all__ = ["LoopOutcome", "LoopStatistics", "run_time_loop"]
@@ -104,6 +106,10 @@ def run_time_loop(
                 if obs.is_due(state, stats):
                     obs.observe(state, stats)
     except KeyboardInterrupt:
+        stop_reason = "interrupted"
+    except SystemError as err:  # Ctrl-C inside a compiled call (elastocav.errors.is_interrupt)
+        if not is_interrupt(err):
+            raise
         stop_reason = "interrupted"
     for obs in observers:
         obs.finish(state, stats, stop_reason)

@@ -217,22 +217,34 @@ def test_neo_hookean_droplets_all_grow_and_share_the_quench_material():
     assert 0.95 < V / V_eq <= 1.0, V / V_eq
 
 
-class InterruptingProtocol:
-    """The Fig. 3 cooling protocol that raises KeyboardInterrupt (a Ctrl-C) on its n-th call."""
+def _ctrl_c():
+    return KeyboardInterrupt()
 
-    def __init__(self, params, calls):
+
+def _ctrl_c_in_compiled_call():
+    """What a Ctrl-C inside a numba call gives (seen: ``_cg_compiled`` unpickling a constant)."""
+    err = SystemError("CPUDispatcher(_cg_compiled) returned a result with an exception set")
+    err.__cause__ = KeyboardInterrupt()
+    return err
+
+
+class InterruptingProtocol:
+    """The Fig. 3 cooling protocol that raises ``error()`` (a Ctrl-C) on its n-th call."""
+
+    def __init__(self, params, calls, error=_ctrl_c):
         from elastocav import CoolingProtocol
 
-        self.inner, self.calls = CoolingProtocol.from_parameters(params), calls
+        self.inner, self.calls, self.error = CoolingProtocol.from_parameters(params), calls, error
 
     def c_sat(self, t):
         self.calls -= 1
         if self.calls == 0:
-            raise KeyboardInterrupt
+            raise self.error()
         return self.inner.c_sat(t)
 
 
-def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
+@pytest.mark.parametrize("error", [_ctrl_c, _ctrl_c_in_compiled_call])
+def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path, error):
     droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
     kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11))
@@ -244,7 +256,7 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
         droplets,
         checkpoint=ckpt,
         checkpoint_every=10**6,
-        protocol=InterruptingProtocol(PARAMS, 200),
+        protocol=InterruptingProtocol(PARAMS, 200, error),
         **kwargs,
     )
     assert part.diagnostics["stop_reason"] == "interrupted"
@@ -252,6 +264,22 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path):
     resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
     # 1e-12: resuming repeats the uninterrupted arithmetic from the last completed step
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+
+
+def test_a_system_error_that_is_not_an_interrupt_propagates():
+    # only a SystemError caused by Ctrl-C means "interrupted"; any other is a bug and must surface
+    def broken():
+        return SystemError("a compiled call failed")
+
+    droplets = sample_droplets(PARAMS, 60.0, rng=11)
+    with pytest.raises(SystemError, match="compiled call failed"):
+        simulate_droplets(
+            PARAMS,
+            Box(length=60.0, spacing=6.0),
+            droplets,
+            t_end=250.0,
+            protocol=InterruptingProtocol(PARAMS, 200, broken),
+        )
 
 
 def test_result_converts_to_a_py_droplets_emulsion(scene):
