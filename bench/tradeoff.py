@@ -19,7 +19,7 @@ is conservative). Outputs: ``elastocav/data/tradeoff.json`` (the table the scene
 
 It then compares the fast models with the 3D reference ensemble (``elastocav/data/
 reference_ensemble.json``, ``bench/reference_ensemble.py``) region by region, with the error map's
-leave-one-out uncertainty (:mod:`elastocav.app.error_map`), and plots each model's n and R
+hyperparameters and the leave-one-out check of its uncertainty (:mod:`elastocav.app.error_map`), and plots each model's n and R
 against the 3D ones (``bench/tradeoff.png``, log-log with the 1:1 line).
 
 Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--point-seeds K] [--quick]``; with
@@ -240,7 +240,7 @@ def _fmt_pair(values) -> str:
 
 def ensemble_section(ensemble, error_map) -> str:
     """Markdown: per-region errors of the fast models against the 3D reference ensemble, the
-    error map's leave-one-out uncertainty, and the per-point table."""
+    error map's kriging with its leave-one-out coverage, and the per-point table."""
     models = [m for m in FAST_MODELS if m in error_map.models]
     errors = {
         (m, obs): error_map.design_errors.get((m, obs), {})
@@ -279,20 +279,47 @@ def ensemble_section(ensemble, error_map) -> str:
         "The rows 'eta/m < 1e5 E' and 'pressures scaled with E' (and their complements) hold the "
         "same points: the design confounds the two (bench/reference_ensemble.py, KNOWN FLAW).",
         "",
-        "Error map (elastocav.app.error_map; what the scene runner uses): leave-one-out rms of "
-        "the log error per group, as a relative uncertainty:",
+        "Error map (elastocav.app.error_map; what the scene runner uses): kriging of the log "
+        "error per group; s, length: its signal standard deviation and correlation length (scaled "
+        "coordinates; 'Breakage's': too few points, borrowed); at the default scene (Fig. 2 "
+        "Breakage): the map's relative error +- its 1-sigma uncertainty; far: the uncertainty far "
+        "from every point; LOO: how often a point's residual, predicted from the others with the "
+        "hyperparameters refitted, lies within 1 / 2 predicted standard deviations (Gaussian: "
+        "68 % / 95 %).",
         "",
-        "| model | observable | group | points | LOO uncertainty |",
-        "|---|---|---|---|---|",
+        "| model | observable | group | points | s | length | default scene | far | LOO 1 / 2 sigma |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
+    from elastocav.app.scene import parse_scene
+
+    default = parse_scene({}).params  # the scene `elastocav run` runs without a file
+    pooled = []
     for m in models:
         for obs in ("density", "final_radius"):
             for group in error_map.groups(m, obs):
-                est = error_map._maps[group, m, obs]
+                kriging = error_map.kriging(m, obs, group)
+                loo = error_map.leave_one_out_check(m, obs, group)
+                if group == "breakage":
+                    pooled.append(loo.z)
+                coverage = f"{loo.coverage(1):.0%} / {loo.coverage(2):.0%}" if len(loo.z) else "-"
+                at = "-"
+                if group == "breakage":
+                    est = error_map.estimate(default, m, obs)
+                    at = f"{est.error:+.1%} +- {est.uncertainty:.1%}"
+                hyper = "Breakage's" if kriging.borrowed else f"{kriging.signal:.3f}"
+                length = "Breakage's" if kriging.borrowed else f"{kriging.length:.3g}"
                 lines.append(
-                    f"| {FAST_MODELS[m]} | {obs} | {group} | {len(est.y)} | "
-                    f"{math.expm1(est.uncertainty):.0%} |"
+                    f"| {FAST_MODELS[m]} | {obs} | {group} | {len(kriging.y)} | {hyper} | "
+                    f"{length} | {at} | {math.expm1(kriging.prior_std):.0%} | {coverage} |"
                 )
+    z = np.abs(np.concatenate(pooled)) if pooled else np.zeros(0)
+    if z.size:
+        lines += [
+            "",
+            f"Pooled over the Breakage maps: {z.size} leave-one-out residuals, "
+            f"{np.mean(z <= 1):.0%} within 1 sigma, {np.mean(z <= 2):.0%} within 2 sigma "
+            "(the residuals of one model share their points, so they are not independent).",
+        ]
     lines += [
         "",
         "Per point (3D: n in 1/um^3 with its relative standard error SE (seed scatter, at least "

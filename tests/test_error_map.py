@@ -1,9 +1,11 @@
 """The error map over the reference ensemble (elastocav.app.error_map) and its use by the runner.
 
-The map is tested on a synthetic ensemble whose 3D answers and model predictions are set by hand,
-so that what the interpolation must return is known: the exact value at each design point (the
-linear RBF interpolates), leave-one-out residuals equal to refitting without the point, and the
-out-of-range flag.
+The kriging is checked against independent computations: its restricted likelihood against a
+numerical integral over the mean, its grid maximum against a local optimiser, its predictive mean
+and variance against the plain GP formulae with a constant of huge prior variance, its
+leave-one-out residuals against refits without the point, and the calibration of its uncertainty
+on draws from a known Gaussian process. The map is tested on a synthetic ensemble whose 3D
+answers and model predictions are set by hand.
 """
 
 import dataclasses
@@ -11,9 +13,19 @@ import math
 
 import numpy as np
 import pytest
-from scipy.interpolate import RBFInterpolator
+from scipy import integrate, optimize, stats
 
-from elastocav.app.error_map import ErrorMap, coordinates, group_of
+from elastocav.app.error_map import (
+    LENGTH_BOUNDS,
+    SIGNAL_BOUNDS,
+    ErrorMap,
+    Kriging,
+    coordinates,
+    fit_hyperparameters,
+    group_of,
+    matern52,
+    restricted_log_likelihood,
+)
 from elastocav.app.runner import Model, TradeoffTable, choose_model
 from elastocav.app.scene import parse_scene
 from elastocav.ensemble import ReferenceEnsemble, _point, load_reference_ensemble
@@ -74,17 +86,125 @@ def _synthetic(k=12, seed=3):
     return ReferenceEnsemble(points=points, meta=meta, source="synthetic")
 
 
+def _gp_data(k=7, d=2, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(size=(k, d))
+    y = 0.1 + 0.2 * np.sin(3 * X[:, 0]) + rng.normal(0, 0.05, size=k)
+    noise = rng.uniform(0.02, 0.08, size=k) ** 2
+    D = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1))
+    return X, y, noise, D
+
+
+def test_restricted_likelihood_integrates_the_mean_out():
+    # log of the integral over mu of N(y; mu 1, K) (flat prior), by quadrature: an independent
+    # evaluation of the closed form (quad's relative accuracy ~1e-10, far below the tolerance)
+    _, y, noise, D = _gp_data()
+    for signal, length in ((0.2, 0.5), (0.05, 3.0), (1.0, 0.1)):
+        K = signal**2 * matern52(D, length) + np.diag(noise)
+        dist = stats.multivariate_normal(mean=np.zeros(len(y)), cov=K)
+        mu_hat = np.linalg.solve(K, y).sum() / np.linalg.solve(K, np.ones(len(y))).sum()
+        peak = dist.logpdf(y - mu_hat)
+        value, _ = integrate.quad(
+            lambda mu, dist=dist, peak=peak: math.exp(dist.logpdf(y - mu) - peak),
+            mu_hat - 20,
+            mu_hat + 20,
+            points=[mu_hat],
+            epsabs=0,
+            epsrel=1e-12,
+        )
+        expected = peak + math.log(value)
+        got = restricted_log_likelihood(signal, length, D, y, noise)
+        assert got == pytest.approx(expected, rel=1e-8, abs=1e-8)
+
+
+def test_hyperparameters_are_the_likelihood_maximum():
+    # a local optimiser started from several points finds no higher likelihood inside the bounds
+    # than the refined grid (tolerance: the grid's final spacing is 1/3456 of the log range, where
+    # a maximum of curvature ~k = 12 in the log parameters loses < 1e-4)
+    _, y, noise, D = _gp_data(k=12, d=3, seed=1)
+    signal, length = fit_hyperparameters(D, y, noise)
+    best = restricted_log_likelihood(signal, length, D, y, noise)
+    bounds = [tuple(np.log(SIGNAL_BOUNDS)), tuple(np.log(LENGTH_BOUNDS))]
+    for start in ((-3, -2), (-1, 0), (0, 2), (-5, 4)):
+        res = optimize.minimize(
+            lambda t: -restricted_log_likelihood(*np.exp(t), D, y, noise),
+            start,
+            bounds=bounds,
+            method="L-BFGS-B",
+        )
+        assert -res.fun <= best + 1e-3
+
+
+def test_kriging_is_the_gp_posterior_with_a_vague_constant():
+    # universal kriging = the ordinary GP posterior of a model whose constant has a Gaussian prior
+    # of variance V -> infinity: with V = 1e6 the two agree to ~1/V relative (checked to 1e-5)
+    X, y, noise, D = _gp_data()
+    kriging = Kriging(X, y, noise, (0.3, 0.4))
+    V = 1e6
+    K = 0.3**2 * matern52(D, 0.4) + V + np.diag(noise)
+    xs = np.array([[0.5, 0.5], [0.0, 1.0], [3.0, -2.0], X[2]])
+    ks = 0.3**2 * matern52(np.sqrt(((xs[:, None] - X[None]) ** 2).sum(-1)), 0.4) + V
+    mean = ks @ np.linalg.solve(K, y)
+    var = 0.3**2 + V - np.einsum("ij,ji->i", ks, np.linalg.solve(K, ks.T))
+    got_mean, got_std = kriging.predict(xs)
+    np.testing.assert_allclose(got_mean, mean, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(got_std**2, var, rtol=1e-4, atol=1e-6)
+
+
+def test_uncertainty_grows_away_from_the_points_to_the_prior():
+    X, y, noise, _ = _gp_data()
+    kriging = Kriging(X, y, noise, (0.3, 0.4))
+    ray = X[0] + np.outer(np.linspace(0, 20, 60), [1.0, 1.0])  # from a point outwards
+    _, std = kriging.predict(ray)
+    outside = np.linspace(0, 20, 60) > 1.5  # beyond every point of the unit square
+    assert np.all(np.diff(std[outside]) >= -1e-12)
+    assert std[0] < math.sqrt(noise[0])  # at a point: below that point's own noise
+    assert std[-1] == pytest.approx(kriging.prior_std, rel=1e-6)
+
+
+def test_one_point_with_borrowed_hyperparameters():
+    # a single point (a small group): the map returns its value with its own noise as the
+    # uncertainty there, and sqrt(2 s^2 + noise) far away (mean and field both unknown)
+    kriging = Kriging([[0.3, 0.3]], [0.2], [0.05**2], (0.1, 0.5))
+    mean, std = kriging.predict([[0.3, 0.3], [50.0, 50.0]])
+    assert mean[0] == pytest.approx(0.2) and std[0] == pytest.approx(0.05)
+    assert mean[1] == pytest.approx(0.2)
+    assert std[1] == pytest.approx(math.sqrt(2 * 0.1**2 + 0.05**2))
+
+
+def test_leave_one_out_coverage_on_a_known_gaussian_process():
+    # 8 draws of 20 points from a GP (s = 0.2, length 0.6 in 3D) plus noise of known variance:
+    # the leave-one-out residuals (hyperparameters refitted each time) must fall within 1 and 2
+    # predicted standard deviations as often as a Gaussian says, 68.3 % and 95.4 %, up to the
+    # binomial scatter of 160 residuals (sd 3.7 % and 1.7 %), allowed 3 sd
+    rng = np.random.default_rng(11)
+    z = []
+    for _ in range(8):
+        X = rng.uniform(size=(20, 3))
+        D = np.sqrt(((X[:, None] - X[None]) ** 2).sum(-1))
+        noise = rng.uniform(0.03, 0.1, size=20) ** 2
+        K = 0.2**2 * matern52(D, 0.6) + np.diag(noise)
+        y = -0.1 + np.linalg.cholesky(K) @ rng.normal(size=20)
+        z += list(Kriging(X, y, noise).leave_one_out().z)
+    z = np.abs(np.array(z))
+    assert abs(np.mean(z <= 1) - 0.683) <= 3 * 0.037
+    assert abs(np.mean(z <= 2) - 0.954) <= 3 * 0.017
+
+
 @pytest.fixture(scope="module")
 def synthetic_map():
     return ErrorMap(_synthetic(), models=("reduced",))
 
 
-def test_map_is_exact_at_the_design_points(synthetic_map):
-    # the linear RBF interpolates: at a design point the map returns that point's own error (to
-    # the round-off of a 12 x 12 solve)
+def test_map_at_the_design_points(synthetic_map):
+    # at a design point the map's error is that point's within its noise (5 % in n here), and its
+    # uncertainty below the noise
     for point in synthetic_map.ensemble:
         est = synthetic_map.estimate(point.params, "reduced", "density")
-        assert est.error == pytest.approx(point.error("reduced", "n"), abs=1e-9)
+        assert math.log1p(est.error) == pytest.approx(
+            math.log1p(point.error("reduced", "n")), abs=0.1
+        )
+        assert est.uncertainty < math.expm1(point.n_se)
         assert est.outside == () and est.group == "breakage" and est.points == 12
 
 
@@ -99,16 +219,16 @@ def test_leave_one_out_is_a_refit_without_the_point(synthetic_map):
     )
     X = (np.array([coordinates(p.params, names) for p in ensemble]) - lo) / (hi - lo)
     y = np.log([1 + p.error("reduced", "n") for p in ensemble])
+    noise = np.array([p.n_se**2 for p in ensemble])
     i = 4
     keep = np.arange(len(y)) != i
-    refit = RBFInterpolator(X[keep], y[keep], kernel="linear", degree=0)(X[i : i + 1])[0]
+    refit = Kriging(X[keep], y[keep], noise[keep])  # hyperparameters refitted without the point
+    mean, std = refit.predict(X[i])
+    check = synthetic_map.leave_one_out_check("reduced", "density")
+    assert check.residuals[i] == pytest.approx(y[i] - mean[0], rel=1e-9)
+    assert check.predicted_std[i] == pytest.approx(math.sqrt(std[0] ** 2 + noise[i]), rel=1e-9)
     loo = synthetic_map.leave_one_out("reduced", "density")
-    assert loo[i] == pytest.approx(math.expm1(y[i] - refit), rel=1e-9)
-    # the uncertainty is the rms of the log residuals, reported as a relative error
-    rms = math.sqrt(np.mean(np.log1p(loo) ** 2))
-    est = synthetic_map.estimate(ensemble.points[0].params, "reduced", "density")
-    assert est.uncertainty == pytest.approx(math.expm1(rms), rel=1e-9)
-    assert 0 < est.uncertainty < 0.2  # the synthetic error varies by 0.2 over the design
+    assert loo[i] == pytest.approx(math.expm1(y[i] - mean[0]), rel=1e-9)
 
 
 def test_a_scene_outside_the_design_is_flagged(synthetic_map):

@@ -1,10 +1,11 @@
 r"""The expected error of each fast model as a function of the parameters (issue 11, item 4).
 
 At every point of the 3D reference ensemble (:mod:`elastocav.ensemble`) a fast model's error is
-known: :math:`e = \log(\mathrm{model}/\mathrm{3D})` of the density n and of the mean final radius R.
-:class:`ErrorMap` interpolates e over the design in log-parameter space and attaches an
-uncertainty, so that the scene runner (:mod:`elastocav.app.runner`) picks a model by its expected
-error *at the scene's parameters* instead of at the two Breakage sets it was once measured on.
+known: :math:`e = \log(\mathrm{model}/\mathrm{3D})` of the density n and of the mean final radius R,
+up to the 3D answer's own statistical error. :class:`ErrorMap` interpolates e over the design in
+log-parameter space with a local uncertainty, so that the scene runner
+(:mod:`elastocav.app.runner`) picks a model by its expected error *at the scene's parameters*
+instead of at the two Breakage sets it was once measured on.
 
 * Coordinates (:func:`coordinates`): log10 of alpha, eta/m / E, E, m, R_cav and D, log10 of
   P_cav_min / E and the ratio P_inf / P_cav_min, each scaled to [0, 1] over the design's range. A
@@ -12,23 +13,39 @@ error *at the scene's parameters* instead of at the two Breakage sets it was onc
 * Groups: the pressure law and the protocol change what a model leaves out, so the Breakage linear
   quenches, the multi-rate protocols and the Neo-Hookean points are interpolated separately (a
   Neo-Hookean point uses only alpha, E, m and D; the others do not enter its law).
-* Interpolation: :class:`scipy.interpolate.RBFInterpolator` with the linear kernel
-  :math:`\phi(r) = -r` and a constant (degree 0): exact at the design points, no overshoot beyond
-  the data's convex combination far from them (it tends to a constant), and defined for a handful of
-  points (the three Neo-Hookean ones).
-* Uncertainty: the root mean square of the leave-one-out residuals of the group (each point
-  predicted from the others), which contains both the interpolation error and the 3D reference's
-  statistical error (a group of one point: that point's ``|e|``). The runner's expected error is
-  ``|e_interpolated| + uncertainty``.
+* Interpolation: Gaussian-process regression (kriging, :class:`Kriging`) of e with a constant
+  mean, a Matérn-5/2 covariance :math:`s^2 k(|x - x'| / \ell)` over the scaled coordinates
+  (isotropic: two dozen points cannot estimate eight length scales) and, as each point's noise,
+  the variance of its 3D answer (its relative standard error squared, ``n_se`` or ``R_mean_se``;
+  the models themselves are deterministic). The constant mean is integrated out under a flat prior
+  (universal kriging), so its uncertainty is part of the prediction's.
+* Hyperparameters s and :math:`\ell`: maximum of the restricted marginal likelihood (the
+  likelihood of the data with the mean integrated out, :func:`restricted_log_likelihood`) over
+  :data:`SIGNAL_BOUNDS` x :data:`LENGTH_BOUNDS`, found on a log grid refined twice around its best
+  node (global within the bounds: with a handful of points the surface is flat or has several
+  maxima, where a local optimiser depends on its start). A group of fewer than
+  :data:`MIN_POINTS_FOR_HYPERPARAMETERS` points cannot estimate a signal variance and a length
+  (with the mean that leaves almost no degree of freedom); it takes the Breakage group's
+  hyperparameters for the same model and observable (how fast that model's error varies over the
+  scaled design) and keeps its own data and mean.
+* Uncertainty: the predictive standard deviation of the interpolated error (not of a new 3D
+  run): near a design point it approaches that point's noise, far from all points it grows to
+  the prior's :math:`\sqrt{s^2 + \mathrm{var}(\hat\mu)}`. A length at the lower bound means that
+  the errors are not correlated at the design's spacing: the map is then the group's mean with
+  the group's scatter everywhere except right at the points. The runner's expected error is
+  ``|e_interpolated| + uncertainty`` (one standard deviation). The calibration is checked out of
+  sample by :meth:`ErrorMap.leave_one_out_check` (each point predicted from the others, the
+  hyperparameters refitted without it; ``bench/tradeoff.py`` tabulates how often the residual
+  falls within one and two predictive standard deviations).
 * Out of sample: a model calibrated on the ensemble's fit points (:data:`CALIBRATED_MODELS`) is
   mapped on the test points only, so that its map does not report the fit's own residuals.
 * Range: a scene outside the design's range in any coordinate (for the small groups: outside the
   range of their points) is flagged; :meth:`ErrorMap.estimate` names the coordinates.
 
-The map is built from the shipped ensemble; the predictions of the density models of
-:data:`elastocav.theory.DENSITY_MODELS` are recomputed at the design points (milliseconds each, so
-the map always describes today's code), the cell model's are the ones stored in the ensemble file
-(seconds each).
+The map is built from the shipped ensemble, each (group, model, observable) when first asked for;
+the predictions of the density models of :data:`elastocav.theory.DENSITY_MODELS` are recomputed at
+the design points (milliseconds each, so the map always describes today's code), the cell
+model's are the ones stored in the ensemble file (seconds each).
 """
 
 from __future__ import annotations
@@ -39,21 +56,45 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import RBFInterpolator
 
 from elastocav.ensemble import ReferenceEnsemble, load_reference_ensemble
 from elastocav.parameters import Parameters, PressureLaw
 from elastocav.theory import DENSITY_MODELS, predict_density
 
-__all__ = ["MODEL_KEYS", "OBSERVABLES", "ErrorEstimate", "ErrorMap", "coordinates", "group_of"]
+__all__ = [
+    "MODEL_KEYS",
+    "OBSERVABLES",
+    "ErrorEstimate",
+    "ErrorMap",
+    "Kriging",
+    "LeaveOneOut",
+    "coordinates",
+    "fit_hyperparameters",
+    "group_of",
+    "matern52",
+    "restricted_log_likelihood",
+]
 
-#: Observables of the map: the runner's name -> the ensemble's name.
+#: Observables of the map: the runner's name -> the ensemble's name (and of its standard error).
 OBSERVABLES = {"density": "n", "final_radius": "R_mean"}
 #: The mapped models: ``"theory:NAME"`` for each density model, ``"reduced"`` the cell model.
 MODEL_KEYS = (*(f"theory:{name}" for name in DENSITY_MODELS), "reduced")
 
 #: Models whose constants were fitted on the ensemble's "fit" points: mapped on "test" points only.
 CALIBRATED_MODELS = frozenset({"theory:absorber"})
+
+#: Bounds of the kriging signal standard deviation s of the log error: from 0.1 % (the error is
+#: a constant) to a factor e^3 = 20 (beyond any model of the menu).
+SIGNAL_BOUNDS = (1e-3, 3.0)
+#: Bounds of the correlation length in the scaled coordinates (the design spans [0, 1] in each of
+#: up to 8 coordinates, nearest neighbours of 24 points lie about 0.4 apart): from well below
+#: the spacing (uncorrelated errors) to far beyond the design (a constant plus a gentle trend).
+LENGTH_BOUNDS = (0.05, 100.0)
+#: A group estimates its own hyperparameters from at least this many points (module docstring).
+MIN_POINTS_FOR_HYPERPARAMETERS = 6
+#: Floor of a point's noise variance (a relative standard error of 0.1 %), so that the covariance
+#: stays well conditioned where a 3D standard error is missing or tiny.
+_NOISE_FLOOR = 1e-6
 
 #: Coordinate name -> (function of the parameters, log scale?).
 _COORDINATES = {
@@ -103,6 +144,146 @@ def _design_bounds(meta: dict, names) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(lo), np.asarray(hi)
 
 
+def matern52(distance, length):
+    r"""The Matérn-5/2 correlation :math:`(1 + \sqrt5 r + 5 r^2/3)\,e^{-\sqrt5 r}`, r = d / length.
+
+    Twice differentiable (a smooth error surface, not an analytic one: the squared exponential
+    would claim more smoothness than a handful of points can show)."""
+    r = math.sqrt(5.0) * np.asarray(distance) / length
+    return (1.0 + r + r * r / 3.0) * np.exp(-r)
+
+
+def _distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.maximum(((A[:, None, :] - B[None, :, :]) ** 2).sum(axis=-1), 0.0))
+
+
+def restricted_log_likelihood(signal, length, distances, y, noise) -> np.ndarray:
+    r"""Log marginal likelihood of the data y with the constant mean integrated out (flat prior).
+
+    For :math:`K = s^2 k(D/\ell) + \mathrm{diag}(\nu)`, :math:`A = 1^T K^{-1} 1` and
+    :math:`q = y^T K^{-1} y - (1^T K^{-1} y)^2 / A`:
+    :math:`\log L = -\tfrac12 q - \tfrac12\log\det K - \tfrac12\log A - \tfrac{k-1}2\log 2\pi`
+    (restricted / residual maximum likelihood). ``signal`` and ``length`` broadcast against each
+    other (a grid is evaluated in one batch); returns an array of their broadcast shape.
+    """
+    signal, length = np.broadcast_arrays(np.asarray(signal, float), np.asarray(length, float))
+    shape = signal.shape
+    s2 = signal.reshape(-1, 1, 1) ** 2
+    K = s2 * matern52(distances[None], length.reshape(-1, 1, 1)) + np.diag(noise)[None]
+    k = len(y)
+    rhs = np.broadcast_to(np.stack([y, np.ones(k)], axis=1), (len(K), k, 2))
+    solved = np.linalg.solve(K, rhs)
+    Kiy, Ki1 = solved[..., 0], solved[..., 1]
+    A = Ki1.sum(axis=1)
+    q = Kiy @ y - (Kiy.sum(axis=1)) ** 2 / A
+    _, logdet = np.linalg.slogdet(K)
+    out = -0.5 * q - 0.5 * logdet - 0.5 * np.log(A) - 0.5 * (k - 1) * math.log(2 * math.pi)
+    return out.reshape(shape)
+
+
+def fit_hyperparameters(distances, y, noise, *, nodes: int = 25, refinements: int = 2):
+    """(signal, length) maximising :func:`restricted_log_likelihood` within the bounds.
+
+    A ``nodes`` x ``nodes`` grid in log(signal), log(length) over :data:`SIGNAL_BOUNDS` x
+    :data:`LENGTH_BOUNDS`, then ``refinements`` times a grid of the same size over +-1 node of
+    the best one (the final spacing is the first's over ((nodes - 1) / 2)^refinements: 1/3456 of
+    the log range for the defaults, finer than the likelihood can resolve)."""
+    lo = np.log([SIGNAL_BOUNDS[0], LENGTH_BOUNDS[0]])
+    hi = np.log([SIGNAL_BOUNDS[1], LENGTH_BOUNDS[1]])
+    for _ in range(refinements + 1):
+        s = np.linspace(lo[0], hi[0], nodes)
+        ell = np.linspace(lo[1], hi[1], nodes)
+        S, L = np.meshgrid(s, ell, indexing="ij")
+        ll = restricted_log_likelihood(np.exp(S), np.exp(L), distances, y, noise)
+        i, j = np.unravel_index(np.nanargmax(ll), ll.shape)
+        best = np.array([s[i], ell[j]])
+        step = np.array([s[1] - s[0], ell[1] - ell[0]])
+        lo = np.maximum(best - step, np.log([SIGNAL_BOUNDS[0], LENGTH_BOUNDS[0]]))
+        hi = np.minimum(best + step, np.log([SIGNAL_BOUNDS[1], LENGTH_BOUNDS[1]]))
+    return float(np.exp(best[0])), float(np.exp(best[1]))
+
+
+@dataclass(frozen=True)
+class LeaveOneOut:
+    """Each point predicted by the kriging of the others (hyperparameters refitted without it)."""
+
+    residuals: np.ndarray
+    """Log error minus its prediction from the other points."""
+    predicted_std: np.ndarray
+    """Predictive standard deviation of the residual: the interpolation's and the point's noise."""
+
+    @property
+    def z(self) -> np.ndarray:
+        """Standardised residuals: about N(0, 1) when the uncertainty is calibrated."""
+        return self.residuals / self.predicted_std
+
+    def coverage(self, sigmas: float) -> float:
+        """Fraction of the residuals within ``sigmas`` predicted standard deviations (Gaussian:
+        0.683 for 1, 0.954 for 2)."""
+        return float(np.mean(np.abs(self.z) <= sigmas))
+
+
+class Kriging:
+    """Gaussian-process regression of one group's log errors (module docstring).
+
+    Args:
+        X: design points, scaled coordinates (k x d).
+        y: log errors at the points (k).
+        noise: variance of each y (k): the 3D answer's relative standard error squared.
+        hyperparameters: (signal, length) to use instead of fitting them (borrowed).
+    """
+
+    def __init__(self, X, y, noise, hyperparameters: tuple[float, float] | None = None):
+        self.X = np.asarray(X, float)
+        self.y = np.asarray(y, float)
+        self.noise = np.maximum(np.asarray(noise, float), _NOISE_FLOOR)
+        self.borrowed = hyperparameters is not None
+        D = _distances(self.X, self.X)
+        if hyperparameters is None:
+            hyperparameters = fit_hyperparameters(D, self.y, self.noise)
+        self.signal, self.length = (float(h) for h in hyperparameters)
+        K = self.signal**2 * matern52(D, self.length) + np.diag(self.noise)
+        self._Kinv = np.linalg.inv(K)
+        self._Kinv1 = self._Kinv.sum(axis=1)
+        self._A = float(self._Kinv1.sum())
+        self.mean = float(self._Kinv1 @ self.y / self._A)
+        """The generalised-least-squares constant mean."""
+        self._weights = self._Kinv @ (self.y - self.mean)
+
+    def predict(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Predictive mean and standard deviation of the log error at the rows of ``x`` (scaled)."""
+        x = np.atleast_2d(np.asarray(x, float))
+        ks = self.signal**2 * matern52(_distances(x, self.X), self.length)
+        mean = self.mean + ks @ self._weights
+        u = 1.0 - ks @ self._Kinv1
+        var = self.signal**2 - np.einsum("ij,jk,ik->i", ks, self._Kinv, ks) + u * u / self._A
+        return mean, np.sqrt(np.maximum(var, 0.0))
+
+    @property
+    def prior_std(self) -> float:
+        """The uncertainty far from every point: sqrt(s^2 + var of the mean)."""
+        return math.sqrt(self.signal**2 + 1.0 / self._A)
+
+    def leave_one_out(self) -> LeaveOneOut:
+        """:class:`LeaveOneOut` of the points (empty below two points)."""
+        k = len(self.y)
+        residuals, std = np.zeros(0), np.zeros(0)
+        if k >= 2:
+            residuals, std = np.empty(k), np.empty(k)
+            for i in range(k):
+                keep = np.arange(k) != i
+                refit = Kriging(
+                    self.X[keep],
+                    self.y[keep],
+                    self.noise[keep],
+                    (self.signal, self.length) if self.borrowed else None,
+                )
+                mean, sd = refit.predict(self.X[i])
+                residuals[i] = self.y[i] - mean[0]
+                std[i] = math.sqrt(sd[0] ** 2 + self.noise[i])
+        return LeaveOneOut(residuals, std)
+
+
 @dataclass(frozen=True)
 class ErrorEstimate:
     """The map's answer for one model and observable at one parameter set."""
@@ -110,7 +291,8 @@ class ErrorEstimate:
     error: float
     """Interpolated relative error model/3D - 1 (signed)."""
     uncertainty: float
-    """Relative uncertainty of ``error`` (leave-one-out scatter of the group)."""
+    """Relative uncertainty of ``error``: exp of the kriging's predictive standard deviation of
+    the log error, minus 1."""
     group: str
     points: int
     """Design points behind the estimate."""
@@ -123,43 +305,23 @@ class ErrorEstimate:
         return abs(self.error) + self.uncertainty
 
 
+@dataclass(frozen=True)
 class _GroupMap:
-    """RBF interpolation of one group's log errors, with leave-one-out residuals."""
+    kriging: Kriging
+    lo: np.ndarray
+    hi: np.ndarray
+    ids: tuple[str, ...]
 
-    def __init__(self, X: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray):
-        self.lo, self.hi = lo, hi
-        self.scale = np.where(hi > lo, hi - lo, 1.0)
-        self.X = (X - lo) / self.scale
-        self.y = y
-        self.interpolator = self._fit(self.X, y)
-        self.loo = self._leave_one_out()
-        if self.loo.size:
-            self.uncertainty = float(np.sqrt(np.mean(self.loo**2)))
-        else:  # one point: no residual to measure; its own |error| stands for the uncertainty
-            self.uncertainty = float(np.max(np.abs(y)))
-
-    @staticmethod
-    def _fit(X, y):
-        return RBFInterpolator(X, y, kernel="linear", degree=0)
-
-    def _leave_one_out(self) -> np.ndarray:
-        """Residuals y_i - interpolation of the other points at x_i (empty below two points)."""
-        k = len(self.y)
-        if k < 2:
-            return np.zeros(0)
-        out = np.empty(k)
-        for i in range(k):
-            keep = np.arange(k) != i
-            out[i] = self.y[i] - self._fit(self.X[keep], self.y[keep])(self.X[i : i + 1])[0]
-        return out
-
-    def __call__(self, x: np.ndarray) -> float:
-        return float(self.interpolator(((x - self.lo) / self.scale)[None, :])[0])
+    def scaled(self, x: np.ndarray) -> np.ndarray:
+        return (x - self.lo) / np.where(self.hi > self.lo, self.hi - self.lo, 1.0)
 
 
 class ErrorMap:
     """Expected relative error of each model in :data:`MODEL_KEYS` for each observable of
     :data:`OBSERVABLES`, as a function of the parameters (module docstring).
+
+    Each (group, model, observable) is built when first asked for (a scene needs only its own
+    group and the runner's candidate models).
 
     Args:
         ensemble: the reference ensemble (default: the shipped one).
@@ -170,63 +332,98 @@ class ErrorMap:
         self.ensemble = load_reference_ensemble() if ensemble is None else ensemble
         self.models = tuple(models)
         self.source = self.ensemble.source
-        self._maps: dict[tuple[str, str, str], _GroupMap] = {}
-        #: (model, observable) -> {point id: relative error} at every design point (fit and test)
-        self.design_errors: dict[tuple[str, str], dict[str, float]] = {}
-        groups: dict[str, list] = {}
+        self._points: dict[str, list] = {}
         for point in self.ensemble:
             if math.isfinite(point.n) and point.n > 0 and math.isfinite(point.R_mean):
-                groups.setdefault(group_of(point.params), []).append(point)
-        for group, points in groups.items():
-            names = GROUP_COORDINATES[group]
-            X = np.array([coordinates(p.params, names) for p in points])
-            if group == "breakage":
-                lo, hi = _design_bounds(self.ensemble.meta, names)
-            else:  # a few hand-picked points: their own range
-                lo, hi = X.min(axis=0), X.max(axis=0)
-            for model in self.models:
-                predicted = [self._prediction(model, p) for p in points]
-                # a calibrated model is mapped out of sample: on the test points only
-                used = np.array(
-                    [model not in CALIBRATED_MODELS or p.split == "test" for p in points]
-                )
-                for obs, name in OBSERVABLES.items():
-                    y = np.array(
-                        [
-                            _log_error(pred.get(name), getattr(p, name))
-                            for pred, p in zip(predicted, points, strict=True)
-                        ]
-                    )
-                    for p, value in zip(points, y, strict=True):
-                        self.design_errors.setdefault((model, obs), {})[p.id] = math.expm1(value)
-                    ok = np.isfinite(y) & used
-                    if ok.any():
-                        self._maps[group, model, obs] = _GroupMap(X[ok], y[ok], lo, hi)
+                self._points.setdefault(group_of(point.params), []).append(point)
+        self._maps: dict[tuple[str, str, str], _GroupMap | None] = {}
+        self._predictions: dict[tuple[str, str], dict] = {}
 
-    @staticmethod
-    def _prediction(model: str, point) -> dict:
-        if model == "reduced":
-            return point.predictions.get("reduced", {})
-        name = model.split(":", 1)[1]
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                pred = predict_density(point.params, model=name)
-        except ValueError:  # no cavitation in this model: no error to map
-            return {}
-        return {"n": pred.n, "R_mean": pred.R_final}
+    def _prediction(self, model: str, point) -> dict:
+        key = (model, point.id)
+        if key not in self._predictions:
+            self._predictions[key] = _predict(model, point)
+        return self._predictions[key]
+
+    def _log_errors(self, model: str, observable: str, points) -> np.ndarray:
+        name = OBSERVABLES[observable]
+        return np.array(
+            [_log_error(self._prediction(model, p).get(name), getattr(p, name)) for p in points]
+        )
+
+    @functools.cached_property
+    def design_errors(self) -> dict[tuple[str, str], dict[str, float]]:
+        """(model, observable) -> {point id: relative error} at every design point (fit and test)."""
+        out: dict[tuple[str, str], dict[str, float]] = {}
+        for points in self._points.values():
+            for model in self.models:
+                for obs in OBSERVABLES:
+                    y = self._log_errors(model, obs, points)
+                    for p, value in zip(points, y, strict=True):
+                        out.setdefault((model, obs), {})[p.id] = math.expm1(value)
+        return out
+
+    def _map(self, group: str, model: str, observable: str) -> _GroupMap | None:
+        key = (group, model, observable)
+        if key in self._maps:
+            return self._maps[key]
+        self._maps[key] = None
+        points = self._points.get(group, [])
+        if model not in self.models or observable not in OBSERVABLES or not points:
+            return None
+        # a calibrated model is mapped out of sample: on the test points only
+        points = [p for p in points if model not in CALIBRATED_MODELS or p.split == "test"]
+        y = self._log_errors(model, observable, points)
+        ok = np.isfinite(y)
+        points = [p for p, good in zip(points, ok, strict=True) if good]
+        if not points:
+            return None
+        names = GROUP_COORDINATES[group]
+        X = np.array([coordinates(p.params, names) for p in points])
+        if group == "breakage":
+            lo, hi = _design_bounds(self.ensemble.meta, names)
+        else:  # a few hand-picked points: their own range
+            lo, hi = X.min(axis=0), X.max(axis=0)
+        se_name = OBSERVABLES[observable] + "_se"
+        noise = np.array([(getattr(p, se_name) or 0.0) ** 2 for p in points])
+        hyperparameters = None
+        if len(points) < MIN_POINTS_FOR_HYPERPARAMETERS:
+            donor = self._map("breakage", model, observable) if group != "breakage" else None
+            if donor is not None:
+                hyperparameters = (donor.kriging.signal, donor.kriging.length)
+            elif len(points) < 2:
+                return None
+        scaled = (X - lo) / np.where(hi > lo, hi - lo, 1.0)
+        kriging = Kriging(scaled, y[ok], noise, hyperparameters)
+        gmap = _GroupMap(kriging, lo, hi, tuple(p.id for p in points))
+        self._maps[key] = gmap
+        return gmap
 
     def groups(self, model: str, observable: str) -> list[str]:
-        return [g for (g, m, o) in self._maps if m == model and o == observable]
+        """The groups in which ``model``'s ``observable`` is mapped."""
+        return [g for g in self._points if self._map(g, model, observable) is not None]
+
+    def kriging(self, model: str, observable: str, group: str = "breakage") -> Kriging:
+        """The fitted :class:`Kriging` of one group (its hyperparameters, mean and points)."""
+        gmap = self._map(group, model, observable)
+        if gmap is None:
+            raise KeyError(f"no map of {model!r} {observable!r} in group {group!r}")
+        return gmap.kriging
+
+    def leave_one_out_check(
+        self, model: str, observable: str, group: str = "breakage"
+    ) -> LeaveOneOut:
+        """Out-of-sample check of the map's uncertainty (:meth:`Kriging.leave_one_out`)."""
+        return self.kriging(model, observable, group).leave_one_out()
 
     def leave_one_out(self, model: str, observable: str, group: str = "breakage") -> np.ndarray:
         """Relative leave-one-out residuals (exp of the log residual, minus 1) of one group."""
-        return np.expm1(self._maps[group, model, observable].loo)
+        return np.expm1(self.leave_one_out_check(model, observable, group).residuals)
 
     def estimate(self, params: Parameters, model: str, observable: str) -> ErrorEstimate | None:
         """The expected error of ``model`` for ``observable`` at ``params`` (None: not mapped)."""
         group = group_of(params)
-        gmap = self._maps.get((group, model, observable))
+        gmap = self._map(group, model, observable)
         if gmap is None:
             return None
         names = GROUP_COORDINATES[group]
@@ -236,13 +433,28 @@ class ErrorMap:
             for name, v, lo, hi in zip(names, x, gmap.lo, gmap.hi, strict=True)
             if not (lo - 1e-9 <= v <= hi + 1e-9)
         )
+        mean, std = gmap.kriging.predict(gmap.scaled(x))
         return ErrorEstimate(
-            error=math.expm1(gmap(x)),
-            uncertainty=math.expm1(gmap.uncertainty),
+            error=math.expm1(mean[0]),
+            uncertainty=math.expm1(std[0]),
             group=group,
-            points=len(gmap.y),
+            points=len(gmap.kriging.y),
             outside=outside,
         )
+
+
+def _predict(model: str, point) -> dict:
+    """A model's n and R_mean at a design point ({}: no answer)."""
+    if model == "reduced":
+        return point.predictions.get("reduced", {})
+    name = model.split(":", 1)[1]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pred = predict_density(point.params, model=name)
+    except ValueError:  # no cavitation in this model: no error to map
+        return {}
+    return {"n": pred.n, "R_mean": pred.R_final}
 
 
 def _log_error(value, reference: float) -> float:
@@ -253,5 +465,5 @@ def _log_error(value, reference: float) -> float:
 
 @functools.lru_cache(maxsize=1)
 def default_error_map() -> ErrorMap:
-    """The map of the shipped ensemble (built once per process: about a second)."""
+    """The map of the shipped ensemble (built once per process, each part when first asked for)."""
     return ErrorMap()

@@ -13,7 +13,7 @@ setting costs and the 3D solver's own (discretisation and statistical) error com
 ``bench/tradeoff.py`` (``elastocav/data/tradeoff.json``); the systematic error of the fast models
 (the theory's density models and the cell model) for the density and the final radius comes from
 the error map over the 3D reference ensemble (:mod:`elastocav.app.error_map`), evaluated at the
-scene's parameters, with its leave-one-out uncertainty; a scene outside the ensemble's design says
+scene's parameters, with its local (kriging) uncertainty; a scene outside the ensemble's design says
 so in its reason. A model whose measured error exceeds the target is not called accurate:
 when no model meets the target the most accurate one that can deliver runs, and the choice says so.
 """
@@ -106,7 +106,7 @@ class Choice:
     meets_target: bool
     systematic_errors: dict[str, float] = field(default_factory=dict)
     """Observable -> the systematic part of ``expected_errors`` (the rest is statistical: a 3D run's
-    scatter, or the error map's leave-one-out uncertainty)."""
+    scatter, or the error map's kriging uncertainty at the scene)."""
 
 
 def _map_key(model: Model, setting: dict) -> str | None:
@@ -136,7 +136,8 @@ def _error_parts(
 
     With an error map that covers the row's model and the observable: the map's interpolated
     |error| at ``params`` (plus, for a cell-model setting other than the mapped one, the difference
-    of the two settings' errors in the table) and its leave-one-out uncertainty. Otherwise the
+    of the two settings' errors in the table) and its uncertainty there (one predictive standard
+    deviation of the kriging, :mod:`elastocav.app.error_map`). Otherwise the
     table's error and the statistical scatter of one run; the scatter of a 3D run was measured in
     the benchmark's box and scales like 1/sqrt(number of cavitated droplets), i.e.
     (box_benchmark / box)^(3/2). inf where nothing was measured.
@@ -597,7 +598,7 @@ class RunResult(Result):
             + (f" ({_setting_text(choice.setting)})" if _setting_text(choice.setting) else ""),
             f"  why: {choice.reason}",
             "  expected error (relative; systematic against the 3D reference plus a statistical "
-            "part: the scatter of one 3D run, or the error map's leave-one-out uncertainty):",
+            "part: the scatter of one 3D run, or the error map's uncertainty at the scene):",
         ]
         sources = _error_sources(choice)
         for key, value in choice.expected_errors.items():
