@@ -1,24 +1,36 @@
-"""The split 3D loop (state / dynamics / steppers / loop / observers) gives bit-identical results.
+"""The split 3D loop (state / dynamics / steppers / loop / observers) reproduces the monolithic one.
 
-``REFERENCE`` holds SHA-256 digests of every array of a result (radii, cavitation times, field
-snapshots, nucleation times) and the step diagnostics, recorded from the monolithic
-``simulate_droplets`` on main at commit 5ce469a (before the split) with
+``data/loop_identity_5ce469a.npz`` holds every array of a result (radii, cavitation times, field
+snapshots, nucleation times) and the step diagnostics of each scene below, computed by the
+monolithic ``simulate_droplets`` on main at commit 5ce469a (before the split), on the machine of
+2026-12-17, with
 
-    git -C /work/main show 5ce469a:validation/simulate.py  # the code that produced them
-    python tests/validation/test_loop_identity.py          # this file, run in a 5ce469a checkout
+    git worktree add /tmp/old5 5ce469a      # the code that produced them, with its own venv
+    git show 87221ba:tests/validation/test_loop_identity.py > ident.py   # the scenes, old API
+    /tmp/old5/.venv/bin/python tests/validation/data/dump_loop_identity.py ident.py OUT.npz
 
-(the file was copied into that checkout; it uses only the public API that existed there). The
-scene "fast_point" was dropped when the fast integrator began refusing the point coupling (issue
-10.2). The
-digests compare bit for bit: the refactor moves code, not arithmetic. They are specific to the
-numpy/scipy builds and CPU of the machine that recorded them (pocketfft and einsum may order sums
-differently elsewhere); on another build, regenerate them from 5ce469a with the command above.
+On that machine the current code reproduces them **bit for bit**, with numba and with the numpy
+fallback (checked 2026-12-17 at main 73b61ab: every array compared with np.array_equal; the same
+script run on this file gives the current code's dump).
+
+Why a tolerance and not the SHA-256 digests this file used to pin: bit identity holds only on one
+CPU and numpy/scipy build (pocketfft and einsum order their sums by the SIMD width). The digests
+recorded on 2026-12-15 on another machine fail here for every scene, although here old and new
+code agree to the bit; the 5ce469a code itself moved ``dt_min`` of explicit_sphere by 1.5e-12
+relative between the two machines (0.0046988031706334255 there, 0.00469880317062632 here).
+RTOL = 1e-9 leaves a factor of ~700 above that round-off, while a change of the arithmetic beyond
+a reordering of sums (a different formula, a missing term, another step sequence) moves these
+results by far more: a grid spacing changed by 1.7e-7 relative fails three scenes.
+The step counts and stop reasons compare exactly.
+
+The scene "fast_point" was dropped when the fast integrator began refusing the point coupling
+(issue 10.2); the pinned sphere results are those of the self-only coupling (``sphere_self``), the
+default before the overlap correction.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -32,24 +44,11 @@ from elastocav.validation.nucleation import sample_nucleation
 LIE = SolverConfig(integrator="fast", coupling="sphere_self")
 
 
-def _digest(a) -> str:
-    return hashlib.sha256(np.ascontiguousarray(np.asarray(a, dtype=float)).tobytes()).hexdigest()
-
-
-def _fingerprint(res) -> dict:
-    d = res.diagnostics
-    return {
-        "radii": _digest(res.radii),
-        "times": _digest(res.times),
-        "cavitation_times": _digest(res.cavitation_times),
-        "fields": _digest(res.fields),
-        "nucleation_times": _digest(res.nucleation_times),
-        "steps": d["steps"],
-        "dt_min": repr(d["dt_min"]),
-        "dt_max": repr(d["dt_max"]),
-        "material_final": repr(d["material_final"]),
-        "stop_reason": d["stop_reason"],
-    }
+REFERENCE = Path(__file__).parent / "data" / "loop_identity_5ce469a.npz"
+ARRAYS = ("radii", "times", "cavitation_times", "fields", "nucleation_times")
+STEP_SIZES = ("dt_min", "dt_max", "material_final")
+#: see the module docstring: 700x the round-off seen between two machines
+RTOL = 1e-9
 
 
 def _scene(name: str):
@@ -115,86 +114,27 @@ SCENES = (
     "nucleation",
 )
 
-REFERENCE: dict = {
-    "fast_sphere": {
-        "radii": "bd389bfb152907b3a8672162ad49a6237023c21a40167442df1112e8085a945e",
-        "times": "6e14696747bb5316708c041c846cb5272e2ae040820d4c828f6cb972757fb98c",
-        "cavitation_times": "c17b332e661df7b9f6e0614edc234b9c70fe16d8dbde8665f224c5601b3a01d7",
-        "fields": "c10e667dbdbf16f674f8c3f51f0bdb48aa8b0d0d2724f6466ee3b33640cebd0d",
-        "nucleation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "steps": 379,
-        "dt_min": "0.009290680585958758",
-        "dt_max": "2.0",
-        "material_final": "15056.718482940256",
-        "stop_reason": "t_end",
-    },
-    "explicit_sphere": {
-        "radii": "75a2f74b4df1cd95c16ecb01d02d2d15f70c585bc3d5a185f1f150a0c8c490a4",
-        "times": "c6164083fb10517246a3a657fd3e46539d06303cafb1641bf81d8eaeae564bb5",
-        "cavitation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "fields": "303dfd3fdd27dffc5b599bf53957545664f6e1b4ea4fd644b28f2ef8ba4ad51a",
-        "nucleation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "steps": 2359,
-        "dt_min": "0.0046988031706334255",
-        "dt_max": "0.02729367994126871",
-        "material_final": "15056.718482937877",
-        "stop_reason": "t_end",
-    },
-    "explicit_point": {
-        "radii": "da6eb1d5ac1762f1cce87cf073e8954a3bb1b2839fc6b3838bc4ac12f232904d",
-        "times": "c6164083fb10517246a3a657fd3e46539d06303cafb1641bf81d8eaeae564bb5",
-        "cavitation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "fields": "390fa30b386572d6964b324e4ada3ccdee1bc22dc0eb15fa458b78f18784dd79",
-        "nucleation_times": "9447548f9ede2c5e87f258ff415305ae357e1f509957263939ad694649a97660",
-        "steps": 2351,
-        "dt_min": "0.004120877539184775",
-        "dt_max": "0.02735893523393068",
-        "material_final": "15056.718482937877",
-        "stop_reason": "t_end",
-    },
-    "fast_periodic_max_steps": {
-        "radii": "84867a43721d06afc8ad3efee508e1d96b2c707094f9f15903aa6733d712c1f6",
-        "times": "acf1f93ea41c2d81dbc27d8450bbe0459fa44d1f8c369e3fed97f081fed22d0c",
-        "cavitation_times": "83ba7ef06d85668abfd278fcc6691ea6c28a91b1b41ecf5f9a98258a3e74bc33",
-        "fields": "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855",
-        "nucleation_times": "9a4ef647c2b50f75e0e557a121130ce881fb12894b221a01577fc98562fc51a3",
-        "steps": 300,
-        "dt_min": "0.009290680585958758",
-        "dt_max": "1.5422108254079407",
-        "material_final": "7709.042443558823",
-        "stop_reason": "max_steps",
-    },
-    "neo_hookean": {
-        "radii": "e6954a7582cf6da89728bd3cd6b67036fb34c8186fa33c91e91eec23c3671cbc",
-        "times": "c8b066479579e1923930a9ef3677164f57296d61fc9612cab76d932e5c85701d",
-        "cavitation_times": "9d953c5b30f0d7599c7929f4e06e87c56c65a665a172bdb73a996c2f8a103003",
-        "fields": "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855",
-        "nucleation_times": "d83475c443ac887100a9f7164978dabc06d0666c9093cf541d53f6388c185da0",
-        "steps": 454,
-        "dt_min": "0.0034111020793829994",
-        "dt_max": "2.0",
-        "material_final": "69706.44715121058",
-        "stop_reason": "t_end",
-    },
-    "nucleation": {
-        "radii": "d8031d0aba147b4d1861d7aef38eb5e071a5e22eff92e2d33f5aa384a6e9ca38",
-        "times": "c6164083fb10517246a3a657fd3e46539d06303cafb1641bf81d8eaeae564bb5",
-        "cavitation_times": "5c86b34ecdcb2909541cfcf36211c4ccfd1e48fd9b9658cea11a1420adbe0b1a",
-        "fields": "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855",
-        "nucleation_times": "45539a9baa14f037cd392f4ac77637aade54702fef8c49f5e656986c61d0184d",
-        "steps": 3446,
-        "dt_min": "0.000358500053138755",
-        "dt_max": "0.5075536786322772",
-        "material_final": "4461.210204940274",
-        "stop_reason": "t_end",
-    },
-}  # recorded from main at 5ce469a, see above
+
+@pytest.fixture(scope="module")
+def reference():
+    with np.load(REFERENCE) as data:
+        return {key: data[key] for key in data.files}
 
 
 @pytest.mark.parametrize("name", SCENES)
-def test_split_loop_is_bit_identical_to_the_monolithic_one(name):
-    assert _fingerprint(_scene(name)) == REFERENCE[name]
-
-
-if __name__ == "__main__":
-    print(json.dumps({name: _fingerprint(_scene(name)) for name in SCENES}, indent=4))
+def test_split_loop_reproduces_the_monolithic_one(name, reference):
+    res = _scene(name)
+    d = res.diagnostics
+    assert d["steps"] == int(reference[f"{name}/steps"])
+    assert d["stop_reason"] == str(reference[f"{name}/stop_reason"])
+    for key in ARRAYS:
+        np.testing.assert_allclose(
+            np.asarray(getattr(res, key), dtype=float),
+            reference[f"{name}/{key}"],
+            rtol=RTOL,
+            atol=0.0,
+            equal_nan=True,
+            err_msg=f"{name}: {key}",
+        )
+    for key in STEP_SIZES:
+        np.testing.assert_allclose(d[key], reference[f"{name}/{key}"], rtol=RTOL, err_msg=key)
