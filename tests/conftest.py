@@ -2,8 +2,11 @@
 plotting."""
 
 import os
+import tempfile
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# the command line's cache (elastocav.app.cache) goes to a fresh folder, not the user's ~/.cache
+os.environ.setdefault("ELASTOCAV_CACHE_DIR", tempfile.mkdtemp(prefix="elastocav-test-cache-"))
 
 import numpy as np
 import pytest

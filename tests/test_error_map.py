@@ -306,3 +306,40 @@ def test_the_shipped_map_covers_every_group_and_flags_a_far_scene():
     assert "outside the ensemble's design in alpha" in choice.reason
     near = choose_model(scene, TradeoffTable.load(), error_map=error_map)
     assert "error map" in near.reason and "outside" not in near.reason
+
+
+def test_prediction_cache_gives_the_same_map(tmp_path, monkeypatch):
+    """The cache (default_error_map's) returns the computed predictions to the bit, is used
+    instead of recomputing, survives a broken file, and is skipped where it cannot be written."""
+    import elastocav.app.error_map as error_map_module
+
+    monkeypatch.setenv("ELASTOCAV_CACHE_DIR", str(tmp_path / "cache"))
+    ensemble = load_reference_ensemble()
+    params = parse_scene({}).params
+    plain = ErrorMap(ensemble, models=("theory:si",))
+    first = ErrorMap(ensemble, models=("theory:si",), cache=True)
+    expected = plain.estimate(params, "theory:si", "density")
+    assert first.estimate(params, "theory:si", "density") == expected
+    (path,) = (tmp_path / "cache").glob("error_map_*.json")
+
+    def no_recomputation(model, point):
+        raise AssertionError(f"{model} recomputed at {point.id}")
+
+    with monkeypatch.context() as m:
+        m.setattr(error_map_module, "_predict", no_recomputation)
+        cached = ErrorMap(ensemble, models=("theory:si",), cache=True)
+        assert cached.estimate(params, "theory:si", "density") == expected
+    path.write_text("{not json")
+    assert (
+        ErrorMap(ensemble, models=("theory:si",), cache=True).estimate(
+            params, "theory:si", "density"
+        )
+        == expected
+    )
+    monkeypatch.setenv("ELASTOCAV_CACHE_DIR", str(path))  # a file: no folder can be made there
+    assert (
+        ErrorMap(ensemble, models=("theory:si",), cache=True).estimate(
+            params, "theory:si", "density"
+        )
+        == expected
+    )

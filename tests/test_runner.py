@@ -222,3 +222,23 @@ def test_run_command_lists_the_runner_models():
     from elastocav.materials import MODELS
 
     assert list(MODELS) == [m.value for m in Model]
+
+
+def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path):
+    """The start-up of `elastocav run` (issue 11: well under 1 s for the default scene): a scene
+    the theory answers imports no 3D solver (numba), no cell model and no matplotlib (the theory
+    has no picture). A fresh interpreter, as the command starts."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from elastocav.app.cli import main; "
+        f"status = main(['run', '--no-progress', '--out', {str(tmp_path / 'run.h5')!r}]); "
+        "print(status, *(m in sys.modules for m in "
+        "('matplotlib', 'numba', 'elastocav.validation', 'elastocav.reduced')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.splitlines()[-1] == "0 False False False False"
+    assert (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()

@@ -188,3 +188,24 @@ def test_shipped_scenes_keep_their_parameters():
             preset = get_preset(tomllib.loads(path.read_text())["preset"])
             old_rule = preset.replace(E=scene.params.E, **explicit)  # the rule before issue 9
             assert scene.params == old_rule, path.name
+
+
+def test_units_are_the_same_through_pints_cache(tmp_path, monkeypatch):
+    # elastocav.app.cache: pint's parsed definitions are cached (keyed by pint on their hash);
+    # without a cache, with a fresh one, with a filled one and with an unwritable one (a file where
+    # the folder should be) the scene's parameters are identical
+    from elastocav.app import scene as scene_module
+
+    data = tomllib.loads(Path("scenes/fig2_breakage.toml").read_text())
+    blocked = tmp_path / "file"
+    blocked.write_text("")
+    params = []
+    try:
+        for folder in ("", tmp_path / "cache", tmp_path / "cache", blocked):
+            monkeypatch.setenv("ELASTOCAV_CACHE_DIR", str(folder))
+            scene_module._units.cache_clear()
+            params.append(parse_scene(data).params)
+    finally:
+        scene_module._units.cache_clear()
+    assert all(p == params[0] for p in params)
+    assert (tmp_path / "cache" / "pint").is_dir()

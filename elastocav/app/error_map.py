@@ -44,21 +44,34 @@ instead of at the two Breakage sets it was once measured on.
 
 The map is built from the shipped ensemble, each (group, model, observable) when first asked for;
 the predictions of the density models of :data:`elastocav.theory.DENSITY_MODELS` are recomputed at
-the design points (milliseconds each, so the map always describes today's code), the cell
-model's are the ones stored in the ensemble file (seconds each).
+the design points with today's code, the cell model's are the ones stored in the ensemble file
+(seconds each). Recomputing the theory at every design point costs more than the rest of a scene
+run, so :func:`default_error_map` keeps the predictions in a cache file
+(:func:`elastocav.app.cache.cache_dir`) named by :func:`code_fingerprint`, a hash of the package's source and of the numpy and scipy versions:
+any change of the code starts a new file, and each prediction is stored under its model and the
+hash of its parameter set, so that added design points are computed and added.
 """
 
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import math
+import sys
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import scipy
 
+import elastocav
+import elastocav.theory
+from elastocav.app.cache import cache_dir
 from elastocav.ensemble import ReferenceEnsemble, load_reference_ensemble
 from elastocav.parameters import Parameters, PressureLaw
+from elastocav.storage import write_json_atomic
 from elastocav.theory import DENSITY_MODELS, predict_density
 
 __all__ = [
@@ -68,6 +81,7 @@ __all__ = [
     "ErrorMap",
     "Kriging",
     "LeaveOneOut",
+    "code_fingerprint",
     "coordinates",
     "fit_hyperparameters",
     "group_of",
@@ -164,21 +178,28 @@ def restricted_log_likelihood(signal, length, distances, y, noise) -> np.ndarray
     :math:`q = y^T K^{-1} y - (1^T K^{-1} y)^2 / A`:
     :math:`\log L = -\tfrac12 q - \tfrac12\log\det K - \tfrac12\log A - \tfrac{k-1}2\log 2\pi`
     (restricted / residual maximum likelihood). ``signal`` and ``length`` broadcast against each
-    other (a grid is evaluated in one batch); returns an array of their broadcast shape.
+    other (a grid is evaluated in one call); returns an array of their broadcast shape.
+
+    Evaluated through one eigendecomposition per length: with :math:`W = \mathrm{diag}(\nu)^{-1/2}`
+    and :math:`W k W = U \Lambda U^T`, :math:`K = W^{-1} U (s^2\Lambda + 1) U^T W^{-1}`, so every
+    signal s of that length costs O(k).
     """
     signal, length = np.broadcast_arrays(np.asarray(signal, float), np.asarray(length, float))
-    shape = signal.shape
-    s2 = signal.reshape(-1, 1, 1) ** 2
-    K = s2 * matern52(distances[None], length.reshape(-1, 1, 1)) + np.diag(noise)[None]
+    out = np.empty(signal.shape)
     k = len(y)
-    rhs = np.broadcast_to(np.stack([y, np.ones(k)], axis=1), (len(K), k, 2))
-    solved = np.linalg.solve(K, rhs)
-    Kiy, Ki1 = solved[..., 0], solved[..., 1]
-    A = Ki1.sum(axis=1)
-    q = Kiy @ y - (Kiy.sum(axis=1)) ** 2 / A
-    _, logdet = np.linalg.slogdet(K)
-    out = -0.5 * q - 0.5 * logdet - 0.5 * np.log(A) - 0.5 * (k - 1) * math.log(2 * math.pi)
-    return out.reshape(shape)
+    w = 1.0 / np.sqrt(noise)
+    const = -0.5 * (k - 1) * math.log(2 * math.pi) - 0.5 * float(np.sum(np.log(noise)))
+    for ell in np.unique(length):
+        at = length == ell
+        lam, U = np.linalg.eigh(matern52(distances, ell) * np.outer(w, w))
+        lam = np.maximum(lam, 0.0)  # a correlation matrix: round-off below zero only
+        a, b = U.T @ (w * y), U.T @ w
+        s2lam = signal[at][:, None] ** 2 * lam
+        d = 1.0 / (s2lam + 1.0)
+        A = (d * b * b).sum(axis=1)
+        q = (d * a * a).sum(axis=1) - (d * a * b).sum(axis=1) ** 2 / A
+        out[at] = -0.5 * q - 0.5 * np.log1p(s2lam).sum(axis=1) - 0.5 * np.log(A) + const
+    return out
 
 
 def fit_hyperparameters(distances, y, noise, *, nodes: int = 25, refinements: int = 2):
@@ -328,7 +349,9 @@ class ErrorMap:
         models: model keys to map (default :data:`MODEL_KEYS`).
     """
 
-    def __init__(self, ensemble: ReferenceEnsemble | None = None, models=MODEL_KEYS):
+    def __init__(
+        self, ensemble: ReferenceEnsemble | None = None, models=MODEL_KEYS, *, cache: bool = False
+    ):
         self.ensemble = load_reference_ensemble() if ensemble is None else ensemble
         self.models = tuple(models)
         self.source = self.ensemble.source
@@ -338,11 +361,17 @@ class ErrorMap:
                 self._points.setdefault(group_of(point.params), []).append(point)
         self._maps: dict[tuple[str, str, str], _GroupMap | None] = {}
         self._predictions: dict[tuple[str, str], dict] = {}
+        self._cache = _PredictionCache() if cache else None
 
     def _prediction(self, model: str, point) -> dict:
         key = (model, point.id)
         if key not in self._predictions:
-            self._predictions[key] = _predict(model, point)
+            if model == "reduced":  # stored in the ensemble
+                self._predictions[key] = _predict(model, point)
+            elif self._cache is not None:
+                self._predictions[key] = self._cache.get(model, point)
+            else:
+                self._predictions[key] = _predict(model, point)
         return self._predictions[key]
 
     def _log_errors(self, model: str, observable: str, points) -> np.ndarray:
@@ -361,6 +390,8 @@ class ErrorMap:
                     y = self._log_errors(model, obs, points)
                     for p, value in zip(points, y, strict=True):
                         out.setdefault((model, obs), {})[p.id] = math.expm1(value)
+        if self._cache is not None:
+            self._cache.save()
         return out
 
     def _map(self, group: str, model: str, observable: str) -> _GroupMap | None:
@@ -397,6 +428,8 @@ class ErrorMap:
         kriging = Kriging(scaled, y[ok], noise, hyperparameters)
         gmap = _GroupMap(kriging, lo, hi, tuple(p.id for p in points))
         self._maps[key] = gmap
+        if self._cache is not None:
+            self._cache.save()
         return gmap
 
     def groups(self, model: str, observable: str) -> list[str]:
@@ -443,6 +476,66 @@ class ErrorMap:
         )
 
 
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """sha256 of the source of every module of the package and of the numpy/scipy/python versions:
+    what a theory prediction depends on besides its parameters."""
+    digest = hashlib.sha256()
+    for package in (elastocav, elastocav.theory):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+    digest.update(f"numpy {np.__version__} scipy {scipy.__version__} {sys.version}".encode())
+    return digest.hexdigest()
+
+
+class _PredictionCache:
+    """The theory's predictions at design points, in one JSON file per code fingerprint."""
+
+    def __init__(self):
+        folder = cache_dir()
+        self.path = None if folder is None else folder / f"error_map_{code_fingerprint()[:24]}.json"
+        self.entries: dict[str, dict] = {}
+        self.dirty = False
+        if self.path is not None:
+            try:
+                data = json.loads(self.path.read_text())
+                if data.get("code") == code_fingerprint():
+                    self.entries = dict(data["predictions"])
+            except (OSError, ValueError, KeyError, TypeError, AttributeError):
+                pass  # no file yet, or a broken one: recompute
+
+    @staticmethod
+    def _key(model: str, point) -> str:
+        text = json.dumps(point.params.to_dict(), sort_keys=True, default=str)
+        return f"{model}|{hashlib.sha256(text.encode()).hexdigest()}"
+
+    def get(self, model: str, point) -> dict:
+        key = self._key(model, point)
+        if key not in self.entries:
+            self.entries[key] = _predict(model, point)
+            self.dirty = True
+        return self.entries[key]
+
+    def save(self) -> None:
+        if self.path is None or not self.dirty:
+            return
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            write_json_atomic(
+                self.path,
+                {
+                    "kind": "elastocav.error_map_cache",
+                    "code": code_fingerprint(),
+                    "predictions": self.entries,
+                },
+                indent=None,
+            )
+            self.dirty = False
+        except OSError:  # a read-only home: the map works without its cache
+            pass
+
+
 def _predict(model: str, point) -> dict:
     """A model's n and R_mean at a design point ({}: no answer)."""
     if model == "reduced":
@@ -465,5 +558,6 @@ def _log_error(value, reference: float) -> float:
 
 @functools.lru_cache(maxsize=1)
 def default_error_map() -> ErrorMap:
-    """The map of the shipped ensemble (built once per process, each part when first asked for)."""
-    return ErrorMap()
+    """The map of the shipped ensemble (built once per process, each part when first asked for),
+    with the prediction cache."""
+    return ErrorMap(cache=True)

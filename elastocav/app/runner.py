@@ -35,12 +35,9 @@ import numpy as np
 from elastocav.app.error_map import ErrorMap, default_error_map
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.progress import progress_enabled
-from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.results import SUMMARY_UNITS, Record, Result
 from elastocav.storage import savefig_atomic, to_json_compatible
 from elastocav.theory import DEFAULT_DENSITY_MODEL, predict_density
-from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
-from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
 
@@ -477,11 +474,6 @@ class RunResult(Result):
         """Save the picture of this run (atomic): R(t) with the cavitation times and the rate
         switches and end of the quench marked; the generations (cell model) or the size histogram
         (3D); g(r) where it was computed. None for the theory (nothing over time to show)."""
-        import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         a = self.arrays
         panels = [
             name
@@ -495,6 +487,11 @@ class RunResult(Result):
         ]
         if not panels:
             return None
+        import matplotlib  # lazy: only a plot needs matplotlib (a second to import)
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         fig, axes = plt.subplots(
             1, len(panels), figsize=(4.8 * len(panels), 3.8), constrained_layout=True
         )
@@ -766,6 +763,9 @@ def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict
 
 
 def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    # lazy: a run loads only the model it runs (start-up time of the fast models)
+    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
+
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
     details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol, progress=progress)
@@ -793,6 +793,10 @@ def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dic
 
 
 def _run_3d(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    # lazy: the 3D solver loads numba's kernels (about half a second), which no other model needs
+    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+    from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params

@@ -48,6 +48,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from elastocav.app.cache import cache_dir
 from elastocav.app.options import apply_overrides
 from elastocav.parameters import Parameters
 from elastocav.presets import PRESETS
@@ -307,6 +308,12 @@ def scene_schema(preset: str = "fig2_breakage") -> tuple[SceneKey, ...]:
 def _units():
     import pint
 
+    folder = cache_dir()
+    if folder is not None:
+        try:  # pint's cache of its parsed definitions (keyed by their hash): 0.3 s less per start
+            return pint.UnitRegistry(cache_folder=folder / "pint")
+        except OSError:  # an unwritable cache folder: parse the definitions every time
+            pass
     return pint.UnitRegistry()
 
 
