@@ -71,7 +71,7 @@ import elastocav.theory
 from elastocav.app.cache import cache_dir
 from elastocav.ensemble import ReferenceEnsemble, load_reference_ensemble
 from elastocav.parameters import Parameters, PressureLaw
-from elastocav.storage import write_json_atomic
+from elastocav.storage import dumps_json, write_json_atomic
 from elastocav.theory import DENSITY_MODELS, predict_density
 
 __all__ = [
@@ -507,7 +507,7 @@ class _PredictionCache:
 
     @staticmethod
     def _key(model: str, point) -> str:
-        text = json.dumps(point.params.to_dict(), sort_keys=True, default=str)
+        text = dumps_json(point.params.to_dict(), sort_keys=True)
         return f"{model}|{hashlib.sha256(text.encode()).hexdigest()}"
 
     def get(self, model: str, point) -> dict:
