@@ -13,7 +13,7 @@ setting costs and the 3D solver's own (discretisation and statistical) error com
 ``bench/tradeoff.py`` (``elastocav/data/tradeoff.json``); the systematic error of the fast models
 (the theory's density models and the cell model) for the density and the final radius comes from
 the error map over the 3D reference ensemble (:mod:`elastocav.app.error_map`), evaluated at the
-scene's parameters, with its leave-one-out uncertainty; a scene outside the ensemble's design says
+scene's parameters, with its local (kriging) uncertainty; a scene outside the ensemble's design says
 so in its reason. A model whose measured error exceeds the target is not called accurate:
 when no model meets the target the most accurate one that can deliver runs, and the choice says so.
 """
@@ -35,12 +35,9 @@ import numpy as np
 from elastocav.app.error_map import ErrorMap, default_error_map
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.progress import progress_enabled
-from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
 from elastocav.results import SUMMARY_UNITS, Record, Result
 from elastocav.storage import savefig_atomic, to_json_compatible
 from elastocav.theory import DEFAULT_DENSITY_MODEL, predict_density
-from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
-from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
 
 __all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
 
@@ -106,7 +103,7 @@ class Choice:
     meets_target: bool
     systematic_errors: dict[str, float] = field(default_factory=dict)
     """Observable -> the systematic part of ``expected_errors`` (the rest is statistical: a 3D run's
-    scatter, or the error map's leave-one-out uncertainty)."""
+    scatter, or the error map's kriging uncertainty at the scene)."""
 
 
 def _map_key(model: Model, setting: dict) -> str | None:
@@ -136,7 +133,8 @@ def _error_parts(
 
     With an error map that covers the row's model and the observable: the map's interpolated
     |error| at ``params`` (plus, for a cell-model setting other than the mapped one, the difference
-    of the two settings' errors in the table) and its leave-one-out uncertainty. Otherwise the
+    of the two settings' errors in the table) and its uncertainty there (one predictive standard
+    deviation of the kriging, :mod:`elastocav.app.error_map`). Otherwise the
     table's error and the statistical scatter of one run; the scatter of a 3D run was measured in
     the benchmark's box and scales like 1/sqrt(number of cavitated droplets), i.e.
     (box_benchmark / box)^(3/2). inf where nothing was measured.
@@ -476,11 +474,6 @@ class RunResult(Result):
         """Save the picture of this run (atomic): R(t) with the cavitation times and the rate
         switches and end of the quench marked; the generations (cell model) or the size histogram
         (3D); g(r) where it was computed. None for the theory (nothing over time to show)."""
-        import matplotlib  # lazy: only a plot needs matplotlib (slow to import)
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
         a = self.arrays
         panels = [
             name
@@ -494,6 +487,11 @@ class RunResult(Result):
         ]
         if not panels:
             return None
+        import matplotlib  # lazy: only a plot needs matplotlib (a second to import)
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         fig, axes = plt.subplots(
             1, len(panels), figsize=(4.8 * len(panels), 3.8), constrained_layout=True
         )
@@ -597,7 +595,7 @@ class RunResult(Result):
             + (f" ({_setting_text(choice.setting)})" if _setting_text(choice.setting) else ""),
             f"  why: {choice.reason}",
             "  expected error (relative; systematic against the 3D reference plus a statistical "
-            "part: the scatter of one 3D run, or the error map's leave-one-out uncertainty):",
+            "part: the scatter of one 3D run, or the error map's uncertainty at the scene):",
         ]
         sources = _error_sources(choice)
         for key, value in choice.expected_errors.items():
@@ -765,6 +763,9 @@ def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict
 
 
 def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    # lazy: a run loads only the model it runs (start-up time of the fast models)
+    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
+
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
     details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol, progress=progress)
@@ -792,6 +793,10 @@ def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dic
 
 
 def _run_3d(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
+    # lazy: the 3D solver loads numba's kernels (about half a second), which no other model needs
+    from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+    from elastocav.validation.analysis import DropletStatistics, PairCorrelation, VoronoiVolumes
+
     if scene.domain is None:
         raise SceneError("domain is missing: the 3d model needs [domain] box and grid_spacing")
     params = scene.params
