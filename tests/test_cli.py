@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+import elastocav
 from elastocav import Parameters, __version__, get_preset
 from elastocav.app.cli import main
 from elastocav.app.options import DEFAULT_PRESET, apply_overrides, parse_rate_changes
@@ -167,6 +168,17 @@ def test_run_overrides_apply_on_top_of_the_scene(tmp_path, capsys):
     data = strict_json(capsys.readouterr().out)
     assert data["preset"] == "fig3_breakage"
     assert data["parameters"] == get_preset("fig3_breakage").to_dict()
+
+
+def test_run_accuracy_option_replaces_the_scenes(tmp_path, capsys):
+    out = tmp_path / "r.h5"
+    assert main(["run", "--accuracy", "0.1", "--json", "--out", str(out)]) == 0
+    assert elastocav.load(out).scene.accuracy == 0.1
+    assert main(["run", "--json", "--out", str(out)]) == 0
+    assert elastocav.load(out).scene.accuracy == 0.3  # the default scene's
+    capsys.readouterr()
+    assert main(["run", "--accuracy", "1.5", "--out", str(out)]) == 2
+    assert "accuracy = 1.5: allowed is a relative error in (0, 1]" in capsys.readouterr().err
 
 
 def test_density_model_option_picks_the_model(capsys):

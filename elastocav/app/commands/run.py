@@ -1,7 +1,8 @@
 """``elastocav run``: run a scene (TOML) with the cheapest model that meets its accuracy.
 
-``--preset`` replaces the scene's preset (the scene's own values still apply on top of it) and the
-parameter overrides apply on top of the scene, by the same stiffness rule as the scene's ``E``.
+``--preset`` replaces the scene's preset (the scene's own values still apply on top of it),
+``--accuracy`` the scene's accuracy, and the parameter overrides apply on top of the scene, by the
+same stiffness rule as the scene's ``E``.
 """
 
 from __future__ import annotations
@@ -42,6 +43,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="scene file (default: the built-in Fig. 2 Breakage scene)",
     )
+    parser.add_argument(
+        "--accuracy",
+        type=float,
+        default=None,
+        metavar="A",
+        help="relative error you can live with, in (0, 1]; replaces the scene's (default scene: 0.3)",
+    )
     add_parameter_options(parser)
     parser.add_argument("--model", choices=MODELS, default=None, help="force a solver")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -71,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
         data, name = read_scene_data(args.scene), args.scene.stem
     if args.preset is not None:
         data["preset"] = args.preset
+    if args.accuracy is not None:
+        data["accuracy"] = args.accuracy  # parse_scene checks it (the scene's key and its range)
     scene = parse_scene(data, name=name)
     scene = dataclasses.replace(scene, params=parameters_from_args(args, base=scene.params))
     forced = None if args.model is None else Model(args.model)
