@@ -151,7 +151,7 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
             if identical and k > 0:
                 continue
             label = (
-                "all three α (identical: same droplets)"
+                f"all {len(curves)} α (identical: same droplets)"
                 if identical
                 else rf"$\alpha$ = {p.alpha:.3g} s⁻¹ ν⁻¹"
             )
