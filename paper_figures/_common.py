@@ -177,7 +177,7 @@ def json_units(data: dict) -> dict[str, object]:
     """Unit of every quantity key in ``data`` (at any depth; rules at :data:`JSON_UNITS`).
 
     Keys by name; ``x`` by dotted path (``"A.x"``: its unit depends on the panel); parameter dicts
-    as ``units["parameters"]``.
+    as ``units["parameters"]``; a ``solver_config`` by dotted path, with the 3D result's units.
     """
     units: dict[str, object] = {}
 
@@ -187,6 +187,14 @@ def json_units(data: dict) -> dict[str, object]:
                 key = str(key)
                 if "parameters" in key and isinstance(item, dict):
                     units["parameters"] = dict(PARAMETER_UNITS)
+                    continue
+                if key == "solver_config" and isinstance(item, dict):
+                    # a SolverConfig as a dict: the 3D result's units of its config
+                    from elastocav.validation.results import SimulationResult  # lazy: numba, 3D figures only
+
+                    for field, unit in SimulationResult.UNITS.items():
+                        if field.startswith("config.") and field[7:] in item:
+                            units[f"{path}solver_config.{field[7:]}"] = unit
                     continue
                 if key == "x" and value.get("varied") in PARAMETER_UNITS:
                     units[f"{path}{key}"] = PARAMETER_UNITS[value["varied"]]
