@@ -190,7 +190,9 @@ def json_units(data: dict) -> dict[str, object]:
                     continue
                 if key == "solver_config" and isinstance(item, dict):
                     # a SolverConfig as a dict: the 3D result's units of its config
-                    from elastocav.validation.results import SimulationResult  # lazy: numba, 3D figures only
+                    from elastocav.validation.results import (
+                        SimulationResult,
+                    )  # lazy: numba, 3D figures only
 
                     for field, unit in SimulationResult.UNITS.items():
                         if field.startswith("config.") and field[7:] in item:
