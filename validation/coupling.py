@@ -162,6 +162,16 @@ if kernels.numba is not None:
             out[lj[k]] += c[k] * x[li[k]]
 
     @kernels.numba.njit(cache=True, nogil=True)
+    def _dot(x, y):  # pragma: no cover - compiled
+        # a plain loop, not np.dot: numba's np.dot calls BLAS, whose threads (OpenBLAS splits a
+        # dot above ~1e4 entries) cost 20x on a loaded machine (a 400 um system of 11938
+        # nodes: 94 ms per solve with np.dot, 4.7 ms with this loop; 4.4 ms with one BLAS thread)
+        s = 0.0
+        for k in range(len(x)):
+            s += x[k] * y[k]
+        return s
+
+    @kernels.numba.njit(cache=True, nogil=True)
     def _cg_compiled(diagonal, li, lj, c, b, tol, iterations):  # pragma: no cover - compiled
         q = b / diagonal
         Cp = np.empty_like(b)
@@ -169,20 +179,20 @@ if kernels.numba is not None:
         r = Cp.copy()  # b - (D - C) q with D q = b
         z = r / diagonal
         p = z.copy()
-        rz = np.dot(r, z)
+        rz = _dot(r, z)
         for _ in range(iterations):
             if np.max(np.abs(z)) <= tol * np.max(np.abs(q)):
                 return q, True
             _couple(Cp, li, lj, c, p)
             Ap = diagonal * p - Cp
-            curvature = np.dot(p, Ap)
+            curvature = _dot(p, Ap)
             if not curvature > 0.0:  # not positive definite: let the direct solve decide
                 return q, False
             step = rz / curvature
             q += step * p
             r -= step * Ap
             z = r / diagonal
-            rz_new = np.dot(r, z)
+            rz_new = _dot(r, z)
             p = z + (rz_new / rz) * p
             rz = rz_new
         return q, False
@@ -299,6 +309,11 @@ class DropletCoupling:
         self._pairs = (
             PairTable(positions, box, cutoff, width_cells) if coupling is Coupling.SPHERE else None
         )
+
+    @property
+    def static_autocorrelation(self) -> np.ndarray:
+        """x-autocorrelations of the static (narrowest) kernels: shared by every narrow group."""
+        return self._static.a[0]
 
     def _build(self, idx: np.ndarray, s: np.ndarray) -> _Group:
         K = max(1, math.ceil(self.cutoff * float(s.max(initial=0.0))))

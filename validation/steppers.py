@@ -347,7 +347,8 @@ class ExponentialRosenbrockStepper(Stepper):
         # sink rates (material/s) at the start and end of the last completed step, the ramp the
         # field was given: what its read holds of each droplet's own recent sink
         self.ramp: tuple[np.ndarray, np.ndarray] | None = None
-        self._step_cache: dict = {}
+        self._step_cache: dict = {}  # wide groups: (id(a_x), tau) -> (a_x, G1, G2)
+        self._static_steps: dict = {}  # the same for the static (narrow) kernels
         self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
         self._attempt: tuple = (None, None)
 
@@ -402,12 +403,17 @@ class ExponentialRosenbrockStepper(Stepper):
         for gr in self.coupling.groups(R):
             if not len(gr.idx):
                 continue
-            key = (id(gr), tau)
-            hit = self._step_cache.get(key)
-            if hit is None or hit[0] is not gr:
-                if len(self._step_cache) > 64:
-                    self._step_cache.clear()
-                hit = self._step_cache[key] = (gr, *kernels.compute_step_potentials(*gr.a, tau))
+            # keyed by the kernels' autocorrelations, which the narrow group shares with the
+            # static one whichever droplets it scatters for (a new _Group each time a droplet
+            # widens): the static values stay valid for the whole run, per tau
+            static = gr.a[0] is self.coupling.static_autocorrelation
+            cache = self._static_steps if static else self._step_cache
+            key = (id(gr.a[0]), tau)
+            hit = cache.get(key)
+            if hit is None or hit[0] is not gr.a[0]:
+                if len(cache) > 64:
+                    cache.clear()
+                hit = cache[key] = (gr.a[0], *kernels.compute_step_potentials(*gr.a, tau))
             _, G1, G2 = hit
             i = gr.idx
             rho[i] = np.minimum(G1 / gr.g, 1.0)
