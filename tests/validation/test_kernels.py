@@ -47,6 +47,21 @@ def test_history_potential_tends_to_steady_value_and_decreases_with_dt():
     assert np.all(values[-1] > 0)
 
 
+def test_blocked_quadrature_equals_one_kernel_at_a_time():
+    # kernels._overlap splits many rows into blocks that BLAS runs on one thread; each kernel's
+    # self-potential must be what it is alone (order of the blocks, the last partial block)
+    rng = np.random.default_rng(5)
+    n = 3 * (kernels._GEMM_SERIAL // (4 * kernels._N_QUAD)) + 7  # 3 blocks and a partial one
+    _, w = compute_gaussian_weights(rng.uniform(0, 1, n), rng.uniform(1.0, 1.4, n), half_width=2)
+    a = autocorrelation(w)
+    together = compute_self_potential(a, a, a)
+    alone = np.array(
+        [compute_self_potential(a[k : k + 1], a[k : k + 1], a[k : k + 1])[0] for k in range(n)]
+    )
+    # 1e-14: the same sums for each row; only BLAS's choice of kernel by shape can round differently
+    np.testing.assert_allclose(together, alone, rtol=1e-14, atol=0)
+
+
 def test_fold_indices_mirror_and_wrap():
     j = np.array([-2, -1, 0, 4, 5, 6])
     np.testing.assert_array_equal(fold_indices(j, 5, periodic=False), [1, 0, 0, 4, 4, 3])
