@@ -297,6 +297,8 @@ class DropletCoupling:
         self._scratch_field: np.ndarray | None = None
         self._groups_of: tuple | None = None  # (widths, groups) of the last call of groups()
         self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
+        self._g_width = np.full(self.N, np.nan)  # width of each droplet's last self-potential
+        self._g_value = np.zeros(self.N)  # and its value
         if coupling is Coupling.POINT:
             js, ws = zip(
                 *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
@@ -322,7 +324,15 @@ class DropletCoupling:
         )
         flat, wprod = kernels.compute_flat(*js, *ws, self.n, self.box.periodic)
         a = [kernels.autocorrelation(w) for w in ws]
-        g = kernels.compute_self_potential(*a) if len(idx) else np.zeros(0)
+        # a droplet's self-potential depends on its position and width only (its window K is
+        # that of its width's bin): a bin rebuilt because one member widened computes only the
+        # members whose width changed (the 480-point quadratures were 16 % of a 400 um run)
+        known = self._g_width[idx] == s
+        g = np.where(known, self._g_value[idx], 0.0)
+        if not known.all():
+            new = ~known
+            g[new] = kernels.compute_self_potential(*(ad[new] for ad in a))
+            self._g_width[idx], self._g_value[idx] = s, g
         return _Group(idx, flat, wprod, a, g, s)
 
     def widths(self, radii: np.ndarray) -> np.ndarray:

@@ -297,3 +297,21 @@ def test_compiled_flux_solve_equals_the_scipy_one_and_the_direct_solve():
     # that times the condition number of diag^-1 A (~3 here: spectral radius of diag^-1 C ~0.5)
     np.testing.assert_allclose(compiled, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
     np.testing.assert_allclose(reference, direct, rtol=0, atol=1e-11 * np.abs(direct).max())
+
+
+def test_kernel_groups_reuse_self_potentials_only_where_widths_did_not_change():
+    # DropletCoupling._build keeps each droplet's self-potential per width: after droplets of
+    # a bin widen, every group's g must be the quadrature of that group's own kernels
+    from elastocav.validation import kernels
+
+    rng = np.random.default_rng(11)
+    box = Box(length=60.0, spacing=4.0)
+    x = rng.uniform(0, 60.0, (40, 3))
+    radii = rng.uniform(3.0, 4.0, 40)  # wide kernels (1.5 R > h), a few window bins
+    coupling = coupling_module.DropletCoupling(x, box, coupling_module.Coupling.SPHERE)
+    coupling.groups(radii)
+    radii = radii.copy()
+    radii[[3, 17]] *= 1.2  # two droplets move up the width ladder; their bins are rebuilt
+    for gr in coupling.groups(radii):
+        # 1e-14: the same quadrature per kernel; in another batch BLAS may round differently
+        np.testing.assert_allclose(gr.g, kernels.compute_self_potential(*gr.a), rtol=1e-14)
