@@ -189,6 +189,8 @@ class PairTable:
         self._last_keys = np.zeros(0, np.int64)
         self._dist = np.zeros(0)  # centre distances |x_i - op(x_j)| of the last pair list
         self._s_narrow = float(narrow_width)
+        self._extra: tuple | None = None  # pairs with a wide end of the last call (_wide_pairs)
+        self._extra_s = self._extra_wide = None
 
     def half_widths(self, s: np.ndarray) -> np.ndarray:
         """Window half-widths K (cells) of kernels of widths s (cells)."""
@@ -210,7 +212,7 @@ class PairTable:
 
         Sorted by key (i N + j) 27 + op. Pairs of two narrowest kernels are found (and their
         distances computed) once; pairs that involve a wider kernel are searched from the wide
-        droplets at each change of widths.
+        droplets whose width changed since the last call (:meth:`_wide_pairs`).
         """
         if self._last_s is not None and np.array_equal(s, self._last_s):
             return self._last
@@ -223,23 +225,50 @@ class PairTable:
         key, i, j, op, dist = self._static
         if wide.any():
             keep = ~(wide[i] | wide[j])
-            reach = self.half_widths(s) * self.box.spacing
-            wi, wj, wop = find_pairs(self.tree, self.x, reach, np.flatnonzero(wide), self.box)
-            # the transposes (narrow target, wide source); wide-wide pairs come twice: dedupe
-            ti, tj, top = wj, wi, _transpose_ops(wop, self.box.periodic)
-            one_way = ~wide[ti]
-            extra = self._part(
-                np.concatenate([wi, ti[one_way]]),
-                np.concatenate([wj, tj[one_way]]),
-                np.concatenate([wop, top[one_way]]),
-            )
+            extra = self._wide_pairs(s, wide)
             parts = [(a[keep], b) for a, b in zip(self._static, extra, strict=True)]
             key, i, j, op, dist = (np.concatenate(p) for p in parts)
             order = np.argsort(key, kind="stable")  # two sorted runs: a merge (keys are unique)
             key, i, j, op, dist = key[order], i[order], j[order], op[order], dist[order]
+        else:
+            self._extra = None
         self._last_s, self._last = s.copy(), (i, j, op)
         self._last_keys, self._dist = key, dist
         return self._last
+
+    def _wide_pairs(self, s: np.ndarray, wide: np.ndarray):
+        """The pairs with a wide end, as :meth:`_part` gives them, for widths s.
+
+        Searched from the wide targets, plus the transposes (narrow target, wide source); wide-wide
+        pairs are found from both ends, so a transpose is added only where its source was not
+        searched. Incrementally: the pairs of the last call whose ends kept their widths are kept
+        (the same pairs a full search finds: their reaches did not change), and only the droplets
+        whose width changed are searched again -- the same sorted list as a full search, found in
+        O(changed droplets). A droplet that narrowed back (rare) triggers the full search.
+        """
+        last = self._extra
+        if last is None or (self._extra_wide & ~wide).any():
+            search, (key, i, j, op, dist) = wide, (np.zeros(0, np.int64),) * 4 + (np.zeros(0),)
+        else:
+            search = (s != self._extra_s) & wide
+            key, i, j, op, dist = last
+            kept = ~(search[i] | search[j])
+            key, i, j, op, dist = key[kept], i[kept], j[kept], op[kept], dist[kept]
+        if search.any():
+            reach = self.half_widths(s) * self.box.spacing
+            wi, wj, wop = find_pairs(self.tree, self.x, reach, np.flatnonzero(search), self.box)
+            ti, tj, top = wj, wi, _transpose_ops(wop, self.box.periodic)
+            one_way = ~search[ti]
+            new = self._part(
+                np.concatenate([wi, ti[one_way]]),
+                np.concatenate([wj, tj[one_way]]),
+                np.concatenate([wop, top[one_way]]),
+            )
+            parts = [np.concatenate(p) for p in zip((key, i, j, op, dist), new, strict=True)]
+            order = np.argsort(parts[0], kind="stable")
+            key, i, j, op, dist = (a[order] for a in parts)
+        self._extra, self._extra_s, self._extra_wide = (key, i, j, op, dist), s.copy(), wide.copy()
+        return self._extra
 
     def _compute(self, i, j, op, s, tau):
         """Steady pair potentials (tau None) or their exact-stepping history sums.

@@ -5,7 +5,7 @@ import pytest
 import scipy.spatial
 
 from elastocav.validation.grid import Box
-from elastocav.validation.overlap import find_pairs
+from elastocav.validation.overlap import PairTable, find_pairs
 
 
 def _brute_force(x, reach, targets, box):
@@ -51,3 +51,27 @@ def test_pair_search_equals_brute_force(periodic, seed):
     expected = _brute_force(x, reach, targets, box)
     assert len(expected) > 100
     assert got == expected
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_incremental_pair_list_equals_a_fresh_search(periodic):
+    # PairTable.pairs re-searches only the droplets whose width changed since the last call;
+    # along a sequence of widenings (and one narrowing back) every list must be, bit for bit,
+    # the one a fresh table finds for the same widths (pairs, order, distances)
+    rng = np.random.default_rng(4)
+    box = Box(length=40.0, spacing=2.0, periodic=periodic)
+    x = rng.random((80, 3)) * box.length
+    table = PairTable(x, box, cutoff=2.0, narrow_width=1.0)
+    s = np.ones(80)
+    for step in range(8):
+        grow = rng.choice(80, size=6, replace=False)
+        s[grow] *= rng.uniform(1.1, 2.0, 6)
+        if step == 5:
+            s[grow[:2]] = 1.0  # two droplets narrow back: the full search
+        got = table.pairs(s)
+        fresh = PairTable(x, box, cutoff=2.0, narrow_width=1.0)
+        want = fresh.pairs(s)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        np.testing.assert_array_equal(table._dist, fresh._dist)
+        assert len(got[0]) > 100
