@@ -38,9 +38,12 @@ class SolverConfig:
     docs/validation_solver.md ("etd2's answer depended on dt_max"): with dt_max = 1e9 the
     final radii of the Fig. 3 100 um scene move by 3e-3 um at tol 1e-2 and 1.4e-3 um at tol
     3e-3, of its alpha = 1e-6 version (t_final 15900 s) by 0.009 / 0.001 um, against the
-    reference (bench/bench_convergence.md has the whole table). The 2 s default is kept so that
-    recorded default results and budget.minimum_steps stay valid; for slow quenches pass
-    dt_max=1e9 (with error_tolerance 3e-3 where 0.1 % matters)."""
+    reference (bench/bench_convergence.md has the whole table). The 2 s default is kept: on the
+    Fig. 3 scene the error estimate, not dt_max, sets 660 of 771 steps (200 um; dt_max only
+    before t = 300 s), so removing it saves 6-9 % of the steps for twice the step error
+    (docs/validation_solver.md, "Where the steps and the time go"), and recorded default results
+    and budget.minimum_steps stay valid; for slow quenches pass dt_max=1e9 (with
+    error_tolerance 3e-3 where 0.1 % matters)."""
     dt_initial: float = 0.01
     """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01
