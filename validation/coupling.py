@@ -233,7 +233,7 @@ def _solve_coupled(
     relative to q. Measured spectral radius of diag(a)^-1 C: 0.12-0.26 in the Fig. 3 200 um
     scene, 0.45 in the dense corner m = 1e-2 of app/extremes.py (every kernel overlaps ~340
     others), where Jacobi sweeps needed 36 iterations and conjugate gradients about 20; 0.45 in
-    the 400 um Fig. 3 box (11952 nodes), which takes 11-18 iterations throughout the run (every
+    the 400 um Fig. 3 box (11952 nodes), which takes at most 18 iterations (mean 15.7; every
     20th of 2712 solves sampled; none fell back to the direct solve). A
     system that does not converge in 100 iterations gets the sparse direct solve. Compiled
     (numba, on the pair list itself) when installed, else scipy.sparse; the two agree to rounding.
