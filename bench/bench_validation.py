@@ -18,7 +18,9 @@ fresh subprocess (peak resident memory from ``resource``): wall time, peak memor
 time per step. The 1 mm box only with ``--sizes ... 1000`` (minutes).
 
 The machine the numbers come from is recorded with them; on a shared machine compare the RATIOS
-of one run (all rows of part 1 share one process and one load).
+of one run (all rows of part 1 share one process and one load). Next to the wall time each row has
+the CPU time (``time.process_time``: all threads of the process, so FFT threads count): on a
+loaded machine it moves less with the other jobs than the wall time does.
 
     python bench/bench_validation.py                      # both parts, writes bench/bench_validation.md
     python bench/bench_validation.py --sizes 100 200 400 1000
@@ -49,7 +51,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PARAMS = get_preset("fig3_breakage")
 
 
-def _summary(name, res, box, wall, extrapolated_from=None):
+def _summary(name, res, box, wall, extrapolated_from=None, cpu=None):
     stats = DropletStatistics(PARAMS.R_cav, box.volume).compute(res.final_radii)
     d = res.diagnostics
     return {
@@ -58,6 +60,7 @@ def _summary(name, res, box, wall, extrapolated_from=None):
         "coupling": d["coupling"],
         "h_um": box.spacing,
         "wall_s": wall,
+        "cpu_s": cpu,
         "steps": d["steps"],
         "ms_per_step": 1e3 * wall / max(d["steps"], 1),
         "cavitated": stats.count,
@@ -70,23 +73,25 @@ def _summary(name, res, box, wall, extrapolated_from=None):
 
 
 def run_full(name, box, droplets, t_end, config):
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = simulate_droplets(PARAMS, box, droplets, t_end=t_end, save_times=[t_end], config=config)
-    return _summary(name, res, box, time.perf_counter() - start)
+    return _summary(name, res, box, time.perf_counter() - start, cpu=time.process_time() - cpu)
 
 
 def run_extrapolated(name, box, droplets, t_end, config, steps):
     """Time ``steps`` steps and extrapolate to t_end with their mean dt (a lower bound)."""
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = simulate_droplets(
         PARAMS, box, droplets, t_end=t_end, save_times=[t_end], config=config, max_steps=steps
     )
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     t = res.diagnostics["t"]
     if t >= t_end * (1 - 1e-12):
-        return _summary(name, res, box, wall)
+        return _summary(name, res, box, wall, cpu=cpu)
     total = math.ceil(t_end / (t / steps))
-    row = _summary(name, res, box, wall * total / steps, f"{steps} steps to t = {t:.3g} s")
+    row = _summary(
+        name, res, box, wall * total / steps, f"{steps} steps to t = {t:.3g} s", cpu * total / steps
+    )
     row.update(steps=total, cavitated=None, n_per_um3=None, mean_R=None, std_R=None)
     row["ms_per_step"] = 1e3 * wall / steps
     return row
@@ -118,7 +123,7 @@ def run_pypde_point(box, droplets, t_end, steps, backend="numba"):
     V = np.full(len(droplets), 4 * math.pi / 3 * params.ell**3)
     V_min = 4 * math.pi / 3 * (1e-3 * params.ell) ** 3
     t, dt_diff = 0.0, 0.9 * h**2 / (6 * D)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     done = 0
     while done < steps:
         done += 1
@@ -135,10 +140,11 @@ def run_pypde_point(box, droplets, t_end, steps, backend="numba"):
         t += dt
         if t >= t_end:
             break
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     return {
         "compile_s": compile_s,
         "wall_s": wall,
+        "cpu_s": cpu,
         "steps": done,
         "t": t,
         "radii": np.cbrt(3 * V / (4 * math.pi)),
@@ -165,6 +171,7 @@ def paper_method_row(box, droplets, t_end, steps, backend):
         "coupling": "point",
         "h_um": box.spacing,
         "wall_s": per_step * total,
+        "cpu_s": pp["cpu_s"] / pp["steps"] * total,
         "steps": total,
         "ms_per_step": 1e3 * per_step,
         "compile_s": pp["compile_s"],
@@ -212,10 +219,11 @@ def compare(args) -> list[dict]:
         )
     if args.pypde_steps:
         rows.append(paper_method_row(box, droplets, t_end, args.pypde_steps, args.pypde_backend))
-    base = rows[0]["wall_s"]
+    base, base_cpu = rows[0]["wall_s"], rows[0]["cpu_s"]
     for r in rows:
         r["time_vs_default"] = r["wall_s"] / base
-        print(f"  {r['method']}: {r['wall_s']:.2f} s, {r['steps']} steps", flush=True)
+        r["cpu_vs_default"] = r["cpu_s"] / base_cpu
+        print(f"  {r['method']}: {r['wall_s']:.2f} s (CPU {r['cpu_s']:.2f} s), {r['steps']} steps")
     return rows
 
 
@@ -226,7 +234,7 @@ def one_size(L: float, h: float, seed: int, max_steps: int | None = None) -> dic
     """
     box = Box(length=L, spacing=h)
     droplets = sample_droplets(PARAMS, L, rng=seed)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     res = simulate_droplets(
         PARAMS,
         box,
@@ -235,7 +243,7 @@ def one_size(L: float, h: float, seed: int, max_steps: int | None = None) -> dic
         save_times=[PARAMS.t_final],
         max_steps=max_steps,
     )
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     stats = DropletStatistics(PARAMS.R_cav, box.volume).compute(res.final_radii)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # Linux: KiB
     d = res.diagnostics
@@ -253,6 +261,7 @@ def one_size(L: float, h: float, seed: int, max_steps: int | None = None) -> dic
         "mean_R": stats.mean_radius,
         "steps": d["steps"],
         "wall_s": wall,
+        "cpu_s": cpu,
         "ms_per_step": 1e3 * wall / d["steps"],
         "peak_rss_GiB": peak / 2**30,
         "conservation_error": d["conservation_error"],
@@ -282,6 +291,7 @@ def scaling(args) -> list[dict]:
         if "finished" in r and not r["finished"] and finished:
             r["steps_estimated"] = max(f["steps"] for f in finished)
             r["wall_s"] = r["ms_per_step"] * 1e-3 * r["steps_estimated"]
+            r["cpu_s"] *= r["steps_estimated"] / r["steps"]
     return rows
 
 
@@ -303,9 +313,9 @@ def markdown(rows1, rows2, args) -> str:
         f"(after a warm-up run of {args.warm_up_s:.2f} s that loads the compiled kernels, "
         "numba, once per process; the scaling rows below include it):",
         "",
-        "| method | integrator | coupling | wall (s) | x default | steps | ms/step | cavitated "
-        "| mean R (um) | std R (um) | conservation | note |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| method | integrator | coupling | wall (s) | x default | CPU (s) | x default (CPU) "
+        "| steps | ms/step | cavitated | mean R (um) | std R (um) | conservation | note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows1:
         note = r.get("extrapolated_from") or ""
@@ -317,7 +327,8 @@ def markdown(rows1, rows2, args) -> str:
         note = ("extrapolated from " + note) if r.get("extrapolated_from") else note.lstrip("; ")
         lines.append(
             f"| {r['method']} | {r['integrator']} | {r['coupling']} | {_cell(r['wall_s'], '.2f')} "
-            f"| {_cell(r['time_vs_default'], '.1f')} | {r['steps']} "
+            f"| {_cell(r['time_vs_default'], '.1f')} | {_cell(r['cpu_s'], '.2f')} "
+            f"| {_cell(r['cpu_vs_default'], '.1f')} | {r['steps']} "
             f"| {_cell(r['ms_per_step'], '.2f')} | {_cell(r.get('cavitated'), 'd')} "
             f"| {_cell(r.get('mean_R'), '.4f')} | {_cell(r.get('std_R'), '.4f')} "
             f"| {_cell(r.get('conservation_error'), '.1e')} | {note} |"
@@ -328,8 +339,8 @@ def markdown(rows1, rows2, args) -> str:
             f"Scaling, our default, h = {args.grid_spacing_scaling} um, each size in a fresh process:",
             "",
             "| L (um) | cells | droplets | cavitated | n (1/um^3) | n error (1/sqrt N) | steps "
-            "| wall (s) | ms/step | peak RSS (GiB) | conservation |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            "| wall (s) | CPU (s) | ms/step | peak RSS (GiB) | conservation |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in rows2:
             if "failed" in r:
@@ -339,10 +350,10 @@ def markdown(rows1, rows2, args) -> str:
                 counts = (
                     f"{r['cavitated']} | {r['n_per_um3']:.3e} | {_cell(r['n_rel_error'], '.1%')}"
                 )
-                wall = f"{r['wall_s']:.1f}"
+                wall = f"{r['wall_s']:.1f} | {r['cpu_s']:.1f}"
             else:  # extrapolated: the first steps, before cavitation
                 counts = f"- | - | - (stopped at t = {r['t_reached']:.3g} s)"
-                wall = f"~{r['wall_s']:.0f} ({r.get('steps_estimated')} steps x ms/step)"
+                wall = f"~{r['wall_s']:.0f} ({r.get('steps_estimated')} steps x ms/step) | ~{r['cpu_s']:.0f}"
             lines.append(
                 f"| {r['L_um']:g} | {r['cells']} | {r['droplets']} | {counts} | {r['steps']} "
                 f"| {wall} | {r['ms_per_step']:.1f} | {r['peak_rss_GiB']:.2f} "
