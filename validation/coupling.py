@@ -301,7 +301,6 @@ class DropletCoupling:
         self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
         self._g_width = np.full(self.N, np.nan)  # width of each droplet's last self-potential
         self._g_value = np.zeros(self.N)  # and its value
-        self._static: _Group | None = None
         if coupling is Coupling.POINT:
             js, ws = zip(
                 *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
@@ -329,18 +328,14 @@ class DropletCoupling:
         a = [kernels.autocorrelation(w) for w in ws]
         # a droplet's self-potential depends on its position and width only (its window K is
         # that of its width's bin): a bin rebuilt because one member widened computes only the
-        # members whose width changed (the 480-point quadratures were 16 % of a 400 um run).
-        # Wide kernels one at a time (~0.1 ms each): BLAS may round a row differently in
-        # batches of other shapes, and a resumed run must repeat the uninterrupted arithmetic.
-        # The static kernels (all droplets, one batch, the same in every run) at once.
+        # members whose width changed (the 480-point quadratures were 16 % of a 400 um run);
+        # a kernel's value does not depend on the batch (kernels._overlap), so a resumed run
+        # that computes the whole bin repeats the uninterrupted run's bits
         known = self._g_width[idx] == s
         g = np.where(known, self._g_value[idx], 0.0)
         if not known.all():
-            if self._static is None:
-                g = kernels.compute_self_potential(*a)
-            else:
-                for k in np.flatnonzero(~known):
-                    g[k] = kernels.compute_self_potential(*(ad[k : k + 1] for ad in a))[0]
+            new = ~known
+            g[new] = kernels.compute_self_potential(*(ad[new] for ad in a))
             self._g_width[idx], self._g_value[idx] = s, g
         return _Group(idx, flat, wprod, a, g, s)
 

@@ -219,34 +219,24 @@ def _heat_table(W: int, taus: np.ndarray) -> np.ndarray:
     return table
 
 
-#: OpenBLAS runs a matrix product on one thread when rows x columns x inner <= 65536 x 4
-#: (interface/gemm.c, GEMM_MULTITHREAD_THRESHOLD); above it splits it over all cores, which for
-#: these thin products (inner dimension 2-30) only adds synchronisation: on the loaded 2-core
-#: machine a 12000 x 4 x 40 product took 56 ms threaded and 3.6 ms on one thread, 1500 x 4 x 480
-#: 56 ms against 16 ms (2026-12-17, load 5.5). So the rows go in blocks below the threshold.
-_GEMM_SERIAL = 65536 * 4
-
-
 def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     """prod_d f_d(tau) for each droplet (rows) and time tau (columns).
 
-    In row blocks that BLAS runs on one thread (:data:`_GEMM_SERIAL`); a row's value does not
-    depend on the blocking beyond rounding (BLAS may pick other kernels for other shapes).
+    The products with the heat-kernel table go through ``np.einsum`` (no BLAS): each row is then
+    the same sum in the same order whatever batch it comes in. With BLAS (``@``) it was not --
+    OpenBLAS picks kernels and thread splits by the shape, so a kernel's or pair's potential
+    could differ in the last bit between a batch of the changed ones (an uninterrupted run) and
+    a batch of all (a resumed one): the Fig. 3 set in a 60 um box at h = 2 um resumed from steps
+    250, 300 or 350 of 407 differed by 3e-15 um, and OpenBLAS's threads made thin products 2-7x
+    slower on the loaded 2-core machine (12000 x 4 x 40: 74 ms). einsum is ~2x slower than
+    one-threaded BLAS here; the quadratures are computed once per kernel width or pair.
     """
     W = max(ax.shape[1], ay.shape[1], az.shape[1])
     table = _heat_table(W, taus)
-    rows = max(1, _GEMM_SERIAL // (W * taus.size))
-    if len(ax) <= rows:
-        out = ax @ table[: ax.shape[1]]
-        for a in (ay, az):
-            out *= a @ table[: a.shape[1]]
-        return out
-    return np.concatenate(
-        [
-            _overlap(ax[k : k + rows], ay[k : k + rows], az[k : k + rows], taus)
-            for k in range(0, len(ax), rows)
-        ]
-    )
+    out = np.einsum("ij,jk->ik", ax, table[: ax.shape[1]])
+    for a in (ay, az):
+        out *= np.einsum("ij,jk->ik", a, table[: a.shape[1]])
+    return out
 
 
 _ROWS = 8192  # kernels per block of the quadratures: temporaries of rows x points stay small

@@ -47,19 +47,25 @@ def test_history_potential_tends_to_steady_value_and_decreases_with_dt():
     assert np.all(values[-1] > 0)
 
 
-def test_blocked_quadrature_equals_one_kernel_at_a_time():
-    # kernels._overlap splits many rows into blocks that BLAS runs on one thread; each kernel's
-    # self-potential must be what it is alone (order of the blocks, the last partial block)
+def test_a_kernels_quadrature_does_not_depend_on_its_batch():
+    # checkpoint/resume repeats the uninterrupted arithmetic only if a kernel's self-potential
+    # (and a pair's potential) is the same bits whether it is computed alone, in a batch of the
+    # kernels that just changed or with all of them (kernels._overlap: einsum, not BLAS)
     rng = np.random.default_rng(5)
-    n = 3 * (kernels._GEMM_SERIAL // (4 * kernels._N_QUAD)) + 7  # 3 blocks and a partial one
-    _, w = compute_gaussian_weights(rng.uniform(0, 1, n), rng.uniform(1.0, 1.4, n), half_width=2)
-    a = autocorrelation(w)
-    together = compute_self_potential(a, a, a)
-    alone = np.array(
-        [compute_self_potential(a[k : k + 1], a[k : k + 1], a[k : k + 1])[0] for k in range(n)]
-    )
-    # 1e-14: the same sums for each row; only BLAS's choice of kernel by shape can round differently
-    np.testing.assert_allclose(together, alone, rtol=1e-14, atol=0)
+    n = 3000
+    for half_width in (2, 4, 8):
+        _, w = compute_gaussian_weights(
+            rng.uniform(0, 1, n), rng.uniform(0.5, 0.45 * half_width, n), half_width=half_width
+        )
+        a = autocorrelation(w)
+        together = compute_self_potential(a, a, a)
+        some = compute_self_potential(a[::7], a[::7], a[::7])
+        alone = [
+            compute_self_potential(a[k : k + 1], a[k : k + 1], a[k : k + 1])[0]
+            for k in (0, 1, 2999)
+        ]
+        np.testing.assert_array_equal(some, together[::7])
+        np.testing.assert_array_equal(alone, together[[0, 1, 2999]])
 
 
 def test_fold_indices_mirror_and_wrap():
