@@ -162,6 +162,16 @@ if kernels.numba is not None:
             out[lj[k]] += c[k] * x[li[k]]
 
     @kernels.numba.njit(cache=True, nogil=True)
+    def _dot(x, y):  # pragma: no cover - compiled
+        # a plain loop, not np.dot: numba's np.dot calls BLAS, whose threads (OpenBLAS splits a
+        # dot above ~1e4 entries) cost 20x on a loaded machine (a 400 um system of 11938
+        # nodes: 94 ms per solve with np.dot, 4.7 ms with this loop; 4.4 ms with one BLAS thread)
+        s = 0.0
+        for k in range(len(x)):
+            s += x[k] * y[k]
+        return s
+
+    @kernels.numba.njit(cache=True, nogil=True)
     def _cg_compiled(diagonal, li, lj, c, b, tol, iterations):  # pragma: no cover - compiled
         q = b / diagonal
         Cp = np.empty_like(b)
@@ -169,20 +179,20 @@ if kernels.numba is not None:
         r = Cp.copy()  # b - (D - C) q with D q = b
         z = r / diagonal
         p = z.copy()
-        rz = np.dot(r, z)
+        rz = _dot(r, z)
         for _ in range(iterations):
             if np.max(np.abs(z)) <= tol * np.max(np.abs(q)):
                 return q, True
             _couple(Cp, li, lj, c, p)
             Ap = diagonal * p - Cp
-            curvature = np.dot(p, Ap)
+            curvature = _dot(p, Ap)
             if not curvature > 0.0:  # not positive definite: let the direct solve decide
                 return q, False
             step = rz / curvature
             q += step * p
             r -= step * Ap
             z = r / diagonal
-            rz_new = np.dot(r, z)
+            rz_new = _dot(r, z)
             p = z + (rz_new / rz) * p
             rz = rz_new
         return q, False
@@ -222,7 +232,9 @@ def _solve_coupled(
     residual diag(a)^-1 (b - A q) -- the change a Jacobi sweep would make -- is below ``tol``
     relative to q. Measured spectral radius of diag(a)^-1 C: 0.12-0.26 in the Fig. 3 200 um
     scene, 0.45 in the dense corner m = 1e-2 of app/extremes.py (every kernel overlaps ~340
-    others), where Jacobi sweeps needed 36 iterations and conjugate gradients about 20. A
+    others), where Jacobi sweeps needed 36 iterations and conjugate gradients about 20; 0.45 in
+    the 400 um Fig. 3 box (11952 nodes), which takes at most 18 iterations (mean 15.7; every
+    20th of 2712 solves sampled; none fell back to the direct solve). A
     system that does not converge in 100 iterations gets the sparse direct solve. Compiled
     (numba, on the pair list itself) when installed, else scipy.sparse; the two agree to rounding.
     """
@@ -287,6 +299,8 @@ class DropletCoupling:
         self._scratch_field: np.ndarray | None = None
         self._groups_of: tuple | None = None  # (widths, groups) of the last call of groups()
         self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
+        self._g_width = np.full(self.N, np.nan)  # width of each droplet's last self-potential
+        self._g_value = np.zeros(self.N)  # and its value
         if coupling is Coupling.POINT:
             js, ws = zip(
                 *(kernels.compute_point_weights(self.p[:, d]) for d in range(3)), strict=True
@@ -300,6 +314,11 @@ class DropletCoupling:
             PairTable(positions, box, cutoff, width_cells) if coupling is Coupling.SPHERE else None
         )
 
+    @property
+    def static_autocorrelation(self) -> np.ndarray:
+        """x-autocorrelations of the static (narrowest) kernels: shared by every narrow group."""
+        return self._static.a[0]
+
     def _build(self, idx: np.ndarray, s: np.ndarray) -> _Group:
         K = max(1, math.ceil(self.cutoff * float(s.max(initial=0.0))))
         js, ws = zip(
@@ -307,7 +326,17 @@ class DropletCoupling:
         )
         flat, wprod = kernels.compute_flat(*js, *ws, self.n, self.box.periodic)
         a = [kernels.autocorrelation(w) for w in ws]
-        g = kernels.compute_self_potential(*a) if len(idx) else np.zeros(0)
+        # a droplet's self-potential depends on its position and width only (its window K is
+        # that of its width's bin): a bin rebuilt because one member widened computes only the
+        # members whose width changed (the 480-point quadratures were 16 % of a 400 um run);
+        # a kernel's value does not depend on the batch (kernels._overlap), so a resumed run
+        # that computes the whole bin repeats the uninterrupted run's bits
+        known = self._g_width[idx] == s
+        g = np.where(known, self._g_value[idx], 0.0)
+        if not known.all():
+            new = ~known
+            g[new] = kernels.compute_self_potential(*(ad[new] for ad in a))
+            self._g_width[idx], self._g_value[idx] = s, g
         return _Group(idx, flat, wprod, a, g, s)
 
     def widths(self, radii: np.ndarray) -> np.ndarray:
