@@ -268,7 +268,13 @@ def test_json_helpers_write_null_for_nan_and_infinities(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "relative", ["elastocav/data/tradeoff.json", "docs/figures/fig4_full.json"]
+    "relative",
+    [
+        "elastocav/data/tradeoff.json",
+        "docs/figures/fig3_full.json",
+        "docs/figures/fig4_full.json",
+        "docs/figures/si_polydispersity_full.json",
+    ],
 )
 def test_shipped_json_is_standard(relative):
     _strict_json((Path(__file__).resolve().parents[1] / relative).read_text())
