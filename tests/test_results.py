@@ -273,6 +273,7 @@ def test_json_helpers_write_null_for_nan_and_infinities(tmp_path):
         "elastocav/data/tradeoff.json",
         "docs/figures/fig3_full.json",
         "docs/figures/fig4_full.json",
+        "docs/figures/fig6_full.json",
         "docs/figures/si_polydispersity_full.json",
     ],
 )
