@@ -247,6 +247,11 @@ def main(argv=None) -> int:
     out = args.out or (
         ROOT / "bench" / ("bench_convergence_quick.md" if args.quick else "bench_convergence.md")
     )
+    # sections written by hand below the generated table ("## ..." headings) are kept
+    if out.exists():
+        old = out.read_text()
+        if "\n## " in old:
+            lines += ["", *old[old.index("\n## ") + 1 :].rstrip("\n").split("\n"), ""]
     write_text_atomic(out, "\n".join(lines))
     print("\n".join(lines[-len(summary(results, order)) - 1 :]))
     print(f"wrote {out}")

@@ -71,10 +71,18 @@ Why this converges to the point-droplet problem and is independent of the kernel
 correction every interaction at distance below the kernel reach is the exact point one, and every
 interaction beyond it is carried by the grid, which there equals the point field up to the
 lattice error of the discrete Laplacian (O(h^2), vanishing as h -> 0). What is left of the
-kernel is how the droplet samples the smooth far field -- a kernel average, exact to
-O(sigma^2 grad^2 c_far) = O(sigma^2 dc/dt / D), negligible at the quench rates here. The kernel
-width enters nowhere else, so it drops out; as h -> 0 the remaining error is that of the field
-between droplets, which converges.
+kernel is how the droplet samples the smooth far field -- a kernel average, exact for a harmonic
+field (mean-value property) and otherwise off by :math:`(m_2/6)\nabla^2 c_\mathrm{far} =
+m_2\,\partial_t c_\mathrm{far}/(6D)`, :math:`m_2 = \langle r^2\rangle_w`. This term is *not*
+negligible for wide kernels: relative to the driving force it is :math:`m_2/(6\xi^2)`, with
+:math:`\xi = (4\pi n \langle R\rangle)^{-1/2}` the screening length of the emulsion (43 um in
+the Fig. 3 scene: 0.15 at s_R = 3, 0.04 at s_R = 1.5). Under the quench (:math:`\partial_t c < 0`)
+it makes droplets read too little in proportion to :math:`\sigma_i^2 \propto R_i^2`, so large
+droplets grow too slowly: it is the whole residual drift of std R / <R> with s_R (-3 % at s_R = 3,
+-1 % at the default 1.5 against s_R -> 0; bench/bench_convergence.md, "Why the polydispersity
+still moves with the kernel width", where adding :math:`m_2\alpha/(6D)` to the reads removes it).
+The kernel width enters nowhere else; as h -> 0 at fixed s_R the remaining error is that of the
+field between droplets, which converges.
 
 Time dependence: the pair field present at a read is, like the self-field, a history sum of the
 scheme; it is treated the same way (exact for a steady sink): the steady :math:`g_{ij'}` with
