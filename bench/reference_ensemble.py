@@ -20,6 +20,10 @@ Design (fixed before any model was fitted; :func:`design`):
   over E, m and alpha / over the rate-change patterns (slow-fast, slow-faster-fastest, fast-slow).
 * Split: every third point (``index % 3 == 2``) is ``"test"`` (never used to fit a model), the
   others ``"fit"``.
+* Batch 2 (2026-12-17, :func:`design_batch2`): 10 fresh Breakage TEST points that break the flaw
+  above (the pressure mode drawn independently of the eta/m half) and add large-gap points,
+  frozen in the design file (``--extend``) before any of them ran; run and merged into the file
+  with ``--batch 2`` (batch 1's records are kept as they are).
 
 Settings per point (:func:`settings`), from the point's own scales: the expected 3D density
 n_est = n_cell / 0.78 (the reduced cell model is 0.73-0.82 of 3D on the Fig. 2/3 sets, issue 11;
@@ -37,7 +41,8 @@ quench takes t_final / 2 s steps and its point gets fewer droplets for the same 
 ends with a check on three points (:data:`CHECK_POINTS`; same seed, same droplets, a smaller box)
 with dt_max halved and with h halved.
 
-Run: ``python bench/reference_ensemble.py [--dry-run] [--collect] [--cache DIR]``: runs the jobs
+Run: ``python bench/reference_ensemble.py [--dry-run] [--collect] [--batch K] [--cache DIR]``
+(cache default: :func:`default_cache_dir`): runs the jobs
 through :func:`elastocav.app.sweep.run_sweep` (one local worker, cached per job: rerun to resume)
 and writes the ensemble file. ``--dry-run`` prints the design, its settings and estimated cost.
 """
@@ -47,6 +52,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 import time
@@ -61,7 +67,19 @@ from elastocav.parameters import Parameters, PressureLaw
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "elastocav" / "data" / "reference_ensemble.json"
-DEFAULT_CACHE = Path("/work/cache/ensemble")
+
+
+def default_cache_dir() -> Path:
+    """Where the sweep caches its runs unless ``--cache DIR`` says otherwise:
+    ``$ELASTOCAV_CACHE/reference_ensemble`` if set, else the user's cache folder
+    (``$XDG_CACHE_HOME``, default ``~/.cache``) ``/elastocav/reference_ensemble``."""
+    root = os.environ.get("ELASTOCAV_CACHE")
+    if root:
+        return Path(root) / "reference_ensemble"
+    xdg = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(xdg) / "elastocav" / "reference_ensemble"
+
+
 TASK = "elastocav.paper_figures._tasks:simulate_density"
 
 SOBOL_SEED = 20261215
@@ -183,6 +201,117 @@ def design() -> list[dict]:
         point["id"] = point.get("name", f"br{i:02d}")
         point["split"] = "test" if i % 3 == 2 else "fit"
     design.skipped = skipped
+    return points
+
+
+# ------------------------------------------------------------- batch 2: fresh test points
+#: Batch 2 (frozen 2026-12-17, before any of its runs and before any model change): fresh TEST
+#: points only, never fitted. They break batch 1's tie of the pressure mode to eta/m (module
+#: docstring) and add points with a large pressure gap.
+#:
+#: 1. The next Sobol rows 24-31 of the same sequence. There, too, the row's parity fixes the eta/m
+#:    half, so the pressure mode is drawn independently of it: in each eta/m half (below / above
+#:    :data:`ETA_SPLIT`) half of the rows, chosen by a seeded permutation (:data:`BATCH2_MODE_SEED`),
+#:    get independent pressures, the others the paper's scaling; each of the four combinations
+#:    occurs twice.
+#: 2. Budget: a row whose estimated cost (:func:`estimated_cost`, 4 seeds, the batch-1 sizing
+#:    rules) exceeds :data:`BATCH2_COST_CAP` is replaced by the first unused row >= 32 of the same
+#:    eta/m half with the same pressure mode within the cap (the session had ~1500 s of one core
+#:    for the batch). This keeps the costliest corner (slow quenches with sparse cavitation, many
+#:    sites per droplet) out of batch 2; batch 1 covers it.
+#: 3. Gap points: in each eta/m half the first unused Sobol row >= 32 that, with independent
+#:    pressures at the corner of largest gap (P_cav_min = 2 E, P_inf = 0.5 P_cav_min, the ends of
+#:    their ranges), has a gap ratio (:func:`gap_ratio`) of at least :data:`GAP_RATIO_MIN` (batch 1's
+#:    failures br17 and br06 have 2.4 and 2.2 with the 3D n) within the cap.
+BATCH2_ROWS = tuple(range(24, 32))
+SPARE_ROWS = tuple(range(32, 64))
+#: The boundary of the eta/m halves, in E um^3: the geometric middle of the range 1e4..1e6.
+ETA_SPLIT = 1e5
+BATCH2_MODE_SEED = 20261217
+GAP_RATIO_MIN = 2.0
+#: Estimated cost cap (s of one core, all 4 seeds) of a batch-2 point.
+BATCH2_COST_CAP = 300.0
+
+
+def gap_ratio(params: Parameters) -> float:
+    """(P_cav_min - P_inf) / (eta n / m): the pressure gap a cavitated droplet's surroundings must
+    fall below its threshold, against the threshold spread reached at the n-th droplet, with the
+    absorber model's n (a design quantity: it says where a point lies, not how well it is
+    predicted)."""
+    from elastocav.theory import predict_density
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        n = predict_density(params, model="absorber").n
+    return (params.P_cav_min - params.P_inf) / (params.eta_over_m * n)
+
+
+def _point_cost(params: Parameters) -> float:
+    s = settings(params, predictions(params))
+    return SEEDS * estimated_cost(params, s, s["droplets_per_seed"])
+
+
+def design_batch2(first_index: int) -> list[dict]:
+    """The points of batch 2 (see :data:`BATCH2_ROWS`), indexed from ``first_index``; all TEST."""
+    sobol = qmc.Sobol(d=len(RANGES), scramble=True, seed=SOBOL_SEED).random(64)
+
+    def half_of(row):
+        return "low" if _scale(sobol[row])["eta_over_m_per_E"] < ETA_SPLIT else "high"
+
+    def ok(params):
+        return _infeasible(params) is None and _point_cost(params) <= BATCH2_COST_CAP
+
+    rng = np.random.default_rng(BATCH2_MODE_SEED)
+    chosen = []  # (row, unit-cube point, independent, role)
+    used = set(BATCH2_ROWS)
+    for half in ("low", "high"):
+        rows = [row for row in BATCH2_ROWS if half_of(row) == half]
+        flags = rng.permutation(np.arange(len(rows)) < len(rows) // 2)
+        for row, independent in zip(rows, flags, strict=True):
+            role = f"sobol row {row}, eta/m {half}"
+            if not ok(_breakage_point(_scale(sobol[row]), bool(independent))):
+                spare = next(
+                    r
+                    for r in SPARE_ROWS
+                    if r not in used
+                    and half_of(r) == half
+                    and ok(_breakage_point(_scale(sobol[r]), bool(independent)))
+                )
+                used.add(spare)
+                role = f"replaces sobol row {row} (cost cap), eta/m {half}"
+                row = spare
+            chosen.append((row, sobol[row], bool(independent), role))
+    for half in ("low", "high"):
+        for row in SPARE_ROWS:
+            if row in used or half_of(row) != half:
+                continue
+            u = sobol[row].copy()
+            u[list(RANGES).index("P_cav_min_per_E")] = 1.0
+            u[list(RANGES).index("P_inf_per_P_cav_min")] = 0.0
+            params = _breakage_point(_scale(u), True)
+            if ok(params) and gap_ratio(params) >= GAP_RATIO_MIN:
+                used.add(row)
+                chosen.append((row, u, True, f"gap point, sobol row {row}, eta/m {half}"))
+                break
+    points = []
+    for row, u, independent, role in sorted(chosen, key=lambda c: c[0]):
+        params = _breakage_point(_scale(u), independent)
+        points.append(
+            {
+                "kind": "breakage",
+                "pressures": "independent" if independent else "scaled",
+                "params": params,
+                "sobol_row": row,
+                "unit_cube": [float(x) for x in u],
+                "batch": 2,
+                "role": role,
+                "gap_ratio_absorber": gap_ratio(params),
+            }
+        )
+    for i, point in enumerate(points):
+        point["index"] = first_index + i
+        point["id"] = f"br{point['sobol_row']:02d}"
+        point["split"] = "test"
     return points
 
 
@@ -373,6 +502,7 @@ def prepare(redesign: bool = False) -> list[dict]:
         points = data["points"]
         for point in points:
             point["params"] = Parameters.from_dict(point["params"])
+            point.setdefault("batch", 1)
         return points
     points = design()
     for point in points:
@@ -387,6 +517,33 @@ def prepare(redesign: bool = False) -> list[dict]:
         },
     )
     return points
+
+
+def extend_design() -> list[dict]:
+    """Append batch 2 (:func:`design_batch2`, with its settings) to :data:`DESIGN_FILE` once."""
+    from elastocav.storage import write_json_atomic
+
+    data = json.loads(DESIGN_FILE.read_text())
+    if any(p.get("batch", 1) == 2 for p in data["points"]):
+        raise SystemExit(f"{DESIGN_FILE.name} already holds batch 2; it is frozen")
+    new = design_batch2(first_index=len(data["points"]))
+    for point in new:
+        point["settings"] = settings(point["params"], predictions(point["params"]))
+    data["points"] += [{**p, "params": p["params"].to_dict()} for p in new]
+    data.setdefault("batches", []).append(
+        {
+            "batch": 2,
+            "generated_by": "python bench/reference_ensemble.py --extend",
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "git_commit": git_commit(),
+            "rule": "Sobol rows 24-31, pressure mode by a seeded permutation within each eta/m "
+            "half; plus the first Sobol row >= 32 per eta/m half with independent pressures and "
+            f"gap ratio >= {GAP_RATIO_MIN} (bench/reference_ensemble.py, BATCH2_ROWS)",
+            "split": "test (every point)",
+        }
+    )
+    write_json_atomic(DESIGN_FILE, data)
+    return prepare()
 
 
 def _relative_se(values) -> float | None:
@@ -480,40 +637,73 @@ UNITS = {
 }
 
 
+#: Provenance of batch 1 (the 30 points of 2026-12-15), kept when a later batch is merged in.
+BATCH1 = {
+    "batch": 1,
+    "points": 30,
+    "runs_git_commit": "0173de73cdcc9fce63c74dfbbc909fad06a73525",
+    "date": "2026-12-15 21:47 UTC",
+    "split_rule": "index % 3 == 2 -> test",
+}
+
+
 def collect(
-    points: list[dict], cache_dir: Path, command: str, runs_commit: str | None = None
+    points: list[dict],
+    cache_dir: Path,
+    command: str,
+    runs_commit: str | None = None,
+    *,
+    previous: dict | None = None,
+    batch: int | None = None,
 ) -> dict:
-    """The ensemble file's content from whatever the cache holds (a partial ensemble is flagged)."""
+    """The ensemble file's content from whatever the cache holds (a partial ensemble is flagged).
+
+    ``batch``: only that batch's points come from the cache; every other point keeps its record
+    from ``previous`` (the file as it was), so a new batch is merged in without rerunning the old
+    ones (whose runs another machine's cache holds)."""
     from elastocav.app.sweep import ResultCache
 
     cache = ResultCache(cache_dir)
+    old = {r["id"]: r for r in (previous or {}).get("points", [])}
     jobs = jobs_of(points)
     by_point: dict[int, list[dict]] = {}
     per_point = len(points)
     for i, job in enumerate(jobs):
+        if batch is not None and points[i % per_point]["batch"] != batch:
+            continue
         result = cache.get(job.key())
         if result is not None:
             by_point.setdefault(i % per_point, []).append(result)
     out_points = []
+    commit = runs_commit or git_commit()
     for i, point in enumerate(points):
+        if batch is not None and point["batch"] != batch:
+            if point["id"] not in old:
+                raise ValueError(f"point {point['id']} (batch {point['batch']}) is not in the file")
+            out_points.append({**old[point["id"]], "batch": point["batch"]})
+            continue
         runs = by_point.get(i, [])
-        out_points.append(
-            {
-                "id": point["id"],
-                "index": point["index"],
-                "kind": point["kind"],
-                "split": point["split"],
-                "pressures": point["pressures"],
-                "sobol_row": point.get("sobol_row"),
-                "params": point["params"].to_dict(),
-                "settings": point["settings"],
-                "seeds": seeds_of(point),
-                "result": summarise(point, runs),
-                "predictions": point["predictions"],
-                "wall_time": float(sum(r["wall_time"] for r in runs)),
-                "runs": [_run_record(r) for r in runs],
-            }
-        )
+        record = {
+            "id": point["id"],
+            "index": point["index"],
+            "kind": point["kind"],
+            "split": point["split"],
+            "pressures": point["pressures"],
+            "sobol_row": point.get("sobol_row"),
+            "batch": point["batch"],
+            "params": point["params"].to_dict(),
+            "settings": point["settings"],
+            "seeds": seeds_of(point),
+            "result": summarise(point, runs),
+            "predictions": point["predictions"],
+            "wall_time": float(sum(r["wall_time"] for r in runs)),
+            "runs": [_run_record(r) for r in runs],
+        }
+        if point["batch"] != 1:
+            record["role"] = point["role"]
+            record["gap_ratio_absorber"] = point["gap_ratio_absorber"]
+            record["runs_git_commit"] = commit
+        out_points.append(record)
     checks = []
     for pid, label, job in check_jobs(points):
         r = cache.get(job.key())
@@ -534,14 +724,32 @@ def collect(
                     "wall_time": r["wall_time"],
                 }
             )
+    if not checks and previous is not None:
+        checks = previous.get("check", [])
+    batches = [BATCH1]
+    if any(p["batch"] == 2 for p in points):
+        design_data = json.loads(DESIGN_FILE.read_text())
+        rule = next(b for b in design_data.get("batches", []) if b["batch"] == 2)
+        done = batch == 2 or previous is None
+        previous_b2 = next((b for b in (previous or {}).get("batches", []) if b["batch"] == 2), {})
+        batches.append(
+            {
+                **rule,
+                "points": sum(p["batch"] == 2 for p in points),
+                "runs_git_commit": commit if done else previous_b2.get("runs_git_commit"),
+                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+                if done
+                else previous_b2.get("date"),
+            }
+        )
     return {
         "kind": "elastocav.reference_ensemble",
         "schema_version": 1,
         "generated_by": command,
         "package_version": elastocav.__version__,
         "git_commit": git_commit(),
-        # the code the 3D runs ran with (the cache holds results of that commit's solver)
-        "runs_git_commit": runs_commit or git_commit(),
+        # the code batch 1's 3D runs ran with; later batches: "batches" and each point's record
+        "runs_git_commit": BATCH1["runs_git_commit"] if batch is not None else commit,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "task": TASK,
         "design": {
@@ -550,7 +758,7 @@ def collect(
             "ranges": RANGES,
             "linear": list(LINEAR),
             "skipped": design.skipped,
-            "split_rule": "index % 3 == 2 -> test",
+            "split_rule": "batch 1: index % 3 == 2 -> test; batch 2: every point test",
             "target_droplets": TARGET_DROPLETS,
             "min_droplets": MIN_DROPLETS,
             "point_budget_s": POINT_BUDGET,
@@ -558,6 +766,7 @@ def collect(
             "spacing_fraction": SPACING_FRACTION,
             "dt_max": DT_MAX,
         },
+        "batches": batches,
         "units": UNITS,
         "complete": all(p["result"]["complete"] for p in out_points),
         "points": out_points,
@@ -574,18 +783,41 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--redesign", action="store_true", help=f"recompute the frozen design ({DESIGN_FILE.name})"
     )
-    parser.add_argument("--cache", type=Path, default=DEFAULT_CACHE)
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        help="folder of the run cache (default: $ELASTOCAV_CACHE/reference_ensemble, else "
+        "$XDG_CACHE_HOME or ~/.cache, then elastocav/reference_ensemble)",
+    )
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument(
         "--runs-commit", default=None, help="git commit the cached runs were made with (--collect)"
     )
+    parser.add_argument(
+        "--extend", action="store_true", help="append batch 2 to the frozen design, once"
+    )
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=None,
+        help="run (or collect) only this batch and merge it into the existing --out file",
+    )
     args = parser.parse_args(argv)
-    points = prepare(args.redesign)
+    if args.cache is None:
+        args.cache = default_cache_dir()
+    points = extend_design() if args.extend else prepare(args.redesign)
+    if args.batch is not None:
+        if not any(p["batch"] == args.batch for p in points):
+            raise SystemExit(f"--batch {args.batch}: the design has no such batch")
+        selected = [p for p in points if p["batch"] == args.batch]
+    else:
+        selected = points
     if args.dry_run or args.collect:  # (a run computes them after its jobs)
-        for point in points:
+        for point in selected:
             point["predictions"] = predictions(point["params"])
     total = 0.0
-    for p in points:
+    for p in selected:
         s, q = p["settings"], p["params"]
         cost = SEEDS * estimated_cost(q, s, s["droplets_per_seed"])
         total += cost
@@ -600,24 +832,32 @@ def main(argv=None) -> None:
             flush=True,
         )
     print(f"skipped Sobol rows: {design.skipped}")
-    print(f"estimated total: {total / 60:.0f} min ({len(points)} points x {SEEDS} seeds)")
+    print(f"estimated total: {total / 60:.0f} min ({len(selected)} points x {SEEDS} seeds)")
     if args.dry_run:
         return
     from elastocav.app.sweep import run_sweep
     from elastocav.storage import write_json_atomic
 
     command = "python bench/reference_ensemble.py" + (" --collect" if args.collect else "")
+    if args.batch is not None:
+        command += f" --batch {args.batch}"
     if not args.collect:
-        # seed rounds, then the step/grid check
-        jobs = jobs_of(points) + [job for _, _, job in check_jobs(points)]
+        # seed rounds, then the step/grid check (batch 1's points)
+        jobs = jobs_of(selected)
+        if args.batch in (None, 1):
+            jobs += [job for _, _, job in check_jobs(selected)]
         outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
         for o in outcomes:
             if not o.ok:
                 print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
     if not args.collect:  # after the runs: the fast models' answers for the file
-        for point in points:
+        for point in selected:
             point["predictions"] = predictions(point["params"])
-    write_json_atomic(args.out, collect(points, args.cache, command, args.runs_commit))
+    previous = json.loads(args.out.read_text()) if args.batch and args.out.exists() else None
+    content = collect(
+        points, args.cache, command, args.runs_commit, previous=previous, batch=args.batch
+    )
+    write_json_atomic(args.out, content)
     print(f"wrote {args.out}")
 
 
