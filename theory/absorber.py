@@ -79,9 +79,9 @@ from elastocav.theory.density import (
     DensityPrediction,
     _Arrays,
     _residual,
+    _solve_one,
     _sweep,
     check_cavitation_possible,
-    check_numeric_range,
     density_upper_bound,
     first_cavitation_time,
     t_bar,
@@ -139,10 +139,8 @@ def absorber_residual(
 ):
     """G(n) of Eq. [A3]: the SI residual with the absorber R_abs(n) in place of R_cav."""
     n = np.asarray(n, dtype=float)
-    R_abs = absorber_radius(n, a, c_in, phi)
-    grown = dataclasses.replace(
-        a, R_cav=np.broadcast_to(R_abs, np.broadcast_shapes(n.shape, a.R_cav.shape))
-    )
+    # (_residual broadcasts R_cav with n itself)
+    grown = dataclasses.replace(a, R_cav=absorber_radius(n, a, c_in, phi))
     return _residual(n, grown, linear_distribution)
 
 
@@ -162,8 +160,7 @@ def solve_density_absorber(params: Parameters, *, phi: float = ABSORBED_FRACTION
         check_cavitation_possible(params)
         return common_threshold_density(params)
     check_cavitation_possible(params)
-    check_numeric_range(params)
-    return float(_sweep(params, {}, False, True, _residual_for(params, phi))[()])
+    return _solve_one(params, False, True, _residual_for(params, phi))
 
 
 def solve_density_absorber_many(
@@ -212,16 +209,11 @@ def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) 
         R_prev = float(sphere_radius(v_cav + phi * max(V_prev - v_cav, 0.0)))
 
         def residual(n, a, linear_distribution=False, alpha_k=alpha_k, R_prev=R_prev):
-            n = np.asarray(n, dtype=float)
-            shape = np.broadcast_shapes(n.shape, a.R_cav.shape)
-            steeper = dataclasses.replace(
-                a,
-                alpha=np.broadcast_to(alpha_k, a.alpha.shape),
-                R_cav=np.broadcast_to(np.maximum(R_prev, a.R_cav), shape),
-            )
-            return _residual(n, steeper, linear_distribution)
+            # (_residual broadcasts alpha and R_cav with n itself)
+            steeper = dataclasses.replace(a, alpha=alpha_k, R_cav=np.maximum(R_prev, a.R_cav))
+            return _residual(np.asarray(n, dtype=float), steeper, linear_distribution)
 
-        n_k = float(_sweep(params, {}, False, True, residual)[()])
+        n_k = _solve_one(params, False, True, residual)
         densities.append(max(densities[-1], n_k))
     return tuple(densities)
 
@@ -275,22 +267,40 @@ def cell_screening(R, L):
 def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
     """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid.
 
-    Plain floats (a scalar loop of ``len(S) - 1`` steps; numpy's per-call overhead would dominate).
+    Plain floats (a scalar loop of ``len(S) - 1`` steps; numpy's per-call overhead would dominate),
+    with :func:`cell_screening` written out in the loop on the cell's precomputed powers of L
+    (the same arithmetic, operation by operation).
     """
     steps = len(S) - 1
     S = [float(x) for x in S]
     h = (t_end - t_cav) / steps
+    exp, four_pi, third, R_max = math.exp, 4.0 * math.pi, 1.0 / 3.0, 0.999 * L
+    sink = 4.0 * math.pi * D
+    L2, L3, L5 = L**2, L**3, L**5
+    screen = 3.0 * (1.0 / 6.0) / L**3  # _mean_depletion's prefactor, k = 1/6
+    ramped = t_full > t_cav
     A = 0.0
     for i in range(steps):
         t_mid = t_cav + (i + 0.5) * h
-        ramp = 1.0 if t_full <= t_cav else min(1.0, (t_mid - t_cav) / (t_full - t_cav))
+        ramp = min(1.0, (t_mid - t_cav) / (t_full - t_cav)) if ramped else 1.0
         n_now = max(n * ramp, 1e-300)
-        R = min((3.0 * (v_cav + A / (n_now * c_in)) / (4.0 * math.pi)) ** (1.0 / 3.0), 0.999 * L)
-        g = cell_screening(R, L)
-        lam = 4.0 * math.pi * D * R * n_now / g
+        R = min((3.0 * (v_cav + A / (n_now * c_in)) / four_pi) ** third, R_max)
+        R2, R3 = R**2, R**3
+        g = (
+            screen
+            * (
+                R2 * (L3 - R3) / 3.0
+                - (L5 - R**5) / 5.0
+                + 2.0 * L3 * ((L3 - R3) / (3.0 * R) - (L2 - R2) / 2.0)
+            )
+            * 3.0
+            * R
+            / L3
+        )  # cell_screening(R, L)
+        lam = sink * R * n_now / g
         # exact step of A' = lam (S - A) with S linear: A -> S - S'/lam + (A - S + S'/lam) e^(-lam h)
         lag = (S[i + 1] - S[i]) / (h * lam)
-        A = max(S[i + 1] - lag + (A - S[i] + lag) * math.exp(-lam * h), 0.0)
+        A = max(S[i + 1] - lag + (A - S[i] + lag) * exp(-lam * h), 0.0)
     return A
 
 
@@ -305,8 +315,14 @@ def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
     :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}D c_0)`
     is comparable to t_cav (fast quenches, slow diffusion, large R_cav). Implicit Euler on the
     Breakage ramp (a quadratic per step). Laws without a ramp (Neo-Hookean): :func:`first_cavitation_time`.
+    Cached per parameter set (the model asks for it once per uptake window).
     """
-    t_cav = first_cavitation_time(params)
+    return _kinetic_cavitation_time(params, steps)
+
+
+@functools.lru_cache(maxsize=1024)
+def _kinetic_cavitation_time(params: Parameters, steps: int) -> float:
+    t_cav = _first_cavitation_time(params)
     if has_common_threshold(params):
         return t_cav
     protocol = CoolingProtocol.from_parameters(params)
@@ -319,15 +335,27 @@ def kinetic_cavitation_time(params: Parameters, *, steps: int = 400) -> float:
     t_free = math.sqrt((params.R_cav**2 - params.ell**2) * params.c_in / (params.D * params.alpha))
     h = 2.0 * min(t_cav + t_free, t_end) / steps
     R, t = params.ell, 0.0
+    log, sqrt, c0, ell, R_cav = math.log, math.sqrt, params.c0, params.ell, params.R_cav
     while t < t_end:
-        t = min(t + h, t_end)
-        g = kT * math.log(params.c0 / float(protocol.c_sat(t)))
-        # R (R - R_old)/h = a (g - b (R - ell)) solved for R (the positive root)
-        B = h * a * b - R
-        R = 0.5 * (-B + math.sqrt(B * B + 4.0 * h * a * (g + b * params.ell)))
-        if R >= params.R_cav:
-            return t
+        # the next steps' times t + h + h + ... (accumulated one by one, as a loop would) and
+        # their c_sat in one call
+        times = np.minimum(np.add.accumulate(np.r_[t, np.full(steps, h)])[1:], t_end)
+        for t, c_sat in zip(times.tolist(), protocol.c_sat(times).tolist(), strict=True):
+            g = kT * log(c0 / c_sat)
+            # R (R - R_old)/h = a (g - b (R - ell)) solved for R (the positive root)
+            B = h * a * b - R
+            R = 0.5 * (-B + sqrt(B * B + 4.0 * h * a * (g + b * ell)))
+            if R >= R_cav:
+                return t
+            if t >= t_end:
+                break
     return t_end
+
+
+@functools.lru_cache(maxsize=1024)
+def _first_cavitation_time(params: Parameters) -> float:
+    """:func:`~elastocav.theory.density.first_cavitation_time`, cached per parameter set."""
+    return first_cavitation_time(params)
 
 
 def final_mean_volume(
@@ -363,8 +391,9 @@ def final_mean_volume(
     v_cav = float(sphere_volume(params.R_cav))
     # the SI times shifted by the diffusive lag of the pre-cavitation growth, Eq. [A6]
     t_end = protocol.t_final if until is None else min(until, protocol.t_final)
-    delay = kinetic_cavitation_time(params) - first_cavitation_time(params)
-    t_cav = min(first_cavitation_time(params) + delay, t_end)
+    t_si = _first_cavitation_time(params)
+    delay = kinetic_cavitation_time(params) - t_si
+    t_cav = min(t_si + delay, t_end)
     common = has_common_threshold(params)
     t_full = t_cav if common else min(float(t_bar(n, params)) + delay, t_end)
     c_sat = np.asarray(protocol.c_sat(np.linspace(t_cav, t_end, steps + 1)), dtype=float)
@@ -403,7 +432,7 @@ def predict_density_absorber(
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     """
     n = generation_densities(params, phi=phi)[-1]
-    t_cav = first_cavitation_time(params)
+    t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
     v_final = final_mean_volume(n, params)
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)

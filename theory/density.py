@@ -232,25 +232,32 @@ class _Arrays:
         return _Arrays(**{k: getattr(self, k)[..., None] for k in self.__annotations__})
 
 
-def _increasing_root(f, target, lo, hi, dfdx):
-    """x in [lo, hi] with f(x) = target for increasing concave f, elementwise (f(lo) <= target <= f(hi)).
+def _depletion_root(target, L, k, R, lo, hi):
+    r"""r in [lo, hi] with Delta(r) = target, elementwise (Delta(lo) <= target <= Delta(hi) on
+    [R, L], where Delta increases; elsewhere the value is not used by the callers).
 
-    Bisection to 1e-3 of the bracket, then Newton from the left end, which converges monotonically for
-    a concave increasing function. Errors in these radii enter the integral only at second order
-    (the integrand is continuous across them).
+    Delta(r) = target is the cubic :math:`r^3 - p\,r + q = 0` with
+    :math:`p = R^2 + 2L^3/R - \mathrm{target}/k`, :math:`q = 2L^3` (multiply Delta by -r/k). Its
+    three real roots are :math:`t_j = 2\sqrt{p/3}\cos((\varphi + 2\pi j)/3)`,
+    :math:`\cos\varphi = -\tfrac32 (q/p)\sqrt{3/p}`: t_0 > 0 the largest, t_1 < 0, and the
+    middle one, where Delta crosses the target upwards, is taken from Vieta's
+    :math:`t_0 t_1 t_2 = -q`, free of the cancellation of its trigonometric form when R << L.
+    One Newton step on Delta polishes it to round-off. Errors in these radii enter the integral
+    only at second order (the integrand is continuous across them).
     """
-    for _ in range(10):
-        mid = 0.5 * (lo + hi)
-        below = f(mid) < target
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    x = lo
-    for _ in range(6):
-        slope = dfdx(x)
-        with np.errstate(over="ignore", invalid="ignore"):  # a vanishing slope sends the step to hi
-            step = np.where(slope > 0, (target - f(x)) / np.where(slope > 0, slope, 1.0), 0.0)
-        # an overflowed Delta (k -> inf) leaves the bisection's bracket, which is already that tight
-        x = np.clip(x + np.where(np.isfinite(step), step, 0.0), lo, hi)
-    return x
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        q = 2.0 * L**3
+        p = R**2 + q / R - target / k
+        s = np.sqrt(p / 3.0)
+        phi = np.arccos(np.maximum(np.minimum(-1.5 * q / (p * s), 1.0), -1.0))
+        x = -q / (4.0 * s * s * np.cos(phi / 3.0) * np.cos((phi + 2.0 * np.pi) / 3.0))
+        slope = 2.0 * k * (L**3 / x**2 - x)
+        step = (k * ((R**2 - x**2) + q * (1.0 / R - 1.0 / x)) - target) / slope
+        # a vanishing slope (the double root at r = L) or an overflowed Delta (k -> inf)
+        x = np.where(np.isfinite(step) & (slope > 0), x - step, x)
+        # no root inside (target above Delta(L)): the bracket's upper end, as a bisection gives
+        x = np.where(np.isfinite(x), x, hi)
+    return np.minimum(np.maximum(x, lo), hi)
 
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(QUADRATURE_NODES)
@@ -264,11 +271,82 @@ def _log1p_ratio(delta, c_sat, log_c_sat):
     return np.where(c_sat > 1e-280, direct, np.log(np.maximum(delta, tiny)) - log_c_sat)
 
 
+def _depletion_root_float(target: float, L: float, k: float, R: float, lo: float, hi: float):
+    """:func:`_depletion_root` for one point in float arithmetic (the same steps)."""
+    q = 2.0 * L**3
+    p = R**2 + q / R - target / k
+    s = math.sqrt(p / 3.0)
+    phi = math.acos(max(min(-1.5 * q / (p * s), 1.0), -1.0))
+    x = -q / (4.0 * s * s * math.cos(phi / 3.0) * math.cos((phi + 2.0 * math.pi) / 3.0))
+    slope = 2.0 * k * (L**3 / x**2 - x)
+    if slope > 0:
+        step = (k * ((R**2 - x**2) + q * (1.0 / R - 1.0 / x)) - target) / slope
+        if math.isfinite(step):
+            x = x - step
+    if not math.isfinite(x):
+        x = hi
+    return min(max(x, lo), hi)
+
+
+def _residual_float(n: float, a: _Arrays, linear_distribution: bool) -> float:
+    """:func:`_residual` at one point: the per-point quantities in float arithmetic, the quadrature
+    in numpy (the same equations and steps; the root finder calls it about ten times per solve,
+    and numpy's per-call overhead on 1-element arrays was most of its cost). Raises
+    ``OverflowError``/``ValueError``/``ZeroDivisionError`` at the floating-point edges, where
+    :func:`_residual` takes over."""
+    alpha, D, R, c0, kT, P_cav_min, P_inf, m, eta_over_m = (
+        float(np.ravel(getattr(a, name))[0])
+        for name in (
+            "alpha",
+            "D",
+            "R_cav",
+            "c0",
+            "c_in_kT",
+            "P_cav_min",
+            "P_inf",
+            "m",
+            "eta_over_m",
+        )
+    )
+    L = float(cell_radius(n))
+    eta = eta_over_m * m
+    log_c_sat = math.log(c0) - (P_cav_min + eta_over_m * n) / kT  # c_sat(t_bar), Eq. [bar_t]
+    c_sat = math.exp(log_c_sat)
+    gap = (P_cav_min - P_inf) / kT
+    k = alpha / (6.0 * D)
+    L = max(L, R)
+    d_on = c_sat * math.expm1(gap)
+    d_full = c_sat * math.expm1(min(gap + eta / kT, 700.0))
+    shape_L = (R**2 - L**2) + 2.0 * L**3 * (1.0 / R - 1.0 / L)
+    d_L = k * shape_L if shape_L > 0 else 0.0
+    r0 = _depletion_root_float(d_on, L, k, R, R, L) if d_L > d_on else L
+    capped = d_L > d_full and not linear_distribution
+    r1 = _depletion_root_float(d_full, L, k, R, r0, L) if capped else L
+    half = 0.5 * (r1 - r0)
+    x = half * (_GL_X + 1.0) + r0
+    d_x = _depletion(x, L, k, R)
+    with np.errstate(over="ignore"):
+        F = (kT * _log1p_ratio(d_x, c_sat, log_c_sat) - (P_cav_min - P_inf)) / eta
+    if not linear_distribution:
+        F = np.minimum(np.maximum(F, 0.0), 1.0)
+    integral = half * float(np.dot(_GL_W, F * x**2)) + (L**3 - r1**3) / 3.0
+    return 4.0 * np.pi * m * integral - 1.0
+
+
 def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> np.ndarray:
     """G(n) = 4 pi m int F(c(r), t_bar) r^2 dr - 1, elementwise (n and the arrays of ``a`` broadcast).
 
     ``linear_distribution=True`` uses the paper's uncapped linear F (for comparison only).
+    One point (every array of size 1) goes through :func:`_residual_float`.
     """
+    if n.size == 1 and all(np.size(getattr(a, name)) == 1 for name in _Arrays.__annotations__):
+        shape = np.broadcast_shapes(
+            n.shape, *(np.shape(getattr(a, f)) for f in _Arrays.__annotations__)
+        )
+        try:
+            return np.full(shape, _residual_float(float(n.reshape(-1)[0]), a, linear_distribution))
+        except (OverflowError, ValueError, ZeroDivisionError):
+            pass
     L = cell_radius(n)
     kT = a.c_in_kT
     eta = a.eta_over_m * a.m
@@ -279,20 +357,13 @@ def _residual(n: np.ndarray, a: _Arrays, linear_distribution: bool = False) -> n
     R = a.R_cav + 0.0 * L
     L = np.maximum(L, R)
 
-    def delta(r):
-        return _depletion(r, L, k, R)
-
-    def ddelta(r):
-        with np.errstate(over="ignore"):
-            return 2.0 * k * (L**3 / r**2 - r)
-
     d_on = c_sat * np.expm1(gap)  # F turns positive here
     # F reaches its cap 1 here; beyond exp(700) no Delta can reach it (and expm1 would overflow)
     d_full = c_sat * np.expm1(np.minimum(gap + eta / kT, 700.0))
-    d_L = delta(L)
-    r0 = np.where(d_L > d_on, _increasing_root(delta, d_on, R, L, ddelta), L)
+    d_L = _depletion(L, L, k, R)
+    r0 = np.where(d_L > d_on, _depletion_root(d_on, L, k, R, R, L), L)
     capped = (d_L > d_full) & (not linear_distribution)
-    r1 = np.where(capped, _increasing_root(delta, d_full, r0, L, ddelta), L)
+    r1 = np.where(capped, _depletion_root(d_full, L, k, R, r0, L), L)
     half = 0.5 * (r1 - r0)
     x = half[..., None] * (_GL_X + 1.0) + r0[..., None]
     d_x = _depletion(x, L[..., None], k[..., None], R[..., None])
@@ -424,7 +495,8 @@ def _solve(
             c = hi[idx] - f_hi[idx] * (hi[idx] - lo[idx]) / (f_hi[idx] - f_lo[idx])
         # bisect while the left end's residual has overflowed
         c = np.where(np.isfinite(f_lo[idx]), c, 0.5 * (lo[idx] + hi[idx]))
-        f_c = residual(np.exp(c), b[idx], linear_distribution)
+        # (every row still active, e.g. a single point: the arrays as they are)
+        f_c = residual(np.exp(c), b if idx.size == rows.size else b[idx], linear_distribution)
         flip = f_c * f_hi[idx] < 0
         lo[idx] = np.where(flip, hi[idx], lo[idx])
         f_lo[idx] = np.where(flip, f_hi[idx], 0.5 * f_lo[idx])
@@ -484,8 +556,16 @@ def solve_density(
 
 @functools.lru_cache(maxsize=4096)
 def _solve_cached(params: Parameters, linear_distribution: bool, bounded: bool = True) -> float:
+    return _solve_one(params, linear_distribution, bounded)
+
+
+def _solve_one(
+    params: Parameters, linear_distribution: bool, bounded: bool = True, residual=_residual
+) -> float:
+    """The physical root at one parameter point (:func:`_solve`), its failures as exceptions
+    naming the parameter; ``residual`` as in :func:`_solve`."""
     check_numeric_range(params)
-    n, status = _solve(_flat(params), linear_distribution, bounded)
+    n, status = _solve(_flat(params), linear_distribution, bounded, residual)
     if status[0] == _NO_CAVITATION:
         raise NoCavitationError(_no_cavitation_message(params))
     if status[0] == _OUT_OF_RANGE:

@@ -2,9 +2,11 @@
 
 Reference: tests/theory/data/absorber_identity.json, written by ``python bench/absorber_identity.py``
 at commit 9e17aa4 (theory/ unmodified; the absorber model as landed in 3d5faae/f90e80d) -- before
-the scalar fast path of :mod:`elastocav.theory.absorber` and the closed-form radii of
-:func:`elastocav.theory.density._increasing_root`. It holds every preset, every point of the
-frozen reference-ensemble design (40) and a 5 x 4 vectorised sweep.
+its speed-up (closed-form radii in the residual, density._depletion_root; a float fast path for one
+point, density._residual_float; cached cavitation times and a leaner uptake loop in
+:mod:`elastocav.theory.absorber`). It holds every preset, every point of the frozen
+reference-ensemble design (40) and a 5 x 4 vectorised sweep. Measured after the speed-up: every
+stored value reproduced to <= 1.8e-15 relative.
 
 Tolerance: the root of the self-consistency relation is converged to 1e-12 in log n (Illinois
 regula falsi, :data:`~elastocav.theory.density.RTOL`); a different sequence of iterates or a
@@ -77,3 +79,47 @@ def test_vectorised_sweep_unchanged():
     now = GEN.sweep()
     assert np.array_equal(now["alpha"], stored["alpha"])
     np.testing.assert_allclose(now["n"], stored["n"], rtol=RTOL, atol=0)
+
+
+def test_one_point_residual_is_the_vectorised_one():
+    """The float fast path of the self-consistency residual (one point, density._residual_float,
+    which the root finder calls) against the vectorised _residual on the same points: the same
+    equations in float instead of 1-element numpy arithmetic, so round-off apart (1e-12 on G + 1,
+    whose terms are of order one; ulp-level differences of exp/log between libm and numpy)."""
+    from elastocav.theory import density
+
+    rng = np.random.default_rng(7)
+    base = Parameters()
+    checked = 0
+    for _ in range(200):
+        p = base.replace(
+            alpha=10 ** rng.uniform(-7, -3),
+            D=10 ** rng.uniform(0, 3),
+            R_cav=10 ** rng.uniform(-0.5, 0.7),
+            eta_over_m=10 ** rng.uniform(2, 7) * base.E,
+            m=10 ** rng.uniform(-5, -3),
+        )
+        a = density._flat(p)
+        for n in p.m * 10 ** rng.uniform(-8, 0, size=3):
+            for linear in (False, True):
+                one = density._residual(np.array([n]), a, linear)
+                pair = density._residual(np.array([n, n]), density._flat(p, m=[p.m, p.m]), linear)
+                assert np.size(a.alpha) == 1 and one.shape == (1,)
+                assert one[0] + 1 == pytest.approx(pair[0] + 1, rel=1e-12, abs=1e-12)
+                checked += 1
+    assert checked == 1200
+
+
+def test_one_point_depletion_root_is_the_vectorised_one():
+    from elastocav.theory import density
+
+    L, k, R = 40.0, 3e-8, 1.5
+    top = float(density._depletion(np.array(L), L, k, R))
+    for frac in (0.0, 1e-9, 1e-3, 0.3, 0.9, 1.0 - 1e-9):
+        target = frac * top
+        vec = float(density._depletion_root(np.array(target), L, k, R, R, L))
+        assert density._depletion_root_float(target, L, k, R, R, L) == pytest.approx(vec, rel=1e-14)
+        # and it is the root: Delta(r) = target
+        assert float(density._depletion(np.array(vec), L, k, R)) == pytest.approx(
+            target, rel=1e-9, abs=1e-12 * top
+        )
