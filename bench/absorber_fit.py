@@ -53,6 +53,13 @@ class Point:
     R: float
     R_se: float  # relative
     count: int
+    batch: int = 1
+    cell: dict | None = None  # the cell model's stored prediction (ensemble file): n, R_mean
+
+    @property
+    def group(self) -> str:
+        """The split, test points by design batch (batch 2: fresh test points, 2026-12-17)."""
+        return self.split if self.split == "fit" else f"test (batch {self.batch})"
 
 
 def _from_ensemble(path: Path) -> list[Point]:
@@ -77,9 +84,11 @@ def _from_ensemble(path: Path) -> list[Point]:
                 float(res["R_mean"]),
                 float(R_se),
                 int(res.get("cavitated_total") or res.get("count") or 0),
+                int(rec.get("batch", 1)),
+                rec.get("predictions", {}).get("reduced"),
             )
         )
-    return sorted(out, key=lambda p: (p.split, p.id))
+    return sorted(out, key=lambda p: (p.split, p.batch, p.id))
 
 
 def _ensemble_meta(path: Path | None) -> dict | None:
@@ -196,12 +205,16 @@ def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dic
         }
         cell_text = ""
         if cell:
-            e["cell_n"] = solve_density_dynamic(p.params) / p.n - 1
+            if p.cell and "n" in p.cell:  # stored with the ensemble point
+                e["cell_n"] = p.cell["n"] / p.n - 1
+                e["cell_R"] = p.cell["R_mean"] / p.R - 1
+            else:
+                e["cell_n"] = solve_density_dynamic(p.params) / p.n - 1
             cell_text = f" {e['cell_n']:+.1%} |"
         for k, v in e.items():
-            errors.setdefault(p.split, {}).setdefault(k, []).append(v)
+            errors.setdefault(p.group, {}).setdefault(k, []).append(v)
         rows.append(
-            f"| {p.id} | {p.split} | {p.kind} | {p.count} | {p.n:.3e} | {p.n_se:.1%} | "
+            f"| {p.id} | {p.group} | {p.kind} | {p.count} | {p.n:.3e} | {p.n_se:.1%} | "
             f"{e['si_n']:+.1%} | {e['abs_n']:+.1%} |{cell_text} {p.R:.2f} | {e['si_R']:+.1%} | "
             f"{e['abs_R']:+.1%} |"
         )
@@ -210,10 +223,11 @@ def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dic
 
 def summary(errors: dict) -> str:
     lines = [
-        "| split | model | median abs err n | worst abs err n | median abs err R | worst abs err R |",
+        "| points | model | median abs err n | worst abs err n | median abs err R | worst abs err R |",
         "|---|---|---|---|---|---|",
     ]
     for split, e in sorted(errors.items()):
+        count = len(next(iter(e.values())))
         for model in ("si", "abs", "cell"):
             if f"{model}_n" not in e:
                 continue
@@ -222,7 +236,9 @@ def summary(errors: dict) -> str:
             name = {"si": "SI theory", "abs": "absorber", "cell": "cell model (reduced)"}[model]
             R_text = "-" if np.all(np.isnan(R)) else f"{np.median(R):.1%} | {R.max():.1%}"
             R_text = "- | -" if R_text == "-" else R_text
-            lines.append(f"| {split} | {name} | {np.median(n):.1%} | {n.max():.1%} | {R_text} |")
+            lines.append(
+                f"| {split} ({count}) | {name} | {np.median(n):.1%} | {n.max():.1%} | {R_text} |"
+            )
     return "\n".join(lines)
 
 
@@ -271,7 +287,9 @@ def main(argv=None) -> int:
     parser.add_argument("--phi", type=float, default=None, help="evaluate at this phi (no fit)")
     parser.add_argument("--plot", type=Path)
     parser.add_argument(
-        "--cell", action="store_true", help="add the reduced cell model's n (about 1 s per point)"
+        "--cell",
+        action="store_true",
+        help="add the reduced cell model (its stored prediction, else computed: ~1 s per point)",
     )
     parser.add_argument(
         "--export", type=Path, help="write the pooled points (JSON) for the regression test"

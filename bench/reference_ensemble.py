@@ -701,6 +701,7 @@ def collect(
         }
         if point["batch"] != 1:
             record["role"] = point["role"]
+            record["unit_cube"] = point["unit_cube"]
             record["gap_ratio_absorber"] = point["gap_ratio_absorber"]
             record["runs_git_commit"] = commit
         out_points.append(record)

@@ -62,6 +62,11 @@ class EnsemblePoint:
     """The whole JSON record of the point (settings, runs, provenance)."""
 
     @property
+    def batch(self) -> int:
+        """Design batch: 1 (the 30 points of 2026-12-15) or 2 (10 fresh test points, 2026-12-17)."""
+        return int(self.record.get("batch", 1))
+
+    @property
     def complete(self) -> bool:
         """True when every planned seed finished."""
         return bool(self.record["result"]["complete"])
@@ -90,8 +95,10 @@ class ReferenceEnsemble:
     def __iter__(self):
         return iter(self.points)
 
-    def select(self, *, split: str | None = None, kind: str | None = None) -> list[EnsemblePoint]:
-        """The points of one split and/or kind."""
+    def select(
+        self, *, split: str | None = None, kind: str | None = None, batch: int | None = None
+    ) -> list[EnsemblePoint]:
+        """The points of one split and/or kind and/or design batch."""
         if split is not None and split not in SPLITS:
             raise ValueError(f"parameter split={split!r}: allowed {SPLITS}")
         if kind is not None and kind not in KINDS:
@@ -99,7 +106,9 @@ class ReferenceEnsemble:
         return [
             p
             for p in self.points
-            if (split is None or p.split == split) and (kind is None or p.kind == kind)
+            if (split is None or p.split == split)
+            and (kind is None or p.kind == kind)
+            and (batch is None or p.batch == batch)
         ]
 
 

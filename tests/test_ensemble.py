@@ -6,6 +6,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from elastocav.ensemble import load_reference_ensemble
@@ -25,6 +26,20 @@ TEST_POINTS = {
     "br23",
     "nh_stiff_sparse_slow",
     "multi_fast_slow",
+}
+#: Batch 2: every point is a test point; frozen in bench/reference_ensemble_design.json (commit
+#: 9e17aa4, BOARD 22:42 UTC 2026-12-17) before any of its runs and before any model change.
+TEST_POINTS_BATCH2 = {
+    "br24",
+    "br25",
+    "br27",
+    "br28",
+    "br30",
+    "br31",
+    "br32",
+    "br33",
+    "br39",
+    "br42",
 }
 
 
@@ -47,12 +62,13 @@ def test_design_has_the_points_the_issue_asks_for(ensemble):
     assert kinds.count("neo_hookean") >= 3
     assert kinds.count("multi_rate") >= 3
     assert all(p.params.rate_changes for p in ensemble.select(kind="multi_rate"))
-    assert {p.id for p in ensemble.select(split="test")} == TEST_POINTS
-    assert all(p.split == ("test" if p.index % 3 == 2 else "fit") for p in ensemble)
+    assert {p.id for p in ensemble.select(split="test")} == TEST_POINTS | TEST_POINTS_BATCH2
+    assert all(p.split == ("test" if p.index % 3 == 2 else "fit") for p in ensemble.select(batch=1))
+    assert {p.id for p in ensemble.select(batch=2)} == TEST_POINTS_BATCH2
     # the Breakage design spans the issue's ranges: alpha 1e-6..1e-4, E 30 kPa..1 MPa,
     # eta/m 1e4..1e6 E um^3, R_cav 0.5..3 um, D 5..200 um^2/s; half the points with independent
     # pressures (P_cav_min != E)
-    breakage = ensemble.select(kind="breakage")
+    breakage = ensemble.select(kind="breakage", batch=1)
     for name, lo, hi in (("alpha", 1e-6, 1e-4), ("E", 30e3, 1e6), ("R_cav", 0.5, 3), ("D", 5, 200)):
         values = [getattr(p.params, name) for p in breakage]
         assert lo <= min(values) and max(values) <= hi
@@ -69,6 +85,7 @@ def test_the_file_is_the_frozen_design_of_the_bench_script(ensemble):
     today's scipy Sobol draw of bench/reference_ensemble.py (same seed, same ranges)."""
     frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())["points"]
     assert [p.id for p in ensemble] == [f["id"] for f in frozen]
+    assert [p.batch for p in ensemble] == [f.get("batch", 1) for f in frozen]
     for point, f in zip(ensemble, frozen, strict=True):
         assert point.params == Parameters.from_dict(f["params"])
         assert point.record["settings"]["box"] == f["settings"]["box"]
@@ -108,3 +125,31 @@ def test_every_point_has_its_statistics_and_provenance(ensemble):
         # the fast models' predictions at the point are recorded (or why they failed)
         for model in ("si", "reduced"):
             assert "n" in p.predictions[model] or "error" in p.predictions[model]
+
+
+def test_batch_two_breaks_the_tie_of_pressure_mode_and_eta_over_m(ensemble):
+    """Batch 2 (fresh test points): its Sobol points are today's draw of design_batch2, and each
+    combination of pressure mode and eta/m half occurs twice (batch 1 tied them: every scaled
+    point below 1e5 E, every independent one above); the gap points have independent pressures at
+    the pressure corner of largest gap."""
+    bench = _bench()
+    batch = ensemble.select(batch=2)
+    assert all(p.kind == "breakage" and p.split == "test" for p in batch)
+    assert len({p.index for p in ensemble}) == len(ensemble)
+    combos = {}
+    for p in batch:
+        if p.record["role"].startswith("gap point"):
+            assert p.record["pressures"] == "independent"
+            assert p.params.P_cav_min == pytest.approx(2 * p.params.E)
+            assert p.params.P_inf == pytest.approx(0.5 * p.params.P_cav_min)
+            continue
+        half = "low" if p.params.eta_over_m / p.params.E < bench.ETA_SPLIT else "high"
+        key = (p.record["pressures"], half)
+        combos[key] = combos.get(key, 0) + 1
+    assert combos == {(m, h): 2 for m in ("scaled", "independent") for h in ("low", "high")}
+    sobol = bench.qmc.Sobol(d=len(bench.RANGES), scramble=True, seed=bench.SOBOL_SEED).random(64)
+    for p in batch:
+        u = np.asarray(p.record.get("unit_cube") or sobol[p.record["sobol_row"]])
+        params = bench._breakage_point(bench._scale(u), p.record["pressures"] == "independent")
+        assert params == p.params, p.id
+        assert np.allclose(u[:6], sobol[p.record["sobol_row"]][:6])
