@@ -52,7 +52,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import subprocess
 import sys
 import time
@@ -70,14 +69,18 @@ OUT = ROOT / "elastocav" / "data" / "reference_ensemble.json"
 
 
 def default_cache_dir() -> Path:
-    """Where the sweep caches its runs unless ``--cache DIR`` says otherwise:
-    ``$ELASTOCAV_CACHE/reference_ensemble`` if set, else the user's cache folder
-    (``$XDG_CACHE_HOME``, default ``~/.cache``) ``/elastocav/reference_ensemble``."""
-    root = os.environ.get("ELASTOCAV_CACHE")
-    if root:
-        return Path(root) / "reference_ensemble"
-    xdg = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(xdg) / "elastocav" / "reference_ensemble"
+    """Where the sweep caches its runs unless ``--cache DIR`` says otherwise: the package's cache
+    folder (:func:`elastocav.app.cache.cache_dir`: ``$ELASTOCAV_CACHE_DIR``, default
+    ``$XDG_CACHE_HOME/elastocav`` or ``~/.cache/elastocav``) + ``/reference_ensemble``."""
+    from elastocav.app.cache import CACHE_ENV, cache_dir
+
+    root = cache_dir()
+    if root is None:
+        raise SystemExit(
+            f"{CACHE_ENV} is empty (caching off), but the sweep resumes from its cache: "
+            "pass --cache DIR"
+        )
+    return root / "reference_ensemble"
 
 
 TASK = "elastocav.paper_figures._tasks:simulate_density"
@@ -788,8 +791,8 @@ def main(argv=None) -> None:
         "--cache",
         type=Path,
         default=None,
-        help="folder of the run cache (default: $ELASTOCAV_CACHE/reference_ensemble, else "
-        "$XDG_CACHE_HOME or ~/.cache, then elastocav/reference_ensemble)",
+        help="folder of the run cache (default: $ELASTOCAV_CACHE_DIR, else $XDG_CACHE_HOME/elastocav "
+        "or ~/.cache/elastocav, then /reference_ensemble)",
     )
     parser.add_argument("--out", type=Path, default=OUT)
     parser.add_argument(
