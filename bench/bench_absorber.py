@@ -117,7 +117,9 @@ def main(argv=None) -> None:
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        print(json.dumps(_worker(args.calls)))
+        from elastocav.storage import dumps_json
+
+        print(dumps_json(_worker(args.calls)))
         return
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="bench_absorber_") as tmp:
