@@ -220,12 +220,22 @@ def _heat_table(W: int, taus: np.ndarray) -> np.ndarray:
 
 
 def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
-    """prod_d f_d(tau) for each droplet (rows) and time tau (columns)."""
+    """prod_d f_d(tau) for each droplet (rows) and time tau (columns).
+
+    The products with the heat-kernel table go through ``np.einsum`` (no BLAS): each row is then
+    the same sum in the same order whatever batch it comes in. With BLAS (``@``) it was not --
+    OpenBLAS picks kernels and thread splits by the shape, so a kernel's or pair's potential
+    could differ in the last bit between a batch of the changed ones (an uninterrupted run) and
+    a batch of all (a resumed one): the Fig. 3 set in a 60 um box at h = 2 um resumed from steps
+    250, 300 or 350 of 407 differed by 3e-15 um, and OpenBLAS's threads made thin products 2-7x
+    slower on the loaded 2-core machine (12000 x 4 x 40: 74 ms). einsum is ~2x slower than
+    one-threaded BLAS here; the quadratures are computed once per kernel width or pair.
+    """
     W = max(ax.shape[1], ay.shape[1], az.shape[1])
     table = _heat_table(W, taus)
-    out = ax @ table[: ax.shape[1]]
+    out = np.einsum("ij,jk->ik", ax, table[: ax.shape[1]])
     for a in (ay, az):
-        out *= a @ table[: a.shape[1]]
+        out *= np.einsum("ij,jk->ik", a, table[: a.shape[1]])
     return out
 
 

@@ -47,6 +47,27 @@ def test_history_potential_tends_to_steady_value_and_decreases_with_dt():
     assert np.all(values[-1] > 0)
 
 
+def test_a_kernels_quadrature_does_not_depend_on_its_batch():
+    # checkpoint/resume repeats the uninterrupted arithmetic only if a kernel's self-potential
+    # (and a pair's potential) is the same bits whether it is computed alone, in a batch of the
+    # kernels that just changed or with all of them (kernels._overlap: einsum, not BLAS)
+    rng = np.random.default_rng(5)
+    n = 3000
+    for half_width in (2, 4, 8):
+        _, w = compute_gaussian_weights(
+            rng.uniform(0, 1, n), rng.uniform(0.5, 0.45 * half_width, n), half_width=half_width
+        )
+        a = autocorrelation(w)
+        together = compute_self_potential(a, a, a)
+        some = compute_self_potential(a[::7], a[::7], a[::7])
+        alone = [
+            compute_self_potential(a[k : k + 1], a[k : k + 1], a[k : k + 1])[0]
+            for k in (0, 1, 2999)
+        ]
+        np.testing.assert_array_equal(some, together[::7])
+        np.testing.assert_array_equal(alone, together[[0, 1, 2999]])
+
+
 def test_fold_indices_mirror_and_wrap():
     j = np.array([-2, -1, 0, 4, 5, 6])
     np.testing.assert_array_equal(fold_indices(j, 5, periodic=False), [1, 0, 0, 4, 4, 3])
