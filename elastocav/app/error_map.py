@@ -54,6 +54,7 @@ hash of its parameter set, so that added design points are computed and added.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import json
@@ -65,6 +66,11 @@ from pathlib import Path
 
 import numpy as np
 import scipy
+
+try:  # optional (extra "fast"): see _one_blas_thread
+    from threadpoolctl import threadpool_limits
+except ImportError:  # pragma: no cover - numpy alone gives the same numbers
+    threadpool_limits = None
 
 import elastocav
 import elastocav.theory
@@ -224,6 +230,16 @@ def fit_hyperparameters(distances, y, noise, *, nodes: int = 25, refinements: in
     return float(np.exp(best[0])), float(np.exp(best[1]))
 
 
+def _one_blas_thread():
+    """One BLAS thread for the kriging's 20-50 point matrices: from n = 32 on, LAPACK's blocked
+    eigensolver hands work to OpenBLAS's threads, and on a busy machine each hand-off waits for a
+    scheduler slice (measured 31 ms instead of 0.15 ms per 34 x 34 eigh at load 5 on 2 cores).
+    Same arithmetic either way."""
+    if threadpool_limits is None:  # pragma: no cover
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
+
+
 @dataclass(frozen=True)
 class LeaveOneOut:
     """Each point predicted by the kriging of the others (hyperparameters refitted without it)."""
@@ -260,11 +276,12 @@ class Kriging:
         self.noise = np.maximum(np.asarray(noise, float), _NOISE_FLOOR)
         self.borrowed = hyperparameters is not None
         D = _distances(self.X, self.X)
-        if hyperparameters is None:
-            hyperparameters = fit_hyperparameters(D, self.y, self.noise)
-        self.signal, self.length = (float(h) for h in hyperparameters)
-        K = self.signal**2 * matern52(D, self.length) + np.diag(self.noise)
-        self._Kinv = np.linalg.inv(K)
+        with _one_blas_thread():
+            if hyperparameters is None:
+                hyperparameters = fit_hyperparameters(D, self.y, self.noise)
+            self.signal, self.length = (float(h) for h in hyperparameters)
+            K = self.signal**2 * matern52(D, self.length) + np.diag(self.noise)
+            self._Kinv = np.linalg.inv(K)
         self._Kinv1 = self._Kinv.sum(axis=1)
         self._A = float(self._Kinv1.sum())
         self.mean = float(self._Kinv1 @ self.y / self._A)
