@@ -236,6 +236,17 @@ GAP_RATIO_MIN = 2.0
 BATCH2_COST_CAP = 300.0
 
 
+#: The rule of batch 2 in words (recorded in the design file and the ensemble file).
+BATCH2_RULE = (
+    "Sobol rows 24-31, the pressure mode by a seeded permutation within each eta/m half (each "
+    "mode x half twice); a row above the estimated cost cap of 300 s (4 seeds) replaced by the "
+    "next unused row >= 32 of the same half and mode; plus per eta/m half the first unused row "
+    ">= 32 whose point with independent pressures at the corner of largest gap (P_cav_min = 2 E, "
+    "P_inf = 0.5 P_cav_min) has gap ratio >= 2 within the cap (bench/reference_ensemble.py, "
+    "design_batch2)"
+)
+
+
 def gap_ratio(params: Parameters) -> float:
     """(P_cav_min - P_inf) / (eta n / m): the pressure gap a cavitated droplet's surroundings must
     fall below its threshold, against the threshold spread reached at the n-th droplet, with the
@@ -539,9 +550,7 @@ def extend_design() -> list[dict]:
             "generated_by": "python bench/reference_ensemble.py --extend",
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "git_commit": git_commit(),
-            "rule": "Sobol rows 24-31, pressure mode by a seeded permutation within each eta/m "
-            "half; plus the first Sobol row >= 32 per eta/m half with independent pressures and "
-            f"gap ratio >= {GAP_RATIO_MIN} (bench/reference_ensemble.py, BATCH2_ROWS)",
+            "rule": BATCH2_RULE,
             "split": "test (every point)",
         }
     )
@@ -738,7 +747,8 @@ def collect(
         previous_b2 = next((b for b in (previous or {}).get("batches", []) if b["batch"] == 2), {})
         batches.append(
             {
-                **rule,
+                **{k: v for k, v in rule.items() if k != "date"},
+                "design_date": rule["date"],
                 "points": sum(p["batch"] == 2 for p in points),
                 "runs_git_commit": commit if done else previous_b2.get("runs_git_commit"),
                 "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
