@@ -21,7 +21,7 @@ import numpy as np
 
 from elastocav.parameters import Parameters
 from elastocav.presets import PRESETS
-from elastocav.storage import write_json_atomic
+from elastocav.storage import git_commit, write_json_atomic
 from elastocav.theory import NoCavitationError
 from elastocav.theory.absorber import (
     generation_densities,
@@ -64,9 +64,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=False
-    ).stdout.strip()
+    commit = git_commit(ROOT)
     dirty = subprocess.run(
         ["git", "status", "--porcelain", "theory"], cwd=ROOT, capture_output=True, text=True
     ).stdout.strip()

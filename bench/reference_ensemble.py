@@ -52,7 +52,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import subprocess
 import sys
 import time
 import warnings
@@ -63,6 +62,7 @@ from scipy.stats import qmc
 
 import elastocav
 from elastocav.parameters import Parameters, PressureLaw
+from elastocav.storage import git_commit
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "elastocav" / "data" / "reference_ensemble.json"
@@ -491,15 +491,6 @@ def check_jobs(points: list[dict]) -> list:
 CHECK_POINTS = ("br02", "br04", "br07")
 
 
-def git_commit() -> str:
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 #: The frozen design: points, split and per-point settings, written once by ``--redesign``. The
 #: settings depend on the cell model's density at each point; freezing them keeps the sweep's job
 #: keys (and so its cache) stable when the models change later.
@@ -549,7 +540,7 @@ def extend_design() -> list[dict]:
             "batch": 2,
             "generated_by": "python bench/reference_ensemble.py --extend",
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-            "git_commit": git_commit(),
+            "git_commit": git_commit(ROOT),
             "rule": BATCH2_RULE,
             "split": "test (every point)",
         }
@@ -687,7 +678,7 @@ def collect(
         if result is not None:
             by_point.setdefault(i % per_point, []).append(result)
     out_points = []
-    commit = runs_commit or git_commit()
+    commit = runs_commit or git_commit(ROOT)
     for i, point in enumerate(points):
         if batch is not None and point["batch"] != batch:
             if point["id"] not in old:
@@ -761,7 +752,7 @@ def collect(
         "schema_version": 1,
         "generated_by": command,
         "package_version": elastocav.__version__,
-        "git_commit": git_commit(),
+        "git_commit": git_commit(ROOT),
         # the code batch 1's 3D runs ran with; later batches: "batches" and each point's record
         "runs_git_commit": BATCH1["runs_git_commit"] if batch is not None else commit,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from elastocav import get_preset
-from elastocav.storage import dumps_json, write_json_atomic, write_text_atomic
+from elastocav.storage import dumps_json, git_commit, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 SETS = ("fig2_breakage", "fig3_breakage")
@@ -85,18 +85,6 @@ def _config(coupling, error_tolerance):
     return SolverConfig(coupling=coupling, error_tolerance=error_tolerance)
 
 
-def git_commit() -> str:
-    """HEAD of the checkout that runs the benchmark ("unknown" outside git)."""
-    import subprocess
-
-    try:
-        return subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-
-
 #: ``--cache DIR``: finished 3D runs (one JSON file each, elastocav.app.sweep.ResultCache), so
 #: that an interrupted or split benchmark recomputes only what is missing. The key is the run's
 #: parameters, box, grid, seed and every SolverConfig field (defaults included) and the package
@@ -110,7 +98,7 @@ def _run_3d_cached(params, box_length, spacing, seed, coupling="sphere", error_t
     if not CACHE:
         return {
             **_run_3d(params, box_length, spacing, seed, coupling, error_tolerance),
-            "git_commit": git_commit(),
+            "git_commit": git_commit(ROOT),
         }
     import dataclasses
 
@@ -129,7 +117,7 @@ def _run_3d_cached(params, box_length, spacing, seed, coupling="sphere", error_t
         run = _run_3d(params, box_length, spacing, seed, coupling, error_tolerance)
         stored = {
             **run,
-            "git_commit": git_commit(),
+            "git_commit": git_commit(ROOT),
             "finished": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "load": os.getloadavg()[0],
         }

@@ -22,6 +22,7 @@ import json
 import math
 import os
 import re
+import subprocess
 import tempfile
 from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
@@ -34,6 +35,7 @@ __all__ = [
     "PARAMETER_UNITS",
     "atomic_path",
     "dumps_json",
+    "git_commit",
     "read_parameters",
     "remove_stale_temporaries",
     "savefig_atomic",
@@ -215,3 +217,14 @@ def write_parameters(h5obj, params: Parameters) -> None:
 def read_parameters(h5obj) -> Parameters:
     """Inverse of :func:`write_parameters`."""
     return Parameters.from_dict(json.loads(h5obj.attrs["parameters_json"]))
+
+
+def git_commit(folder: str | os.PathLike) -> str:
+    """HEAD of the git checkout that holds ``folder`` ("unknown" outside git or without git): the
+    provenance that generated data files record."""
+    try:
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=folder, capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
