@@ -66,6 +66,7 @@ from pathlib import Path
 
 import numpy as np
 import scipy
+from scipy.spatial.distance import cdist
 
 try:  # optional (extra "fast"): see _one_blas_thread
     from threadpoolctl import threadpool_limits
@@ -173,10 +174,6 @@ def matern52(distance, length):
     return (1.0 + r + r * r / 3.0) * np.exp(-r)
 
 
-def _distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    return np.sqrt(np.maximum(((A[:, None, :] - B[None, :, :]) ** 2).sum(axis=-1), 0.0))
-
-
 def restricted_log_likelihood(signal, length, distances, y, noise) -> np.ndarray:
     r"""Log marginal likelihood of the data y with the constant mean integrated out (flat prior).
 
@@ -275,7 +272,7 @@ class Kriging:
         self.y = np.asarray(y, float)
         self.noise = np.maximum(np.asarray(noise, float), _NOISE_FLOOR)
         self.borrowed = hyperparameters is not None
-        D = _distances(self.X, self.X)
+        D = cdist(self.X, self.X)
         with _one_blas_thread():
             if hyperparameters is None:
                 hyperparameters = fit_hyperparameters(D, self.y, self.noise)
@@ -291,7 +288,7 @@ class Kriging:
     def predict(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Predictive mean and standard deviation of the log error at the rows of ``x`` (scaled)."""
         x = np.atleast_2d(np.asarray(x, float))
-        ks = self.signal**2 * matern52(_distances(x, self.X), self.length)
+        ks = self.signal**2 * matern52(cdist(x, self.X), self.length)
         mean = self.mean + ks @ self._weights
         u = 1.0 - ks @ self._Kinv1
         var = self.signal**2 - np.einsum("ij,jk,ik->i", ks, self._Kinv, ks) + u * u / self._A
