@@ -47,6 +47,7 @@ from elastocav.validation.analysis import DropletStatistics
 ROOT = Path(__file__).resolve().parents[1]
 PARAMS = get_preset("fig3_breakage")
 H_DEFAULT = 4.0
+KAVG = "sphere, kernel-average read"  # far_field_correction=False: sphere before the correction
 
 
 def rows(quick: bool) -> list[tuple[str, str, float, dict]]:
@@ -58,6 +59,12 @@ def rows(quick: bool) -> list[tuple[str, str, float, dict]]:
         out.append(("sphere: s_R", f"s_R {w:g}", H_DEFAULT, {"kernel_width_radii": w}))
     for h in spacings:
         out.append(("sphere: h", f"h {h:.3g}", h, {}))
+    old = {"far_field_correction": False}  # sphere before the far-field correction
+    for w in (1.5, *widths):
+        width = {} if w == 1.5 else {"kernel_width_radii": w}  # s_R 1.5 is an h row too
+        out.append((f"{KAVG}: s_R", f"s_R {w:g}", H_DEFAULT, {**old, **width}))
+    for h in spacings:
+        out.append((f"{KAVG}: h", f"h {h:.3g}", h, old))
     if not quick:
         for tol in (3e-3, 1e-3):
             out.append(("sphere: step", f"tol {tol:g}", H_DEFAULT, {"error_tolerance": tol}))
@@ -76,7 +83,7 @@ def rows(quick: bool) -> list[tuple[str, str, float, dict]]:
                 "sphere_self: s_R",
                 f"s_R {w:g}",
                 H_DEFAULT,
-                {"coupling": "sphere_self", "kernel_width_radii": w},
+                {"coupling": "sphere_self", **({} if w == 1.5 else {"kernel_width_radii": w})},
             )
         )
     for h in spacings:
@@ -141,26 +148,35 @@ def table(results, order) -> list[str]:
         lines.append(
             f"| {group} | {label} | {r['steps']} | {r['cavitated']} | {r['mean_R']:.4f} | "
             f"{r['std_R']:.4f} | {r['polydispersity']:.4f} | {r['d_nn']:.2f} | {rel:+.2%} | "
-            f"{r['wall_s']:.1f} |"
+            f"{r['wall_s']:.1f}{' (c)' if r.get('carried') else ''} |"
         )
     return lines
+
+
+def carried_note(results) -> list[str]:
+    """Rows taken over from an earlier table (key ``carried``: where from, why still valid)."""
+    notes = sorted({r["carried"] for r in results.values() if r.get("carried")})
+    return ["", *(f"(c): row carried over, not rerun: {n}" for n in notes)] if notes else []
 
 
 def label_key(group, label) -> str:
     return f"{group} / {label}"
 
 
+def variant(kw) -> str:
+    coupling = kw.get("coupling", "sphere")
+    return KAVG if coupling == "sphere" and not kw.get("far_field_correction", True) else coupling
+
+
 def summary(results, order) -> list[str]:
     out = []
-    for coupling in ("sphere", "sphere_self"):
+    for coupling in ("sphere", KAVG, "sphere_self"):
 
         def pick(pred, coupling=coupling):
             return [
                 results[label_key(g, lab)]["polydispersity"]
                 for g, lab, h, kw in order
-                if label_key(g, lab) in results
-                and kw.get("coupling", "sphere") == coupling
-                and pred(h, kw)
+                if label_key(g, lab) in results and variant(kw) == coupling and pred(h, kw)
             ]
 
         w = pick(
@@ -176,7 +192,7 @@ def summary(results, order) -> list[str]:
         )
         out.append(
             f"- {coupling}: polydispersity spread (max - min)/mean over s_R 1.2-3 (h 4): "
-            f"{spread(w):.1%} ({len(w)} rows); over h 2.5-5 um (s_R 1.5): {spread(g):.1%} "
+            f"{spread(w):.2%} ({len(w)} rows); over h 2.5-5 um (s_R 1.5): {spread(g):.2%} "
             f"({len(g)} rows). Target (issue 10, default coupling): < 3 %."
         )
     pts = [
@@ -238,6 +254,7 @@ def main(argv=None) -> int:
         "changes one knob from the default (first row).",
         "",
         *table(results, order),
+        *carried_note(results),
         "",
         "Summary:",
         "",

@@ -10,6 +10,8 @@ import enum
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from elastocav.validation.coupling import Coupling
 
 __all__ = ["Integrator", "SolverConfig"]
@@ -63,6 +65,14 @@ class SolverConfig:
     """s_R: coupling-kernel width in droplet radii once that is wider (sphere coupling)."""
     kernel_cutoff: float = 2.0
     """Kernel cut at this many widths."""
+    far_field_correction: bool = True
+    """``sphere`` coupling: read the smooth far field at the droplet's centre, not its kernel
+    average -- the read less m2_i/(6D) times the rate of change of the droplet's background
+    over the last accepted step (the far-field correction of
+    :mod:`~elastocav.validation.coupling`; it makes std R / <R> independent of the kernel
+    width). False: the kernel average (``sphere`` before the correction, kept for comparison).
+    No effect on ``sphere_self`` (kept as it was: the coupling before the overlap correction)
+    or ``point`` (the paper's sink reads its cell)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
@@ -91,6 +101,11 @@ class SolverConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"parameter {name}={v!r} outside the allowed range: finite > 0")
+        if not isinstance(self.far_field_correction, (bool, np.bool_)):
+            raise ValueError(
+                f"parameter far_field_correction={self.far_field_correction!r}: need True or False"
+            )
+        object.__setattr__(self, "far_field_correction", bool(self.far_field_correction))
         if self.field_dtype not in ("float64", "float32"):
             raise ValueError(
                 f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"

@@ -71,18 +71,55 @@ Why this converges to the point-droplet problem and is independent of the kernel
 correction every interaction at distance below the kernel reach is the exact point one, and every
 interaction beyond it is carried by the grid, which there equals the point field up to the
 lattice error of the discrete Laplacian (O(h^2), vanishing as h -> 0). What is left of the
-kernel is how the droplet samples the smooth far field -- a kernel average, exact for a harmonic
-field (mean-value property) and otherwise off by :math:`(m_2/6)\nabla^2 c_\mathrm{far} =
-m_2\,\partial_t c_\mathrm{far}/(6D)`, :math:`m_2 = \langle r^2\rangle_w`. This term is *not*
-negligible for wide kernels: relative to the driving force it is :math:`m_2/(6\xi^2)`, with
-:math:`\xi = (4\pi n \langle R\rangle)^{-1/2}` the screening length of the emulsion (43 um in
-the Fig. 3 scene: 0.15 at s_R = 3, 0.04 at s_R = 1.5). Under the quench (:math:`\partial_t c < 0`)
-it makes droplets read too little in proportion to :math:`\sigma_i^2 \propto R_i^2`, so large
-droplets grow too slowly: it is the whole residual drift of std R / <R> with s_R (-3 % at s_R = 3,
--1 % at the default 1.5 against s_R -> 0; bench/bench_convergence.md, "Why the polydispersity
-still moves with the kernel width", where adding :math:`m_2\alpha/(6D)` to the reads removes it).
-The kernel width enters nowhere else; as h -> 0 at fixed s_R the remaining error is that of the
-field between droplets, which converges.
+kernel is how the droplet samples the smooth far field; the far-field correction removes that.
+
+**Far-field correction** (``sphere`` with ``SolverConfig.far_field_correction``, the default;
+off: the kernel-average read, ``sphere`` before it). Eq. [radial_dynamics] asks for
+:math:`c(\vec x_i)`, the far field *at the droplet's centre*. After the self and pair corrections
+the background is instead the kernel average :math:`\langle c_\mathrm{far}\rangle_w =
+\sum_j w_j c_\mathrm{far}(\vec x_j)` of the smooth field :math:`c_\mathrm{far}` that the droplet's
+own and its near neighbours' 1/r fields leave. Expand about :math:`\vec x_i`: the weights sum to 1
+and their first moments vanish (a Gaussian centred on :math:`\vec x_i`, to its lattice sampling),
+so with :math:`\langle (x-x_i)_a (x-x_i)_b\rangle_w = \delta_{ab} m_2/3` (separable, the same
+width on each axis),
+
+.. math:: \langle c_\mathrm{far}\rangle_w = c_\mathrm{far}(\vec x_i)
+   + \frac{m_2}{6}\nabla^2 c_\mathrm{far} + O(m_2^2\nabla^4 c_\mathrm{far}),\qquad
+   m_{2,i} = \langle|\vec x - \vec x_i|^2\rangle_w .
+
+A harmonic field is read exactly (mean-value property); but between droplets Eq.
+[dilute_field_dynamics] has no sink, so :math:`D\nabla^2 c_\mathrm{far} = \partial_t
+c_\mathrm{far}`, and
+
+.. math:: c_\mathrm{far}(\vec x_i) = \langle c_\mathrm{far}\rangle_w
+   - \frac{m_{2,i}}{6D}\,\partial_t c_\mathrm{far}(\vec x_i).
+
+The flux solve therefore takes :math:`c_\mathrm{read} - m_{2,i}\,\dot c_{\mathrm{far},i}/(6D)`
+in place of :math:`c_\mathrm{read}`. :math:`m_{2,i}` is the second moment of droplet i's sampled
+weights (unfolded: at a no-flux wall the kernel reads the even extension of the field, which is as
+smooth); for a Gaussian of width sigma cut at 2 sigma, :math:`m_2 = 3\sigma^2 v`, v = 0.774.
+:math:`\dot c_{\mathrm{far},i}` comes from the run (:mod:`~elastocav.validation.far_field`: the
+filtered rate of change of the background that drove droplet i's flux at each accepted step,
+extrapolated to the stage's time), not from the protocol: the quench rate alpha would be wrong
+before the droplets take up the quench (before cavitation the field does not move), for a
+multi-rate or non-linear protocol, and wherever a neighbour's depletion passes. The background it
+tracks holds the neighbours' quasi-static fields too, :math:`-\sum_j q_j/(4\pi D r_{ij})`, which
+are harmonic at i and belong not in the correction; their rate is :math:`\dot q_j/(4\pi D r)`,
+relative to :math:`\dot c_\mathrm{far}` about :math:`\xi^2 R/(D t r) \approx 0.02` in the late
+Fig. 3 quench (a quasi-static supersaturation :math:`\sim\dot c\,\xi^2/D`, :math:`R/r<1`, growth
+over t ~ 500 s), so it is left in.
+
+Why it matters: relative to the driving force the term is :math:`m_2/(6\xi^2)`, with
+:math:`\xi = (4\pi n \langle R\rangle)^{-1/2}` the screening length of the emulsion (43 um in the
+Fig. 3 scene: 0.15 at s_R = 3, 0.04 at s_R = 1.5). Under the quench (:math:`\partial_t c < 0`)
+the kernel average reads too little in proportion to :math:`\sigma_i^2 \propto R_i^2`, so large
+droplets grow too slowly: without the correction std R / <R> falls by 3.4 % from s_R = 1.2 to 3
+and the default s_R = 1.5 reads it 1.0 % low; with it the spread is 0.2 % over s_R 1.2-3 and
+over h 2.5-5 um (bench/bench_convergence.md; section "Why the polydispersity still moves with
+the kernel width" has the diagnosis). The remaining error is O((m_2/6\xi^2)^2) and the filter's
+lag (0.65 % of std R / <R> between s_R 1.2 and 3 in the 60 um scene of
+tests/validation/test_convergence.py, where m2/(6 xi^2) = 0.18); as h -> 0 at fixed s_R the rest
+is the error of the field between droplets, which converges.
 
 Time dependence: the pair field present at a read is, like the self-field, a history sum of the
 scheme; it is treated the same way (exact for a steady sink): the steady :math:`g_{ij'}` with
@@ -268,8 +305,9 @@ class _Group:
     self-potentials, and the masked rows scatter nothing).
     """
 
-    def __init__(self, idx, flat, wprod, a, g, s, use=None):
+    def __init__(self, idx, flat, wprod, a, g, s, m2, use=None):
         self.idx, self.flat, self.wprod, self.a, self.g, self.s = idx, flat, wprod, a, g, s
+        self.m2 = m2  # second moment <|x - x_i|^2>_w of each kernel, um^2
         self.use = use
 
 
@@ -315,7 +353,8 @@ class DropletCoupling:
             )
             flat, wprod = kernels.compute_flat(*js, *ws, self.n, box.periodic)
             a = [np.ones((self.N, 1))] * 3
-            self._static = _Group(idx, flat, wprod, a, np.zeros(self.N), np.zeros(self.N))
+            zero = np.zeros(self.N)
+            self._static = _Group(idx, flat, wprod, a, zero, zero, zero)
         else:
             self._static = self._build(idx, np.full(self.N, float(width_cells)))
         self._pairs = (
@@ -334,6 +373,12 @@ class DropletCoupling:
         )
         flat, wprod = kernels.compute_flat(*js, *ws, self.n, self.box.periodic)
         a = [kernels.autocorrelation(w) for w in ws]
+        # <|x - x_i|^2>_w of the sampled weights (unfolded: at a wall the kernel reads the mirror
+        # image of the field, whose even extension is as smooth as the field)
+        m2 = self.box.spacing**2 * sum(
+            np.einsum("ij,ij->i", w, (jd - self.p[idx, d, None]) ** 2)
+            for d, (jd, w) in enumerate(zip(js, ws, strict=True))
+        )
         # a droplet's self-potential depends on its position and width only (its window K is
         # that of its width's bin): a bin rebuilt because one member widened computes only the
         # members whose width changed (the 480-point quadratures were 16 % of a 400 um run);
@@ -345,7 +390,7 @@ class DropletCoupling:
             new = ~known
             g[new] = kernels.compute_self_potential(*(ad[new] for ad in a))
             self._g_width[idx], self._g_value[idx] = s, g
-        return _Group(idx, flat, wprod, a, g, s)
+        return _Group(idx, flat, wprod, a, g, s, m2)
 
     def widths(self, radii: np.ndarray) -> np.ndarray:
         """Kernel widths s in cells: max(s_h, s_R R / h), snapped up to the ladder (sphere)."""
@@ -400,7 +445,7 @@ class DropletCoupling:
             if old.use is not None and np.array_equal(old.use, narrow):
                 return old
         st = self._static
-        return _Group(st.idx, st.flat, st.wprod, st.a, st.g, st.s, use=narrow)
+        return _Group(st.idx, st.flat, st.wprod, st.a, st.g, st.s, st.m2, use=narrow)
 
     def read(self, field: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Kernel reads c_read (N,)."""
@@ -408,6 +453,13 @@ class DropletCoupling:
         out = np.empty(self.N)
         for gr in groups:  # later groups override
             out[gr.idx] = kernels.gather(flat_field, gr.flat, gr.wprod)
+        return out
+
+    def second_moments(self, groups: list[_Group]) -> np.ndarray:
+        """m2_i = <|x - x_i|^2>_w (um^2) of each droplet's kernel (0 for ``point``)."""
+        out = np.zeros(self.N)
+        for gr in groups:  # later groups override
+            out[gr.idx] = gr.m2
         return out
 
     def self_potential(self, groups: list[_Group], tau: float, scheme: str) -> np.ndarray:

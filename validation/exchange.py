@@ -41,6 +41,12 @@ class Exchange:
     stiffness: np.ndarray
     """(N,) k_i = -d(dV_i/dt)/dV_i through the droplet's own c_eq, in 1/s: the rate at which a
     droplet relaxes to its equilibrium with the field (theta = 1 divides q by 1 + k dt)."""
+    background: np.ndarray
+    """(N,) the kernel-averaged background <c_far>_w of each droplet (1/nu): the far field that
+    the flux q_i = 4 pi D R_i (c_bg - c_eq) was driven by, before the far-field correction
+    (``far_rate``) is added, i.e. c_eq + theta dt q dc_eq/dV / c_in + q / (4 pi D R) + the
+    correction m2 far_rate / (6D) taken back out (meaningless for padding). Its rate of change
+    estimates the ``far_rate`` of later evaluations (the steppers)."""
 
 
 def compute_exchange(
@@ -59,6 +65,7 @@ def compute_exchange(
     V_min: float,
     cap: bool = True,
     carried: tuple[np.ndarray, np.ndarray] | None = None,
+    far_rate: np.ndarray | None = None,
 ) -> Exchange:
     """Fluxes q_i for the field and volumes given (see the module docstring).
 
@@ -83,6 +90,10 @@ def compute_exchange(
             rho g r/(D h) of own depletion, and the rest (1 - rho) g stays implicit:
             q = 4 pi D R (c_read + rho g r/(D h) - c_eq) / (1 - 4 pi (1 - rho) g R / h). Same q
             as without it when r = q (a steady sink). Used by etd2 (see its stepper).
+        far_rate: (N,) an estimate of each droplet's d c_far/dt (1/nu/s), or None: the read is
+            then the kernel average of the far field. Given, the read is moved to the far field
+            at the droplet's centre, c_read - m2_i far_rate_i / (6 D) (the far-field correction
+            of :mod:`~elastocav.validation.coupling`; m2_i = the kernel's second moment).
     """
     pad = volumes <= 0.0
     has_pad = bool(pad.any())
@@ -92,6 +103,11 @@ def compute_exchange(
     c_read = coupling.read(field, groups)
     c_eq, dc_dV = compute_equilibrium(R, thresholds, c_sat, params)
     g_hist = coupling.self_potential(groups, tau, scheme)
+    shift = 0.0
+    if far_rate is not None:
+        # the point value of the far field: kernel average - (m2/6) lap c_far (coupling docstring)
+        shift = coupling.second_moments(groups) * far_rate / (6.0 * params.D)
+        c_read = c_read - shift
     if carried is not None:
         rho, r = carried
         c_read = c_read + rho * g_hist * r / (params.D * coupling.box.spacing)
@@ -112,6 +128,11 @@ def compute_exchange(
         active=~pad if has_pad else None,
         g_hist=g_hist,
     )
+    # the background that drove q (q / conductance + c_eq, the implicit part included), before
+    # the far-field correction: kernel average of the far field, whose rate the steppers track
+    background = c_eq + q / (4.0 * math.pi * params.D * R) + shift
+    if theta:
+        background = background + theta * dt * q * dc_dV / params.c_in
     if cap:
         # a droplet cannot give away more than it holds (keeps V > 0; conservation unaffected)
         q = np.maximum(q, -params.c_in * (V - V_min) / dt)
@@ -125,7 +146,9 @@ def compute_exchange(
         * dc_dV
         / (params.c_in * (1.0 - 4.0 * math.pi * g_hist * R / coupling.box.spacing))
     )
-    return Exchange(q=q, groups=groups, radii=R, dc_dV=dc_dV, stiffness=stiffness)
+    return Exchange(
+        q=q, groups=groups, radii=R, dc_dV=dc_dV, stiffness=stiffness, background=background
+    )
 
 
 def exchange_field(coupling: DropletCoupling, amounts: np.ndarray, groups: list) -> np.ndarray:

@@ -48,6 +48,7 @@ from elastocav.validation.config import Integrator, SolverConfig
 from elastocav.validation.coupling import DropletCoupling
 from elastocav.validation.dynamics import compute_equilibrium
 from elastocav.validation.exchange import compute_exchange, exchange_field
+from elastocav.validation.far_field import FarFieldRate
 from elastocav.validation.grid import SpectralDiffusion, laplacian, make_propagator
 from elastocav.validation.state import DropletProblem, DropletState
 
@@ -89,6 +90,11 @@ class Stepper:
         self.dt_last: float | None = None  # proposal that the last completed step came from
         self.dt_prev: float | None = None  # size of the last completed step
         self._proposal: float | None = None
+        # far-field correction (coupling docstring): d c_far/dt of each droplet, estimated from
+        # its background at the first evaluation of each accepted step (validation/far_field.py)
+        self._far_field = config.far_field_correction and config.coupling.value == "sphere"
+        self.far_field = FarFieldRate()
+        self._read_now: tuple | None = None  # (t, background, m2) of the step in progress
 
     # ------------------------------------------------------------------ the loop's API
     def propose_dt(self, state: DropletState) -> float:
@@ -102,13 +108,21 @@ class Stepper:
         dt_taken < dt only when a scheme with error control rejected dt. The step-control memory
         is updated at the end (an interrupted step leaves it as it was).
         """
+        self._read_now = None
         field, volumes, q, dt_taken = self._advance(state, dt)
         self.q_last, self.dt_prev, self.dt_last = q, dt_taken, self._proposal
+        if self._read_now is not None:  # the background sample of the completed step
+            self.far_field.update(*self._read_now, self.params.D)
+            self._read_now = None
         return field, volumes, dt_taken
 
     def restart(self) -> None:
-        """Forget the step-control history (a droplet appeared: it has no flux history)."""
+        """Forget the step-control history (a droplet appeared: it has no flux history).
+
+        The far-field rates are kept, their filter restarts (FarFieldRate.restart).
+        """
         self.dt_last = None
+        self.far_field.restart()
 
     def remove_material(self, field: np.ndarray, amounts: np.ndarray) -> np.ndarray:
         """``field`` less ``amounts[i]`` (material) taken through droplet i's narrowest kernel."""
@@ -117,7 +131,12 @@ class Stepper:
 
     def memory(self) -> dict:
         """Step-control history (for a checkpoint); None where there is none yet."""
-        return {"q_last": self.q_last, "dt_last": self.dt_last, "dt_prev": self.dt_prev}
+        return {
+            "q_last": self.q_last,
+            "dt_last": self.dt_last,
+            "dt_prev": self.dt_prev,
+            **self.far_field.memory(),
+        }
 
     def restore(self, memory: dict) -> None:
         """Inverse of :meth:`memory`."""
@@ -126,6 +145,7 @@ class Stepper:
             memory.get("dt_last"),
             memory.get("dt_prev"),
         )
+        self.far_field.restore(memory)
 
     # ------------------------------------------------------------------ per scheme
     def _propose(self, state: DropletState) -> float:
@@ -146,8 +166,13 @@ class Stepper:
         dt_hist,
         cap=True,
         carried=None,
+        *,
+        t_field: float,
+        first: bool = False,
     ):
-        return compute_exchange(
+        """The exchange at this state; ``t_field``: the time of ``field`` (the far-field rate is
+        taken there); ``first``: the step's first evaluation, whose background feeds the rate."""
+        ex = compute_exchange(
             self.coupling,
             self.params,
             self.thresholds,
@@ -162,7 +187,12 @@ class Stepper:
             V_min=self.V_min,
             cap=cap,
             carried=carried,
+            far_rate=self.far_field.at(t_field) if self._far_field else None,
         )
+        if first and self._far_field:
+            background = np.where(V > 0.0, ex.background, np.nan)
+            self._read_now = (t_field, background, self.coupling.second_moments(ex.groups))
+        return ex
 
 
 def make_stepper(problem: DropletProblem, config: SolverConfig) -> Stepper:
@@ -193,7 +223,9 @@ class ExplicitEulerStepper(Stepper):
     def _advance(self, state, dt):
         p, field, V = self.params, state.field, state.volumes
         if len(V):
-            ex = self._exchange(field, V, state.t, dt, "euler", 0.0, dt)
+            ex = self._exchange(
+                field, V, state.t, dt, "euler", 0.0, dt, t_field=state.t, first=True
+            )
             q = ex.q
             removed = exchange_field(self.coupling, q * dt, ex.groups)
             V = V + q * dt / p.c_in
@@ -245,7 +277,9 @@ class LieSplittingStepper(Stepper):
         # not a step the loop shortened to land on a time
         dt_hist = self.dt_prev or dt
         if len(V):
-            ex = self._exchange(field, V, state.t + dt, dt, "exact", 1.0, dt_hist)
+            ex = self._exchange(
+                field, V, state.t + dt, dt, "exact", 1.0, dt_hist, t_field=state.t, first=True
+            )
             q = ex.q
             field = field - exchange_field(self.coupling, q * dt, ex.groups)
             V = V + q * dt / p.c_in
@@ -383,13 +417,25 @@ class ExponentialRosenbrockStepper(Stepper):
         self.ramp = None  # the new droplet has no sink history
         self._modes = (None, None)  # a nucleation changed the field
 
-    def _rates(self, field, V, t, dt, ramp=None, window=None):
+    def _rates(self, field, V, t, dt, ramp=None, window=None, first=False):
         """``(f, k, groups, ex)``: q / c_in at theta = 0, the droplets' stiffness, their kernels,
         the whole :class:`~elastocav.validation.exchange.Exchange`; ``ramp = (r0, r1)``: the
         sink rates the field was last given over ``window`` s (see the class docstring)."""
         carried = None if ramp is None else self._carried(V, ramp, window)
         # uncapped: the W-method needs the true rate (the stages keep V >= V_min)
-        ex = self._exchange(field, V, t, dt, "euler", 0.0, dt, cap=False, carried=carried)
+        ex = self._exchange(
+            field,
+            V,
+            t,
+            dt,
+            "euler",
+            0.0,
+            dt,
+            cap=False,
+            carried=carried,
+            t_field=t,
+            first=first,
+        )
         return ex.q / self.params.c_in, ex.stiffness, ex.groups, ex
 
     def _carried(self, V, ramp, window):
@@ -458,7 +504,7 @@ class ExponentialRosenbrockStepper(Stepper):
         # stage 1 reads c^n, which holds the last step's sink ramp; stage 2 the predictor, which
         # holds k1 released over this step (the steady assumption only for older sinks)
         ramp = self.ramp if self.dt_prev is not None else None
-        f1, k, groups1, ex1 = self._rates(field, V, state.t, dt, ramp, self.dt_prev)
+        f1, k, groups1, ex1 = self._rates(field, V, state.t, dt, ramp, self.dt_prev, first=True)
         W = 1.0 + self.GAMMA * dt * np.maximum(k, 0.0)
         # non-autonomous ROS2: + gamma dt df/dt in stage 1, - in stage 2 (see the class docstring)
         f_t = self.GAMMA * dt * self._time_derivative(ex1, k, state.t, dt)

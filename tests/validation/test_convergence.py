@@ -4,8 +4,8 @@ order in time on stiff droplets under a quench. The full table is bench/bench_co
 
 Scene: preset fig3_breakage, 60 um cube, sites of seed 8, the whole quench (853 s): two droplets
 cavitate and grow to 6.30 / 7.92 um, so std R / <R> = 0.114 measures the competition between
-them, the observable that the overlap correction fixed (sphere_self: 0.085 at s_R 1.5, 0.036 at
-s_R 3).
+them, the observable that the overlap correction (sphere_self: 0.085 at s_R 1.5, 0.036 at s_R 3)
+and the far-field correction (kernel-average read: 0.1140 at s_R 1.2, 0.1116 at s_R 3) fixed.
 """
 
 import math
@@ -36,19 +36,42 @@ def reference():
     return polydispersity(4.0)
 
 
+#: s_R 1.2 and 3 (the ends of issue 10's range) may differ by at most this much in std R / <R>.
+#: Argument: the far-field correction removes the O(m2) term of the kernel average (coupling
+#: docstring); what is left is O((m2/(6 xi^2))^2) of the Taylor expansion plus the rate filter's
+#: lag (validation/far_field.py). Here xi = (4 pi n <R>)^(-1/2) = 35 um and m2/(6 xi^2) = 0.18 for
+#: the larger droplet at s_R 3 (m2 = 3 sigma^2 v(2), sigma = 23.7 um): the residual should be
+#: ~0.18 of the uncorrected drift (2.1 % here), 0.4 %; measured 0.65 %. The bound, half the
+#: uncorrected drift, fails when the correction is off (2.1 %) and leaves the residual 1.5x room.
+KERNEL_WIDTH_SPREAD = 0.01
+
+
 def test_polydispersity_does_not_depend_on_the_kernel_width(reference):
-    """s_R = 1.2 and 3 against the default 1.5. Measured: 0.11400 / 0.11367 / 0.11157 (spread
-    2.1 %, the widest kernel reaches the neighbour and the wall); issue 10's target is 3 %, which
-    is the bound. Without the overlap correction the same widths give 0.085 -> 0.036."""
+    """s_R = 1.2 and 3 against the default 1.5 and each other. Measured (far-field correction,
+    the default): 0.11464 / 0.11467 / 0.11539 (s_R 1.2 - 3: 0.65 %); with the kernel-average read
+    (``far_field_correction=False``, the default before) 0.11400 / 0.11367 / 0.11157 (2.1 %), which
+    fails this test: see test_kernel_average_read_drifts_with_the_kernel_width."""
     poly_ref, _ = reference
+    polys = {1.5: poly_ref}
     for width in (1.2, 3.0):
-        poly, _ = polydispersity(4.0, kernel_width_radii=width)
-        assert abs(poly / poly_ref - 1.0) < 0.03, (width, poly, poly_ref)
+        polys[width], _ = polydispersity(4.0, kernel_width_radii=width)
+        assert abs(polys[width] / poly_ref - 1.0) < KERNEL_WIDTH_SPREAD, (width, polys)
+    assert abs(polys[3.0] / polys[1.2] - 1.0) < KERNEL_WIDTH_SPREAD, polys
+
+
+def test_kernel_average_read_drifts_with_the_kernel_width():
+    """The test above can fail: without the far-field correction the same scene's std R / <R>
+    drops by 2.1 % from s_R 1.2 to 3 (measured 0.11400 -> 0.11157; the wide kernel reads the
+    quench's falling far field too low around the larger droplet). Asserted: beyond
+    KERNEL_WIDTH_SPREAD, i.e. the bound above rejects the uncorrected coupling."""
+    narrow, _ = polydispersity(4.0, far_field_correction=False, kernel_width_radii=1.2)
+    wide, _ = polydispersity(4.0, far_field_correction=False, kernel_width_radii=3.0)
+    assert wide / narrow - 1.0 < -KERNEL_WIDTH_SPREAD, (narrow, wide)
 
 
 def test_polydispersity_without_overlap_correction_depends_on_the_kernel_width():
-    """The test above can fail: sphere_self (self-potential only) at s_R 1.5 vs 3 measured
-    0.0849 vs 0.0360 (-58 %); asserted: more than 30 % apart."""
+    """sphere_self (self-potential only) at s_R 1.5 vs 3 measured 0.0849 vs 0.0360 (-58 %);
+    asserted: more than 30 % apart."""
     narrow, _ = polydispersity(4.0, coupling="sphere_self")
     wide, _ = polydispersity(4.0, coupling="sphere_self", kernel_width_radii=3.0)
     assert wide < 0.7 * narrow, (narrow, wide)
@@ -56,10 +79,11 @@ def test_polydispersity_without_overlap_correction_depends_on_the_kernel_width()
 
 def test_grid_halving_keeps_the_observables(reference):
     """h = 6 -> 3 um (10^3 -> 20^3 cells). Measured over h = 6 / 5 / 4 / 3 / 2.5 um: std/<R> =
-    0.11306 / 0.11431 / 0.11367 / 0.11367 / 0.11346 and <R> = 7.1103 / 7.1081 / 7.1090 /
-    7.1090 / 7.1094 um: no systematic trend above a +-0.6 % scatter of std/<R> (the kernels'
-    lattice sampling) and +-0.02 % of <R>. Bounds: 2 % and 0.1 % (about 3x the scatter; issue
-    10's target for the polydispersity is 3 %)."""
+    0.11398 / 0.11531 / 0.11467 / 0.11469 / 0.11448 and <R> = 7.1121 / 7.1097 / 7.1106 /
+    7.1106 / 7.1110 um (with the far-field correction; before it 0.11306 / 0.11431 / 0.11367 /
+    0.11367 / 0.11346 and 7.1103 / 7.1081 / 7.1090 / 7.1090 / 7.1094): no systematic trend above
+    a +-0.6 % scatter of std/<R> (the kernels' lattice sampling) and +-0.02 % of <R>. Bounds: 2 %
+    and 0.1 % (about 3x the scatter; issue 10's target for the polydispersity is 3 %)."""
     coarse, mean_coarse = polydispersity(6.0)
     fine, mean_fine = polydispersity(3.0)
     assert abs(coarse / fine - 1.0) < 0.02, (coarse, fine)

@@ -50,7 +50,7 @@ def test_fast_integrator_first_order_in_growth_tolerance():
     assert errors[2] < 0.005 * final[0.00125].max()  # default tolerance: < 0.5 % in R (0.13 %)
 
 
-def run_two_droplets(h, dt, R0, t_end, integrator="fast"):
+def run_two_droplets(h, dt, R0, t_end, integrator="fast", **config):
     """Two cavitated droplets (one off-centre, near walls) at constant c_sat, fixed step dt."""
     params = Parameters(R_cav=0.5)
     c_sat = 0.054
@@ -74,6 +74,7 @@ def run_two_droplets(h, dt, R0, t_end, integrator="fast"):
             error_tolerance=10.0,
             dt_max=dt,
             dt_initial=dt,
+            **config,
         ),
     )
     return res.final_radii
@@ -120,15 +121,39 @@ def test_fast_integrator_converges_in_grid_spacing():
     about one: measured errors 5.8e-4, 4.4e-4, 1.4e-4 um for h = 4, 2, 1 against h = 0.5 (on a
     growth of 0.156 um: 0.4 %, 0.3 %, 0.09 %), fitted order 1.05. Fixed dt = 0.2 s on all grids,
     so the time error is common and cancels in the differences."""
-    ref = run_two_droplets(0.5, 0.2, 3.0, 5.0)
+    ref = run_two_droplets(0.5, 0.2, 3.0, 5.0, far_field_correction=False)
     hs = [4.0, 2.0, 1.0]
-    errors = np.array([np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in hs])
+    errors = np.array(
+        [
+            np.abs(run_two_droplets(h, 0.2, 3.0, 5.0, far_field_correction=False) - ref).max()
+            for h in hs
+        ]
+    )
     order = np.polyfit(np.log(hs), np.log(errors), 1)[0]
-    # With the overlap correction (coupling 'sphere') the kernel drops out of the pair's
-    # interaction, so the irregular sampling no longer shows: measured errors 7.6e-4, 2.2e-4,
-    # 6.3e-5 um, pairwise orders 1.77 and 1.81, fit 1.79 -- the Laplacian's second order,
+    # With the overlap correction (coupling 'sphere', kernel-average read) the kernel drops out of
+    # the pair's interaction, so the irregular sampling no longer shows: measured errors 7.6e-4,
+    # 2.2e-4, 6.3e-5 um, pairwise orders 1.77 and 1.81, fit 1.79 -- the Laplacian's second order,
     # approached from below. (The self-only coupling 'sphere_self' gave order 1.02, pairwise 0.40
     # and 1.65.) 1.5-2.3 excludes first order and leaves the measured pairwise spread twice over.
     assert 1.5 < order < 2.3
     assert errors[0] < 0.01 * (ref - 3.0).min()  # < 1 % of the growth already at h = R * 4/3
     assert errors[-1] < errors[0] / 2
+
+
+def test_far_field_correction_converges_in_grid_spacing():
+    """The scene above with the default far-field correction. It moves the radii by 3.8e-3 um
+    (2.4 % of the growth: the droplets start in a uniform supersaturated field, whose fast initial
+    depletion has a large curvature at the kernels), and carries an h-dependence of a few % of
+    itself: measured errors 4.5e-4, 1.7e-4, 9.9e-5 um for h = 4, 2, 1 against h = 0.5 (fitted
+    order 1.09, not the Laplacian's 1.8). Not resolved; two candidates: the correction is
+    m2 * rate with m2 that of the sampled kernel, whose width snaps to the ladder s_h 2^(k/16)
+    differently on each grid (m2 up to 9 % apart), and the rate filter (validation/far_field.py)
+    starts from 0, so the first T = m2/D ~ 0.4 s of the transient go uncorrected in proportion to
+    m2. Asserted what holds with margin: the errors fall with h, the finest is below half the
+    coarsest, and all are below those of the kernel-average read at h = 4 (7.6e-4 um) and below
+    1 % of the growth."""
+    ref = run_two_droplets(0.5, 0.2, 3.0, 5.0)
+    errors = [np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in (4.0, 2.0, 1.0)]
+    assert errors[0] > errors[1] > errors[2], errors
+    assert errors[2] < errors[0] / 2, errors
+    assert max(errors) < min(7.6e-4, 0.01 * (ref - 3.0).min()), errors
