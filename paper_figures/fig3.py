@@ -38,8 +38,6 @@ from elastocav.validation.analysis import PairCorrelation, VoronoiVolumes
 
 __all__ = ["main"]
 
-_ALPHA_FIG3 = 1.864e-5
-
 
 def _settings(quick: bool) -> dict:
     if quick:
@@ -85,8 +83,8 @@ def main(quick: bool = False, out: Path = Path("figures")) -> Path:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     s = _settings(quick)
-    alphas = np.array(s["alpha_factor"]) * _ALPHA_FIG3
     models = {"NH": get_preset("fig3_neo_hookean"), "BR": get_preset("fig3_breakage")}
+    alphas = np.array(s["alpha_factor"]) * models["BR"].alpha  # the paper's rates, both laws
     meta: dict[str, object] = {"settings": s}
     columns: dict[str, list[float]] = {}
     fig = plt.figure(figsize=(11, 7), constrained_layout=True)

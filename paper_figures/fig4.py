@@ -36,8 +36,6 @@ from elastocav.theory import solve_density_many
 
 __all__ = ["main"]
 
-_ALPHA_FIG3 = 1.864e-5
-
 
 def _settings(quick: bool) -> dict:
     if quick:
@@ -70,7 +68,8 @@ def compute_ensembles(quick: bool, out: Path) -> list[dict]:
     E = base_a.E
     panels = {
         "A": (base_a, "eta_over_m", np.array(s["eta_over_m_E"]) * E),
-        "B": (base_b, "alpha", np.array(s["alpha_factor"]) * _ALPHA_FIG3),
+        # panel B varies the rate around its preset's alpha (the paper's Fig. 3 rate)
+        "B": (base_b, "alpha", np.array(s["alpha_factor"]) * base_b.alpha),
     }
     out_panels = []
     for label, (base, name, xs) in panels.items():
