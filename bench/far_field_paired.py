@@ -25,7 +25,7 @@ import numpy as np
 
 from elastocav.paper_figures._tasks import simulate_density
 from elastocav.parameters import Parameters
-from elastocav.storage import git_commit, write_json_atomic, write_text_atomic
+from elastocav.storage import dumps_json, git_commit, write_json_atomic, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 ENSEMBLE = ROOT / "elastocav" / "data" / "reference_ensemble.json"
@@ -87,11 +87,11 @@ def main(argv=None) -> int:
             },
         }
         rows.append(row)
-        print(json.dumps({k: row[k] for k in ("id", "old", "new", "old_vs_stored")}))
+        print(dumps_json({k: row[k] for k in ("id", "old", "new", "old_vs_stored")}))
     lines = [
         "# Far-field correction: paired check on the reference ensemble (bench/far_field_paired.py)",
         "",
-        f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on git {git_commit()} "
+        f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on git {git_commit(ROOT)} "
         f"(load {load:.1f}, one process, nice). Each point: its first seed at the ensemble's "
         "frozen settings, with the correction (new default) and without (old read); 'old vs "
         "stored': the old read today against the ensemble's stored run of that seed (count "
@@ -118,7 +118,7 @@ def main(argv=None) -> int:
             f"| {in_se_P:+.2f} | {n['cpu_s']:.0f} |"
         )
     lines.append("")
-    write_json_atomic(Path(str(args.out) + ".json"), {"git_commit": git_commit(), "rows": rows})
+    write_json_atomic(Path(str(args.out) + ".json"), {"git_commit": git_commit(ROOT), "rows": rows})
     write_text_atomic(Path(str(args.out) + ".md"), "\n".join(lines))
     print("\n".join(lines))
     return 0
