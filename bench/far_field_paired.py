@@ -10,6 +10,12 @@ polydispersity) is compared with the ensemble's standard error of the point (n_s
 for the polydispersity the seed-to-seed standard error of the stored runs).
 
     nice python bench/far_field_paired.py [--points br00,br08,...]   # writes bench/far_field_paired.{md,json}
+    nice python bench/far_field_paired.py --tradeoff   # the trade-off table's 3D reference instead
+
+``--tradeoff``: the same pairing for the 3D reference of ``bench/tradeoff.py`` (Fig. 2 and Fig. 3
+Breakage sets, 200 um box, h = 2.5 um, etd2 at tol 1e-2), seed 1 of its three, against the
+reference's seed-to-seed standard error (``elastocav/data/tradeoff.json``); writes
+``bench/far_field_paired_tradeoff.{md,json}``.
 """
 
 from __future__ import annotations
@@ -49,11 +55,81 @@ def run(point: dict, far: bool) -> dict:
     return {**{k: r.get(k) for k in keep}, "cpu_s": time.process_time() - start}
 
 
+def tradeoff_reference(out: Path) -> int:
+    """The ``--tradeoff`` check (module docstring)."""
+    from elastocav import get_preset
+
+    data = json.loads((ROOT / "elastocav" / "data" / "tradeoff.json").read_text())
+    per_set = {r["set"]: r for r in data["per_set"]}
+    load = os.getloadavg()[0]
+    rows = []
+    for ref in data["reference"]:
+        name, box, h = ref["set"], ref["box"], ref["grid_spacing"]
+        seed = ref["seeds"][0]
+        params = get_preset(name)
+        pair = {}
+        for far in (False, True):
+            start = time.process_time()
+            r = simulate_density(
+                params, seed, box=box, grid_spacing=h, config={"far_field_correction": far}
+            )
+            pair[far] = {
+                **{k: r[k] for k in ("count", "n", "mean_radius", "std_radius", "polydispersity")},
+                "cpu_s": time.process_time() - start,
+            }
+        scatter = next(
+            row["scatter"]
+            for row in data["per_set"]
+            if row["set"] == name
+            and row["model"] == "3d"
+            and row["setting"].get("grid_spacing") == h
+            and row["setting"].get("coupling") == "sphere"
+        )
+        rows.append(
+            {"set": name, "seed": seed, "old": pair[False], "new": pair[True], "scatter": scatter}
+        )
+        print(dumps_json(rows[-1]))
+    assert per_set  # the table exists
+    lines = [
+        "# Far-field correction: paired check of the trade-off table's 3D reference "
+        "(bench/far_field_paired.py --tradeoff)",
+        "",
+        f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on git {git_commit(ROOT)} "
+        f"(load {load:.1f}, one process, nice). The reference of bench/tradeoff.py (200 um box, "
+        "h = 2.5 um, default etd2), seed 1 of its 3, with and without the correction (same "
+        "droplets). 'scatter' = the reference's seed-to-seed standard error of one run "
+        "(elastocav/data/tradeoff.json, relative).",
+        "",
+        "| set | count old -> new | <R> shift | (in scatter) | poly old -> new | shift | "
+        "(in scatter) | CPU s old / new |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        o, n, sc = r["old"], r["new"], r["scatter"]
+        dR = n["mean_radius"] / o["mean_radius"] - 1.0
+        dP = n["polydispersity"] / o["polydispersity"] - 1.0
+        lines.append(
+            f"| {r['set']} | {o['count']} -> {n['count']} | {dR:+.3%} | "
+            f"{dR / sc['final_radius']:+.2f} | {o['polydispersity']:.4f} -> "
+            f"{n['polydispersity']:.4f} | {dP:+.2%} | {dP / sc['polydispersity']:+.2f} | "
+            f"{o['cpu_s']:.0f} / {n['cpu_s']:.0f} |"
+        )
+    lines.append("")
+    write_json_atomic(Path(str(out) + ".json"), {"git_commit": git_commit(ROOT), "rows": rows})
+    write_text_atomic(Path(str(out) + ".md"), "\n".join(lines))
+    print("\n".join(lines))
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--points", default=",".join(DEFAULT_POINTS))
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "far_field_paired")
+    ap.add_argument("--tradeoff", action="store_true", help="the trade-off table's 3D reference")
+    ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
+    if args.tradeoff:
+        return tradeoff_reference(args.out or ROOT / "bench" / "far_field_paired_tradeoff")
+    args.out = args.out or ROOT / "bench" / "far_field_paired"
     ensemble = json.loads(ENSEMBLE.read_text())
     by_id = {p["id"]: p for p in ensemble["points"]}
     rows = []
