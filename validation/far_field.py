@@ -24,8 +24,11 @@ field, before the correction), filtered and extrapolated:
   linearly from the last two samples (a rate held over the next step would lag it by O(dt) and
   make etd2 first order in the correction term). The extrapolation reaches at most twice the
   last sample interval ahead (a fixed-step etd2 stage 2 reaches exactly that), which bounds the
-  feedback through the slope: with the per-step gain 0.12 and weights 3 and 2 of the last two
-  rates the recursion's roots stay below 0.7 in modulus.
+  feedback through the slope: with the per-step gain g = 0.12 and weights 3 and -2 of the last
+  two rates the recursion lambda^2 + 3 g lambda - 2 g = 0 has roots 0.34 and -0.70. The gain grows
+  like beta/(1 - beta) where a kernel overlaps its own wall images strongly (beta -> 1); no such
+  case went unstable in the test suite (extreme scenes of app/extremes.py included), but there is
+  no proof beyond beta = 0.55 (where g reaches 0.2 and the root -1).
 
 The estimate's error is the filter's lag of a curving trend, O(T d^2b/dt^2), independent of
 dt (the filter is fixed), so the scheme keeps its order in dt; relative to the correction it is
