@@ -41,7 +41,11 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["FarFieldRate"]
+__all__ = ["FILTER_TIMES", "FarFieldRate"]
+
+#: The filter time T in units of m2/D (module docstring: 3 keeps the per-step feedback gain
+#: <= 0.14 for gamma = beta/(1-beta) amplified up to 2.4 by a cluster of overlapping kernels)
+FILTER_TIMES = 3.0
 
 
 class FarFieldRate:
@@ -80,7 +84,7 @@ class FarFieldRate:
         if not t > self.t_last:
             return  # the same time again (no step in between): nothing to add
         dt = t - self.t_last
-        T = np.maximum(m2 / D, 1e-300)
+        T = np.maximum(FILTER_TIMES * m2 / D, 1e-300)
         x = dt / T
         e = np.exp(-x)
         # exact for b linear between the samples: c = 1 - (1 - e)/x (-> x/2 for small x)
