@@ -114,10 +114,10 @@ Why it matters: relative to the driving force the term is :math:`m_2/(6\xi^2)`, 
 Fig. 3 scene: 0.15 at s_R = 3, 0.04 at s_R = 1.5). Under the quench (:math:`\partial_t c < 0`)
 the kernel average reads too little in proportion to :math:`\sigma_i^2 \propto R_i^2`, so large
 droplets grow too slowly: without the correction std R / <R> falls by 3.4 % from s_R = 1.2 to 3
-and the default s_R = 1.5 read it 1.2 % low; with it the spread is 0.13 % over s_R 1.2-3 and
-0.21 % over h 2.5-5 um (bench/bench_convergence.md; section "Why the polydispersity still moves with
+and the default s_R = 1.5 read it 1.2 % low; with it the spread is 0.60 % over s_R 1.2-3 and
+0.20 % over h 2.5-5 um (bench/bench_convergence.md; section "Why the polydispersity still moves with
 the kernel width" has the diagnosis). The remaining error is O((m_2/6\xi^2)^2) and the filter's
-lag (0.65 % of std R / <R> between s_R 1.2 and 3 in the 60 um scene of
+lag (0.38 % of std R / <R> between s_R 1.2 and 3 in the 60 um scene of
 tests/validation/test_convergence.py, where m2/(6 xi^2) = 0.18); as h -> 0 at fixed s_R the rest
 is the error of the field between droplets, which converges.
 

@@ -8,32 +8,37 @@ step (:attr:`~elastocav.validation.exchange.Exchange.background`, the kernel ave
 field, before the correction), filtered and extrapolated:
 
 * **Filter.** :math:`\bar b` follows :math:`\dot{\bar b} = (b - \bar b)/T_i` with
-  :math:`T_i = m_{2,i}/D` (the diffusion time across the kernel), integrated exactly for b linear
-  between the samples; the rate is :math:`r = (b - \bar b)/T_i`. For a linear trend
-  :math:`b = b_0 + k t` this is k exactly (no lag); otherwise :math:`r = \dot b - T\ddot b + \dots`.
-  Why a filter and not the secant over the last step: b holds the steady self-field of the
-  *current* flux, which follows a change of the correction at once,
-  :math:`\partial b/\partial(\text{shift}) = -\beta/(1-\beta)`, :math:`\beta = 4\pi g R/h`; a
-  secant over a step dt would feed the correction back into itself with gain
-  :math:`\beta/(1-\beta)\,m_2/(6 D\,dt)`, which the short steps at a cavitation make > 1 (measured:
-  Fig. 3 160 um scene, |rate| 0.03 -> 0.7 -> 20 /s within three steps of 0.01 s at t = 188 s).
-  Through the filter the gain is at most :math:`\beta/(1-\beta)\,m_2/(6 D T) = \beta/(6(1-\beta))`
-  per step (0.12 at beta = 0.42), so the recursion converges. A droplet's own cavitation
+  :math:`T_i = 3 m_{2,i}/D` (:data:`FILTER_TIMES` times the diffusion time across the kernel),
+  integrated exactly for b linear between the samples; the rate is :math:`r = (b - \bar b)/T_i`.
+  For a linear trend :math:`b = b_0 + k t` this is k exactly (no lag); otherwise
+  :math:`r = \dot b - T\ddot b + \dots`. Why a filter and not the secant over the last step: b
+  holds the steady self-field of the *current* flux, which follows a change of the correction at
+  once, :math:`\partial b/\partial(\text{shift}) = -\gamma`, :math:`\gamma = \beta/(1-\beta)`,
+  :math:`\beta = 4\pi g R/h` for a lone droplet, more in a cluster of overlapping kernels (the
+  pair system amplifies the response by up to :math:`1/(1-\rho)`, rho its spectral radius, 0.45
+  in the 400 um Fig. 3 box). A secant over a step dt would feed the correction back into itself
+  with gain :math:`\gamma\,m_2/(6 D\,dt)`, which the short steps at a cavitation make > 1
+  (measured: Fig. 3 160 um scene, |rate| 0.03 -> 0.7 -> 20 /s within three steps of 0.01 s at
+  t = 188 s). Through the filter the gain is at most :math:`g = \gamma\,m_2/(6 D T) =
+  \gamma/18` per step: 0.04 for a lone droplet (beta = 0.42), 0.14 for gamma = 2.4 (beta 0.42
+  in a cluster with rho = 0.5). With T = m2/D (the first version) the 400 um box oscillated:
+  the rate of droplets in clusters flipped sign every step (198 of 198) and etd2 took 2323
+  steps instead of 1137; with 3 m2/D 1165 steps and no oscillation. A droplet's own cavitation
   transient (its q jumps, its read's steady self-field with it) enters the rate smoothed over T.
 * **Extrapolation.** A step uses the rate at the time of the field it reads, extrapolated
   linearly from the last two samples (a rate held over the next step would lag it by O(dt) and
   make etd2 first order in the correction term). The extrapolation reaches at most twice the
   last sample interval ahead (a fixed-step etd2 stage 2 reaches exactly that), which bounds the
-  feedback through the slope: with the per-step gain g = 0.12 and weights 3 and -2 of the last
-  two rates the recursion lambda^2 + 3 g lambda - 2 g = 0 has roots 0.34 and -0.70. The gain grows
-  like beta/(1 - beta) where a kernel overlaps its own wall images strongly (beta -> 1); no such
-  case went unstable in the test suite (extreme scenes of app/extremes.py included), but there is
-  no proof beyond beta = 0.55 (where g reaches 0.2 and the root -1).
+  feedback through the slope: with weights 3 and -2 of the last two rates the recursion
+  lambda^2 + 3 g lambda - 2 g = 0 has its roots inside the unit circle for g < 0.2, i.e.
+  gamma < 3.6 (g = 0.14: roots 0.36 and -0.78). A tighter cluster or a kernel that overlaps its
+  own wall images strongly (beta -> 1) can exceed it; none did in the test suite (extreme scenes
+  of app/extremes.py included) or the 400 um box, but there is no proof beyond gamma = 3.6.
 
 The estimate's error is the filter's lag of a curving trend, O(T d^2b/dt^2), independent of
 dt (the filter is fixed), so the scheme keeps its order in dt; relative to the correction it is
 T/tau_c, tau_c the time over which the far field's rate changes (hundreds of s in the quench,
-T = 1-30 s). A droplet without history (padding, or just nucleated) gets rate 0 until it has
+T = 3-100 s). A droplet without history (padding, or just nucleated) gets rate 0 until it has
 two samples. All state is in :meth:`memory` (checkpoints resume bit for bit).
 """
 
@@ -44,7 +49,7 @@ import numpy as np
 __all__ = ["FILTER_TIMES", "FarFieldRate"]
 
 #: The filter time T in units of m2/D (module docstring: 3 keeps the per-step feedback gain
-#: <= 0.14 for gamma = beta/(1-beta) amplified up to 2.4 by a cluster of overlapping kernels)
+#: <= 0.14 for gamma up to 2.4, a cluster of overlapping kernels; 1 oscillated at 400 um)
 FILTER_TIMES = 3.0
 
 

@@ -41,14 +41,14 @@ def reference():
 #: docstring); what is left is O((m2/(6 xi^2))^2) of the Taylor expansion plus the rate filter's
 #: lag (validation/far_field.py). Here xi = (4 pi n <R>)^(-1/2) = 35 um and m2/(6 xi^2) = 0.18 for
 #: the larger droplet at s_R 3 (m2 = 3 sigma^2 v(2), sigma = 23.7 um): the residual should be
-#: ~0.18 of the uncorrected drift (2.1 % here), 0.4 %; measured 0.65 %. The bound, half the
-#: uncorrected drift, fails when the correction is off (2.1 %) and leaves the residual 1.5x room.
+#: ~0.18 of the uncorrected drift (2.1 % here), 0.4 %; measured 0.38 %. The bound, half the
+#: uncorrected drift, fails when the correction is off (2.1 %) and leaves the residual 2.6x room.
 KERNEL_WIDTH_SPREAD = 0.01
 
 
 def test_polydispersity_does_not_depend_on_the_kernel_width(reference):
     """s_R = 1.2 and 3 against the default 1.5 and each other. Measured (far-field correction,
-    the default): 0.11464 / 0.11467 / 0.11539 (s_R 1.2 - 3: 0.65 %); with the kernel-average read
+    the default): 0.11463 / 0.11464 / 0.11507 (s_R 1.2 - 3: 0.38 %); with the kernel-average read
     (``far_field_correction=False``, the default before) 0.11400 / 0.11367 / 0.11157 (2.1 %), which
     fails this test: see test_kernel_average_read_drifts_with_the_kernel_width."""
     poly_ref, _ = reference
@@ -79,7 +79,7 @@ def test_polydispersity_without_overlap_correction_depends_on_the_kernel_width()
 
 def test_grid_halving_keeps_the_observables(reference):
     """h = 6 -> 3 um (10^3 -> 20^3 cells). Measured over h = 6 / 5 / 4 / 3 / 2.5 um: std/<R> =
-    0.11398 / 0.11531 / 0.11467 / 0.11469 / 0.11448 and <R> = 7.1121 / 7.1097 / 7.1106 /
+    0.11397 / 0.11530 / 0.11464 / 0.11467 / 0.11446 and <R> = 7.1121 / 7.1097 / 7.1106 /
     7.1106 / 7.1110 um (with the far-field correction; before it 0.11306 / 0.11431 / 0.11367 /
     0.11367 / 0.11346 and 7.1103 / 7.1081 / 7.1090 / 7.1090 / 7.1094): no systematic trend above
     a +-0.6 % scatter of std/<R> (the kernels' lattice sampling) and +-0.02 % of <R>. Bounds: 2 %

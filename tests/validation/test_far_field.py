@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from elastocav.validation import SolverConfig
-from elastocav.validation.far_field import FarFieldRate
+from elastocav.validation.far_field import FILTER_TIMES, FarFieldRate
 
 D = 50.0
 
@@ -16,31 +16,33 @@ def feed(est, times, b_of_t, m2):
 
 def test_a_linear_trend_is_read_exactly_at_any_step_sequence():
     """b = b0 + k t: the filter, integrated exactly for b linear between samples, settles on k
-    with no lag (module docstring); after ~10 T the start (rate 0) has decayed to e^-10."""
-    m2 = np.array([50.0, 400.0])  # T = 1 s and 8 s
+    with no lag (module docstring); the start (rate 0) decays like e^(-t/T): ~6e-8 after the
+    ~400 s here for T = 24 s, hence rtol 1e-6."""
+    m2 = np.array([50.0, 400.0])  # T = 3 s and 24 s
     k = np.array([-2e-5, 3e-4])
     rng = np.random.default_rng(0)
     times = np.cumsum(rng.uniform(0.01, 2.0, 400))  # irregular steps, up to 800 s
     est = FarFieldRate()
     feed(est, times, lambda t: 0.05 + k * t, m2)
-    np.testing.assert_allclose(est.at(times[-1]), k, rtol=1e-9)
-    np.testing.assert_allclose(est.at(times[-1] + 1.0), k, rtol=1e-9)  # the slope is 0
+    np.testing.assert_allclose(est.at(times[-1]), k, rtol=1e-6)
+    np.testing.assert_allclose(est.at(times[-1] + 1.0), k, rtol=1e-6)  # the slope is ~0
 
 
 def test_a_quadratic_trend_lags_by_T_and_extrapolates():
-    """b = a t^2: rate 2 a (t - T) in the settled filter (lag T = m2/D, independent of the
+    """b = a t^2: rate 2 a (t - T) in the settled filter (lag T = 3 m2/D, independent of the
     steps); the extrapolation carries the slope 2 a ahead, capped at twice the last interval.
     Tolerance: b linear between samples misses ~a dt^2 of the curve, a rate error of order
-    dt^2 / (12 T t) = 1e-4 relative here (measured 1.1e-4); bound 1e-3."""
-    m2 = np.array([100.0])  # T = 2 s
+    dt^2 / (12 T t) = 2e-5 relative here; bound 1e-3."""
+    m2 = np.array([100.0])
+    T = FILTER_TIMES * 100.0 / D  # 6 s
     a = 1e-6
-    times = np.arange(0.0, 100.0, 0.5)
+    times = np.arange(0.0, 200.0, 0.5)
     est = FarFieldRate()
     feed(est, times, lambda t: np.array([a * t * t]), m2)
     t = times[-1]
-    np.testing.assert_allclose(est.at(t), 2 * a * (t - 2.0), rtol=1e-3)
-    np.testing.assert_allclose(est.at(t + 0.5), 2 * a * (t + 0.5 - 2.0), rtol=1e-3)
-    np.testing.assert_allclose(est.at(t + 5.0), 2 * a * (t + 1.0 - 2.0), rtol=1e-3)  # capped
+    np.testing.assert_allclose(est.at(t), 2 * a * (t - T), rtol=1e-3)
+    np.testing.assert_allclose(est.at(t + 0.5), 2 * a * (t + 0.5 - T), rtol=1e-3)
+    np.testing.assert_allclose(est.at(t + 5.0), 2 * a * (t + 1.0 - T), rtol=1e-3)  # capped
 
 
 def test_padding_and_nucleation():

@@ -107,8 +107,8 @@ def test_etd2_is_second_order_in_dt():
     # where D dt/h^2 = 1.25-10 as here (rho = G_1/g = 0.5-0.9); O(dt^2) only once D dt/h^2 << 1.
     # Bound: > 1.5 still excludes first order (Lie: 1.24); < 2.2 as before.
     # With the far-field correction (the default since 2026-12-18; its rate is extrapolated to
-    # each stage's time, validation/far_field.py): errors against dt = 0.0125 of 1.39e-3,
-    # 4.86e-4, 1.61e-4, 4.63e-5 um, fit 1.63 (the same runs without it: 1.31e-3 ... 4.24e-5, 1.65).
+    # each stage's time, validation/far_field.py): errors against dt = 0.0125 of 1.43e-3,
+    # 4.89e-4, 1.57e-4, 4.50e-5 um, fit 1.66 (the same runs without it: 1.31e-3 ... 4.24e-5, 1.65).
     assert 1.5 < order < 2.2
     # at the same dt the first-order Lie splitting is less accurate: measured 1.12e-4 um against
     # etd2's 4.24e-5 (2.6x; 5.9x before the carried self-field, see above): bound 2x
@@ -144,21 +144,19 @@ def test_fast_integrator_converges_in_grid_spacing():
 
 
 def test_far_field_correction_converges_in_grid_spacing():
-    """The scene above with the default far-field correction. It moves the radii by 3.8e-3 um
-    (2.4 % of the growth: the droplets start in a uniform supersaturated field, whose fast initial
+    """The scene above with the default far-field correction. It moves the radii by 2.8e-3 um
+    (2 % of the growth: the droplets start in a uniform supersaturated field, whose fast initial
     depletion has a large curvature at the kernels), and carries an h-dependence of a few % of
-    itself: measured errors 4.5e-4, 1.7e-4, 9.9e-5 um for h = 4, 2, 1 against h = 0.5 (fitted
-    order 1.09, not the Laplacian's 1.8). What is irregular in h is the kernel width's residual
+    itself: measured errors 7.2e-4, 1.7e-4, 1.1e-4 um for h = 4, 2, 1 against h = 0.5 (fitted
+    order 1.36, not the Laplacian's 1.8). What is irregular in h is the kernel width's residual
     effect, not the correction: the widths snap to the ladder s_h 2^(k/16), a different rung on
     each grid, and with a ladder 2^(k/4096) (widths ~exact) the *kernel-average read* too gives
-    order 0.97 here (errors 8.7e-4, 1.9e-4, 2.3e-4 um) and its h = 0.5 answer moves by 2.6e-4 um,
-    the corrected one by 0.8e-4 um (measured 2026-12-18): in this fast transient the correction
-    removes ~2/3 of the width dependence (the rate filter, validation/far_field.py, starts from 0
-    and lags by T = m2/D ~ 0.4 s); the old 1.8 rested on the ladder. Asserted what holds with
-    margin: the errors fall with h, the finest is below half the coarsest, and all are below those
-    of the kernel-average read at h = 4 (7.6e-4 um) and below 1 % of the growth."""
+    order 0.97 here (errors 8.7e-4, 1.9e-4, 2.3e-4 um); in this fast transient the rate filter
+    (validation/far_field.py) starts from 0 and lags by T = 3 m2/D ~ 1 s, so part of the width
+    dependence stays. Asserted what holds with margin: the errors fall with h, the finest is
+    below half the coarsest, and all are below 1 % of the growth (measured 0.6 %)."""
     ref = run_two_droplets(0.5, 0.2, 3.0, 5.0)
     errors = [np.abs(run_two_droplets(h, 0.2, 3.0, 5.0) - ref).max() for h in (4.0, 2.0, 1.0)]
     assert errors[0] > errors[1] > errors[2], errors
     assert errors[2] < errors[0] / 2, errors
-    assert max(errors) < min(7.6e-4, 0.01 * (ref - 3.0).min()), errors
+    assert max(errors) < 0.01 * (ref - 3.0).min(), errors
