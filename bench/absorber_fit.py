@@ -11,15 +11,21 @@ Input: either the shipped ensemble (``elastocav/data/reference_ensemble.json``, 
 points (``--runs``, one object per run with id, split, count, n, R_mean, box; several seeds per
 point are pooled) together with the design file (``--design``).
 
+``--closure free_growth`` evaluates the free-growth absorber of Eq. [A2g] instead (model
+``"free_growth"``, no constant to fit) and, as a check of its form, fits a scale kappa of its grown
+volume on the same fit points (V_abs = V_cav + kappa (V_free - V_cav); Eq. [A2g] is kappa = 1).
+
 Run::
 
     python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json --plot docs/figures/beyond_si_theory.png
     python bench/absorber_fit.py --runs runs.jsonl --design reference_ensemble_design.json
+    python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json --closure free_growth
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -30,16 +36,20 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 import elastocav
+from elastocav.geometry import sphere_radius, sphere_volume
 from elastocav.parameters import Parameters
 from elastocav.reduced import solve_density_dynamic
 from elastocav.storage import write_json_atomic
 from elastocav.theory import NoCavitationError, predict_density
 from elastocav.theory.absorber import (
     ABSORBED_FRACTION,
+    ABSORBER_CLOSURES,
     final_mean_volume,
+    free_growth_volume,
     generation_densities,
     mean_radius,
 )
+from elastocav.theory.density import _residual, _solve_one
 
 
 @dataclass
@@ -165,9 +175,40 @@ def _from_runs(records: list[dict], points: dict) -> list[Point]:
     return sorted(out, key=lambda p: (p.split, p.id))
 
 
+#: The closure of the absorber's volume the table evaluates (``--closure``).
+CLOSURE = ["fraction"]
+
+
 def absorber_n(point: Point, phi: float) -> float:
     """The absorber model's n (with its generations for a multi-rate protocol, Eq. [A7])."""
-    return generation_densities(point.params, phi=phi)[-1]
+    return generation_densities(point.params, phi=phi, absorber=CLOSURE[0])[-1]
+
+
+def free_growth_n(point: Point, kappa: float) -> float:
+    """n of Eq. [A3] with the free-growth absorber's grown volume scaled by kappa (Eq. [A2g]: 1)."""
+    params = point.params
+
+    def residual(n, a, linear_distribution=False):
+        n = np.asarray(n, dtype=float)
+        v_cav = sphere_volume(a.R_cav)
+        grown = v_cav + kappa * (free_growth_volume(n, a, params.c_in) - v_cav)
+        return _residual(n, dataclasses.replace(a, R_cav=sphere_radius(grown)), linear_distribution)
+
+    return _solve_one(params, False, True, residual)
+
+
+def fit_kappa(points: list[Point]) -> tuple[float, float]:
+    """As :func:`fit_phi`, the scale kappa of the free-growth absorber's grown volume."""
+    fit = [p for p in points if p.kind == "breakage"]
+
+    def loss(kappa):
+        return sum((math.log(free_growth_n(p, kappa) / p.n) / max(p.n_se, 1e-3)) ** 2 for p in fit)
+
+    best = minimize_scalar(loss, bounds=(0.05, 3.0), method="bounded", options={"xatol": 1e-4})
+    kappa = float(best.x)
+    h = 0.01
+    curvature = (loss(kappa + h) - 2 * loss(kappa) + loss(kappa - h)) / h**2
+    return kappa, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
 
 
 def fit_phi(points: list[Point]) -> tuple[float, float]:
@@ -185,9 +226,10 @@ def fit_phi(points: list[Point]) -> tuple[float, float]:
 
 
 def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dict]:
-    head = "| point | split | kind | N cav | n 3D (1/um^3) | se | SI err n | absorber err n |"
+    name = "absorber" if CLOSURE[0] == "fraction" else CLOSURE[0]
+    head = f"| point | split | kind | N cav | n 3D (1/um^3) | se | SI err n | {name} err n |"
     head += " cell err n |" if cell else ""
-    head += " R 3D (um) | SI err R | absorber err R |"
+    head += f" R 3D (um) | SI err R | {name} err R |"
     rows = [head, "|" + "---|" * (head.count("|") - 1)]
     errors: dict[str, dict[str, list[float]]] = {}
     for p in points:
@@ -233,7 +275,11 @@ def summary(errors: dict) -> str:
                 continue
             n = np.abs(e[f"{model}_n"])
             R = np.abs(e.get(f"{model}_R", [np.nan]))
-            name = {"si": "SI theory", "abs": "absorber", "cell": "cell model (reduced)"}[model]
+            name = {
+                "si": "SI theory",
+                "abs": "absorber" if CLOSURE[0] == "fraction" else CLOSURE[0],
+                "cell": "cell model (reduced)",
+            }[model]
             R_text = "-" if np.all(np.isnan(R)) else f"{np.median(R):.1%} | {R.max():.1%}"
             R_text = "- | -" if R_text == "-" else R_text
             lines.append(
@@ -285,6 +331,13 @@ def main(argv=None) -> int:
         help="with --ensemble and --runs: pool our runs whose dt_max (s) is at most this",
     )
     parser.add_argument("--phi", type=float, default=None, help="evaluate at this phi (no fit)")
+    parser.add_argument(
+        "--closure",
+        choices=ABSORBER_CLOSURES,
+        default="fraction",
+        help="the absorber's volume: Eq. [A2] (fraction phi, model 'absorber') or Eq. [A2g] "
+        "(free growth, model 'free_growth'; then kappa is fitted as a check, phi only for [A7])",
+    )
     parser.add_argument("--plot", type=Path)
     parser.add_argument(
         "--cell",
@@ -311,6 +364,16 @@ def main(argv=None) -> int:
     else:
         parser.error("give --ensemble and/or --runs with --design")
     fit_points = [p for p in points if p.split == "fit"]
+    CLOSURE[0] = args.closure
+    if args.closure == "free_growth":
+        kappa, kappa_err = fit_kappa(fit_points)
+        used = sum(p.kind == "breakage" for p in fit_points)
+        print(
+            f"free growth: scale kappa of the grown volume fitted on the {used} single-rate "
+            f"Breakage fit points: {kappa:.4f} +- {kappa_err:.4f} (Eq. [A2g]: 1; the table uses 1)"
+        )
+        if args.phi is None:
+            args.phi = ABSORBED_FRACTION  # [A7] only
     if args.phi is None:
         phi, phi_err = fit_phi(fit_points)
         used = sum(p.kind == "breakage" for p in fit_points)

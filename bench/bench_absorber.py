@@ -44,14 +44,21 @@ def _worker(calls: int) -> dict:
     """Timings (s) of this process's elastocav: per preset and model, and the sweeps."""
     from elastocav import Parameters
     from elastocav.presets import PRESETS
-    from elastocav.theory import predict_density, solve_density_absorber_many, solve_density_many
+    from elastocav.theory import (
+        DENSITY_MODELS,
+        predict_density,
+        solve_density_absorber_many,
+        solve_density_many,
+    )
 
     warnings.simplefilter("ignore")
     out: dict = {"presets": {}}
     count = 0
+    # (the baseline predates the model "free_growth")
+    models = [m for m in ("si", "absorber", "free_growth") if m in DENSITY_MODELS]
     for name, p in PRESETS.items():
         out["presets"][name] = {}
-        for model in ("si", "absorber"):
+        for model in models:
             predict_density(p, model=model)  # warm-up (first calls of numpy paths)
             times = []
             for _ in range(calls):
@@ -65,9 +72,12 @@ def _worker(calls: int) -> dict:
     alpha, eta = np.meshgrid(
         np.geomspace(1e-6, 1e-4, SWEEP_SHAPE[0]), np.geomspace(1e4, 1e6, SWEEP_SHAPE[1]) * p.E
     )
-    for label, fn in (("si", solve_density_many), ("absorber", solve_density_absorber_many)):
+    sweeps = [("si", solve_density_many, {}), ("absorber", solve_density_absorber_many, {})]
+    if "free_growth" in models:
+        sweeps.append(("free_growth", solve_density_absorber_many, {"absorber": "free_growth"}))
+    for label, fn, options in sweeps:
         start = time.process_time()
-        fn(p, alpha=alpha, eta_over_m=eta)
+        fn(p, alpha=alpha, eta_over_m=eta, **options)
         out[f"sweep_{label}"] = time.process_time() - start
     return out
 
@@ -147,23 +157,34 @@ def main(argv=None) -> None:
     )
     print()
     print(
-        "| preset | absorber, baseline (ms CPU) | absorber, today (ms CPU) | speed-up | SI today (ms CPU) |"
+        "| preset | absorber, baseline (ms CPU) | absorber, today (ms CPU) | speed-up | "
+        "free growth, today (ms CPU) | SI today (ms CPU) |"
     )
-    print("|---|---|---|---|---|")
-    worst = 0.0
+    print("|---|---|---|---|---|---|")
+    worst = {"absorber": 0.0, "free_growth": 0.0}
     for name in presets:
         old = med("baseline", "presets", name, "absorber") * 1e3
         new = med("today", "presets", name, "absorber") * 1e3
+        free = med("today", "presets", name, "free_growth") * 1e3
         si = med("today", "presets", name, "si") * 1e3
-        worst = max(worst, new)
-        print(f"| {name} | {old:.2f} | {new:.2f} | {old / new:.1f}x | {si:.2f} |")
+        worst = {
+            "absorber": max(worst["absorber"], new),
+            "free_growth": max(worst["free_growth"], free),
+        }
+        print(f"| {name} | {old:.2f} | {new:.2f} | {old / new:.1f}x | {free:.2f} | {si:.2f} |")
     print()
-    print(f"slowest preset today: {worst:.2f} ms (target {TARGET_MS:g} ms)")
+    for model, ms in worst.items():
+        print(f"slowest preset today ({model}): {ms:.2f} ms (target {TARGET_MS:g} ms)")
     n_points = SWEEP_SHAPE[0] * SWEEP_SHAPE[1]
-    for label in ("si", "absorber"):
-        old, new = med("baseline", f"sweep_{label}"), med("today", f"sweep_{label}")
+    for label in ("si", "absorber", "free_growth"):
+        new = med("today", f"sweep_{label}")
+        old = (
+            f"baseline {med('baseline', f'sweep_{label}'):.2f} s, "
+            if f"sweep_{label}" in runs["baseline"][0]
+            else ""
+        )
         print(
-            f"vectorised n sweep ({label}), {n_points} points: baseline {old:.2f} s, today "
+            f"vectorised n sweep ({label}), {n_points} points: {old}today "
             f"{new:.2f} s ({new / n_points * 1e6:.0f} us per point)"
         )
 

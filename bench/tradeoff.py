@@ -263,7 +263,8 @@ def combine(rows):
 #: The fast models of the ensemble comparison: key in the error map -> label.
 FAST_MODELS = {
     "theory:si": "SI theory",
-    "theory:absorber": "absorber (new)",
+    "theory:absorber": "absorber",
+    "theory:free_growth": "free growth (new)",
     "reduced": "cell model",
 }
 
@@ -410,8 +411,13 @@ def plot_predicted_vs_3d(ensemble, error_map, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), constrained_layout=True)
-    markers = {"theory:si": "o", "theory:absorber": "D", "reduced": "s"}
-    colors = {"theory:si": "C0", "theory:absorber": "C2", "reduced": "C1"}
+    markers = {"theory:si": "o", "theory:absorber": "D", "theory:free_growth": "^", "reduced": "s"}
+    colors = {
+        "theory:si": "C0",
+        "theory:absorber": "C2",
+        "theory:free_growth": "C3",
+        "reduced": "C1",
+    }
     for ax, obs, name, unit in (
         (axes[0], "density", "n", "1/um^3"),
         (axes[1], "final_radius", "R_mean", "um"),

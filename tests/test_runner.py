@@ -77,6 +77,25 @@ def test_choice_is_the_cheapest_that_meets_the_target(accuracy, domain, model, m
         assert choice.setting == {"n_cells": 24}
 
 
+def test_costs_below_ten_ms_count_as_equal_and_the_more_accurate_wins():
+    # two theory settings of a few ms (single timings: not ordered by the runner) both meeting the
+    # target: the more accurate one, although its recorded time is larger; above 10 ms the cheaper
+    def row(name, error, wall_time):
+        return {
+            "model": "theory",
+            "setting": {"density_model": name},
+            "errors": {"density": error, "final_radius": error},
+            "wall_time": wall_time,
+        }
+
+    scene = parse_scene({"accuracy": 0.1})
+    table = TradeoffTable(rows=(row("si", 0.08, 0.002), row("absorber", 0.02, 0.007)), source="t")
+    assert choose_model(scene, table).setting == {"density_model": "absorber"}
+    assert "costs count as equal" in choose_model(scene, table).reason
+    table = TradeoffTable(rows=(row("si", 0.08, 0.02), row("absorber", 0.02, 0.07)), source="t")
+    assert choose_model(scene, table).setting == {"density_model": "si"}
+
+
 def test_spatial_observables_need_the_3d_solver():
     scene = parse_scene(
         {"observables": ["pair_correlation"], "domain": {"box": 100, "grid_spacing": 4}}

@@ -5,13 +5,15 @@ Pressure laws and their closed forms live in :mod:`elastocav.materials`, c_eq in
 follows the material: the SI self-consistency (:mod:`elastocav.theory.density`) for thresholds
 spread over droplets (Breakage), every nucleated droplet growing (:mod:`elastocav.theory.neo_hookean`)
 for one common growth pressure (Neo-Hookean). Other density models (the grown absorber of
-:mod:`elastocav.theory.absorber`, which predicts the 3D solver) are chosen by name with
+:mod:`elastocav.theory.absorber`, with a fitted or a freely grown absorber, which predict the 3D
+solver) are chosen by name with
 :func:`predict_density` (:mod:`elastocav.theory.models`). The symbolic derivations live in :mod:`elastocav.theory.symbolic` (imported on demand: sympy is
 slow to import) and the SI estimates in :mod:`elastocav.theory.estimates`.
 """
 
 from elastocav.theory.absorber import (
     predict_density_absorber,
+    predict_density_free_growth,
     solve_density_absorber,
     solve_density_absorber_many,
 )
@@ -64,6 +66,7 @@ __all__ = [
     "is_stable",
     "predict_density",
     "predict_density_absorber",
+    "predict_density_free_growth",
     "quasi_static_final_radius",
     "solve_density",
     "solve_density_absorber",

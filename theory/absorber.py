@@ -29,6 +29,22 @@ cell (volume 1/n):
 .. math:: V_\mathrm{abs}(n) = V_\mathrm{cav} + \varphi\,\frac{s(\bar t)}{n\,c_\mathrm{in}},
    \qquad R_\mathrm{abs} = \left(\frac{3V_\mathrm{abs}}{4\pi}\right)^{1/3}
 
+**[A2g] Free-growth absorber** (model ``"free_growth"``, :func:`free_growth_volume`; no fitted
+constant). The absorber is the mean droplet of the cell at :math:`\bar t`: the cell's droplets
+cavitate uniformly in time over the window :math:`[t_\mathrm{cav}, \bar t]` (as n(t) of [A4]), and
+each grows diffusion-limited in the undrained excess :math:`S(t) = c_0 - p_\infty c_\mathrm{sat}(t)`
+(Eq. [radial_dynamics] with the far field undepleted: the 3D runs drain less than 15 % of the
+excess during the window), :math:`R\,\dot R = D S(t)/c_\mathrm{in}`:
+
+.. math:: V_\mathrm{abs}(n) = \int_0^1 \frac{4\pi}3\Bigl[R_\mathrm{cav}^2 + \frac{2D}{c_\mathrm{in}}
+   \Bigl(s_\mathrm{gap}(1-x)w + p_\infty\alpha w^2\frac{1-x^2}2\Bigr)\Bigr]^{3/2}\mathrm dx,
+   \qquad w = \bar t - t_\mathrm{cav},\quad s_\mathrm{gap} = c_0\bigl(1-e^{-(P_\mathrm{cav}^\mathrm{min}-P_\infty)/c_\mathrm{in}k_BT}\bigr)
+
+(x: the fraction of the window elapsed at a droplet's cavitation). It replaces [A2]'s phi s(t_bar)/n:
+the excess present at the first cavitation (the gap part s_gap) is taken up only as fast as
+diffusion-limited growth allows, which [A2]'s fixed fraction of the whole excess overstates where
+the gap dominates (``docs/beyond_si_theory.md``).
+
 **[A3] Self-consistency.** The SI relation with :math:`R_\mathrm{cav} \to R_\mathrm{abs}(n)` in Eq.
 [phi_of_r] (the profile's inner boundary and the lower end of the integral); roots, bounds and the
 threshold-limited branch exactly as in :func:`~elastocav.theory.density.solve_density`.
@@ -90,16 +106,20 @@ from elastocav.theory.neo_hookean import common_threshold_density, has_common_th
 
 __all__ = [
     "ABSORBED_FRACTION",
+    "ABSORBER_CLOSURES",
     "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
     "cell_screening",
     "excess_at_t_bar",
     "final_mean_volume",
+    "free_growth_residual",
+    "free_growth_volume",
     "generation_densities",
     "kinetic_cavitation_time",
     "mean_radius",
     "predict_density_absorber",
+    "predict_density_free_growth",
     "solve_density_absorber",
     "solve_density_absorber_many",
 ]
@@ -144,43 +164,120 @@ def absorber_residual(
     return _residual(n, grown, linear_distribution)
 
 
-def _residual_for(params: Parameters, phi: float):
-    return functools.partial(absorber_residual, c_in=params.c_in, phi=phi)
+#: Gauss-Legendre nodes and weights on [0, 1] for the mean over cavitation times of Eq. [A2g].
+#: 32 nodes: the integrand's branch point (R^2 -> 0) lies just beyond x = 1 when the growth in the
+#: window is much larger than R_cav^2; on the 34 Breakage points of the reference ensemble n
+#: changes by < 3e-12 relative from 32 to 256 nodes (16 nodes: 4e-9;
+#: tests/theory/test_absorber_free_growth.py checks 32 against 128).
+_GROWTH_X, _GROWTH_W = np.polynomial.legendre.leggauss(32)
+_GROWTH_X, _GROWTH_W = 0.5 * (_GROWTH_X + 1.0), 0.5 * _GROWTH_W
+_GROWTH_X_LIST, _GROWTH_W_LIST = _GROWTH_X.tolist(), _GROWTH_W.tolist()
 
 
-def solve_density_absorber(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> float:
+def _growth_terms(n, a: _Arrays, c_in):
+    """(R_cav^2, 2 D s_gap w / c_in, D p_inf alpha w^2 / c_in) of Eq. [A2g], elementwise."""
+    kT = a.c_in_kT
+    # w = t_bar - t_cav (Eqs. [bar_t] at n and at n = 0), free of cancellation for small eta n/m
+    w = -a.c0 / a.alpha * np.exp(-a.P_cav_min / kT) * np.expm1(-a.eta_over_m * n / kT)
+    s_gap = -a.c0 * np.expm1(-(a.P_cav_min - a.P_inf) / kT)
+    ramp = np.exp(a.P_inf / kT) * a.alpha  # dS/dt = p_inf alpha
+    return a.R_cav**2, 2.0 * a.D * s_gap * w / c_in, a.D * ramp * w**2 / c_in
+
+
+def free_growth_volume(n, a: _Arrays, c_in: float = 1.0):
+    r"""V_abs(n) of Eq. [A2g] in um^3: the mean volume at t_bar of the cell's droplets, cavitated
+    uniformly over [t_cav, t_bar] and each grown diffusion-limited in the undrained excess S(t).
+
+    With :math:`R_x^2 = R_\mathrm{cav}^2 + b(1-x) + q(1-x^2)` (``_growth_terms``: b from the gap
+    excess, q from the ramp of S) the mean over x of :math:`\frac{4\pi}3R_x^3` by 32-node
+    Gauss-Legendre quadrature. Elementwise in n and the arrays of ``a``; one point in float
+    arithmetic (the root finder calls it about ten times per solve).
+    """
+    if np.size(n) == 1 and all(np.size(getattr(a, f)) == 1 for f in _Arrays.__annotations__):
+        r2, b, q = (float(np.ravel(v)[0]) for v in _growth_terms(float(np.ravel(n)[0]), a, c_in))
+        total = 0.0
+        for x, wgt in zip(_GROWTH_X_LIST, _GROWTH_W_LIST, strict=True):
+            total += wgt * (r2 + b * (1.0 - x) + q * (1.0 - x * x)) ** 1.5
+        shape = np.broadcast_shapes(
+            np.shape(n), *(np.shape(getattr(a, f)) for f in _Arrays.__annotations__)
+        )
+        return np.full(shape, 4.0 * math.pi / 3.0 * total)
+    r2, b, q = (
+        np.asarray(v)[..., None] for v in _growth_terms(np.asarray(n, dtype=float), a, c_in)
+    )
+    x = _GROWTH_X
+    return (
+        4.0
+        * math.pi
+        / 3.0
+        * np.sum(_GROWTH_W * (r2 + b * (1.0 - x) + q * (1.0 - x * x)) ** 1.5, axis=-1)
+    )
+
+
+def free_growth_residual(n, a: _Arrays, linear_distribution: bool = False, *, c_in=1.0):
+    """G(n) of Eq. [A3] with the free-growth absorber of Eq. [A2g] in place of R_cav."""
+    n = np.asarray(n, dtype=float)
+    grown = dataclasses.replace(a, R_cav=sphere_radius(free_growth_volume(n, a, c_in)))
+    return _residual(n, grown, linear_distribution)
+
+
+#: The closures of the absorber's volume: ``"fraction"`` Eq. [A2] (model ``"absorber"``, one
+#: fitted constant phi), ``"free_growth"`` Eq. [A2g] (model ``"free_growth"``, none).
+ABSORBER_CLOSURES = ("fraction", "free_growth")
+
+
+def _residual_for(params: Parameters, phi: float, absorber: str = "fraction"):
+    if absorber == "fraction":
+        return functools.partial(absorber_residual, c_in=params.c_in, phi=phi)
+    if absorber == "free_growth":
+        return functools.partial(free_growth_residual, c_in=params.c_in)
+    raise ValueError(
+        f"parameter absorber={absorber!r} outside the allowed range: one of {ABSORBER_CLOSURES}"
+    )
+
+
+def solve_density_absorber(
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
+) -> float:
     """Density n (1/um^3) of cavitated droplets from Eq. [A3] (one parameter point).
 
+    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`): Eq. [A2]
+    with the fraction ``phi`` (default), or the free growth of Eq. [A2g] (``phi`` unused).
     A law with one growth threshold for all droplets (Neo-Hookean) gives n = m, as the SI theory
     (every nucleated droplet grows; the 3D solver agrees). Raises
     :class:`~elastocav.theory.NoCavitationError` when no droplet reaches its threshold.
     """
+    residual = _residual_for(params, phi, absorber)
     params.material.require("theory")
     if has_common_threshold(params):
         check_cavitation_possible(params)
         return common_threshold_density(params)
     check_cavitation_possible(params)
-    return _solve_one(params, False, True, _residual_for(params, phi))
+    return _solve_one(params, False, True, residual)
 
 
 def solve_density_absorber_many(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION, **arrays
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction", **arrays
 ) -> np.ndarray:
     """Vectorised :func:`solve_density_absorber`, like :func:`~elastocav.theory.solve_density_many`.
 
     ``phi`` may be an array too (broadcast with the parameter arrays is not done for it: pass a
-    scalar). Points where no droplet cavitates give 0.0.
+    scalar). ``absorber`` as in :func:`solve_density_absorber`. Points where no droplet cavitates
+    give 0.0.
     """
+    residual = _residual_for(params, phi, absorber)
     params.material.require("theory")
     if has_common_threshold(params):
         raise UnsupportedModelError(
             f"parameter pressure_law={params.material.name!r}: the absorber model sweeps the SI "
             "self-consistency; this law has one growth threshold and n = m"
         )
-    return _sweep(params, arrays, False, True, _residual_for(params, phi))
+    return _sweep(params, arrays, False, True, residual)
 
 
-def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> tuple:
+def generation_densities(
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
+) -> tuple:
     r"""Cumulative densities N_1 <= N_2 <= ... (1/um^3) after each rate increase, Eq. [A7].
 
     N_1 is Eq. [A3] with the first rate. When the rate rises to :math:`\alpha_k` at
@@ -192,8 +289,10 @@ def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) 
     relation with :math:`\alpha \to \alpha_k` and that absorber, if above N_{k-1} (a new
     generation); rate decreases and switches after the end of the quench add none. (With the full
     volume V_{k-1} no second generation appears on the Fig. 5 set, where the 3D solver finds one.)
+    ``absorber`` picks the closure of N_1 (:func:`solve_density_absorber`); the later
+    generations use [A7] with ``phi`` for either.
     """
-    densities = [solve_density_absorber(params, phi=phi)]
+    densities = [solve_density_absorber(params, phi=phi, absorber=absorber)]
     if has_common_threshold(params) or not params.rate_changes:
         return tuple(densities)
     t_end = CoolingProtocol.from_parameters(params).t_final
@@ -424,14 +523,15 @@ def mean_radius(V_mean, polydispersity: float = POLYDISPERSITY):
 
 
 def predict_density_absorber(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
 ) -> DensityPrediction:
     """The absorber model's prediction: n (Eq. [A3]), final radius (Eq. [A4]) and the SI's times.
 
     ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
+    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`).
     """
-    n = generation_densities(params, phi=phi)[-1]
+    n = generation_densities(params, phi=phi, absorber=absorber)[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
     v_final = final_mean_volume(n, params)
@@ -445,3 +545,9 @@ def predict_density_absorber(
         R_final=float(mean_radius(v_final)),
         threshold_limited=bool(limited),
     )
+
+
+def predict_density_free_growth(params: Parameters) -> DensityPrediction:
+    """Model ``"free_growth"``: :func:`predict_density_absorber` with the free-growth absorber of
+    Eq. [A2g] (no fitted constant in n; [A5]'s polydispersity and [A7]'s phi as for ``"absorber"``)."""
+    return predict_density_absorber(params, absorber="free_growth")

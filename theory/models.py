@@ -3,7 +3,10 @@
 ``"si"`` (default) is the paper's SI theory (:func:`elastocav.theory.density.predict_density`,
 :func:`~elastocav.theory.density.solve_density`); ``"absorber"`` evaluates the same
 self-consistency around the grown absorber (:mod:`elastocav.theory.absorber`,
-``docs/beyond_si_theory.md``), which predicts the converged 3D solver's n and final radius.
+``docs/beyond_si_theory.md``), which predicts the converged 3D solver's n and final radius;
+``"free_growth"`` the same with the absorber grown by diffusion-limited growth over the cavitation
+window (Eq. [A2g]: no fitted constant in n), which also holds where the gap P_cav_min - P_inf is
+large.
 """
 
 from __future__ import annotations
@@ -14,13 +17,14 @@ from elastocav.theory import absorber, density
 __all__ = ["DEFAULT_DENSITY_MODEL", "DENSITY_MODELS", "predict_density"]
 
 #: Names accepted by :func:`predict_density` (and ``elastocav density --density-model``).
-DENSITY_MODELS = ("si", "absorber")
+DENSITY_MODELS = ("si", "absorber", "free_growth")
 #: The paper's theory stays the default.
 DEFAULT_DENSITY_MODEL = "si"
 
 _PREDICTORS = {
     "si": density.predict_density,
     "absorber": absorber.predict_density_absorber,
+    "free_growth": absorber.predict_density_free_growth,
 }
 
 
@@ -31,8 +35,9 @@ def predict_density(
 
     Args:
         params: the parameter set.
-        model: one of :data:`DENSITY_MODELS`: ``"si"`` (the SI theory, default) or ``"absorber"``
-            (the grown-absorber self-consistency, calibrated against the 3D reference ensemble).
+        model: one of :data:`DENSITY_MODELS`: ``"si"`` (the SI theory, default), ``"absorber"``
+            (the grown-absorber self-consistency, calibrated against the 3D reference ensemble)
+            or ``"free_growth"`` (its absorber from diffusion-limited growth, Eq. [A2g]).
 
     Returns:
         :class:`~elastocav.theory.DensityPrediction` (same fields for every model).

@@ -102,7 +102,9 @@ OBSERVABLES = {"density": "n", "final_radius": "R_mean"}
 MODEL_KEYS = (*(f"theory:{name}" for name in DENSITY_MODELS), "reduced")
 
 #: Models whose constants were fitted on the ensemble's "fit" points: mapped on "test" points only.
-CALIBRATED_MODELS = frozenset({"theory:absorber"})
+#: (``free_growth`` fits none in n, but shares [A5]'s polydispersity and [A7]'s phi with
+#: ``absorber``, and its form was chosen after the large-gap test points had been studied.)
+CALIBRATED_MODELS = frozenset({"theory:absorber", "theory:free_growth"})
 
 #: Bounds of the kriging signal standard deviation s of the log error: from 0.1 % (the error is
 #: a constant) to a factor e^3 = 20 (beyond any model of the menu).

@@ -204,10 +204,14 @@ _ERROR_ORIGINS = {
 _DENSITY_MODEL_NAMES = {
     "si": "the SI's mean-field theory",
     "absorber": "the SI self-consistency around the grown absorber, docs/beyond_si_theory.md",
+    "free_growth": "the SI self-consistency around the freely grown absorber, "
+    "docs/beyond_si_theory.md",
 }
 _DENSITY_MODEL_ORIGINS = {
     "absorber": "a closure of the SI theory calibrated on the fit points of the 3D reference "
     "ensemble; its error map is built on the test points only (out of sample)",
+    "free_growth": "a closure of the SI theory without a fitted constant in n (the final radius "
+    "shares the absorber model's calibration); its error map is built on the test points only",
 }
 
 
@@ -299,6 +303,14 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
     return text + "]"
 
 
+#: Costs (s) below this are not told apart by :func:`choose_model`: one timing of a call of a
+#: few milliseconds on a loaded machine does not order two such models (the density models take
+#: 2-9 ms, bench/bench_absorber.md, and their rows in elastocav/data/tradeoff.json are single
+#: timings), and 10 ms is issue 11's cost target for a fast model. Among them the most accurate
+#: is chosen.
+INDISTINGUISHABLE_COST = 0.01
+
+
 def choose_model(
     scene: Scene,
     table: TradeoffTable,
@@ -307,6 +319,8 @@ def choose_model(
     error_map: ErrorMap | None = None,
 ) -> Choice:
     """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
+
+    Costs below :data:`INDISTINGUISHABLE_COST` count as equal; among them the most accurate wins.
 
     Only models that can run the scene's pressure law are candidates (``params.material.supports``;
     a law that the cell model cannot run goes to the theory or the 3D solver). With ``error_map``
@@ -355,11 +369,19 @@ def choose_model(
     scored = [(m, r, _worst_error(r, scene.observables, box, **map_args)) for m, r in rows]
     meeting = [s for s in scored if s[2] <= scene.accuracy]
     if meeting:
-        model, row, worst = min(meeting, key=lambda s: s[1]["wall_time"])
+        # costs below INDISTINGUISHABLE_COST count as equal; among them the most accurate
+        model, row, worst = min(
+            meeting, key=lambda s: (max(s[1]["wall_time"], INDISTINGUISHABLE_COST), s[2])
+        )
         reason = (
             f"cheapest model that delivers {', '.join(o.value for o in scene.observables)} within "
             f"{scene.accuracy:.0%}: measured worst error {worst:.1%} in about {row['wall_time']:.3g} s"
         )
+        if row["wall_time"] < INDISTINGUISHABLE_COST:
+            reason += (
+                f" (below {INDISTINGUISHABLE_COST * 1e3:g} ms costs count as equal: the most "
+                "accurate of those)"
+            )
         ok = True
     else:
         model, row, worst = min(scored, key=lambda s: (s[2], s[1]["wall_time"]))

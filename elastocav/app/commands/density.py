@@ -42,7 +42,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         # lazily; an unknown name is refused by predict_density (exit 2, naming the allowed ones)
         help="density model (elastocav.theory.DENSITY_MODELS): 'si' the paper's SI theory "
         "(default), 'absorber' the self-consistency around the grown absorber, calibrated against "
-        "the 3D reference ensemble (docs/beyond_si_theory.md)",
+        "the 3D reference ensemble, 'free_growth' the same with the absorber from diffusion-limited "
+        "growth over the cavitation window (no fitted constant in n; docs/beyond_si_theory.md)",
     )
     parser.add_argument(
         "--json", action="store_true", help="print one JSON object instead of a table"

@@ -1,0 +1,211 @@
+"""The free-growth absorber (Eq. [A2g], density model ``"free_growth"``): its pieces against
+independent computations, its limits, and its out-of-sample score on the reference ensemble.
+
+Out-of-sample: no constant of Eq. [A2g] is fitted (the growth law and the cavitation window are
+the paper's Eq. [radial_dynamics] and the SI's Eq. [bar_t]); [A5]'s polydispersity and [A7]'s phi
+are the absorber model's, fitted on batch 1's fit points. The form was chosen after the 3D time
+series of batch 1's and batch 2's large-gap test points (br17, br42) had been looked at
+(docs/beyond_si_theory.md), so the test points are out of sample for its constants, not for its
+form. Tolerances as in tests/theory/test_absorber_batch2.py: the issue's targets plus the
+reference's sampling error (worst point target + 2.5 se; median target + 0.674 median(se); se of R:
+hypot(se(R), se(n)/3)); and a chi-square check that needs no target: for a model without a
+systematic error the test points' (log error / se)^2 sum to a chi-square variable of N degrees of
+freedom (its 99 % quantile; the se are conservative, Poisson floors, so the sum sits below N).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate, stats
+
+import elastocav.theory.absorber as absorber_module
+from elastocav import get_preset
+from elastocav.ensemble import load_reference_ensemble
+from elastocav.geometry import sphere_volume
+from elastocav.theory import DENSITY_MODELS, predict_density
+from elastocav.theory.absorber import (
+    free_growth_residual,
+    free_growth_volume,
+    solve_density_absorber,
+    solve_density_absorber_many,
+)
+from elastocav.theory.density import _Arrays, _residual, first_cavitation_time, t_bar
+
+ENSEMBLE = load_reference_ensemble()
+TEST = ENSEMBLE.select(split="test")
+BREAKAGE = ENSEMBLE.select(kind="breakage")
+
+
+def _point(point_id):
+    return next(p for p in ENSEMBLE if p.id == point_id)
+
+
+def _free_growth_volume_by_ode(params, n):
+    """Eq. [A2g] from scratch: R dR/dt = D (c0 - p_inf c_sat(t)) / c_in integrated by solve_ivp
+    from each cavitation time t_c in [t_cav, t_bar] to t_bar, its volume averaged over t_c by quad."""
+    t0, t1 = first_cavitation_time(params), float(t_bar(n, params))
+    p_inf = math.exp(params.P_inf / params.c_in_kT)
+
+    def volume(t_c):
+        def rhs(t, y):
+            return [
+                params.D
+                * (params.c0 - p_inf * (params.c0 - params.alpha * t))
+                / (y[0] * params.c_in)
+            ]
+
+        sol = integrate.solve_ivp(rhs, (t_c, t1), [params.R_cav], rtol=1e-11, atol=1e-12)
+        return float(sphere_volume(sol.y[0, -1]))
+
+    mean, _ = integrate.quad(volume, t0, t1, epsabs=0.0, epsrel=1e-10, limit=200)
+    return mean / (t1 - t0)
+
+
+@pytest.mark.parametrize("point_id", ["br17", "br42", "br10", "br12"])
+def test_the_volume_is_the_mean_of_freely_grown_droplets(point_id):
+    params = _point(point_id).params
+    n = predict_density(params, model="free_growth").n
+    expected = _free_growth_volume_by_ode(params, n)
+    got = float(free_growth_volume(n, _Arrays.of(params), params.c_in))
+    # solve_ivp at rtol 1e-11 and quad at 1e-10; the 32-node quadrature is below 1e-11
+    assert got == pytest.approx(expected, rel=1e-8)
+
+
+def test_scalar_and_vectorised_paths_agree():
+    params = get_preset("fig3_breakage")
+    a = _Arrays.of(params)
+    n = np.geomspace(1e-7, 1e-4, 7)
+    together = free_growth_volume(n, a, params.c_in)
+    one_by_one = [float(free_growth_volume(x, a, params.c_in)) for x in n]
+    np.testing.assert_allclose(together, one_by_one, rtol=1e-13)
+    sweep = solve_density_absorber_many(
+        params, absorber="free_growth", alpha=params.alpha * np.array([0.5, 1.0, 2.0])
+    )
+    single = [
+        solve_density_absorber(params.replace(alpha=params.alpha * f), absorber="free_growth")
+        for f in (0.5, 1.0, 2.0)
+    ]
+    np.testing.assert_allclose(sweep, single, rtol=1e-10)  # the root tolerance 1e-12
+
+
+def test_no_growth_in_the_window_is_the_si_theory():
+    # the grown volume scales with 1/c_in: an absorber that cannot grow is the SI's R_cav
+    params = get_preset("fig2_breakage")
+    a = _Arrays.of(params)
+    n = np.geomspace(1e-7, 1e-4, 9)
+    np.testing.assert_allclose(
+        free_growth_volume(n, a, c_in=1e30), sphere_volume(params.R_cav), rtol=1e-12
+    )
+    np.testing.assert_allclose(
+        free_growth_residual(n, a, c_in=1e30), _residual(n, a), rtol=1e-12, atol=1e-12
+    )
+
+
+def test_quadrature_has_converged(monkeypatch):
+    before = [solve_density_absorber(p.params, absorber="free_growth") for p in BREAKAGE]
+    x, w = np.polynomial.legendre.leggauss(128)
+    monkeypatch.setattr(absorber_module, "_GROWTH_X", 0.5 * (x + 1.0))
+    monkeypatch.setattr(absorber_module, "_GROWTH_W", 0.5 * w)
+    monkeypatch.setattr(absorber_module, "_GROWTH_X_LIST", (0.5 * (x + 1.0)).tolist())
+    monkeypatch.setattr(absorber_module, "_GROWTH_W_LIST", (0.5 * w).tolist())
+    after = [solve_density_absorber(p.params, absorber="free_growth") for p in BREAKAGE]
+    np.testing.assert_allclose(before, after, rtol=1e-10)
+
+
+def test_common_threshold_gives_m_and_unknown_closure_is_refused():
+    params = get_preset("fig2_neo_hookean")
+    assert predict_density(params, model="free_growth").n == params.m
+    assert "free_growth" in DENSITY_MODELS
+    with pytest.raises(ValueError, match="parameter absorber='nope' outside the allowed range"):
+        solve_density_absorber(get_preset("fig2_breakage"), absorber="nope")
+
+
+def test_the_absorber_grows_less_than_the_fraction_closure_where_the_gap_dominates():
+    # the mechanism (docs/beyond_si_theory.md): where the excess at the first cavitation (the gap
+    # part) dominates the ramp's, the free growth over the short window is a fraction of phi s/n;
+    # where the ramp dominates the two closures are within 50 % (at the absorber model's n)
+    from elastocav.theory.absorber import absorber_radius, excess_at_t_bar
+
+    for p in BREAKAGE:
+        params = p.params
+        a = _Arrays.of(params)
+        n = predict_density(params, model="absorber").n
+        v_cav = sphere_volume(params.R_cav)
+        grown = float(free_growth_volume(n, a, params.c_in)) - v_cav
+        fraction = float(sphere_volume(absorber_radius(n, a, params.c_in))) - v_cav
+        s_gap = -params.c0 * math.expm1(-(params.P_cav_min - params.P_inf) / params.c_in_kT)
+        gap_share = s_gap / (float(excess_at_t_bar(n, a)) - s_gap)
+        if gap_share > 2.0:  # br06 br10 br13 br17 br32 br39 br42: 0.08-0.57 when written
+            assert grown / fraction < 0.6, p.id
+        elif gap_share < 0.25:  # 0.86-1.52 when written
+            assert 0.8 < grown / fraction < 1.6, p.id
+
+
+def _errors(model, observable, points=TEST):
+    e, se = [], []
+    for p in points:
+        pred = predict_density(p.params, model=model)
+        value = pred.n if observable == "n" else pred.R_final
+        e.append(value / getattr(p, observable) - 1.0)
+        se.append(p.n_se if observable == "n" else np.hypot(p.R_mean_se, p.n_se / 3.0))
+    return np.array(e), np.array(se)
+
+
+def test_the_test_points_were_not_fitted():
+    assert len(TEST) == 20 and {p.batch for p in TEST} == {1, 2}
+    assert all(p.split == "test" for p in TEST)
+
+
+@pytest.mark.parametrize("observable", ["n", "R_mean"])
+def test_out_of_sample_errors_within_target_plus_sampling_error(observable):
+    e, se = _errors("free_growth", observable)
+    worst_target, median_target = (0.10, 0.05) if observable == "n" else (0.04, 0.02)
+    bad = [
+        (p.id, f"{x:+.1%}")
+        for p, x, s in zip(TEST, e, se, strict=True)
+        if abs(x) > worst_target + 2.5 * s
+    ]
+    assert not bad, f"{observable}: points beyond target + 2.5 se: {bad}"
+    assert np.median(np.abs(e)) <= median_target + 0.674 * np.median(se)
+
+
+#: The chi-square check's level: for a model without systematic error the sum exceeds this
+#: quantile in 1 % of draws of the references.
+CHI2_LEVEL = 0.99
+
+
+def _chi2(model, observable):
+    e, se = _errors(model, observable)
+    return float(np.sum((np.log1p(e) / se) ** 2)), stats.chi2.ppf(CHI2_LEVEL, len(TEST))
+
+
+@pytest.mark.parametrize("observable", ["n", "R_mean"])
+def test_no_systematic_error_beyond_the_sampling_error(observable):
+    chi2, limit = _chi2("free_growth", observable)  # 10.6 (n) and 22.2 (R) of 37.6 when written
+    assert chi2 <= limit, (observable, chi2)
+
+
+def test_the_chi_square_check_can_fail():
+    # the SI theory fails it by far; the absorber model's R (br17 +17 %, br39 +10 %, br42 +20 %,
+    # br11 +6 %) fails it too (44.6 of 37.6 when written)
+    assert _chi2("si", "n")[0] > 10 * _chi2("si", "n")[1]
+    chi2, limit = _chi2("absorber", "R_mean")
+    assert chi2 > limit
+
+
+def test_it_beats_the_fraction_closure_out_of_sample():
+    for observable in ("n", "R_mean"):
+        new, _ = _errors("free_growth", observable)
+        old, _ = _errors("absorber", observable)
+        assert np.max(np.abs(new)) < 0.6 * np.max(np.abs(old))
+        assert np.median(np.abs(new)) <= np.median(np.abs(old))
+
+
+def test_unchanged_where_the_closures_agree():
+    # the closure changes only n's absorber: a Neo-Hookean point is the same as for "absorber"
+    nh = _point("nh_fig2").params
+    assert dataclasses.asdict(predict_density(nh, model="free_growth")) == dataclasses.asdict(
+        predict_density(nh, model="absorber")
+    )
