@@ -140,7 +140,7 @@ def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
 def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
     """Rows of (model, setting, errors, wall time) for one parameter set."""
     from elastocav.reduced import density_dynamic_details, simulate_cell
-    from elastocav.theory import DENSITY_MODELS, predict_density
+    from elastocav.theory import DENSITY_MODELS
 
     params = get_preset(name)
     finest, coarser = spacings[-1], spacings[:-1]
@@ -172,10 +172,9 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         )
 
     for density_model in DENSITY_MODELS:
-        start = time.perf_counter()
-        pred = predict_density(params, model=density_model)
+        pred, wall = _timed_prediction(params, density_model)
         setting = {"density_model": density_model}
-        row("theory", setting, pred.n, pred.R_final, None, None, time.perf_counter() - start)
+        row("theory", setting, pred.n, pred.R_final, None, None, wall)
     for n_cells, rtol in ((8, 3e-2), (16, 1e-2), (24, 1e-3), (48, 1e-4)):
         start = time.perf_counter()
         d = density_dynamic_details(params, n_cells=n_cells, rtol=rtol)
@@ -524,18 +523,38 @@ def _knob_table(payload) -> str:
     return "\n".join(lines)
 
 
+#: Timed calls per theory row (after one warm-up call); the row records their median.
+THEORY_TIMING_CALLS = 7
+
+
+def _timed_prediction(params, density_model: str):
+    """(prediction, median wall time in s) of ``predict_density(params, model=density_model)``:
+    one warm-up call (first-call costs: numpy paths, the cavitation-time caches), then the median
+    of :data:`THEORY_TIMING_CALLS` calls, each with alpha moved by 1e-9 relative so that no cache
+    answers it. A single first call on a loaded machine varied 2-15 ms, which decided the runner's
+    choice between millisecond models."""
+    from elastocav.theory import predict_density
+
+    pred = predict_density(params, model=density_model)
+    times = []
+    for k in range(THEORY_TIMING_CALLS):
+        q = params.replace(alpha=params.alpha * (1.0 + 1e-9 * (k + 1)))
+        start = time.perf_counter()
+        predict_density(q, model=density_model)
+        times.append(time.perf_counter() - start)
+    return pred, float(np.median(times))
+
+
 def _refresh_theory_rows(payload: dict) -> dict:
     """The theory rows of every density model recomputed against the stored 3D references (the
     same arithmetic as :func:`measure`; milliseconds), the other measured rows kept."""
-    from elastocav.theory import DENSITY_MODELS, predict_density
+    from elastocav.theory import DENSITY_MODELS
 
     per_set = [r for r in payload["per_set"] if r["model"] != "theory"]
     for ref in payload["reference"]:
         params = get_preset(ref["set"])
         for density_model in DENSITY_MODELS:
-            start = time.perf_counter()
-            pred = predict_density(params, model=density_model)
-            wall = time.perf_counter() - start
+            pred, wall = _timed_prediction(params, density_model)
             per_set.append(
                 {
                     "set": ref["set"],

@@ -57,6 +57,9 @@ not cavitate hold their ramp volume at the final driving, the rest is in the n c
 .. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
    - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle
 
+**[A4u]** (model ``"free_growth"``) the same uptake without the cell's screening g (each droplet
+a single sink of capacitance 4 pi D R in the mean excess; :func:`final_mean_volume`).
+
 **[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
 :math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
 ramp's relaxation time :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}Dc_0)`
@@ -276,7 +279,11 @@ def solve_density_absorber_many(
 
 
 def generation_densities(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
+    params: Parameters,
+    *,
+    phi: float = ABSORBED_FRACTION,
+    absorber: str = "fraction",
+    screened: bool = True,
 ) -> tuple:
     r"""Cumulative densities N_1 <= N_2 <= ... (1/um^3) after each rate increase, Eq. [A7].
 
@@ -290,7 +297,8 @@ def generation_densities(
     generation); rate decreases and switches after the end of the quench add none. (With the full
     volume V_{k-1} no second generation appears on the Fig. 5 set, where the 3D solver finds one.)
     ``absorber`` picks the closure of N_1 (:func:`solve_density_absorber`); the later
-    generations use [A7] with ``phi`` for either.
+    generations use [A7] with ``phi`` for either, V_{k-1} from :func:`final_mean_volume` with
+    ``screened``.
     """
     densities = [solve_density_absorber(params, phi=phi, absorber=absorber)]
     if has_common_threshold(params) or not params.rate_changes:
@@ -304,7 +312,7 @@ def generation_densities(
         # the absorber the steeper profile sees: as in Eq. [A2], V_cav plus the fraction phi of
         # what the droplets have taken up (their mean volume at t_k, Eq. [A4])
         v_cav = float(sphere_volume(params.R_cav))
-        V_prev = final_mean_volume(densities[-1], params, until=t_k)
+        V_prev = final_mean_volume(densities[-1], params, until=t_k, screened=screened)
         R_prev = float(sphere_radius(v_cav + phi * max(V_prev - v_cav, 0.0)))
 
         def residual(n, a, linear_distribution=False, alpha_k=alpha_k, R_prev=R_prev):
@@ -363,12 +371,12 @@ def cell_screening(R, L):
     return _mean_depletion(R, L, 1.0 / 6.0) * 3.0 * R / L**3
 
 
-def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
+def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end, screened=True) -> float:
     """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid.
 
     Plain floats (a scalar loop of ``len(S) - 1`` steps; numpy's per-call overhead would dominate),
     with :func:`cell_screening` written out in the loop on the cell's precomputed powers of L
-    (the same arithmetic, operation by operation).
+    (the same arithmetic, operation by operation). ``screened=False``: g = 1 (Eq. [A4u]).
     """
     steps = len(S) - 1
     S = [float(x) for x in S]
@@ -385,18 +393,21 @@ def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
         n_now = max(n * ramp, 1e-300)
         R = min((3.0 * (v_cav + A / (n_now * c_in)) / four_pi) ** third, R_max)
         R2, R3 = R**2, R**3
-        g = (
-            screen
-            * (
-                R2 * (L3 - R3) / 3.0
-                - (L5 - R**5) / 5.0
-                + 2.0 * L3 * ((L3 - R3) / (3.0 * R) - (L2 - R2) / 2.0)
-            )
-            * 3.0
-            * R
-            / L3
-        )  # cell_screening(R, L)
-        lam = sink * R * n_now / g
+        if screened:
+            g = (
+                screen
+                * (
+                    R2 * (L3 - R3) / 3.0
+                    - (L5 - R**5) / 5.0
+                    + 2.0 * L3 * ((L3 - R3) / (3.0 * R) - (L2 - R2) / 2.0)
+                )
+                * 3.0
+                * R
+                / L3
+            )  # cell_screening(R, L)
+            lam = sink * R * n_now / g
+        else:
+            lam = sink * R * n_now
         # exact step of A' = lam (S - A) with S linear: A -> S - S'/lam + (A - S + S'/lam) e^(-lam h)
         lag = (S[i + 1] - S[i]) / (h * lam)
         A = max(S[i + 1] - lag + (A - S[i] + lag) * exp(-lam * h), 0.0)
@@ -458,7 +469,12 @@ def _first_cavitation_time(params: Parameters) -> float:
 
 
 def final_mean_volume(
-    n: float, params: Parameters, *, steps: int = 100, until: float | None = None
+    n: float,
+    params: Parameters,
+    *,
+    steps: int = 100,
+    until: float | None = None,
+    screened: bool = True,
 ) -> float:
     r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
 
@@ -481,6 +497,13 @@ def final_mean_volume(
     The droplets that did not cavitate hold their ramp volume at the final driving
     (:func:`_mean_small_volume`, Breakage) and that material is not available. ``until``: the
     mean volume at that time instead of the end of the protocol.
+
+    **[A4u]** ``screened=False`` (model ``"free_growth"``): the bare capacitance, g = 1,
+    :math:`\lambda = 4\pi D R(t) n(t)`: each droplet takes up the mean excess as a single sink. The
+    screening 1/g is a property of the steady profile in a regular cell with a no-flux wall at L;
+    while the diffusion field has not crossed the cell (D t_final/L^2 of order 1-10: fast quenches,
+    slow diffusion) the droplet sees the undepleted far field, and in the 3D runs the dilute
+    excess at the end is the single-sink lag, not the cell's (``docs/beyond_si_theory.md``).
     """
     protocol = CoolingProtocol.from_parameters(params)
     c_in, kT = params.c_in, params.c_in_kT
@@ -508,7 +531,7 @@ def final_mean_volume(
         if not common:
             g_final = P_cav + kT * math.log1p(excess / (p_inf * (params.c0 - params.delta_c)))
             small = max(params.m - n, 0.0) * c_in * _mean_small_volume(params, n, g_final)
-        A = _absorbed(raw - small, n, params.D, c_in, v_cav, L, t_cav, t_full, t_end)
+        A = _absorbed(raw - small, n, params.D, c_in, v_cav, L, t_cav, t_full, t_end, screened)
         excess = max(raw[-1] - small - A, 0.0)
     return v_cav + max(A, 0.0) / (n * c_in)
 
@@ -523,18 +546,23 @@ def mean_radius(V_mean, polydispersity: float = POLYDISPERSITY):
 
 
 def predict_density_absorber(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
+    params: Parameters,
+    *,
+    phi: float = ABSORBED_FRACTION,
+    absorber: str = "fraction",
+    screened: bool = True,
 ) -> DensityPrediction:
     """The absorber model's prediction: n (Eq. [A3]), final radius (Eq. [A4]) and the SI's times.
 
     ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
-    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`).
+    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`);
+    ``screened``: the uptake of Eq. [A4] with the cell screening g (default) or without ([A4u]).
     """
-    n = generation_densities(params, phi=phi, absorber=absorber)[-1]
+    n = generation_densities(params, phi=phi, absorber=absorber, screened=screened)[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
-    v_final = final_mean_volume(n, params)
+    v_final = final_mean_volume(n, params, screened=screened)
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
@@ -549,5 +577,6 @@ def predict_density_absorber(
 
 def predict_density_free_growth(params: Parameters) -> DensityPrediction:
     """Model ``"free_growth"``: :func:`predict_density_absorber` with the free-growth absorber of
-    Eq. [A2g] (no fitted constant in n; [A5]'s polydispersity and [A7]'s phi as for ``"absorber"``)."""
-    return predict_density_absorber(params, absorber="free_growth")
+    Eq. [A2g] and the unscreened uptake of Eq. [A4u] (no fitted constant in n or in the uptake;
+    [A5]'s polydispersity and [A7]'s phi as for ``"absorber"``)."""
+    return predict_density_absorber(params, absorber="free_growth", screened=False)

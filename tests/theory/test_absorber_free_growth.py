@@ -13,7 +13,6 @@ systematic error the test points' (log error / se)^2 sum to a chi-square variabl
 freedom (its 99 % quantile; the se are conservative, Poisson floors, so the sum sits below N).
 """
 
-import dataclasses
 import math
 
 import numpy as np
@@ -26,8 +25,10 @@ from elastocav.ensemble import load_reference_ensemble
 from elastocav.geometry import sphere_volume
 from elastocav.theory import DENSITY_MODELS, predict_density
 from elastocav.theory.absorber import (
+    final_mean_volume,
     free_growth_residual,
     free_growth_volume,
+    mean_radius,
     solve_density_absorber,
     solve_density_absorber_many,
 )
@@ -183,7 +184,7 @@ def _chi2(model, observable):
 
 @pytest.mark.parametrize("observable", ["n", "R_mean"])
 def test_no_systematic_error_beyond_the_sampling_error(observable):
-    chi2, limit = _chi2("free_growth", observable)  # 10.6 (n) and 22.2 (R) of 37.6 when written
+    chi2, limit = _chi2("free_growth", observable)  # 10.6 (n) and 7.6 (R) of 37.6 when written
     assert chi2 <= limit, (observable, chi2)
 
 
@@ -195,6 +196,28 @@ def test_the_chi_square_check_can_fail():
     assert chi2 > limit
 
 
+def _uptake_errors(screened):
+    """R of Eqs. [A4]-[A5] at the 3D n (n's error removed) against the 3D R, every Breakage point."""
+    e, se = [], []
+    for p in BREAKAGE:
+        V = final_mean_volume(p.n, p.params, screened=screened)
+        e.append(float(mean_radius(V)) / p.R_mean - 1.0)
+        se.append(p.R_mean_se)
+    return np.array(e), np.array(se)
+
+
+def test_the_unscreened_uptake_gives_the_final_radius_at_the_3d_density():
+    # [A4u]: within 2.5 se of the 3D mean radius at every Breakage point (1.4 % at most when
+    # written); the cell-screened uptake of [A4] is 10 % too large at br03 (fit), 5 % at br11 and
+    # br39, where D t_final / L^2 is 2-10
+    e, se = _uptake_errors(screened=False)
+    assert np.all(np.abs(e) <= 2.5 * se), [
+        p.id for p, x, s in zip(BREAKAGE, e, se, strict=True) if abs(x) > 2.5 * s
+    ]
+    e, se = _uptake_errors(screened=True)
+    assert np.sum(np.abs(e) > 2.5 * se) >= 2
+
+
 def test_it_beats_the_fraction_closure_out_of_sample():
     for observable in ("n", "R_mean"):
         new, _ = _errors("free_growth", observable)
@@ -203,9 +226,10 @@ def test_it_beats_the_fraction_closure_out_of_sample():
         assert np.median(np.abs(new)) <= np.median(np.abs(old))
 
 
-def test_unchanged_where_the_closures_agree():
-    # the closure changes only n's absorber: a Neo-Hookean point is the same as for "absorber"
+def test_neo_hookean_differs_only_in_the_uptake():
+    # one growth threshold: n = m for both models; the final radius differs by the uptake only
     nh = _point("nh_fig2").params
-    assert dataclasses.asdict(predict_density(nh, model="free_growth")) == dataclasses.asdict(
-        predict_density(nh, model="absorber")
-    )
+    free, fraction = (predict_density(nh, model=m) for m in ("free_growth", "absorber"))
+    assert free.n == fraction.n == nh.m
+    assert free.V_final == final_mean_volume(nh.m, nh, screened=False)
+    assert fraction.V_final == final_mean_volume(nh.m, nh, screened=True)
