@@ -60,6 +60,10 @@ not cavitate hold their ramp volume at the final driving, the rest is in the n c
 **[A4u]** (model ``"free_growth"``) the same uptake without the cell's screening g (each droplet
 a single sink of capacitance 4 pi D R in the mean excess; :func:`final_mean_volume`).
 
+**[A5g]** (model ``"free_growth"``, several generations) every droplet grows as a single sink in the
+same mean excess from its cavitation on; the mean radius is the generations' number-weighted mean
+(:func:`generation_radii`), not the mean-volume radius of a multimodal distribution.
+
 **[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
 :math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
 ramp's relaxation time :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}Dc_0)`
@@ -119,6 +123,7 @@ __all__ = [
     "free_growth_residual",
     "free_growth_volume",
     "generation_densities",
+    "generation_radii",
     "kinetic_cavitation_time",
     "mean_radius",
     "predict_density_absorber",
@@ -303,12 +308,7 @@ def generation_densities(
     densities = [solve_density_absorber(params, phi=phi, absorber=absorber)]
     if has_common_threshold(params) or not params.rate_changes:
         return tuple(densities)
-    t_end = CoolingProtocol.from_parameters(params).t_final
-    alpha_max = params.alpha
-    for t_k, alpha_k in params.rate_changes:
-        if t_k >= t_end or alpha_k <= alpha_max:
-            continue
-        alpha_max = alpha_k
+    for t_k, alpha_k in _rate_increases(params):
         # the absorber the steeper profile sees: as in Eq. [A2], V_cav plus the fraction phi of
         # what the droplets have taken up (their mean volume at t_k, Eq. [A4])
         v_cav = float(sphere_volume(params.R_cav))
@@ -323,6 +323,75 @@ def generation_densities(
         n_k = _solve_one(params, False, True, residual)
         densities.append(max(densities[-1], n_k))
     return tuple(densities)
+
+
+def _rate_increases(params: Parameters) -> list:
+    """(t_k, alpha_k) of the rate changes that can start a generation ([A7]): increases above every
+    earlier rate, before the end of the quench."""
+    t_end = CoolingProtocol.from_parameters(params).t_final
+    out, alpha_max = [], params.alpha
+    for t_k, alpha_k in params.rate_changes:
+        if t_k < t_end and alpha_k > alpha_max:
+            alpha_max = alpha_k
+            out.append((t_k, alpha_k))
+    return out
+
+
+def generation_radii(params: Parameters, densities, *, steps: int = 400) -> tuple:
+    r"""Radii (um) at the end of the protocol of the droplets of each generation, Eq. [A5g].
+
+    The uptake of Eq. [A4u] (single sinks) with the density of sinks n(t) of the generations:
+    N_1 rising linearly over [t_cav, t_bar] (shifted by [A6]'s lag, as in [A4]), N_k from the rate
+    increase t_k that started generation k on. Every cavitated droplet, whenever it cavitated,
+    grows as a single sink in the same mean excess E(t) = S(t) - A(t):
+    :math:`R\,\dot R = D E(t)/c_\mathrm{in}`, so
+
+    .. math:: R_i^2(t_\mathrm{final}) = R_\mathrm{cav}^2 + rac{2D}{c_\mathrm{in}}\int_{t_i}^{t_\mathrm{final}} E\,\mathrm dt
+
+    with t_i = t_k for generation k >= 2 and, for the first, the mean of R over t_i uniform in the
+    window (16-node Gauss-Legendre). E on ``steps`` exact exponential steps, its integral by the
+    trapezoidal rule. ``densities``: :func:`generation_densities`. Breakage laws.
+    """
+    protocol = CoolingProtocol.from_parameters(params)
+    c_in, kT, D = params.c_in, params.c_in_kT, params.D
+    p_inf = math.exp(params.material.cavitated_pressure() / kT)
+    v_cav = float(sphere_volume(params.R_cav))
+    t_end = protocol.t_final
+    t_si = _first_cavitation_time(params)
+    delay = kinetic_cavitation_time(params) - t_si
+    t_cav = min(t_si + delay, t_end)
+    t_full = min(float(t_bar(densities[0], params)) + delay, t_end)
+    starts = [t for t, _ in _rate_increases(params)][: len(densities) - 1]
+    times = np.linspace(t_cav, t_end, steps + 1)
+    h = (t_end - t_cav) / steps
+    supply = (params.c0 - p_inf * np.asarray(protocol.c_sat(times), dtype=float)).tolist()
+
+    def sinks(t):
+        n = densities[0] * (min(1.0, (t - t_cav) / (t_full - t_cav)) if t_full > t_cav else 1.0)
+        for t_k, n_k in zip(starts, densities[1:], strict=True):
+            if t >= t_k:
+                n = n_k
+        return max(n, 1e-300)
+
+    A, excess = 0.0, [supply[0]]
+    for i in range(steps):
+        n = sinks(t_cav + (i + 0.5) * h)
+        R = (3.0 * (v_cav + A / (n * c_in)) / (4.0 * math.pi)) ** (1.0 / 3.0)
+        lam = 4.0 * math.pi * D * R * n
+        S0, S1 = supply[i] - n * c_in * v_cav, supply[i + 1] - n * c_in * v_cav
+        lag = (S1 - S0) / (h * lam)
+        A = max(S1 - lag + (A - S0 + lag) * math.exp(-lam * h), 0.0)
+        excess.append(max(S1 - A, 0.0))
+    E = np.asarray(excess)
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (E[1:] + E[:-1]) * h)])
+
+    def radius(t_i):
+        grown = integral[-1] - np.interp(t_i, times, integral)
+        return np.sqrt(params.R_cav**2 + 2.0 * D / c_in * grown)
+
+    window = t_cav + (t_full - t_cav) * 0.5 * (_GL16_X + 1.0)
+    first = float(0.5 * np.sum(_GL16_W * radius(window)))
+    return (first, *(float(radius(t_k)) for t_k in starts))
 
 
 def _mean_depletion(R, L, k):
@@ -559,10 +628,19 @@ def predict_density_absorber(
     ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`);
     ``screened``: the uptake of Eq. [A4] with the cell screening g (default) or without ([A4u]).
     """
-    n = generation_densities(params, phi=phi, absorber=absorber, screened=screened)[-1]
+    densities = generation_densities(params, phi=phi, absorber=absorber, screened=screened)
+    n = densities[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
     v_final = final_mean_volume(n, params, screened=screened)
+    r_final = float(mean_radius(v_final))
+    if not screened and n > densities[0]:
+        # several generations ([A5g]): the number-weighted mean of their radii, not the
+        # mean-volume radius of a multimodal distribution
+        weights = np.diff(np.r_[0.0, densities]) / n
+        radii = np.asarray(generation_radii(params, densities))
+        r_final = float(np.sum(weights * radii) * (1.0 - POLYDISPERSITY**2))
+        v_final = float(np.sum(weights * sphere_volume(radii)))
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
@@ -570,7 +648,7 @@ def predict_density_absorber(
         t_bar=tb,
         t_cav=t_cav,
         V_final=v_final,
-        R_final=float(mean_radius(v_final)),
+        R_final=r_final,
         threshold_limited=bool(limited),
     )
 

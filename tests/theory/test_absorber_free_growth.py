@@ -25,9 +25,12 @@ from elastocav.ensemble import load_reference_ensemble
 from elastocav.geometry import sphere_volume
 from elastocav.theory import DENSITY_MODELS, predict_density
 from elastocav.theory.absorber import (
+    POLYDISPERSITY,
     final_mean_volume,
     free_growth_residual,
     free_growth_volume,
+    generation_densities,
+    generation_radii,
     mean_radius,
     solve_density_absorber,
     solve_density_absorber_many,
@@ -233,3 +236,40 @@ def test_neo_hookean_differs_only_in_the_uptake():
     assert free.n == fraction.n == nh.m
     assert free.V_final == final_mean_volume(nh.m, nh, screened=False)
     assert fraction.V_final == final_mean_volume(nh.m, nh, screened=True)
+
+
+def test_one_generation_keeps_the_mean_volume_radius():
+    # [A5g] applies only where a rate increase started a generation; elsewhere R is [A5]'s
+    for point_id in ("br00", "br17", "multi_fast_slow"):
+        params = _point(point_id).params
+        pred = predict_density(params, model="free_growth")
+        assert pred.R_final == float(mean_radius(final_mean_volume(pred.n, params, screened=False)))
+
+
+def test_generations_mean_radius_against_3d():
+    # the two protocols with a second generation are fit points (no test point has one): no
+    # constant of [A5g] was fitted on them; tolerance as for the test points, target 4 % + 2.5 se.
+    # The mean-volume radius of [A5] (+36 % for the triple quench) fails it.
+    for point_id in ("multi_fig5_double", "multi_si_triple"):
+        p = _point(point_id)
+        pred = predict_density(p.params, model="free_growth")
+        se = np.hypot(p.R_mean_se, p.n_se / 3.0)
+        assert abs(pred.R_final / p.R_mean - 1.0) <= 0.04 + 2.5 * se, point_id
+        assert len(generation_densities(p.params, absorber="free_growth", screened=False)) > 1
+    p = _point("multi_si_triple")
+    mean_volume = float(mean_radius(final_mean_volume(p.n, p.params, screened=False)))
+    assert abs(mean_volume / p.R_mean - 1.0) > 0.04 + 2.5 * np.hypot(p.R_mean_se, p.n_se / 3.0)
+
+
+def test_generation_radii_follow_the_3d_generations():
+    # the 3D droplets of each generation (cavitation time before / after the rate increase at
+    # 960 s), all seeds of the shipped point, against generation_radii: Fig. 5's two generations
+    # within 5 % (3D 8.41 and 4.85 um when written; model 8.18 and 4.95 before the 1 - sigma^2
+    # of [A5])
+    p = _point("multi_fig5_double")
+    times = np.concatenate([r["cavitation_times"] for r in p.record["runs"]])
+    radii = np.concatenate([r["radii"] for r in p.record["runs"]])
+    measured = [radii[times < 960.0].mean(), radii[times >= 960.0].mean()]
+    densities = generation_densities(p.params, absorber="free_growth", screened=False)
+    model = np.asarray(generation_radii(p.params, densities)) * (1.0 - POLYDISPERSITY**2)
+    np.testing.assert_allclose(model, measured, rtol=0.05)
