@@ -264,7 +264,7 @@ def test_generations_mean_radius_against_3d():
 def test_generation_radii_follow_the_3d_generations():
     # the 3D droplets of each generation (cavitation time before / after the rate increase at
     # 960 s), all seeds of the shipped point, against generation_radii: Fig. 5's two generations
-    # within 5 % (3D 8.41 and 4.85 um when written; model 8.18 and 4.95 before the 1 - sigma^2
+    # within 5 % (3D 8.41 and 4.85 um when written; model 8.20 and 4.94 before the 1 - sigma^2
     # of [A5])
     p = _point("multi_fig5_double")
     times = np.concatenate([r["cavitation_times"] for r in p.record["runs"]])
