@@ -634,8 +634,6 @@ def predict_density_absorber(
     n = densities[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
-    v_final = final_mean_volume(n, params, screened=screened)
-    r_final = float(mean_radius(v_final))
     if not screened and n > densities[0]:
         # several generations ([A5g]): the number-weighted mean of their radii, not the
         # mean-volume radius of a multimodal distribution
@@ -643,6 +641,9 @@ def predict_density_absorber(
         radii = np.asarray(generation_radii(params, densities))
         r_final = float(np.sum(weights * radii) * (1.0 - POLYDISPERSITY**2))
         v_final = float(np.sum(weights * sphere_volume(radii)))
+    else:
+        v_final = final_mean_volume(n, params, screened=screened)
+        r_final = float(mean_radius(v_final))
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
