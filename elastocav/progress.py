@@ -12,9 +12,12 @@ stay clean); ``enabled=False`` (the command line's ``--no-progress``) silences t
 
 from __future__ import annotations
 
+import functools
 import sys
+from typing import TYPE_CHECKING
 
-from tqdm.auto import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = ["progress_bar", "progress_enabled"]
 
@@ -27,15 +30,23 @@ def progress_enabled(enabled: bool | None = None) -> bool:
     return bool(isatty and isatty())
 
 
-class _Bar(tqdm):
-    """tqdm with an ``eta`` field: the time left in s with one decimal, ``?`` before any rate."""
+@functools.cache
+def _bar_class() -> type:
+    """tqdm with an ``eta`` field: the time left in s with one decimal, ``?`` before any rate.
 
-    @property
-    def format_dict(self):
-        d = super().format_dict
-        rate = d.get("rate") or (d["n"] / d["elapsed"] if d["n"] and d["elapsed"] else None)
-        d["eta"] = f"{(d['total'] - d['n']) / rate:.1f} s" if rate and d["total"] else "?"
-        return d
+    Made on the first bar: importing tqdm.auto costs ~40 ms of start-up, which a command that
+    only asks :func:`progress_enabled` (``elastocav run`` with the theory) does not need."""
+    from tqdm.auto import tqdm
+
+    class _Bar(tqdm):
+        @property
+        def format_dict(self):
+            d = super().format_dict
+            rate = d.get("rate") or (d["n"] / d["elapsed"] if d["n"] and d["elapsed"] else None)
+            d["eta"] = f"{(d['total'] - d['n']) / rate:.1f} s" if rate and d["total"] else "?"
+            return d
+
+    return _Bar
 
 
 def _format(total: float | None, unit: str) -> str:
@@ -59,7 +70,7 @@ def progress_bar(
     enabled: bool | None = None,
     leave: bool = False,
     initial: float = 0,
-) -> _Bar:
+) -> tqdm:
     """A tqdm bar in the package's format.
 
     Args:
@@ -75,7 +86,7 @@ def progress_bar(
         The bar: call ``update(delta)`` (or set ``n`` and ``refresh()``) and ``close()``; it is also
         a context manager.
     """
-    return _Bar(
+    return _bar_class()(
         total=total,
         initial=initial,
         desc=description,

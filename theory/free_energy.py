@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from elastocav.parameters import Parameters
 
@@ -66,6 +65,9 @@ def stationary_states(
     the jump of the Breakage law at R_cav the sign change from negative to positive is the unstable
     top of the cavitation barrier.
     """
+    # lazy: scipy.optimize costs ~0.1 s of start-up of every command that imports the theory
+    from scipy.optimize import brentq
+
     material = params.material
 
     def pressure(R):

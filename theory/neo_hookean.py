@@ -43,8 +43,6 @@ Everything here holds for any law whose growth threshold is one pressure shared 
 
 from __future__ import annotations
 
-from scipy.optimize import brentq
-
 from elastocav.geometry import sphere_radius, sphere_volume
 from elastocav.kinetics import equilibrium_concentration
 from elastocav.materials import UnsupportedModelError
@@ -108,6 +106,9 @@ def quasi_static_final_radius(params: Parameters, n: float | None = None) -> flo
     def balance(R):
         c_eq = float(equilibrium_concentration(material.pressure(R), c_final, params.c_in_kT))
         return c_eq + n * params.c_in * float(sphere_volume(R)) - total
+
+    # lazy: scipy.optimize costs ~0.1 s of start-up that the Breakage scenes never use
+    from scipy.optimize import brentq
 
     R_hi = float(sphere_radius(total / (n * params.c_in)))  # all material in the droplets
     return float(brentq(balance, params.R_cav, R_hi, xtol=1e-12, rtol=1e-14))
