@@ -325,10 +325,20 @@ def test_prediction_cache_gives_the_same_map(tmp_path, monkeypatch):
     def no_recomputation(model, point):
         raise AssertionError(f"{model} recomputed at {point.id}")
 
+    def no_refit(*args):
+        raise AssertionError("hyperparameters refitted")
+
     with monkeypatch.context() as m:
         m.setattr(error_map_module, "_predict", no_recomputation)
+        m.setattr(error_map_module, "fit_hyperparameters", no_refit)
         cached = ErrorMap(ensemble, models=("theory:si",), cache=True)
         assert cached.estimate(params, "theory:si", "density") == expected
+        kriging, computed = (
+            cached.kriging("theory:si", "density"),
+            plain.kriging("theory:si", "density"),
+        )
+        assert (kriging.signal, kriging.length) == (computed.signal, computed.length)
+        assert not kriging.borrowed  # its own fit, stored, not another group's
     path.write_text("{not json")
     assert (
         ErrorMap(ensemble, models=("theory:si",), cache=True).estimate(

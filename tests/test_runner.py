@@ -224,21 +224,39 @@ def test_run_command_lists_the_runner_models():
     assert list(MODELS) == [m.value for m in Model]
 
 
-def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path):
+#: What a theory run of `elastocav run` must not import (bench/bench_runner.md: start-up costs):
+#: the 3D solver (numba), the cell model, matplotlib (no picture), scipy's optimize (~0.1 s; the
+#: Breakage theory needs no brentq), spatial and sparse (~0.25 s; the error map's distances are
+#: numpy's) and tqdm (~40 ms; no bar is drawn).
+_NOT_LOADED_BY_A_THEORY_RUN = (
+    "matplotlib",
+    "numba",
+    "elastocav.validation",
+    "elastocav.reduced",
+    "scipy.optimize",
+    "scipy.spatial",
+    "scipy.sparse",
+    "tqdm",
+)
+
+
+@pytest.mark.parametrize("accuracy", ["0.3", "0.1"])
+def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path, accuracy):
     """The start-up of `elastocav run` (issue 11: well under 1 s for the default scene): a scene
-    the theory answers imports no 3D solver (numba), no cell model and no matplotlib (the theory
-    has no picture). A fresh interpreter, as the command starts."""
+    the theory answers imports none of :data:`_NOT_LOADED_BY_A_THEORY_RUN`. A fresh
+    interpreter, as the command starts (the first with this test session's cache folder may
+    be a cold one, the second finds it warm: both paths load the same)."""
     import subprocess
     import sys
 
     code = (
         "import sys; from elastocav.app.cli import main; "
-        f"status = main(['run', '--no-progress', '--out', {str(tmp_path / 'run.h5')!r}]); "
-        "print(status, *(m in sys.modules for m in "
-        "('matplotlib', 'numba', 'elastocav.validation', 'elastocav.reduced')))"
+        f"status = main(['run', '--no-progress', '--accuracy', '{accuracy}', "
+        f"'--out', {str(tmp_path / 'run.h5')!r}]); "
+        f"print(status, *(m in sys.modules for m in {_NOT_LOADED_BY_A_THEORY_RUN!r}))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
-    assert out.splitlines()[-1] == "0 False False False False"
+    assert out.splitlines()[-1] == "0" + " False" * len(_NOT_LOADED_BY_A_THEORY_RUN)
     assert (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()

@@ -1,8 +1,9 @@
 """The command line's cache folder: what a command would otherwise recompute on every start.
 
 Two things live there, each keyed so that a stale entry cannot be used: the theory's predictions
-at the reference ensemble's design points (:mod:`elastocav.app.error_map`, one file per hash of
-the package's source) and pint's parsed unit definitions (:mod:`elastocav.app.scene`, pint's own
+at the reference ensemble's design points and the error map's fitted kriging hyperparameters
+(:mod:`elastocav.app.error_map`, one file per hash of the package's source; a fit under the hash
+of its inputs) and pint's parsed unit definitions (:mod:`elastocav.app.scene`, pint's own
 cache, keyed by the hash of its definition files). Deleting the folder costs only time.
 """
 

@@ -49,7 +49,12 @@ the design points with today's code, the cell model's are the ones stored in the
 run, so :func:`default_error_map` keeps the predictions in a cache file
 (:func:`elastocav.app.cache.cache_dir`) named by :func:`code_fingerprint`, a hash of the package's source and of the numpy and scipy versions:
 any change of the code starts a new file, and each prediction is stored under its model and the
-hash of its parameter set, so that added design points are computed and added.
+hash of its parameter set, so that added design points are computed and added. The same file keeps
+each group's fitted hyperparameters (the likelihood's grid search, :func:`fit_hyperparameters`,
+costs as much again) under the hash of the fit's inputs, so that a warm start only inverts the
+covariance and evaluates the kernel (bench/bench_runner.md). The map imports nothing of scipy but
+its version string: scipy.spatial and its dependencies would cost ``elastocav run`` more start-up
+than everything else it does for a theory answer.
 """
 
 from __future__ import annotations
@@ -66,12 +71,11 @@ from pathlib import Path
 
 import numpy as np
 import scipy
-from scipy.spatial.distance import cdist
 
 try:  # optional (extra "fast"): see _one_blas_thread
-    from threadpoolctl import threadpool_limits
+    from threadpoolctl import ThreadpoolController
 except ImportError:  # pragma: no cover - numpy alone gives the same numbers
-    threadpool_limits = None
+    ThreadpoolController = None
 
 import elastocav
 import elastocav.theory
@@ -174,6 +178,18 @@ def matern52(distance, length):
     return (1.0 + r + r * r / 3.0) * np.exp(-r)
 
 
+def _distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Euclidean distances between the rows of A and B, the squares summed coordinate by
+    coordinate in order: the bits of scipy.spatial.distance.cdist (checked on 200 random 34 x 5
+    sets of 4, 6 and 8 coordinates; numpy's pairwise ``sum(axis=-1)`` differs in the last bit from
+    8 coordinates on), without importing scipy.spatial (~0.25 s of ``elastocav run``'s start-up,
+    more than the rest of a theory run)."""
+    squares = np.zeros((len(A), len(B)))
+    for k in range(A.shape[1]):
+        squares = squares + (A[:, None, k] - B[None, :, k]) ** 2
+    return np.sqrt(squares)
+
+
 def restricted_log_likelihood(signal, length, distances, y, noise) -> np.ndarray:
     r"""Log marginal likelihood of the data y with the constant mean integrated out (flat prior).
 
@@ -227,14 +243,20 @@ def fit_hyperparameters(distances, y, noise, *, nodes: int = 25, refinements: in
     return float(np.exp(best[0])), float(np.exp(best[1]))
 
 
+@functools.cache
+def _blas_controller():
+    """threadpoolctl's view of the loaded BLAS libraries, looked up once per process (3-4 ms)."""
+    return ThreadpoolController()
+
+
 def _one_blas_thread():
     """One BLAS thread for the kriging's 20-50 point matrices: from n = 32 on, LAPACK's blocked
     eigensolver hands work to OpenBLAS's threads, and on a busy machine each hand-off waits for a
     scheduler slice (measured 31 ms instead of 0.15 ms per 34 x 34 eigh at load 5 on 2 cores).
     Same arithmetic either way."""
-    if threadpool_limits is None:  # pragma: no cover
+    if ThreadpoolController is None:  # pragma: no cover
         return contextlib.nullcontext()
-    return threadpool_limits(1, user_api="blas")
+    return _blas_controller().limit(limits=1, user_api="blas")
 
 
 @dataclass(frozen=True)
@@ -265,17 +287,21 @@ class Kriging:
         y: log errors at the points (k).
         noise: variance of each y (k): the 3D answer's relative standard error squared.
         hyperparameters: (signal, length) to use instead of fitting them (borrowed).
+        fit: what fits them otherwise, called as ``fit(distances, y, noise)`` (default
+            :func:`fit_hyperparameters`; the error map's cache passes its stored fits).
     """
 
-    def __init__(self, X, y, noise, hyperparameters: tuple[float, float] | None = None):
+    def __init__(
+        self, X, y, noise, hyperparameters: tuple[float, float] | None = None, *, fit=None
+    ):
         self.X = np.asarray(X, float)
         self.y = np.asarray(y, float)
         self.noise = np.maximum(np.asarray(noise, float), _NOISE_FLOOR)
         self.borrowed = hyperparameters is not None
-        D = cdist(self.X, self.X)
+        D = _distances(self.X, self.X)
         with _one_blas_thread():
             if hyperparameters is None:
-                hyperparameters = fit_hyperparameters(D, self.y, self.noise)
+                hyperparameters = (fit or fit_hyperparameters)(D, self.y, self.noise)
             self.signal, self.length = (float(h) for h in hyperparameters)
             K = self.signal**2 * matern52(D, self.length) + np.diag(self.noise)
             self._Kinv = np.linalg.inv(K)
@@ -288,7 +314,7 @@ class Kriging:
     def predict(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Predictive mean and standard deviation of the log error at the rows of ``x`` (scaled)."""
         x = np.atleast_2d(np.asarray(x, float))
-        ks = self.signal**2 * matern52(cdist(x, self.X), self.length)
+        ks = self.signal**2 * matern52(_distances(x, self.X), self.length)
         mean = self.mean + ks @ self._weights
         u = 1.0 - ks @ self._Kinv1
         var = self.signal**2 - np.einsum("ij,jk,ik->i", ks, self._Kinv, ks) + u * u / self._A
@@ -439,7 +465,8 @@ class ErrorMap:
             elif len(points) < 2:
                 return None
         scaled = (X - lo) / np.where(hi > lo, hi - lo, 1.0)
-        kriging = Kriging(scaled, y[ok], noise, hyperparameters)
+        fit = None if self._cache is None else self._cache.fit
+        kriging = Kriging(scaled, y[ok], noise, hyperparameters, fit=fit)
         gmap = _GroupMap(kriging, lo, hi, tuple(p.id for p in points))
         self._maps[key] = gmap
         if self._cache is not None:
@@ -504,20 +531,30 @@ def code_fingerprint() -> str:
 
 
 class _PredictionCache:
-    """The theory's predictions at design points, in one JSON file per code fingerprint."""
+    """The theory's predictions at design points and the kriging's fitted hyperparameters, in one
+    JSON file per code fingerprint.
+
+    A fit is stored under the hash of its exact inputs (distances, log errors, noise): the same
+    inputs give the same maximum, so a stored fit returns :func:`fit_hyperparameters`'s answer to
+    the bit (JSON keeps a float's repr), and new points or new predictions make a new key.
+    """
 
     def __init__(self):
         folder = cache_dir()
         self.path = None if folder is None else folder / f"error_map_{code_fingerprint()[:24]}.json"
         self.entries: dict[str, dict] = {}
+        self.fits: dict[str, list[float]] = {}
         self.dirty = False
         if self.path is not None:
             try:
                 data = json.loads(self.path.read_text())
                 if data.get("code") == code_fingerprint():
                     self.entries = dict(data["predictions"])
-            except (OSError, ValueError, KeyError, TypeError, AttributeError):
-                pass  # no file yet, or a broken one: recompute
+                    self.fits = {
+                        str(k): [float(v[0]), float(v[1])] for k, v in data["fits"].items()
+                    }
+            except (OSError, ValueError, KeyError, TypeError, AttributeError, IndexError):
+                self.entries, self.fits = {}, {}  # no file yet, or a broken one: recompute
 
     @staticmethod
     def _key(model: str, point) -> str:
@@ -531,6 +568,19 @@ class _PredictionCache:
             self.dirty = True
         return self.entries[key]
 
+    def fit(self, distances, y, noise) -> tuple[float, float]:
+        """:func:`fit_hyperparameters`, stored under the hash of its inputs."""
+        digest = hashlib.sha256()
+        for array in (distances, y, noise):
+            array = np.ascontiguousarray(array, dtype=float)
+            digest.update(repr(array.shape).encode() + array.tobytes())
+        key = digest.hexdigest()
+        if key not in self.fits:
+            self.fits[key] = list(fit_hyperparameters(distances, y, noise))
+            self.dirty = True
+        signal, length = self.fits[key]
+        return signal, length
+
     def save(self) -> None:
         if self.path is None or not self.dirty:
             return
@@ -542,6 +592,7 @@ class _PredictionCache:
                     "kind": "elastocav.error_map_cache",
                     "code": code_fingerprint(),
                     "predictions": self.entries,
+                    "fits": self.fits,
                 },
                 indent=None,
             )
