@@ -20,7 +20,8 @@ The floor: a bare interpreter that imports numpy and h5py (what writing the .h5 
 
     python bench/bench_runner.py [--before REV] [--repeat 7] [--write]
 
-``--write`` writes the tables to ``bench/bench_runner.md`` (atomically) besides printing them.
+``--write`` appends the run's tables to ``bench/bench_runner.md`` (rewritten atomically; earlier
+runs, e.g. at other machine loads, are kept) besides printing them.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from elastocav.storage import git_commit, write_text_atomic
 ROOT = Path(__file__).resolve().parents[1]
 #: main before the start-up work of this benchmark (helper quick, 2026-12-18)
 DEFAULT_BEFORE = "55fe7d785074e1cedb9866840f964f6179e3fda2"
+TITLE = "# `elastocav run --accuracy 0.1` (default scene): start-up before vs after"
 COMMAND = ["-m", "elastocav", "run", "--accuracy", "0.1", "--no-progress"]
 #: Modules whose cumulative import time the profile reports.
 PROFILED = (
@@ -161,7 +163,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--before", default=DEFAULT_BEFORE, help="git revision of 'before'")
     parser.add_argument("--repeat", type=int, default=7, help="runs per version and cache state")
-    parser.add_argument("--write", action="store_true", help="write bench/bench_runner.md")
+    parser.add_argument("--write", action="store_true", help="append to bench/bench_runner.md")
     args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="bench-runner-") as tmp:
@@ -200,7 +202,7 @@ def main(argv=None) -> int:
 
     now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
-        "# `elastocav run --accuracy 0.1` (default scene): start-up before vs after",
+        f"## Run of {now}",
         "",
         f"`python bench/bench_runner.py --repeat {args.repeat}`, {now}; before = "
         f"`{args.before[:10]}`, after = `{git_commit(ROOT)[:10]}` (working tree); "
@@ -251,7 +253,9 @@ def main(argv=None) -> int:
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
-        write_text_atomic(ROOT / "bench" / "bench_runner.md", text)
+        md = ROOT / "bench" / "bench_runner.md"
+        previous = md.read_text() if md.exists() else f"{TITLE}\n"
+        write_text_atomic(md, previous.rstrip("\n") + "\n\n" + text)
     return 0 if same_json else 1
 
 
