@@ -16,6 +16,12 @@ the error map over the 3D reference ensemble (:mod:`elastocav.app.error_map`), e
 scene's parameters, with its local (kriging) uncertainty; a scene outside the ensemble's design says
 so in its reason. A model whose measured error exceeds the target is not called accurate:
 when no model meets the target the most accurate one that can deliver runs, and the choice says so.
+
+For the density and the final radius the map makes the absorber theory the fast model of choice
+almost everywhere; the cell model is picked only where it alone meets the target or is the most
+accurate when none does (a few scenes, ``bench/runner_menu.md``), and for the growth curve and
+the generations, which only it delivers short of the 3D solver. It costs seconds per density
+(issue 11's <= 50 ms path is not built, ``bench/bench_reduced.md``).
 """
 
 from __future__ import annotations
