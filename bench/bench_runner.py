@@ -39,7 +39,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from elastocav.storage import git_commit, write_text_atomic
+from elastocav.storage import dumps_json, git_commit, write_text_atomic
 
 ROOT = Path(__file__).resolve().parents[1]
 #: main before the start-up work of this benchmark (helper quick, 2026-12-18)
@@ -247,8 +247,8 @@ def main(argv=None) -> int:
     if not same_json:
         lines += [
             "",
-            "before: " + json.dumps(answers["before"][0]),
-            "after: " + json.dumps(answers["after"][0]),
+            "before: " + dumps_json(answers["before"][0]),
+            "after: " + dumps_json(answers["after"][0]),
         ]
     text = "\n".join(lines) + "\n"
     print(text)
