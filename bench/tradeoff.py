@@ -140,7 +140,7 @@ def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
 def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
     """Rows of (model, setting, errors, wall time) for one parameter set."""
     from elastocav.reduced import density_dynamic_details, simulate_cell
-    from elastocav.theory import DENSITY_MODELS, predict_density
+    from elastocav.theory import DENSITY_MODELS
 
     params = get_preset(name)
     finest, coarser = spacings[-1], spacings[:-1]
@@ -172,10 +172,9 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         )
 
     for density_model in DENSITY_MODELS:
-        start = time.perf_counter()
-        pred = predict_density(params, model=density_model)
+        pred, wall = _timed_prediction(params, density_model)
         setting = {"density_model": density_model}
-        row("theory", setting, pred.n, pred.R_final, None, None, time.perf_counter() - start)
+        row("theory", setting, pred.n, pred.R_final, None, None, wall)
     for n_cells, rtol in ((8, 3e-2), (16, 1e-2), (24, 1e-3), (48, 1e-4)):
         start = time.perf_counter()
         d = density_dynamic_details(params, n_cells=n_cells, rtol=rtol)
@@ -263,7 +262,8 @@ def combine(rows):
 #: The fast models of the ensemble comparison: key in the error map -> label.
 FAST_MODELS = {
     "theory:si": "SI theory",
-    "theory:absorber": "absorber (new)",
+    "theory:absorber": "absorber",
+    "theory:free_growth": "free growth (new)",
     "reduced": "cell model",
 }
 
@@ -410,8 +410,13 @@ def plot_predicted_vs_3d(ensemble, error_map, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), constrained_layout=True)
-    markers = {"theory:si": "o", "theory:absorber": "D", "reduced": "s"}
-    colors = {"theory:si": "C0", "theory:absorber": "C2", "reduced": "C1"}
+    markers = {"theory:si": "o", "theory:absorber": "D", "theory:free_growth": "^", "reduced": "s"}
+    colors = {
+        "theory:si": "C0",
+        "theory:absorber": "C2",
+        "theory:free_growth": "C3",
+        "reduced": "C1",
+    }
     for ax, obs, name, unit in (
         (axes[0], "density", "n", "1/um^3"),
         (axes[1], "final_radius", "R_mean", "um"),
@@ -518,18 +523,38 @@ def _knob_table(payload) -> str:
     return "\n".join(lines)
 
 
+#: Timed calls per theory row (after one warm-up call); the row records their median.
+THEORY_TIMING_CALLS = 7
+
+
+def _timed_prediction(params, density_model: str):
+    """(prediction, median wall time in s) of ``predict_density(params, model=density_model)``:
+    one warm-up call (first-call costs: numpy paths, the cavitation-time caches), then the median
+    of :data:`THEORY_TIMING_CALLS` calls, each with alpha moved by 1e-9 relative so that no cache
+    answers it. A single first call on a loaded machine varied 2-15 ms, which decided the runner's
+    choice between millisecond models."""
+    from elastocav.theory import predict_density
+
+    pred = predict_density(params, model=density_model)
+    times = []
+    for k in range(THEORY_TIMING_CALLS):
+        q = params.replace(alpha=params.alpha * (1.0 + 1e-9 * (k + 1)))
+        start = time.perf_counter()
+        predict_density(q, model=density_model)
+        times.append(time.perf_counter() - start)
+    return pred, float(np.median(times))
+
+
 def _refresh_theory_rows(payload: dict) -> dict:
     """The theory rows of every density model recomputed against the stored 3D references (the
     same arithmetic as :func:`measure`; milliseconds), the other measured rows kept."""
-    from elastocav.theory import DENSITY_MODELS, predict_density
+    from elastocav.theory import DENSITY_MODELS
 
     per_set = [r for r in payload["per_set"] if r["model"] != "theory"]
     for ref in payload["reference"]:
         params = get_preset(ref["set"])
         for density_model in DENSITY_MODELS:
-            start = time.perf_counter()
-            pred = predict_density(params, model=density_model)
-            wall = time.perf_counter() - start
+            pred, wall = _timed_prediction(params, density_model)
             per_set.append(
                 {
                     "set": ref["set"],

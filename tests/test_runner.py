@@ -77,6 +77,25 @@ def test_choice_is_the_cheapest_that_meets_the_target(accuracy, domain, model, m
         assert choice.setting == {"n_cells": 24}
 
 
+def test_costs_below_ten_ms_count_as_equal_and_the_more_accurate_wins():
+    # two theory settings of a few ms (single timings: not ordered by the runner) both meeting the
+    # target: the more accurate one, although its recorded time is larger; above 10 ms the cheaper
+    def row(name, error, wall_time):
+        return {
+            "model": "theory",
+            "setting": {"density_model": name},
+            "errors": {"density": error, "final_radius": error},
+            "wall_time": wall_time,
+        }
+
+    scene = parse_scene({"accuracy": 0.1})
+    table = TradeoffTable(rows=(row("si", 0.08, 0.002), row("absorber", 0.02, 0.007)), source="t")
+    assert choose_model(scene, table).setting == {"density_model": "absorber"}
+    assert "costs count as equal" in choose_model(scene, table).reason
+    table = TradeoffTable(rows=(row("si", 0.08, 0.02), row("absorber", 0.02, 0.07)), source="t")
+    assert choose_model(scene, table).setting == {"density_model": "si"}
+
+
 def test_spatial_observables_need_the_3d_solver():
     scene = parse_scene(
         {"observables": ["pair_correlation"], "domain": {"box": 100, "grid_spacing": 4}}
@@ -224,21 +243,39 @@ def test_run_command_lists_the_runner_models():
     assert list(MODELS) == [m.value for m in Model]
 
 
-def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path):
+#: What a theory run of `elastocav run` must not import (bench/bench_runner.md: start-up costs):
+#: the 3D solver (numba), the cell model, matplotlib (no picture), scipy's optimize (~0.1 s; the
+#: Breakage theory needs no brentq), spatial and sparse (~0.25 s; the error map's distances are
+#: numpy's) and tqdm (~40 ms; no bar is drawn).
+_NOT_LOADED_BY_A_THEORY_RUN = (
+    "matplotlib",
+    "numba",
+    "elastocav.validation",
+    "elastocav.reduced",
+    "scipy.optimize",
+    "scipy.spatial",
+    "scipy.sparse",
+    "tqdm",
+)
+
+
+@pytest.mark.parametrize("accuracy", ["0.3", "0.1"])
+def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path, accuracy):
     """The start-up of `elastocav run` (issue 11: well under 1 s for the default scene): a scene
-    the theory answers imports no 3D solver (numba), no cell model and no matplotlib (the theory
-    has no picture). A fresh interpreter, as the command starts."""
+    the theory answers imports none of :data:`_NOT_LOADED_BY_A_THEORY_RUN`. A fresh
+    interpreter, as the command starts (the first with this test session's cache folder may
+    be a cold one, the second finds it warm: both paths load the same)."""
     import subprocess
     import sys
 
     code = (
         "import sys; from elastocav.app.cli import main; "
-        f"status = main(['run', '--no-progress', '--out', {str(tmp_path / 'run.h5')!r}]); "
-        "print(status, *(m in sys.modules for m in "
-        "('matplotlib', 'numba', 'elastocav.validation', 'elastocav.reduced')))"
+        f"status = main(['run', '--no-progress', '--accuracy', '{accuracy}', "
+        f"'--out', {str(tmp_path / 'run.h5')!r}]); "
+        f"print(status, *(m in sys.modules for m in {_NOT_LOADED_BY_A_THEORY_RUN!r}))"
     )
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     ).stdout
-    assert out.splitlines()[-1] == "0 False False False False"
+    assert out.splitlines()[-1] == "0" + " False" * len(_NOT_LOADED_BY_A_THEORY_RUN)
     assert (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()

@@ -29,6 +29,22 @@ cell (volume 1/n):
 .. math:: V_\mathrm{abs}(n) = V_\mathrm{cav} + \varphi\,\frac{s(\bar t)}{n\,c_\mathrm{in}},
    \qquad R_\mathrm{abs} = \left(\frac{3V_\mathrm{abs}}{4\pi}\right)^{1/3}
 
+**[A2g] Free-growth absorber** (model ``"free_growth"``, :func:`free_growth_volume`; no fitted
+constant). The absorber is the mean droplet of the cell at :math:`\bar t`: the cell's droplets
+cavitate uniformly in time over the window :math:`[t_\mathrm{cav}, \bar t]` (as n(t) of [A4]), and
+each grows diffusion-limited in the undrained excess :math:`S(t) = c_0 - p_\infty c_\mathrm{sat}(t)`
+(Eq. [radial_dynamics] with the far field undepleted: the 3D runs drain less than 15 % of the
+excess during the window), :math:`R\,\dot R = D S(t)/c_\mathrm{in}`:
+
+.. math:: V_\mathrm{abs}(n) = \int_0^1 \frac{4\pi}3\Bigl[R_\mathrm{cav}^2 + \frac{2D}{c_\mathrm{in}}
+   \Bigl(s_\mathrm{gap}(1-x)w + p_\infty\alpha w^2\frac{1-x^2}2\Bigr)\Bigr]^{3/2}\mathrm dx,
+   \qquad w = \bar t - t_\mathrm{cav},\quad s_\mathrm{gap} = c_0\bigl(1-e^{-(P_\mathrm{cav}^\mathrm{min}-P_\infty)/c_\mathrm{in}k_BT}\bigr)
+
+(x: the fraction of the window elapsed at a droplet's cavitation). It replaces [A2]'s phi s(t_bar)/n:
+the excess present at the first cavitation (the gap part s_gap) is taken up only as fast as
+diffusion-limited growth allows, which [A2]'s fixed fraction of the whole excess overstates where
+the gap dominates (``docs/beyond_si_theory.md``).
+
 **[A3] Self-consistency.** The SI relation with :math:`R_\mathrm{cav} \to R_\mathrm{abs}(n)` in Eq.
 [phi_of_r] (the profile's inner boundary and the lower end of the integral); roots, bounds and the
 threshold-limited branch exactly as in :func:`~elastocav.theory.density.solve_density`.
@@ -40,6 +56,13 @@ not cavitate hold their ramp volume at the final driving, the rest is in the n c
 
 .. math:: n\,c_\mathrm{in}\bar V = c_0 - p_\infty\bigl(c_0-\Delta c+\langle\Delta\rangle(\bar R)\bigr)
    - (m-n)\,c_\mathrm{in}\langle V_\mathrm{small}\rangle
+
+**[A4u]** (model ``"free_growth"``) the same uptake without the cell's screening g (each droplet
+a single sink of capacitance 4 pi D R in the mean excess; :func:`final_mean_volume`).
+
+**[A5g]** (model ``"free_growth"``, several generations) every droplet grows as a single sink in the
+same mean excess from its cavitation on; the mean radius is the generations' number-weighted mean
+(:func:`generation_radii`), not the mean-volume radius of a multimodal distribution.
 
 **[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
 :math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
@@ -90,16 +113,21 @@ from elastocav.theory.neo_hookean import common_threshold_density, has_common_th
 
 __all__ = [
     "ABSORBED_FRACTION",
+    "ABSORBER_CLOSURES",
     "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
     "cell_screening",
     "excess_at_t_bar",
     "final_mean_volume",
+    "free_growth_residual",
+    "free_growth_volume",
     "generation_densities",
+    "generation_radii",
     "kinetic_cavitation_time",
     "mean_radius",
     "predict_density_absorber",
+    "predict_density_free_growth",
     "solve_density_absorber",
     "solve_density_absorber_many",
 ]
@@ -144,43 +172,124 @@ def absorber_residual(
     return _residual(n, grown, linear_distribution)
 
 
-def _residual_for(params: Parameters, phi: float):
-    return functools.partial(absorber_residual, c_in=params.c_in, phi=phi)
+#: Gauss-Legendre nodes and weights on [0, 1] for the mean over cavitation times of Eq. [A2g].
+#: 32 nodes: the integrand's branch point (R^2 -> 0) lies just beyond x = 1 when the growth in the
+#: window is much larger than R_cav^2; on the 34 Breakage points of the reference ensemble n
+#: changes by < 3e-12 relative from 32 to 256 nodes (16 nodes: 4e-9;
+#: tests/theory/test_absorber_free_growth.py checks 32 against 128).
+_GROWTH_X, _GROWTH_W = np.polynomial.legendre.leggauss(32)
+_GROWTH_X, _GROWTH_W = 0.5 * (_GROWTH_X + 1.0), 0.5 * _GROWTH_W
+_GROWTH_X_LIST, _GROWTH_W_LIST = _GROWTH_X.tolist(), _GROWTH_W.tolist()
 
 
-def solve_density_absorber(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> float:
+def _growth_terms(n, a: _Arrays, c_in):
+    """(R_cav^2, 2 D s_gap w / c_in, D p_inf alpha w^2 / c_in) of Eq. [A2g], elementwise."""
+    kT = a.c_in_kT
+    # w = t_bar - t_cav (Eqs. [bar_t] at n and at n = 0), free of cancellation for small eta n/m
+    w = -a.c0 / a.alpha * np.exp(-a.P_cav_min / kT) * np.expm1(-a.eta_over_m * n / kT)
+    s_gap = -a.c0 * np.expm1(-(a.P_cav_min - a.P_inf) / kT)
+    ramp = np.exp(a.P_inf / kT) * a.alpha  # dS/dt = p_inf alpha
+    return a.R_cav**2, 2.0 * a.D * s_gap * w / c_in, a.D * ramp * w**2 / c_in
+
+
+def free_growth_volume(n, a: _Arrays, c_in: float = 1.0):
+    r"""V_abs(n) of Eq. [A2g] in um^3: the mean volume at t_bar of the cell's droplets, cavitated
+    uniformly over [t_cav, t_bar] and each grown diffusion-limited in the undrained excess S(t).
+
+    With :math:`R_x^2 = R_\mathrm{cav}^2 + b(1-x) + q(1-x^2)` (``_growth_terms``: b from the gap
+    excess, q from the ramp of S) the mean over x of :math:`\frac{4\pi}3R_x^3` by 32-node
+    Gauss-Legendre quadrature. Elementwise in n and the arrays of ``a``; one point in float
+    arithmetic (the root finder calls it about ten times per solve).
+    """
+    if np.size(n) == 1 and all(np.size(getattr(a, f)) == 1 for f in _Arrays.__annotations__):
+        r2, b, q = (float(np.ravel(v)[0]) for v in _growth_terms(float(np.ravel(n)[0]), a, c_in))
+        total = 0.0
+        for x, wgt in zip(_GROWTH_X_LIST, _GROWTH_W_LIST, strict=True):
+            total += wgt * (r2 + b * (1.0 - x) + q * (1.0 - x * x)) ** 1.5
+        shape = np.broadcast_shapes(
+            np.shape(n), *(np.shape(getattr(a, f)) for f in _Arrays.__annotations__)
+        )
+        return np.full(shape, 4.0 * math.pi / 3.0 * total)
+    r2, b, q = (
+        np.asarray(v)[..., None] for v in _growth_terms(np.asarray(n, dtype=float), a, c_in)
+    )
+    x = _GROWTH_X
+    return (
+        4.0
+        * math.pi
+        / 3.0
+        * np.sum(_GROWTH_W * (r2 + b * (1.0 - x) + q * (1.0 - x * x)) ** 1.5, axis=-1)
+    )
+
+
+def free_growth_residual(n, a: _Arrays, linear_distribution: bool = False, *, c_in=1.0):
+    """G(n) of Eq. [A3] with the free-growth absorber of Eq. [A2g] in place of R_cav."""
+    n = np.asarray(n, dtype=float)
+    grown = dataclasses.replace(a, R_cav=sphere_radius(free_growth_volume(n, a, c_in)))
+    return _residual(n, grown, linear_distribution)
+
+
+#: The closures of the absorber's volume: ``"fraction"`` Eq. [A2] (model ``"absorber"``, one
+#: fitted constant phi), ``"free_growth"`` Eq. [A2g] (model ``"free_growth"``, none).
+ABSORBER_CLOSURES = ("fraction", "free_growth")
+
+
+def _residual_for(params: Parameters, phi: float, absorber: str = "fraction"):
+    if absorber == "fraction":
+        return functools.partial(absorber_residual, c_in=params.c_in, phi=phi)
+    if absorber == "free_growth":
+        return functools.partial(free_growth_residual, c_in=params.c_in)
+    raise ValueError(
+        f"parameter absorber={absorber!r} outside the allowed range: one of {ABSORBER_CLOSURES}"
+    )
+
+
+def solve_density_absorber(
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction"
+) -> float:
     """Density n (1/um^3) of cavitated droplets from Eq. [A3] (one parameter point).
 
+    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`): Eq. [A2]
+    with the fraction ``phi`` (default), or the free growth of Eq. [A2g] (``phi`` unused).
     A law with one growth threshold for all droplets (Neo-Hookean) gives n = m, as the SI theory
     (every nucleated droplet grows; the 3D solver agrees). Raises
     :class:`~elastocav.theory.NoCavitationError` when no droplet reaches its threshold.
     """
+    residual = _residual_for(params, phi, absorber)
     params.material.require("theory")
     if has_common_threshold(params):
         check_cavitation_possible(params)
         return common_threshold_density(params)
     check_cavitation_possible(params)
-    return _solve_one(params, False, True, _residual_for(params, phi))
+    return _solve_one(params, False, True, residual)
 
 
 def solve_density_absorber_many(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION, **arrays
+    params: Parameters, *, phi: float = ABSORBED_FRACTION, absorber: str = "fraction", **arrays
 ) -> np.ndarray:
     """Vectorised :func:`solve_density_absorber`, like :func:`~elastocav.theory.solve_density_many`.
 
     ``phi`` may be an array too (broadcast with the parameter arrays is not done for it: pass a
-    scalar). Points where no droplet cavitates give 0.0.
+    scalar). ``absorber`` as in :func:`solve_density_absorber`. Points where no droplet cavitates
+    give 0.0.
     """
+    residual = _residual_for(params, phi, absorber)
     params.material.require("theory")
     if has_common_threshold(params):
         raise UnsupportedModelError(
             f"parameter pressure_law={params.material.name!r}: the absorber model sweeps the SI "
             "self-consistency; this law has one growth threshold and n = m"
         )
-    return _sweep(params, arrays, False, True, _residual_for(params, phi))
+    return _sweep(params, arrays, False, True, residual)
 
 
-def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) -> tuple:
+def generation_densities(
+    params: Parameters,
+    *,
+    phi: float = ABSORBED_FRACTION,
+    absorber: str = "fraction",
+    screened: bool = True,
+) -> tuple:
     r"""Cumulative densities N_1 <= N_2 <= ... (1/um^3) after each rate increase, Eq. [A7].
 
     N_1 is Eq. [A3] with the first rate. When the rate rises to :math:`\alpha_k` at
@@ -192,20 +301,18 @@ def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) 
     relation with :math:`\alpha \to \alpha_k` and that absorber, if above N_{k-1} (a new
     generation); rate decreases and switches after the end of the quench add none. (With the full
     volume V_{k-1} no second generation appears on the Fig. 5 set, where the 3D solver finds one.)
+    ``absorber`` picks the closure of N_1 (:func:`solve_density_absorber`); the later
+    generations use [A7] with ``phi`` for either, V_{k-1} from :func:`final_mean_volume` with
+    ``screened``.
     """
-    densities = [solve_density_absorber(params, phi=phi)]
+    densities = [solve_density_absorber(params, phi=phi, absorber=absorber)]
     if has_common_threshold(params) or not params.rate_changes:
         return tuple(densities)
-    t_end = CoolingProtocol.from_parameters(params).t_final
-    alpha_max = params.alpha
-    for t_k, alpha_k in params.rate_changes:
-        if t_k >= t_end or alpha_k <= alpha_max:
-            continue
-        alpha_max = alpha_k
+    for t_k, alpha_k in _rate_increases(params):
         # the absorber the steeper profile sees: as in Eq. [A2], V_cav plus the fraction phi of
         # what the droplets have taken up (their mean volume at t_k, Eq. [A4])
         v_cav = float(sphere_volume(params.R_cav))
-        V_prev = final_mean_volume(densities[-1], params, until=t_k)
+        V_prev = final_mean_volume(densities[-1], params, until=t_k, screened=screened)
         R_prev = float(sphere_radius(v_cav + phi * max(V_prev - v_cav, 0.0)))
 
         def residual(n, a, linear_distribution=False, alpha_k=alpha_k, R_prev=R_prev):
@@ -216,6 +323,77 @@ def generation_densities(params: Parameters, *, phi: float = ABSORBED_FRACTION) 
         n_k = _solve_one(params, False, True, residual)
         densities.append(max(densities[-1], n_k))
     return tuple(densities)
+
+
+def _rate_increases(params: Parameters) -> list:
+    """(t_k, alpha_k) of the rate changes that can start a generation ([A7]): increases above every
+    earlier rate, before the end of the quench."""
+    t_end = CoolingProtocol.from_parameters(params).t_final
+    out, alpha_max = [], params.alpha
+    for t_k, alpha_k in params.rate_changes:
+        if t_k < t_end and alpha_k > alpha_max:
+            alpha_max = alpha_k
+            out.append((t_k, alpha_k))
+    return out
+
+
+def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tuple:
+    r"""Radii (um) at the end of the protocol of the droplets of each generation, Eq. [A5g].
+
+    The uptake of Eq. [A4u] (single sinks) with the density of sinks n(t) of the generations:
+    N_1 rising linearly over [t_cav, t_bar] (shifted by [A6]'s lag, as in [A4]), N_k from the rate
+    increase t_k that started generation k on. Every cavitated droplet, whenever it cavitated,
+    grows as a single sink in the same mean excess E(t) = S(t) - A(t):
+    :math:`R\,\dot R = D E(t)/c_\mathrm{in}`, so
+
+    .. math:: R_i^2(t_\mathrm{final}) = R_\mathrm{cav}^2 + rac{2D}{c_\mathrm{in}}\int_{t_i}^{t_\mathrm{final}} E\,\mathrm dt
+
+    with t_i = t_k for generation k >= 2 and, for the first, the mean of R over t_i uniform in the
+    window (16-node Gauss-Legendre). E on ``steps`` exact exponential steps, its integral by the
+    trapezoidal rule (200 steps: within 0.3 % of 3200 steps on the protocols of the ensemble and
+    the presets; first order, the rate increases fall between grid points). ``densities``:
+    :func:`generation_densities`. Breakage laws.
+    """
+    protocol = CoolingProtocol.from_parameters(params)
+    c_in, kT, D = params.c_in, params.c_in_kT, params.D
+    p_inf = math.exp(params.material.cavitated_pressure() / kT)
+    v_cav = float(sphere_volume(params.R_cav))
+    t_end = protocol.t_final
+    t_si = _first_cavitation_time(params)
+    delay = kinetic_cavitation_time(params) - t_si
+    t_cav = min(t_si + delay, t_end)
+    t_full = min(float(t_bar(densities[0], params)) + delay, t_end)
+    starts = [t for t, _ in _rate_increases(params)][: len(densities) - 1]
+    times = np.linspace(t_cav, t_end, steps + 1)
+    h = (t_end - t_cav) / steps
+    supply = (params.c0 - p_inf * np.asarray(protocol.c_sat(times), dtype=float)).tolist()
+
+    def sinks(t):
+        n = densities[0] * (min(1.0, (t - t_cav) / (t_full - t_cav)) if t_full > t_cav else 1.0)
+        for t_k, n_k in zip(starts, densities[1:], strict=True):
+            if t >= t_k:
+                n = n_k
+        return max(n, 1e-300)
+
+    A, excess = 0.0, [supply[0]]
+    for i in range(steps):
+        n = sinks(t_cav + (i + 0.5) * h)
+        R = (3.0 * (v_cav + A / (n * c_in)) / (4.0 * math.pi)) ** (1.0 / 3.0)
+        lam = 4.0 * math.pi * D * R * n
+        S0, S1 = supply[i] - n * c_in * v_cav, supply[i + 1] - n * c_in * v_cav
+        lag = (S1 - S0) / (h * lam)
+        A = max(S1 - lag + (A - S0 + lag) * math.exp(-lam * h), 0.0)
+        excess.append(max(S1 - A, 0.0))
+    E = np.asarray(excess)
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (E[1:] + E[:-1]) * h)])
+
+    def radius(t_i):
+        grown = integral[-1] - np.interp(t_i, times, integral)
+        return np.sqrt(params.R_cav**2 + 2.0 * D / c_in * grown)
+
+    window = t_cav + (t_full - t_cav) * 0.5 * (_GL16_X + 1.0)
+    first = float(0.5 * np.sum(_GL16_W * radius(window)))
+    return (first, *(float(radius(t_k)) for t_k in starts))
 
 
 def _mean_depletion(R, L, k):
@@ -264,12 +442,12 @@ def cell_screening(R, L):
     return _mean_depletion(R, L, 1.0 / 6.0) * 3.0 * R / L**3
 
 
-def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
+def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end, screened=True) -> float:
     """A(t_end) of Eq. [A4]: exact exponential steps for the excess S on a uniform time grid.
 
     Plain floats (a scalar loop of ``len(S) - 1`` steps; numpy's per-call overhead would dominate),
     with :func:`cell_screening` written out in the loop on the cell's precomputed powers of L
-    (the same arithmetic, operation by operation).
+    (the same arithmetic, operation by operation). ``screened=False``: g = 1 (Eq. [A4u]).
     """
     steps = len(S) - 1
     S = [float(x) for x in S]
@@ -286,18 +464,21 @@ def _absorbed(S, n, D, c_in, v_cav, L, t_cav, t_full, t_end) -> float:
         n_now = max(n * ramp, 1e-300)
         R = min((3.0 * (v_cav + A / (n_now * c_in)) / four_pi) ** third, R_max)
         R2, R3 = R**2, R**3
-        g = (
-            screen
-            * (
-                R2 * (L3 - R3) / 3.0
-                - (L5 - R**5) / 5.0
-                + 2.0 * L3 * ((L3 - R3) / (3.0 * R) - (L2 - R2) / 2.0)
-            )
-            * 3.0
-            * R
-            / L3
-        )  # cell_screening(R, L)
-        lam = sink * R * n_now / g
+        if screened:
+            g = (
+                screen
+                * (
+                    R2 * (L3 - R3) / 3.0
+                    - (L5 - R**5) / 5.0
+                    + 2.0 * L3 * ((L3 - R3) / (3.0 * R) - (L2 - R2) / 2.0)
+                )
+                * 3.0
+                * R
+                / L3
+            )  # cell_screening(R, L)
+            lam = sink * R * n_now / g
+        else:
+            lam = sink * R * n_now
         # exact step of A' = lam (S - A) with S linear: A -> S - S'/lam + (A - S + S'/lam) e^(-lam h)
         lag = (S[i + 1] - S[i]) / (h * lam)
         A = max(S[i + 1] - lag + (A - S[i] + lag) * exp(-lam * h), 0.0)
@@ -359,7 +540,12 @@ def _first_cavitation_time(params: Parameters) -> float:
 
 
 def final_mean_volume(
-    n: float, params: Parameters, *, steps: int = 100, until: float | None = None
+    n: float,
+    params: Parameters,
+    *,
+    steps: int = 100,
+    until: float | None = None,
+    screened: bool = True,
 ) -> float:
     r"""Mean volume (um^3) of a cavitated droplet at the end of the protocol, Eqs. [A4]-[A5].
 
@@ -382,6 +568,13 @@ def final_mean_volume(
     The droplets that did not cavitate hold their ramp volume at the final driving
     (:func:`_mean_small_volume`, Breakage) and that material is not available. ``until``: the
     mean volume at that time instead of the end of the protocol.
+
+    **[A4u]** ``screened=False`` (model ``"free_growth"``): the bare capacitance, g = 1,
+    :math:`\lambda = 4\pi D R(t) n(t)`: each droplet takes up the mean excess as a single sink. The
+    screening 1/g is a property of the steady profile in a regular cell with a no-flux wall at L;
+    while the diffusion field has not crossed the cell (D t_final/L^2 of order 1-10: fast quenches,
+    slow diffusion) the droplet sees the undepleted far field, and in the 3D runs the dilute
+    excess at the end is the single-sink lag, not the cell's (``docs/beyond_si_theory.md``).
     """
     protocol = CoolingProtocol.from_parameters(params)
     c_in, kT = params.c_in, params.c_in_kT
@@ -409,7 +602,7 @@ def final_mean_volume(
         if not common:
             g_final = P_cav + kT * math.log1p(excess / (p_inf * (params.c0 - params.delta_c)))
             small = max(params.m - n, 0.0) * c_in * _mean_small_volume(params, n, g_final)
-        A = _absorbed(raw - small, n, params.D, c_in, v_cav, L, t_cav, t_full, t_end)
+        A = _absorbed(raw - small, n, params.D, c_in, v_cav, L, t_cav, t_full, t_end, screened)
         excess = max(raw[-1] - small - A, 0.0)
     return v_cav + max(A, 0.0) / (n * c_in)
 
@@ -424,17 +617,33 @@ def mean_radius(V_mean, polydispersity: float = POLYDISPERSITY):
 
 
 def predict_density_absorber(
-    params: Parameters, *, phi: float = ABSORBED_FRACTION
+    params: Parameters,
+    *,
+    phi: float = ABSORBED_FRACTION,
+    absorber: str = "fraction",
+    screened: bool = True,
 ) -> DensityPrediction:
     """The absorber model's prediction: n (Eq. [A3]), final radius (Eq. [A4]) and the SI's times.
 
     ``R_final`` is the mean radius of Eq. [A5]; ``V_final`` the mean volume of Eq. [A4];
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
+    ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`);
+    ``screened``: the uptake of Eq. [A4] with the cell screening g (default) or without ([A4u]).
     """
-    n = generation_densities(params, phi=phi)[-1]
+    densities = generation_densities(params, phi=phi, absorber=absorber, screened=screened)
+    n = densities[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
-    v_final = final_mean_volume(n, params)
+    if not screened and n > densities[0]:
+        # several generations ([A5g]): the number-weighted mean of their radii, not the
+        # mean-volume radius of a multimodal distribution
+        weights = np.diff(np.r_[0.0, densities]) / n
+        radii = np.asarray(generation_radii(params, densities))
+        r_final = float(np.sum(weights * radii) * (1.0 - POLYDISPERSITY**2))
+        v_final = float(np.sum(weights * sphere_volume(radii)))
+    else:
+        v_final = final_mean_volume(n, params, screened=screened)
+        r_final = float(mean_radius(v_final))
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
@@ -442,6 +651,13 @@ def predict_density_absorber(
         t_bar=tb,
         t_cav=t_cav,
         V_final=v_final,
-        R_final=float(mean_radius(v_final)),
+        R_final=r_final,
         threshold_limited=bool(limited),
     )
+
+
+def predict_density_free_growth(params: Parameters) -> DensityPrediction:
+    """Model ``"free_growth"``: :func:`predict_density_absorber` with the free-growth absorber of
+    Eq. [A2g] and the unscreened uptake of Eq. [A4u] (no fitted constant in n or in the uptake;
+    [A5]'s polydispersity and [A7]'s phi as for ``"absorber"``)."""
+    return predict_density_absorber(params, absorber="free_growth", screened=False)
