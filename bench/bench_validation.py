@@ -13,6 +13,15 @@ with no-flux walls, h = 4 um, seed 1, t_end = delta_c/alpha, ~1500 droplets):
   extrapolated the same way (numba compile time reported apart); our explicit point run over the
   same steps must give the same radii (rounding), which the row records.
 
+Part 3 (``--work-precision``), the step error of etd2 against a tight reference (tol 1e-4) on the
+Fig. 3 100 um scene (h = 5, seed 1; cheap enough to run the whole ladder): steps, wall, CPU, and
+the error of n, <R>, std R and of the cavitated radii, for the default, tighter tolerances, fixed
+steps, relaxed error norms (volume floored at V(1 um), W-filtered) and two diagnostic runs that
+refine only the cavitation window (t < 250 s) or only after it, and variants of etd2's
+non-autonomous term f_t (off; with the droplet's read drift; with the far-field correction's
+filtered rate), with the crossings of R_cav located or not. The norms are swapped in for the
+run only (``ExponentialRosenbrockStepper._error``); they are measured here, not offered.
+
 Part 2, the scaling table: our default on boxes L = 100 um ... (``--sizes``) at h = 5 um, each in a
 fresh subprocess (peak resident memory from ``resource``): wall time, peak memory, steps, droplets,
 time per step. The 1 mm box only with ``--sizes ... 1000`` (minutes).
@@ -30,6 +39,7 @@ loaded machine it moves less with the other jobs than the wall time does.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -227,6 +237,309 @@ def compare(args) -> list[dict]:
     return rows
 
 
+def _volume_norm(stepper, error_V, V_new, W, active):
+    """Volume error relative to 3 max(V, V(1 um)): droplets below 1 um judged by absolute dV."""
+    floor = 4.0 * math.pi / 3.0
+    err = np.divide(error_V, 3.0 * np.maximum(V_new, floor), out=np.zeros(len(V_new)), where=active)
+    return float(err.max(initial=0.0))
+
+
+def _filtered_norm(stepper, error_V, V_new, W, active):
+    """The estimate filtered by W^-1 (Shampine): stiff droplets' errors damped by 1 + gamma k dt."""
+    err = np.divide(error_V / W, 3.0 * V_new, out=np.zeros(len(V_new)), where=active)
+    return float(err.max(initial=0.0))
+
+
+def _no_drift(stepper, ex, k, t, dt):
+    """etd2 without its non-autonomous term (f_t = 0: ROS2 on the frozen-time W)."""
+    return np.zeros(len(k))
+
+
+def _read_drift(stepper, ex, k, t, dt):
+    """f_t through c_sat(t) AND the droplet's read: df/dt = (k / c_eq') (dc_read/dt - c_eq
+    dln c_sat/dt), dc_read/dt from the reads at the starts of the last step and this one."""
+    from elastocav.validation.dynamics import compute_equilibrium
+
+    c_sat = float(stepper.protocol.c_sat(t))
+    rel = (float(stepper.protocol.c_sat(t + dt)) - c_sat) / (dt * c_sat)
+    c_eq, _ = compute_equilibrium(ex.radii, stepper.thresholds, c_sat, stepper.params)
+    read = stepper.coupling.read(stepper._bench_field, ex.groups)
+    stepper._bench_read_try = (t, read)
+    last = getattr(stepper, "_bench_read_last", None)
+    drift = np.zeros(len(k)) if last is None or last[0] >= t else (read - last[1]) / (t - last[0])
+    stiff = (k > 0.0) & (ex.dc_dV > 0.0)
+    out = np.zeros(len(k))
+    out[stiff] = k[stiff] * (drift[stiff] - c_eq[stiff] * rel) / ex.dc_dV[stiff]
+    return out
+
+
+def _far_drift(stepper, ex, k, t, dt):
+    """f_t through c_sat(t) AND the droplet's background drift, the far-field correction's
+    filtered rate d c_far/dt (validation/far_field.py; 0 where it has none yet)."""
+    from elastocav.validation.dynamics import compute_equilibrium
+
+    c_sat = float(stepper.protocol.c_sat(t))
+    rel = (float(stepper.protocol.c_sat(t + dt)) - c_sat) / (dt * c_sat)
+    c_eq, _ = compute_equilibrium(ex.radii, stepper.thresholds, c_sat, stepper.params)
+    rate = stepper.far_field.at(t)
+    drift = np.zeros(len(k)) if rate is None else np.nan_to_num(rate)
+    stiff = (k > 0.0) & (ex.dc_dV > 0.0)
+    out = np.zeros(len(k))
+    out[stiff] = k[stiff] * (drift[stiff] - c_eq[stiff] * rel) / ex.dc_dV[stiff]
+    return out
+
+
+@contextlib.contextmanager
+def _patched(norm=None, window=None, drift=None, locate=None, ladder=None, snap=True, carried=True):
+    """Run etd2 with another error norm (``_error``), dt <= cap for a <= t < b (``window``),
+    another non-autonomous term (``_time_derivative``), or with each crossing of R_cav located
+    (``locate`` = V_cav: an attempt in which a droplet crosses it is rejected unless dt <= 0.01
+    s), the kernel widths on a ladder of ``ladder`` rungs per octave, dt not snapped to its
+    ladder (``snap=False``) or without the carried self-field (``carried=False``); for this run
+    only."""
+    from elastocav.validation import coupling, steppers
+    from elastocav.validation.steppers import ExponentialRosenbrockStepper as S
+
+    saved_ladder, saved_snap = coupling.WIDTH_LADDER, steppers.snap_to_ladder
+    if ladder is not None:
+        coupling.WIDTH_LADDER = ladder
+    if not snap:
+        steppers.snap_to_ladder = lambda dt, dt_max: min(dt, dt_max)
+
+    names = ("_error", "_propose", "_time_derivative", "_try", "_advance", "restart", "_carried")
+    saved = {n: getattr(S, n) for n in names}
+    if norm is not None:
+        S._error = norm
+    if window is not None:
+        a, b, cap = window
+
+        def capped(self, state):
+            dt = saved["_propose"](self, state)
+            return min(dt, cap) if a <= state.t < b else dt
+
+        S._propose = capped
+    if drift is not None:
+        S._time_derivative = drift
+
+    if drift is _read_drift:
+
+        def attempt(self, state, dt):
+            self._bench_field = state.field
+            return saved["_try"](self, state, dt)
+
+        def advance(self, state, dt):
+            out = saved["_advance"](self, state, dt)
+            self._bench_read_last = self._bench_read_try  # the accepted attempt's reads
+            return out
+
+        def restart(self):
+            saved["restart"](self)
+            self._bench_read_last = None
+
+        S._try, S._advance, S.restart = attempt, advance, restart
+    if not carried:
+        S._carried = lambda self, V, ramp, window: (np.zeros(len(V)), np.zeros(len(V)))
+    if locate is not None:
+        inner = S._try
+
+        def located(self, state, dt):
+            field, V, q, err = inner(self, state, dt)
+            before = state.volumes
+            if dt > 0.01 and ((before > 0) & (before <= locate) & (V > locate)).any():
+                err = math.inf  # rejected: the retry is at most a fifth of dt
+            return field, V, q, err
+
+        S._try = located
+    try:
+        yield
+    finally:
+        for n, v in saved.items():
+            setattr(S, n, v)
+        coupling.WIDTH_LADDER, steppers.snap_to_ladder = saved_ladder, saved_snap
+
+
+def _fixed(dt):
+    """etd2 at a fixed step dt (the error control out of the way, as in the order test)."""
+    return SolverConfig(error_tolerance=10.0, dt_max=dt, dt_initial=dt)
+
+
+_FREE = 1e9  # dt_max unbounded
+_V_CAV = 4.0 * math.pi / 3.0 * PARAMS.R_cav**3
+_LOC = {"locate": _V_CAV}
+_LOC_NO_FT = {"locate": _V_CAV, "drift": _no_drift}
+_LOC_READ = {"locate": _V_CAV, "drift": _read_drift}
+_LOC_FAR = {"locate": _V_CAV, "drift": _far_drift}
+#: (name, config, patches) of part 3 on the Fig. 3 scene
+WP_ROWS = [
+    ("default: tol 1e-2, dt_max 2 s", SolverConfig(), {}),
+    ("tol 3e-3", SolverConfig(error_tolerance=3e-3), {}),
+    ("tol 1e-3", SolverConfig(error_tolerance=1e-3), {}),
+    ("tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {}),
+    ("fixed dt 2 s", _fixed(2.0), {}),
+    ("fixed dt 1 s", _fixed(1.0), {}),
+    ("fixed dt 0.5 s", _fixed(0.5), {}),
+    ("fixed dt 0.25 s", _fixed(0.25), {}),
+    ("volume norm, tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {"norm": _volume_norm}),
+    (
+        "volume norm, tol 3e-3, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, error_tolerance=3e-3),
+        {"norm": _volume_norm},
+    ),
+    (
+        "volume norm, tol 1e-3, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, error_tolerance=1e-3),
+        {"norm": _volume_norm},
+    ),
+    ("volume norm, tol 1e-2, dt_max 2 s", SolverConfig(), {"norm": _volume_norm}),
+    (
+        "volume norm, tol 3e-3, dt_max 2 s",
+        SolverConfig(error_tolerance=3e-3),
+        {"norm": _volume_norm},
+    ),
+    ("W-filtered, tol 1e-2, dt_max 2 s", SolverConfig(), {"norm": _filtered_norm}),
+    (
+        "W-filtered, tol 1e-3, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, error_tolerance=1e-3),
+        {"norm": _filtered_norm},
+    ),
+    ("default + dt <= 0.1 s for t < 250 s", SolverConfig(), {"window": (0.0, 250.0, 0.1)}),
+    ("default + dt <= 0.1 s for t >= 250 s", SolverConfig(), {"window": (250.0, math.inf, 0.1)}),
+    ("R_cav crossings located, tol 1e-2", SolverConfig(), _LOC),
+    ("R_cav crossings located, fixed dt 1 s", _fixed(1.0), _LOC),
+    ("R_cav crossings located, fixed dt 0.5 s", _fixed(0.5), _LOC),
+    ("R_cav crossings located, fixed dt 0.25 s", _fixed(0.25), _LOC),
+    ("no dt snapping, tol 1e-2", SolverConfig(), {"snap": False}),
+    ("no dt snapping, tol 3e-3", SolverConfig(error_tolerance=3e-3), {"snap": False}),
+    ("located, width ladder 1024 rungs, fixed dt 1 s", _fixed(1.0), {**_LOC, "ladder": 1024}),
+    ("located, width ladder 1024 rungs, fixed dt 0.5 s", _fixed(0.5), {**_LOC, "ladder": 1024}),
+    ("located, width ladder 1024 rungs, fixed dt 0.25 s", _fixed(0.25), {**_LOC, "ladder": 1024}),
+    ("located, no carried self-field, fixed dt 2 s", _fixed(2.0), {**_LOC, "carried": False}),
+    ("located, no carried self-field, fixed dt 1 s", _fixed(1.0), {**_LOC, "carried": False}),
+    ("located, no carried self-field, fixed dt 0.5 s", _fixed(0.5), {**_LOC, "carried": False}),
+    ("located, no carried self-field, fixed dt 0.25 s", _fixed(0.25), {**_LOC, "carried": False}),
+    ("no f_t, tol 1e-2", SolverConfig(), {"drift": _no_drift}),
+    ("no f_t, fixed dt 1 s", _fixed(1.0), {"drift": _no_drift}),
+    ("no f_t, fixed dt 0.5 s", _fixed(0.5), {"drift": _no_drift}),
+    ("located + no f_t, fixed dt 1 s", _fixed(1.0), _LOC_NO_FT),
+    ("located + no f_t, fixed dt 0.5 s", _fixed(0.5), _LOC_NO_FT),
+    ("located + no f_t, fixed dt 0.25 s", _fixed(0.25), _LOC_NO_FT),
+    ("located + no f_t, fixed dt 0.125 s", _fixed(0.125), _LOC_NO_FT),
+    ("f_t with read drift, tol 1e-2", SolverConfig(), {"drift": _read_drift}),
+    ("f_t with read drift, tol 3e-3", SolverConfig(error_tolerance=3e-3), {"drift": _read_drift}),
+    ("located + f_t with read drift, fixed dt 2 s", _fixed(2.0), _LOC_READ),
+    ("located + f_t with read drift, fixed dt 1 s", _fixed(1.0), _LOC_READ),
+    ("located + f_t with read drift, fixed dt 0.5 s", _fixed(0.5), _LOC_READ),
+    ("f_t with far-field rate, tol 1e-2", SolverConfig(), {"drift": _far_drift}),
+    (
+        "f_t with far-field rate, tol 3e-3",
+        SolverConfig(error_tolerance=3e-3),
+        {"drift": _far_drift},
+    ),
+    ("located + f_t with far-field rate, fixed dt 1 s", _fixed(1.0), _LOC_FAR),
+    ("located + f_t with far-field rate, fixed dt 0.5 s", _fixed(0.5), _LOC_FAR),
+]
+#: part 3 on the slow quench (alpha = 1e-6, the scene etd2's f_t was introduced for)
+WP_SLOW_ROWS = [
+    ("default: tol 1e-2, dt_max 2 s", SolverConfig(), {}),
+    ("tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {}),
+    ("tol 3e-3, dt_max unbounded", SolverConfig(dt_max=_FREE, error_tolerance=3e-3), {}),
+    ("no f_t, tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {"drift": _no_drift}),
+    ("f_t with read drift, tol 1e-2, dt_max 2 s", SolverConfig(), {"drift": _read_drift}),
+    (
+        "f_t with read drift, tol 1e-2, dt_max unbounded",
+        SolverConfig(dt_max=_FREE),
+        {"drift": _read_drift},
+    ),
+    (
+        "f_t with read drift, tol 3e-3, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, error_tolerance=3e-3),
+        {"drift": _read_drift},
+    ),
+    ("f_t with far-field rate, tol 1e-2, dt_max 2 s", SolverConfig(), {"drift": _far_drift}),
+    (
+        "f_t with far-field rate, tol 1e-2, dt_max unbounded",
+        SolverConfig(dt_max=_FREE),
+        {"drift": _far_drift},
+    ),
+]
+
+
+def _wp_table(params, box, droplets, reference, rows, label):
+    """One work-precision table: ``reference`` (name, config) first, then ``rows``."""
+    t_end = params.t_final
+    stats_of = DropletStatistics(params.R_cav, box.volume)
+
+    def run(name, config, patches):
+        with _patched(**patches):
+            start, cpu = time.perf_counter(), time.process_time()
+            res = simulate_droplets(
+                params, box, droplets, t_end=t_end, save_times=[t_end], config=config
+            )
+            wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+        st = stats_of.compute(res.final_radii)
+        print(f"  {name}: {res.diagnostics['steps']} steps, {wall:.1f} s", flush=True)
+        return {
+            "method": name,
+            "steps": res.diagnostics["steps"],
+            "wall_s": wall,
+            "cpu_s": cpu,
+            "load": os.getloadavg()[0],
+            "cavitated": st.count,
+            "mean_R": st.mean_radius,
+            "std_R": st.std_radius,
+            "conservation_error": res.diagnostics["conservation_error"],
+            "radii": res.final_radii,
+        }
+
+    out = [run(*reference, {})]
+    ref_radii = out[0]["radii"]
+    cav = ref_radii > params.R_cav
+    out += [run(*row) for row in rows]
+    for r in out:
+        dR = r.pop("radii") - ref_radii
+        r["d_cavitated"] = r["cavitated"] - out[0]["cavitated"]
+        r["d_mean_R"] = r["mean_R"] - out[0]["mean_R"]
+        r["d_std_R"] = r["std_R"] - out[0]["std_R"]
+        r["rms_dR_cavitated"] = float(np.sqrt(np.mean(dR[cav] ** 2))) if cav.any() else None
+        r["max_dR"] = float(np.abs(dR).max())
+    return {"label": label, "box_um": box.length, "h_um": box.spacing, "rows": out}
+
+
+def work_precision(args) -> list[dict]:
+    """Part 3: etd2's step error against a tight reference (see the module docstring)."""
+    box = Box(length=args.wp_box, spacing=args.wp_grid_spacing)
+    print(f"part 3: work-precision, L = {box.length} um, h = {box.spacing} um", flush=True)
+    tol = args.wp_reference_tol
+    ref = (f"reference: tol {tol:g}, dt_max 2 s", SolverConfig(error_tolerance=tol))
+    rows = WP_ROWS if not args.quick else WP_ROWS[:2]
+    if args.wp_rows:
+        rows = [r for r in WP_ROWS if r[0] in args.wp_rows]
+    tables = [
+        _wp_table(
+            PARAMS,
+            box,
+            sample_droplets(PARAMS, box.length, rng=args.seed),
+            ref,
+            rows,
+            f"Fig. 3 scene, seed {args.seed}",
+        )
+    ]
+    if not (args.quick or args.wp_no_slow):
+        slow = PARAMS.replace(alpha=1e-6)
+        slow_ref = ("reference: tol 1e-3, dt_max 2 s", SolverConfig(error_tolerance=1e-3))
+        tables.append(
+            _wp_table(
+                slow,
+                box,
+                sample_droplets(slow, box.length, rng=3),
+                slow_ref,
+                WP_SLOW_ROWS,
+                "slow quench: the Fig. 3 set at alpha = 1e-6 (t_final 15900 s), seed 3",
+            )
+        )
+    return tables
+
+
 def one_size(L: float, h: float, seed: int, max_steps: int | None = None) -> dict:
     """Part 2, one row (run in a fresh process so that its peak memory is its own).
 
@@ -301,13 +614,53 @@ def _cell(v, fmt):
     return format(v, fmt) if isinstance(v, (int, float)) else str(v)
 
 
-def markdown(rows1, rows2, args) -> str:
+def markdown_work_precision(wp) -> list[str]:
+    lines = []
+    for table in wp:
+        rows, ref = table["rows"], table["rows"][0]
+
+        def rel(d, v):
+            return f"{d / v:+.2%}" if v else "-"
+
+        lines += [
+            "",
+            f"Work-precision of etd2 ({table['label']}), L = {table['box_um']:g} um, "
+            f"h = {table['h_um']:g} um, {ref['cavitated']} cavitated droplets, one process, "
+            f"against the first row (<R> = {ref['mean_R']:.5f} um, std R = {ref['std_R']:.5f} um):",
+            "",
+            "| run | steps | wall (s) | CPU (s) | load | d n | d <R> (um) | d std R (um) "
+            "| d std R / std R | rms dR, cavitated (um) | max dR, all (um) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            lines.append(
+                f"| {r['method']} | {r['steps']} | {r['wall_s']:.2f} | {r['cpu_s']:.2f} "
+                f"| {r['load']:.1f} | {r['d_cavitated']:+d} | {r['d_mean_R']:+.5f} "
+                f"| {r['d_std_R']:+.5f} | {rel(r['d_std_R'], ref['std_R'])} "
+                f"| {_cell(r['rms_dR_cavitated'], '.1e')} | {r['max_dR']:.1e} |"
+            )
+    return lines
+
+
+def markdown(rows1, rows2, args, wp=None) -> str:
     load = os.getloadavg()
     lines = [
         f"Measured {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} "
         f"({os.cpu_count()} cores; load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f} "
         "-- a shared machine: compare ratios within a table, not absolute times). "
         f"Command: `python bench/bench_validation.py {' '.join(args.argv)}`.",
+    ]
+    if rows1:
+        lines += _markdown_compare(rows1, args)
+    if rows2:
+        lines += _markdown_scaling(rows2, args)
+    if wp:
+        lines += markdown_work_precision(wp)
+    return "\n".join(lines) + "\n"
+
+
+def _markdown_compare(rows1, args) -> list[str]:
+    lines = [
         "",
         f"Fig. 3 scene, L = {args.box} um, h = {args.grid_spacing} um, seed {args.seed}, one process "
         f"(after a warm-up run of {args.warm_up_s:.2f} s that loads the compiled kernels, "
@@ -333,33 +686,34 @@ def markdown(rows1, rows2, args) -> str:
             f"| {_cell(r.get('mean_R'), '.4f')} | {_cell(r.get('std_R'), '.4f')} "
             f"| {_cell(r.get('conservation_error'), '.1e')} | {note} |"
         )
-    if rows2:
-        lines += [
-            "",
-            f"Scaling, our default, h = {args.grid_spacing_scaling} um, each size in a fresh process:",
-            "",
-            "| L (um) | cells | droplets | cavitated | n (1/um^3) | n error (1/sqrt N) | steps "
-            "| wall (s) | CPU (s) | ms/step | peak RSS (GiB) | conservation |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for r in rows2:
-            if "failed" in r:
-                lines.append(f"| {r['L_um']} | failed: {r['failed']} |")
-                continue
-            if r["finished"]:
-                counts = (
-                    f"{r['cavitated']} | {r['n_per_um3']:.3e} | {_cell(r['n_rel_error'], '.1%')}"
-                )
-                wall = f"{r['wall_s']:.1f} | {r['cpu_s']:.1f}"
-            else:  # extrapolated: the first steps, before cavitation
-                counts = f"- | - | - (stopped at t = {r['t_reached']:.3g} s)"
-                wall = f"~{r['wall_s']:.0f} ({r.get('steps_estimated')} steps x ms/step) | ~{r['cpu_s']:.0f}"
-            lines.append(
-                f"| {r['L_um']:g} | {r['cells']} | {r['droplets']} | {counts} | {r['steps']} "
-                f"| {wall} | {r['ms_per_step']:.1f} | {r['peak_rss_GiB']:.2f} "
-                f"| {r['conservation_error']:.1e} |"
-            )
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def _markdown_scaling(rows2, args) -> list[str]:
+    lines = [
+        "",
+        f"Scaling, our default, h = {args.grid_spacing_scaling} um, each size in a fresh process:",
+        "",
+        "| L (um) | cells | droplets | cavitated | n (1/um^3) | n error (1/sqrt N) | steps "
+        "| wall (s) | CPU (s) | ms/step | peak RSS (GiB) | conservation |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows2:
+        if "failed" in r:
+            lines.append(f"| {r['L_um']} | failed: {r['failed']} |")
+            continue
+        if r["finished"]:
+            counts = f"{r['cavitated']} | {r['n_per_um3']:.3e} | {_cell(r['n_rel_error'], '.1%')}"
+            wall = f"{r['wall_s']:.1f} | {r['cpu_s']:.1f}"
+        else:  # extrapolated: the first steps, before cavitation
+            counts = f"- | - | - (stopped at t = {r['t_reached']:.3g} s)"
+            wall = f"~{r['wall_s']:.0f} ({r.get('steps_estimated')} steps x ms/step) | ~{r['cpu_s']:.0f}"
+        lines.append(
+            f"| {r['L_um']:g} | {r['cells']} | {r['droplets']} | {counts} | {r['steps']} "
+            f"| {wall} | {r['ms_per_step']:.1f} | {r['peak_rss_GiB']:.2f} "
+            f"| {r['conservation_error']:.1e} |"
+        )
+    return lines
 
 
 def main(argv=None) -> int:
@@ -387,6 +741,15 @@ def main(argv=None) -> int:
         help="boxes this large (um) run --extrapolate-steps steps only, the time extrapolated",
     )
     ap.add_argument("--extrapolate-steps", type=int, default=40)
+    ap.add_argument(
+        "--work-precision", action="store_true", help="part 3: etd2's step error vs a reference"
+    )
+    ap.add_argument("--wp-box", type=float, default=100.0, help="part 3: box side in um")
+    ap.add_argument("--wp-grid-spacing", type=float, default=5.0, help="part 3: h in um")
+    ap.add_argument("--wp-reference-tol", type=float, default=1e-4, help="part 3: reference tol")
+    ap.add_argument("--wp-rows", nargs="*", default=None, help="part 3: only the rows so named")
+    ap.add_argument("--wp-no-slow", action="store_true", help="part 3: skip the slow quench")
+    ap.add_argument("--skip-compare", action="store_true", help="skip part 1")
     ap.add_argument("--one-size", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--max-steps", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -399,14 +762,17 @@ def main(argv=None) -> int:
         args.box, args.grid_spacing, args.t_end = 60.0, 6.0, 20.0
         args.explicit_steps, args.pypde_steps = 50, min(args.pypde_steps, 50)
         args.sizes, args.grid_spacing_scaling = [40.0, 60.0], 5.0
-    rows1 = compare(args)
+    if args.quick and args.work_precision:
+        args.wp_box, args.wp_grid_spacing, args.wp_reference_tol = 40.0, 5.0, 1e-3
+    rows1 = [] if args.skip_compare else compare(args)
     rows2 = scaling(args) if args.sizes else []
-    text = markdown(rows1, rows2, args)
+    wp = work_precision(args) if args.work_precision else None
+    text = markdown(rows1, rows2, args, wp)
     print(text)
     if not args.quick and args.md:
         write_text_atomic(args.md, text)
     if args.json:
-        write_json_atomic(args.json, {"scene": rows1, "scaling": rows2})  # NaN -> null
+        write_json_atomic(args.json, {"scene": rows1, "scaling": rows2, "work_precision": wp})
     return 0
 
 

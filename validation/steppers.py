@@ -338,6 +338,19 @@ class ExponentialRosenbrockStepper(Stepper):
     :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
     phi_2(0) = 1/2: material is conserved to rounding).
 
+    What f_t does not see (measured, bench/bench_validation.py --work-precision): it is the drift
+    of c_eq through c_sat(t) alone, exact for a droplet in a static field. Once droplets cavitate,
+    the field near them follows their c_eq, which falls with c_sat too, so an intact stiff
+    droplet's background falls with its c_eq and its equilibrium hardly moves; f_t/k still pushes
+    it along the static-field drift, an O(dt) lag that decides when the next droplet cavitates.
+    The embedded estimate is blind to it (f_t cancels from k_1 + k_2 = (f_1 + f_2 - 2k_1)/W, and
+    both solutions share the stiff droplets' k_1 ~ f_t/k). On the Fig. 3 100 um scene this (with
+    the unlocated crossings of R_cav) makes fixed-step etd2 first order and sets the default's
+    error; without f_t, crossings located, fixed steps are second order there. A term with the
+    background's drift as well (the read's secant, or the far-field correction's filtered rate)
+    helps that scene 3-5x and hurts the slow quench of the measurement above ~10x at dt_max 2 s,
+    so f_t stays as it is (docs/validation_solver.md, "The error the estimate does not control").
+
     Self-field carried by the stages. The coupling's flux assumes that the read holds the
     steady self-field g q/(D h) of the droplet's *current* flux q. A stage, however, reads a
     field whose near part (relaxing in ~h^2/D) holds the response to the sink it was last given:
@@ -530,9 +543,14 @@ class ExponentialRosenbrockStepper(Stepper):
         self._attempt = (field_new, spec + increment, (c_in * k1, c_in * (2.0 * k1 + k2)))
         V_new = V + dt * (1.5 * k1 + 0.5 * k2)
         V_new[~active] = 0.0
-        error_V = 0.5 * dt * np.abs(k1 + k2)
-        err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V)), where=active)
-        return field_new, V_new, c_in * (1.5 * k1 + 0.5 * k2), float(err.max(initial=0.0))
+        err = self._error(0.5 * dt * np.abs(k1 + k2), V_new, W, active)
+        return field_new, V_new, c_in * (1.5 * k1 + 0.5 * k2), err
+
+    def _error(self, error_V, V_new, W, active) -> float:
+        """The step's error from the embedded estimate ``error_V`` = dt |k1 + k2| / 2 of each
+        droplet's volume: the largest relative to 3 V (the relative error in R)."""
+        err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V_new)), where=active)
+        return float(err.max(initial=0.0))
 
     def _spectrum(self, field: np.ndarray) -> np.ndarray:
         """Modes of field - mean(field): those the last step left, if this is its field."""

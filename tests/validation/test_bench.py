@@ -35,3 +35,42 @@ def test_bench_quick_mode_runs_every_row(tmp_path, capsys):
     assert [r["L_um"] for r in rows["scaling"]] == [40.0, 60.0]
     assert all(r["peak_rss_GiB"] > 0 for r in rows["scaling"])
     assert "| method |" in capsys.readouterr().out
+
+
+def test_work_precision_patches_are_undone():
+    """Part 3 swaps etd2's norm, step rule and f_t for one run: afterwards the solver is the
+    default again (the same functions on the class and in the modules)."""
+    from elastocav.validation import coupling, steppers
+
+    bench = _module()
+    S = steppers.ExponentialRosenbrockStepper
+    names = ("_error", "_propose", "_time_derivative", "_try", "_advance", "restart", "_carried")
+    before = {n: S.__dict__[n] for n in names}
+    ladder, snap = coupling.WIDTH_LADDER, steppers.snap_to_ladder
+    patches = {
+        "norm": bench._volume_norm,
+        "window": (0.0, 1.0, 0.1),
+        "drift": bench._read_drift,
+        "locate": 1.0,
+        "ladder": 1024,
+        "snap": False,
+        "carried": False,
+    }
+    with pytest.raises(RuntimeError), bench._patched(**patches):
+        assert S.__dict__["_error"] is bench._volume_norm and coupling.WIDTH_LADDER == 1024
+        raise RuntimeError  # the patches must be undone on an error too
+    assert {n: S.__dict__[n] for n in names} == before
+    assert (coupling.WIDTH_LADDER, steppers.snap_to_ladder) == (ladder, snap)
+
+
+@pytest.mark.slow
+def test_work_precision_quick_mode(tmp_path):
+    out = tmp_path / "rows.json"
+    argv = ["--quick", "--work-precision", "--skip-compare", "--sizes", "--json", str(out)]
+    assert _module().main(argv) == 0
+    (table,) = json.loads(out.read_text())["work_precision"]
+    ref, default = table["rows"][:2]
+    assert ref["max_dR"] == 0.0 and ref["d_std_R"] == 0.0
+    # the default against tol 1e-3 on 40 um: a step error, nonzero and below 1 % of the radii
+    assert 0.0 < default["max_dR"] < 0.01 * default["mean_R"]
+    assert all(r["conservation_error"] < 1e-10 for r in table["rows"])
