@@ -213,7 +213,7 @@ def compare(args) -> list[dict]:
         run_full(
             "etd2, float32 transforms", box, droplets, t_end, SolverConfig(field_dtype="float32")
         ),
-        run_full("etd2, one FFT thread", box, droplets, t_end, SolverConfig(fft_workers=1)),
+        run_full("etd2, all FFT threads", box, droplets, t_end, SolverConfig(fft_workers=-1)),
         run_full(
             "fast (Lie; default before)", box, droplets, t_end, SolverConfig(integrator="fast")
         ),

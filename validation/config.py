@@ -52,8 +52,12 @@ class SolverConfig:
     """Fast integrator: largest relative radius change of any droplet in one step."""
     error_tolerance: float = 1e-2
     """etd2: largest estimated local error of any droplet radius in one step, relative to R."""
-    fft_workers: int = -1
-    """etd2: threads of scipy.fft (-1: all cores)."""
+    fft_workers: int = 1
+    """etd2: threads of scipy.fft (-1: all cores). One by default: on the 2-core benchmark machine,
+    idle, two threads were slower at 200 um (h 4: 14.2 / 16.9 s against 12.8 / 11.9 s wall,
+    interleaved, 2026-12-18) and no faster at 400 um or 1 mm (h 5: within 1-8 %, both ways), for
+    ~10 % more CPU; the transforms give the same bits either way (bench/bench_validation.md,
+    "Idle run")."""
     field_dtype: str = "float64"
     """etd2: precision of the field's transforms, ``"float64"`` or ``"float32"`` (the field and
     the material balance stay float64 either way)."""
