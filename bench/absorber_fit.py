@@ -197,32 +197,29 @@ def free_growth_n(point: Point, kappa: float) -> float:
     return _solve_one(params, False, True, residual)
 
 
-def fit_kappa(points: list[Point]) -> tuple[float, float]:
-    """As :func:`fit_phi`, the scale kappa of the free-growth absorber's grown volume."""
+def _fit_log_n(points: list[Point], n_model, bounds: tuple[float, float]) -> tuple[float, float]:
+    """Weighted least squares of log(n_model(p, x)/n_3D) over the Breakage ``points`` for one
+    scalar x in ``bounds``; returns (x, its 1-sigma from the loss's curvature)."""
     fit = [p for p in points if p.kind == "breakage"]
 
-    def loss(kappa):
-        return sum((math.log(free_growth_n(p, kappa) / p.n) / max(p.n_se, 1e-3)) ** 2 for p in fit)
+    def loss(x):
+        return sum((math.log(n_model(p, x) / p.n) / max(p.n_se, 1e-3)) ** 2 for p in fit)
 
-    best = minimize_scalar(loss, bounds=(0.05, 3.0), method="bounded", options={"xatol": 1e-4})
-    kappa = float(best.x)
+    best = minimize_scalar(loss, bounds=bounds, method="bounded", options={"xatol": 1e-4})
+    x = float(best.x)
     h = 0.01
-    curvature = (loss(kappa + h) - 2 * loss(kappa) + loss(kappa - h)) / h**2
-    return kappa, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
+    curvature = (loss(x + h) - 2 * loss(x) + loss(x - h)) / h**2
+    return x, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
+
+
+def fit_kappa(points: list[Point]) -> tuple[float, float]:
+    """As :func:`fit_phi`, the scale kappa of the free-growth absorber's grown volume."""
+    return _fit_log_n(points, free_growth_n, (0.05, 3.0))
 
 
 def fit_phi(points: list[Point]) -> tuple[float, float]:
     """Weighted least squares of log(n_model/n_3D) over ``points``; returns (phi, its 1-sigma)."""
-    fit = [p for p in points if p.kind == "breakage"]
-
-    def loss(phi):
-        return sum((math.log(absorber_n(p, phi) / p.n) / max(p.n_se, 1e-3)) ** 2 for p in fit)
-
-    best = minimize_scalar(loss, bounds=(0.0, 0.8), method="bounded", options={"xatol": 1e-4})
-    phi = float(best.x)
-    h = 0.01
-    curvature = (loss(phi + h) - 2 * loss(phi) + loss(phi - h)) / h**2
-    return phi, math.sqrt(2.0 / curvature) if curvature > 0 else math.nan
+    return _fit_log_n(points, absorber_n, (0.0, 0.8))
 
 
 def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dict]:
