@@ -264,8 +264,10 @@ def test_generations_mean_radius_against_3d():
 def test_generation_radii_follow_the_3d_generations():
     # the 3D droplets of each generation (cavitation time before / after the rate increase at
     # 960 s), all seeds of the shipped point, against generation_radii: Fig. 5's two generations
-    # within 5 % (3D 8.41 and 4.85 um when written; model 8.20 and 4.94 before the 1 - sigma^2
-    # of [A5])
+    # within 5 % (3D 8.41 and 4.85 um; model 8.09 and 4.88 um with the 1 - sigma^2 of [A5]).
+    # Why 5 %: ~2.5 seed-to-seed standard errors of the 3D generation means (1.9 % and 1.8 %,
+    # 4 seeds; 205 and 84 droplets), as the other ensemble checks here use 2.5 se. A fit point:
+    # an in-sample check of [A5g]'s form, not out of sample.
     p = _point("multi_fig5_double")
     times = np.concatenate([r["cavitation_times"] for r in p.record["runs"]])
     radii = np.concatenate([r["radii"] for r in p.record["runs"]])
