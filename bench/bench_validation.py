@@ -716,6 +716,51 @@ def _markdown_scaling(rows2, args) -> list[str]:
     return lines
 
 
+def fft_threads(args) -> list[dict]:
+    """``--fft-threads``: our default with all scipy.fft threads against one, interleaved
+    (all, one, all, one) on the same droplets in this process, per box of ``--sizes``
+    (boxes >= ``--extrapolate-from`` run ``--extrapolate-steps`` steps); the answers must agree
+    to the bit (the sum of the final radii is printed)."""
+    warm = Box(length=40.0, spacing=args.grid_spacing_scaling)
+    simulate_droplets(PARAMS, warm, sample_droplets(PARAMS, warm.length, rng=1), t_end=20.0)
+    rows = []
+    for L in args.sizes:
+        box = Box(
+            length=L, spacing=args.grid_spacing if L == args.box else args.grid_spacing_scaling
+        )
+        droplets = sample_droplets(PARAMS, L, rng=args.seed)
+        steps = args.extrapolate_steps if L >= args.extrapolate_from else None
+        for workers in (-1, 1, -1, 1):
+            start, cpu = time.perf_counter(), time.process_time()
+            res = simulate_droplets(
+                PARAMS,
+                box,
+                droplets,
+                t_end=PARAMS.t_final,
+                save_times=[PARAMS.t_final],
+                config=SolverConfig(fft_workers=workers),
+                max_steps=steps,
+            )
+            row = {
+                "L_um": L,
+                "h_um": box.spacing,
+                "fft_workers": workers,
+                "wall_s": time.perf_counter() - start,
+                "cpu_s": time.process_time() - cpu,
+                "steps": res.diagnostics["steps"],
+                "sum_R": float(res.final_radii.sum()),
+                "load": os.getloadavg()[0],
+            }
+            rows.append(row)
+            print(
+                f"L {L} um, h {box.spacing} um, fft_workers {workers:+d}: wall {row['wall_s']:.2f} s, "
+                f"CPU {row['cpu_s']:.2f} s, {row['steps']} steps, sum R {row['sum_R']!r}, "
+                f"load {row['load']:.1f}",
+                flush=True,
+            )
+    return rows
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -750,6 +795,11 @@ def main(argv=None) -> int:
     ap.add_argument("--wp-rows", nargs="*", default=None, help="part 3: only the rows so named")
     ap.add_argument("--wp-no-slow", action="store_true", help="part 3: skip the slow quench")
     ap.add_argument("--skip-compare", action="store_true", help="skip part 1")
+    ap.add_argument(
+        "--fft-threads",
+        action="store_true",
+        help="only: all scipy.fft threads vs one, interleaved, per box of --sizes (prints)",
+    )
     ap.add_argument("--one-size", type=float, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--max-steps", type=int, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -757,6 +807,11 @@ def main(argv=None) -> int:
     if args.one_size is not None:
         row = one_size(args.one_size, args.grid_spacing_scaling, args.seed, args.max_steps)
         print(dumps_json(row))
+        return 0
+    if args.fft_threads:
+        rows = fft_threads(args)
+        if args.json:
+            write_json_atomic(args.json, {"fft_threads": rows})
         return 0
     if args.quick:
         args.box, args.grid_spacing, args.t_end = 60.0, 6.0, 20.0

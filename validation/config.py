@@ -57,7 +57,8 @@ class SolverConfig:
     idle, two threads were slower at 200 um (h 4: 14.2 / 16.9 s against 12.8 / 11.9 s wall,
     interleaved, 2026-12-18) and no faster at 400 um or 1 mm (h 5: within 1-8 %, both ways), for
     ~10 % more CPU; the transforms give the same bits either way (bench/bench_validation.md,
-    "Idle run")."""
+    "Idle run"; rerun with ``python bench/bench_validation.py --fft-threads --sizes 200``, and
+    ``--sizes 400 --extrapolate-from 400 --extrapolate-steps 200`` for the 400 um rows)."""
     field_dtype: str = "float64"
     """etd2: precision of the field's transforms, ``"float64"`` or ``"float32"`` (the field and
     the material balance stay float64 either way)."""
