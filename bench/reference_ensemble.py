@@ -432,7 +432,8 @@ def estimated_cost(params: Parameters, s: dict, droplets: float) -> float:
 
 
 def seeds_of(point: dict) -> list[int]:
-    return [1000 * point["index"] + k for k in range(1, SEEDS + 1)]
+    """The point's seeds: :data:`SEEDS` of them, or the ``seeds_total`` batch 3 froze for it."""
+    return [1000 * point["index"] + k for k in range(1, point.get("seeds_total", SEEDS) + 1)]
 
 
 def jobs_of(points: list[dict]):
@@ -587,8 +588,8 @@ def summarise(point: dict, runs: list[dict]) -> dict:
         "cavitated_counts": counts,
         "cavitated_total": total,
         "seeds_done": len(runs),
-        "seeds_planned": SEEDS,
-        "complete": len(runs) == SEEDS,
+        "seeds_planned": len(seeds_of(point)),
+        "complete": len(runs) == len(seeds_of(point)),
     }
 
 
@@ -779,6 +780,145 @@ def collect(
     }
 
 
+#: Batch 3 (2026-12-22): more seeds for the thin TEST points, and their runs with today's solver.
+#: The rule depends only on the number of droplets the shipped four seeds cavitated, never on a
+#: model's error: a test point gets K = max(4, ceil(4 N_target / N_4)) seeds, N_target = 204
+#: (Poisson standard error 7 %), but no more extra seeds than :data:`MORE_SEEDS_CAP` s of one
+#: core buy at the point's recorded wall time per seed. (Choosing K from N_4 is sequential
+#: sampling: it biases the pooled n by O(1/N), far below its standard error.) Why 7 % and not 5 %:
+#: the thin points are the sparse, slow ones (30-90 droplets in 4 seeds, 40-110 s per seed);
+#: 5 % would cost about 4x the session's core-hours. The worst-case target of issue 11 (|err| <=
+#: 10 % on 20 test points) cannot be told from a perfect model with references at se 15-18 %.
+#: Every batch-3 run uses the default solver of its commit, with the far-field correction of the
+#: sphere coupling (:data:`MORE_SEEDS_CONFIG`, also in the job's cache key); the new seeds run
+#: first, then the shipped seeds 1-4 again, so that a point whose runs all finished is one solver's
+#: answer; a shipped run not yet rerun stays in the record, tagged with its solver.
+MORE_SEEDS_SE = 0.07
+MORE_SEEDS_CAP = 1000.0
+MORE_SEEDS_CONFIG = {"far_field_correction": True}
+MORE_SEEDS_RULE = (
+    "test points only; K = max(4, ceil(4 * 204 / N4)) seeds (N4: cavitated droplets of the shipped "
+    f"4 seeds; 204 = Poisson se {MORE_SEEDS_SE:.0%}), extra seeds capped at {MORE_SEEDS_CAP:.0f} s of "
+    "one core at the recorded wall time per seed; runs with far_field_correction=True (new seeds "
+    "first, then seeds 1-4 rerun)"
+)
+
+
+def freeze_more_seeds(shipped: dict) -> list[dict]:
+    """Write each test point's ``seeds_total`` (the rule of :data:`MORE_SEEDS_RULE`, from the
+    shipped file's counts) into :data:`DESIGN_FILE`, once."""
+    from elastocav.storage import write_json_atomic
+
+    data = json.loads(DESIGN_FILE.read_text())
+    if any(b.get("batch") == 3 for b in data.get("batches", [])):
+        raise SystemExit(f"{DESIGN_FILE.name} already holds batch 3; it is frozen")
+    records = {r["id"]: r for r in shipped["points"]}
+    plan = {}
+    for point in data["points"]:
+        if point["split"] != "test":
+            continue
+        record = records[point["id"]]
+        n4 = record["result"]["cavitated_total"]
+        per_seed = record["wall_time"] / len(record["runs"])
+        target = (1 / MORE_SEEDS_SE) ** 2
+        k = max(SEEDS, math.ceil(SEEDS * target / n4))
+        k = min(k, SEEDS + math.floor(MORE_SEEDS_CAP / per_seed))
+        point["seeds_total"] = k
+        plan[point["id"]] = k
+    data.setdefault("batches", []).append(
+        {
+            "batch": 3,
+            "kind": "more seeds for the test points",
+            "generated_by": "python bench/reference_ensemble.py --more-seeds",
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "git_commit": git_commit(ROOT),
+            "rule": MORE_SEEDS_RULE,
+            "seeds_total": plan,
+        }
+    )
+    write_json_atomic(DESIGN_FILE, data)
+    return prepare()
+
+
+def _more_seeds_job(point: dict, seed: int):
+    from elastocav.app.sweep import Job
+
+    s = point["settings"]
+    return Job(
+        TASK,
+        point["params"],
+        seed=seed,
+        options={
+            "box": s["box"],
+            "grid_spacing": s["grid_spacing"],
+            "config": {**s["config"], **MORE_SEEDS_CONFIG},
+        },
+    )
+
+
+def more_seeds_jobs(points: list[dict]) -> list:
+    """Batch 3's jobs: the new seeds round by round, then the shipped seeds 1-4 again."""
+    frozen = [p for p in points if "seeds_total" in p]
+    jobs = []
+    for k in range(SEEDS, max((p["seeds_total"] for p in frozen), default=SEEDS)):
+        jobs += [_more_seeds_job(p, seeds_of(p)[k]) for p in frozen if k < p["seeds_total"]]
+    for k in range(SEEDS):
+        jobs += [_more_seeds_job(p, seeds_of(p)[k]) for p in frozen]
+    return jobs
+
+
+def collect_more_seeds(points: list[dict], cache_dir: Path, shipped: dict, command: str) -> dict:
+    """The ensemble file with batch 3 merged in: each frozen test point's runs are its batch-3 runs
+    from the cache where they finished, else its shipped run of that seed (tagged with its
+    solver); its statistics are recomputed over all of them (:func:`summarise`)."""
+    from elastocav.app.sweep import ResultCache
+
+    cache = ResultCache(cache_dir)
+    commit = git_commit(ROOT)
+    out = json.loads(json.dumps(shipped))
+    by_id = {p["id"]: p for p in points}
+    for record in out["points"]:
+        point = by_id[record["id"]]
+        if "seeds_total" not in point:
+            continue
+        old_commit = record.get("runs_git_commit", BATCH1["runs_git_commit"])
+        shipped_runs = {r["seed"]: r for r in record["runs"]}
+        runs = []
+        for seed in seeds_of(point):
+            result = cache.get(_more_seeds_job(point, seed).key())
+            if result is not None:
+                run = {**_run_record(result), "far_field_correction": True, "git_commit": commit}
+            elif seed in shipped_runs:
+                run = {"far_field_correction": False, "git_commit": old_commit}
+                run.update(shipped_runs[seed])
+            else:
+                continue
+            runs.append(run)
+        record["seeds"] = seeds_of(point)
+        record["runs"] = runs
+        record["result"] = summarise(point, runs)
+        record["wall_time"] = float(sum(r["wall_time"] for r in runs))
+        record["runs_solver"] = {
+            "far_field_correction": sum(r["far_field_correction"] for r in runs),
+            "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
+        }
+    out["batches"] = [b for b in out["batches"] if b.get("batch") != 3]
+    out["batches"].append(
+        {
+            "batch": 3,
+            "kind": "more seeds for the test points",
+            "rule": MORE_SEEDS_RULE,
+            "runs_git_commit": commit,
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        }
+    )
+    out["generated_by"] = command
+    out["git_commit"] = commit
+    out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    out["complete"] = all(p["result"]["complete"] for p in out["points"])
+    return out
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
@@ -808,9 +948,16 @@ def main(argv=None) -> None:
         default=None,
         help="run (or collect) only this batch and merge it into the existing --out file",
     )
+    parser.add_argument(
+        "--more-seeds",
+        action="store_true",
+        help="batch 3: more seeds for the thin test points (frozen once), run, merge into --out",
+    )
     args = parser.parse_args(argv)
     if args.cache is None:
         args.cache = default_cache_dir()
+    if args.more_seeds:
+        return _main_more_seeds(args)
     points = extend_design() if args.extend else prepare(args.redesign)
     if args.batch is not None:
         if not any(p["batch"] == args.batch for p in points):
@@ -863,6 +1010,31 @@ def main(argv=None) -> None:
         points, args.cache, command, args.runs_commit, previous=previous, batch=args.batch
     )
     write_json_atomic(args.out, content)
+    print(f"wrote {args.out}")
+
+
+def _main_more_seeds(args) -> None:
+    from elastocav.app.sweep import run_sweep
+    from elastocav.storage import write_json_atomic
+
+    shipped = json.loads(args.out.read_text())
+    points = prepare()
+    if not any("seeds_total" in p for p in points):
+        points = freeze_more_seeds(shipped)
+    frozen = [p for p in points if "seeds_total" in p]
+    for p in frozen:
+        print(f"{p['id']:>22}: {p['seeds_total']} seeds", flush=True)
+    command = "python bench/reference_ensemble.py --more-seeds" + (
+        " --collect" if args.collect else ""
+    )
+    if not args.collect:
+        outcomes = run_sweep(
+            more_seeds_jobs(points), cache_dir=args.cache, max_workers=1, progress=True
+        )
+        for o in outcomes:
+            if not o.ok:
+                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+    write_json_atomic(args.out, collect_more_seeds(points, args.cache, shipped, command))
     print(f"wrote {args.out}")
 
 
