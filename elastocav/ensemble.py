@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from elastocav.parameters import Parameters
 
 __all__ = ["EnsemblePoint", "ReferenceEnsemble", "load_reference_ensemble"]
@@ -70,6 +72,31 @@ class EnsemblePoint:
     def complete(self) -> bool:
         """True when every planned seed finished."""
         return bool(self.record["result"]["complete"])
+
+    @property
+    def polydispersity(self) -> float:
+        """std R / <R> of the cavitated radii pooled over seeds (the file's ``polydispersity``)."""
+        return _nan(self.record["result"].get("polydispersity"))
+
+    @property
+    def polydispersity_se(self) -> float:
+        """Relative standard error of :attr:`polydispersity`, as for n: the seed scatter of the
+        per-seed std R/<R> (sample standard deviation over the K seeds with >= 2 droplets, over
+        sqrt(K)), but not below the sampling error of a standard deviation of N pooled radii,
+        1/sqrt(2 (N - 1)) (normal radii). NaN with fewer than 2 droplets."""
+        per_seed = [
+            float(np.std(r["radii"]) / np.mean(r["radii"]))
+            for r in self.record["runs"]
+            if len(r.get("radii") or ()) >= 2
+        ]
+        total = sum(len(r.get("radii") or ()) for r in self.record["runs"])
+        if total < 2 or not math.isfinite(self.polydispersity) or self.polydispersity == 0:
+            return math.nan
+        floor = 1.0 / math.sqrt(2.0 * (total - 1))
+        if len(per_seed) < 2:
+            return floor
+        scatter = float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed))
+        return max(scatter / self.polydispersity, floor)
 
     def error(self, model: str, observable: str = "n") -> float:
         """Relative error predicted/3D - 1 of ``model`` for ``observable`` (``"n"`` or
