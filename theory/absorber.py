@@ -64,6 +64,24 @@ a single sink of capacitance 4 pi D R in the mean excess; :func:`final_mean_volu
 same mean excess from its cavitation on; the mean radius is the generations' number-weighted mean
 (:func:`generation_radii`), not the mean-volume radius of a multimodal distribution.
 
+**[A5e] Environmental spread** (model ``"free_growth"``, :func:`generation_moments`). The
+growth of R^2 after cavitation is the common :math:`G(t_i) = (2D/c_\mathrm{in})\int_{t_i}E\,\mathrm dt`
+of [A5g] times a factor of the droplet's environment (neighbours, the volume it drains),
+:math:`R_i^2 = R_\mathrm{cav}^2 + G(t_i)(1+\epsilon_i)`, epsilon_i independent of t_i with mean 0
+and standard deviation :data:`ENVIRONMENTAL_SPREAD` (the one constant, fitted on the ensemble's fit
+points); it leaves the radius at cavitation alone, so its share of std R/<R> falls as
+1 - R_cav^2/R^2 where R_cav is a sizeable part of the final radius.
+
+**[A5p] Polydispersity** (:func:`generation_spread`, :func:`predicted_polydispersity`): the
+mixture of the generations (number fractions w_k of [A7]) with the first generation spread over its
+cavitation window (t_i uniform, as in [A2g]: the spread of R^2 set by the cavitation times is
+carried to t_final, every droplet growing in the same mean excess) and [A5e] on top,
+
+.. math:: \sigma^2 = \frac{\sum_k w_k\langle R^2\rangle_k}{\bigl(\sum_k w_k\langle R\rangle_k\bigr)^2} - 1 .
+
+[A5]'s mean radius keeps the constant :data:`POLYDISPERSITY` (the predicted sigma did not make R
+better out of sample).
+
 **[A6] Pre-cavitation lag** (:func:`kinetic_cavitation_time`). The softest droplet reaches
 :math:`R_\mathrm{cav}` by diffusion-limited growth, later than the SI's quasi-static t_cav when the
 ramp's relaxation time :math:`R_\mathrm{cav}(R_\mathrm{cav}-\ell)c_\mathrm{in}k_BT/(P_\mathrm{cav}^\mathrm{min}Dc_0)`
@@ -114,6 +132,7 @@ from elastocav.theory.neo_hookean import common_threshold_density, has_common_th
 __all__ = [
     "ABSORBED_FRACTION",
     "ABSORBER_CLOSURES",
+    "ENVIRONMENTAL_SPREAD",
     "POLYDISPERSITY",
     "absorber_radius",
     "absorber_residual",
@@ -123,11 +142,14 @@ __all__ = [
     "free_growth_residual",
     "free_growth_volume",
     "generation_densities",
+    "generation_moments",
     "generation_radii",
+    "generation_spread",
     "kinetic_cavitation_time",
     "mean_radius",
     "predict_density_absorber",
     "predict_density_free_growth",
+    "predicted_polydispersity",
     "solve_density_absorber",
     "solve_density_absorber_many",
 ]
@@ -147,6 +169,19 @@ ABSORBED_FRACTION = 0.182
 #: file), 0.114 (range 0.078-0.245);
 #: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
 POLYDISPERSITY = 0.114
+
+#: s_env of Eq. [A5e]: the relative standard deviation of a droplet's growth of R^2 after its
+#: cavitation about the common (2D/c_in) int E dt of [A5g] -- the part of the spread that the
+#: cavitation times leave unexplained (the droplets' environment: neighbours, the volume each
+#: drains), independent of the cavitation time. Fitted (least squares of log sigma_model/sigma_3D,
+#: each weighted by the 3D standard error of sigma) on the 20 FIT points of the 3D reference
+#: ensemble (every kind; file of 2026-12-17 23:55 UTC), never on a test point: 0.224 +- 0.007
+#: (chi^2/dof 5.7: the points scatter beyond their errors, a model error of about 11 % in sigma);
+#: ``python bench/polydispersity.py`` (bench/polydispersity.md, docs/beyond_si_theory.md). Its
+#: form in dimensionless groups: a relative spread of the uptake, a function of the volume
+#: fraction of the droplets (R/L, 0.21-0.25 at the end of every design point but br03 and the
+#: triple quench) and so a constant over the design.
+ENVIRONMENTAL_SPREAD = 0.224
 
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 
@@ -337,22 +372,14 @@ def _rate_increases(params: Parameters) -> list:
     return out
 
 
-def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tuple:
-    r"""Radii (um) at the end of the protocol of the droplets of each generation, Eq. [A5g].
+def _generation_uptake(params: Parameters, densities, steps: int):
+    """The common excess of Eq. [A5g]: ``(growth, t_cav, t_full, starts)``.
 
-    The uptake of Eq. [A4u] (single sinks) with the density of sinks n(t) of the generations:
-    N_1 rising linearly over [t_cav, t_bar] (shifted by [A6]'s lag, as in [A4]), N_k from the rate
-    increase t_k that started generation k on. Every cavitated droplet, whenever it cavitated,
-    grows as a single sink in the same mean excess E(t) = S(t) - A(t):
-    :math:`R\,\dot R = D E(t)/c_\mathrm{in}`, so
-
-    .. math:: R_i^2(t_\mathrm{final}) = R_\mathrm{cav}^2 + rac{2D}{c_\mathrm{in}}\int_{t_i}^{t_\mathrm{final}} E\,\mathrm dt
-
-    with t_i = t_k for generation k >= 2 and, for the first, the mean of R over t_i uniform in the
-    window (16-node Gauss-Legendre). E on ``steps`` exact exponential steps, its integral by the
-    trapezoidal rule (200 steps: within 0.3 % of 3200 steps on the protocols of the ensemble and
-    the presets; first order, the rate increases fall between grid points). ``densities``:
-    :func:`generation_densities`. Breakage laws.
+    ``growth(t_i)``: (2D/c_in) int_{t_i}^{t_final} E dt (um^2, elementwise), the growth of R^2 of
+    a droplet cavitated at t_i, from the uptake of Eq. [A4u] with the sinks of the generations;
+    t_cav and t_full the ends of the first generation's window (shifted by [A6]'s lag; one
+    growth threshold for all droplets: t_full = t_cav), ``starts`` the rate increases t_k of
+    the later generations (:func:`generation_radii` documents the integration).
     """
     protocol = CoolingProtocol.from_parameters(params)
     c_in, kT, D = params.c_in, params.c_in_kT, params.D
@@ -362,7 +389,10 @@ def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tupl
     t_si = _first_cavitation_time(params)
     delay = kinetic_cavitation_time(params) - t_si
     t_cav = min(t_si + delay, t_end)
-    t_full = min(float(t_bar(densities[0], params)) + delay, t_end)
+    if has_common_threshold(params):
+        t_full = t_cav
+    else:
+        t_full = min(float(t_bar(densities[0], params)) + delay, t_end)
     starts = [t for t, _ in _rate_increases(params)][: len(densities) - 1]
     times = np.linspace(t_cav, t_end, steps + 1)
     h = (t_end - t_cav) / steps
@@ -387,13 +417,104 @@ def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tupl
     E = np.asarray(excess)
     integral = np.concatenate([[0.0], np.cumsum(0.5 * (E[1:] + E[:-1]) * h)])
 
-    def radius(t_i):
-        grown = integral[-1] - np.interp(t_i, times, integral)
-        return np.sqrt(params.R_cav**2 + 2.0 * D / c_in * grown)
+    def growth(t_i):
+        return 2.0 * D / c_in * (integral[-1] - np.interp(t_i, times, integral))
 
-    window = t_cav + (t_full - t_cav) * 0.5 * (_GL16_X + 1.0)
-    first = float(0.5 * np.sum(_GL16_W * radius(window)))
-    return (first, *(float(radius(t_k)) for t_k in starts))
+    return growth, t_cav, t_full, starts
+
+
+#: Gauss-Hermite nodes and weights (probabilists', normalised to sum 1) for the mean over the
+#: environmental factor 1 + epsilon of Eq. [A5e], epsilon ~ N(0, s^2): 12 nodes integrate the
+#: square root exactly to < 1e-6 relative for s <= 0.3 (checked against 48 nodes).
+_GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(12)
+_GH_W = _GH_W / _GH_W.sum()
+
+
+def generation_moments(
+    params: Parameters, densities, *, growth_spread: float = 0.0, steps: int = 200
+) -> tuple:
+    r"""(<R>, <R^2>) (um, um^2) of each generation's droplets at the end of the protocol, Eq. [A5e].
+
+    Generation k >= 2 cavitates at its rate increase t_k, the first over its window, t_i uniform
+    on [t_cav, t_bar] (16-node Gauss-Legendre); every droplet's R^2 grows by the common
+    G(t_i) = (2D/c_in) int_{t_i} E dt of [A5g], times an environmental factor:
+
+    .. math:: R_i^2 = R_\mathrm{cav}^2 + G(t_i)\,(1 + \epsilon_i),
+
+    epsilon_i independent of t_i, of mean 0 and standard deviation ``growth_spread`` (normal, by
+    12-node Gauss-Hermite; 1 + epsilon clipped at 0). ``growth_spread = 0``: the radii of
+    :func:`generation_radii`. Uptake as there.
+    """
+    return _moments(_generation_uptake(params, densities, steps), params.R_cav, growth_spread)
+
+
+def _moments(uptake, R_cav: float, growth_spread: float) -> tuple:
+    """:func:`generation_moments` from the uptake of :func:`_generation_uptake` (computed once
+    where several spreads are wanted)."""
+    growth, t_cav, t_full, starts = uptake
+    factor = np.maximum(1.0 + growth_spread * _GH_X, 0.0)
+
+    def moments(G, weights):
+        R = np.sqrt(R_cav**2 + np.multiply.outer(G, factor))
+        w = np.multiply.outer(weights, _GH_W)
+        return float(np.sum(w * R)), float(np.sum(w * R**2))
+
+    first = moments(growth(t_cav + (t_full - t_cav) * 0.5 * (_GL16_X + 1.0)), 0.5 * _GL16_W)
+    return (first, *(moments(growth(np.array([t_k])), np.ones(1)) for t_k in starts))
+
+
+def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tuple:
+    r"""Radii (um) at the end of the protocol of the droplets of each generation, Eq. [A5g].
+
+    The uptake of Eq. [A4u] (single sinks) with the density of sinks n(t) of the generations:
+    N_1 rising linearly over [t_cav, t_bar] (shifted by [A6]'s lag, as in [A4]), N_k from the rate
+    increase t_k that started generation k on. Every cavitated droplet, whenever it cavitated,
+    grows as a single sink in the same mean excess E(t) = S(t) - A(t):
+    :math:`R\,\dot R = D E(t)/c_\mathrm{in}`, so
+
+    .. math:: R_i^2(t_\mathrm{final}) = R_\mathrm{cav}^2 + \frac{2D}{c_\mathrm{in}}\int_{t_i}^{t_\mathrm{final}} E\,\mathrm dt
+
+    with t_i = t_k for generation k >= 2 and, for the first, the mean of R over t_i uniform in the
+    window (16-node Gauss-Legendre). E on ``steps`` exact exponential steps, its integral by the
+    trapezoidal rule (200 steps: within 0.3 % of 3200 steps on the protocols of the ensemble and
+    the presets; first order, the rate increases fall between grid points). ``densities``:
+    :func:`generation_densities`. Breakage laws.
+    """
+    return tuple(mean for mean, _ in generation_moments(params, densities, steps=steps))
+
+
+def generation_spread(weights, moments) -> float:
+    r"""sigma_t = std R/<R> of the mixture of generations, Eq. [A5p] (cavitation times only).
+
+    ``weights``: the number fractions w_k of the generations (sum 1), ``moments``: their
+    (<R>_k, <R^2>_k) (:func:`generation_moments`). Over the mixture
+
+    .. math:: \sigma_t^2 = \frac{\sum_k w_k\langle R^2\rangle_k}{\bigl(\sum_k w_k\langle R\rangle_k\bigr)^2} - 1 :
+
+    the first generation's spread over its window (every droplet grows in the same mean excess,
+    so the spread of R^2 set by the cavitation times is carried over to t_final,
+    R_i^2 = R_x^2 + (2D/c_in) int E dt), the later ones' radii apart. One generation with a
+    window of zero length: 0.
+    """
+    m1 = sum(w * m[0] for w, m in zip(weights, moments, strict=True))
+    m2 = sum(w * m[1] for w, m in zip(weights, moments, strict=True))
+    return math.sqrt(max(m2 / (m1 * m1) - 1.0, 0.0))
+
+
+def predicted_polydispersity(
+    params: Parameters, densities, *, growth_spread: float = ENVIRONMENTAL_SPREAD
+) -> float:
+    """std R/<R> of the cavitated droplets at t_final, Eqs. [A5e]-[A5p] (model ``"free_growth"``).
+
+    The mixture of the generations (:func:`generation_spread`) of
+    :func:`generation_moments` with the environmental spread ``growth_spread`` of their growth.
+    ``densities``: the cumulative densities of the generations (:func:`generation_densities`).
+    One growth threshold for all droplets (Neo-Hookean): every droplet cavitates at t_cav, no
+    window, only the environmental part.
+    """
+    weights = (np.diff(np.r_[0.0, densities]) / densities[-1]).tolist()
+    moments = generation_moments(params, densities, growth_spread=growth_spread)
+    return generation_spread(weights, moments)
 
 
 def _mean_depletion(R, L, k):
@@ -622,6 +743,7 @@ def predict_density_absorber(
     phi: float = ABSORBED_FRACTION,
     absorber: str = "fraction",
     screened: bool = True,
+    spread: bool = False,
 ) -> DensityPrediction:
     """The absorber model's prediction: n (Eq. [A3]), final radius (Eq. [A4]) and the SI's times.
 
@@ -629,21 +751,32 @@ def predict_density_absorber(
     ``t_bar`` the SI time of Eq. [bar_t] at this n (where the constraint is evaluated).
     ``absorber``: the closure of the absorber's volume (:data:`ABSORBER_CLOSURES`);
     ``screened``: the uptake of Eq. [A4] with the cell screening g (default) or without ([A4u]).
+    ``polydispersity``: with ``spread`` the prediction of Eqs. [A5e]-[A5p]
+    (:func:`predicted_polydispersity`), else the constant :data:`POLYDISPERSITY` that [A5]
+    assumes. [A5]'s mean radius uses the constant either way (the predicted spread did not make
+    R better out of sample: docs/beyond_si_theory.md).
     """
     densities = generation_densities(params, phi=phi, absorber=absorber, screened=screened)
     n = densities[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
+    sigma = POLYDISPERSITY
     if not screened and n > densities[0]:
         # several generations ([A5g]): the number-weighted mean of their radii, not the
         # mean-volume radius of a multimodal distribution
         weights = np.diff(np.r_[0.0, densities]) / n
-        radii = np.asarray(generation_radii(params, densities))
+        uptake = _generation_uptake(params, densities, 200)  # generation_radii's default steps
+        radii = np.asarray([mean for mean, _ in _moments(uptake, params.R_cav, 0.0)])
         r_final = float(np.sum(weights * radii) * (1.0 - POLYDISPERSITY**2))
         v_final = float(np.sum(weights * sphere_volume(radii)))
+        if spread:
+            moments = _moments(uptake, params.R_cav, ENVIRONMENTAL_SPREAD)
+            sigma = generation_spread(weights.tolist(), moments)
     else:
         v_final = final_mean_volume(n, params, screened=screened)
         r_final = float(mean_radius(v_final))
+        if spread:
+            sigma = predicted_polydispersity(params, densities)
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
@@ -653,11 +786,14 @@ def predict_density_absorber(
         V_final=v_final,
         R_final=r_final,
         threshold_limited=bool(limited),
+        polydispersity=float(sigma),
     )
 
 
 def predict_density_free_growth(params: Parameters) -> DensityPrediction:
     """Model ``"free_growth"``: :func:`predict_density_absorber` with the free-growth absorber of
-    Eq. [A2g] and the unscreened uptake of Eq. [A4u] (no fitted constant in n or in the uptake;
-    [A5]'s polydispersity and [A7]'s phi as for ``"absorber"``)."""
-    return predict_density_absorber(params, absorber="free_growth", screened=False)
+    Eq. [A2g], the unscreened uptake of Eq. [A4u] (no fitted constant in n or in the uptake;
+    [A5]'s constant polydispersity in the mean radius and [A7]'s phi as for ``"absorber"``) and
+    the polydispersity predicted by Eqs. [A5e]-[A5p] (one constant, the environmental spread
+    :data:`ENVIRONMENTAL_SPREAD`, fitted on the ensemble's fit points)."""
+    return predict_density_absorber(params, absorber="free_growth", screened=False, spread=True)

@@ -711,6 +711,7 @@ class DensityPrediction(Result):
         "R_final_approx": "um",
         "material_fraction": "1",
         "mean_distance": "um",
+        "polydispersity": "1",
     }
 
     n: float
@@ -736,6 +737,9 @@ class DensityPrediction(Result):
     threshold_limited: bool
     """True where n is the bound :func:`density_upper_bound` (depletion does not stop cavitation
     before the quench ends; every droplet whose threshold the quench reaches cavitates)."""
+    polydispersity: float | None = None
+    """std R / <R> of the cavitated droplets at t_final (None where the model predicts none: the SI
+    theory; ``"free_growth"``: Eq. [A5p] of :mod:`elastocav.theory.absorber`)."""
     params: Parameters | None = None
     """The parameters of the prediction (None where built by hand)."""
 
@@ -750,6 +754,7 @@ class DensityPrediction(Result):
         V_final: float,
         R_final: float,
         threshold_limited: bool,
+        polydispersity: float | None = None,
     ) -> DensityPrediction:
         """A model's prediction from its n, times and final size; the rest follows from n:
         the cell radius L (4 pi L^3 / 3 = 1/n), the mean distance 2 L, the SI's approximate final
@@ -767,6 +772,7 @@ class DensityPrediction(Result):
             material_fraction=n * params.c_in * V_final / params.c0,
             mean_distance=2.0 * L,
             threshold_limited=threshold_limited,
+            polydispersity=polydispersity,
             params=params,
         )
 

@@ -44,8 +44,13 @@ def _load_generator():
 GEN = _load_generator()
 
 
+#: Fields of DensityPrediction added after the reference was stored: ``polydispersity`` (the
+#: absorber model reports the constant its Eq. [A5] assumes; tests/theory/test_polydispersity.py).
+NEW_FIELDS = {"polydispersity"}
+
+
 def _compare(now: dict, stored: dict, where: str) -> None:
-    assert set(now) == set(stored) - {"params"}, where
+    assert set(now) - NEW_FIELDS == set(stored) - {"params"}, where
     for key, value in stored.items():
         if key == "params":
             continue

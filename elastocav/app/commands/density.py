@@ -110,6 +110,10 @@ def run(args: argparse.Namespace) -> int:
         ("final radius, V = dc/(n c_in)", f"{prediction.R_final_approx:.3f}", "um"),
         ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
     ]
+    if prediction.polydispersity is not None:
+        # free_growth predicts it (Eqs. A5e-A5p); absorber carries the constant its Eq. A5 assumes
+        how = "Eq. A5p" if args.density_model == "free_growth" else "assumed"
+        rows.append((f"polydispersity std R/<R> ({how})", f"{prediction.polydispersity:.3f}", "1"))
     title = "SI theory" if args.density_model == "si" else f"density model {args.density_model!r}"
     print(
         f"{title} for preset {preset!r} ({params.pressure_law},"
