@@ -424,9 +424,11 @@ def _generation_uptake(params: Parameters, densities, steps: int):
 
 
 #: Gauss-Hermite nodes and weights (probabilists', normalised to sum 1) for the mean over the
-#: environmental factor 1 + epsilon of Eq. [A5e], epsilon ~ N(0, s^2): 12 nodes integrate the
-#: square root exactly to < 1e-6 relative for s <= 0.3 (checked against 48 nodes).
-_GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(12)
+#: environmental factor 1 + epsilon of Eq. [A5e], epsilon ~ N(0, s^2): with 24 nodes <R> is
+#: within 1e-7 relative of adaptive quadrature at s = 0.224 (12 nodes: 4e-7; the square root's
+#: branch point lies just below epsilon = -1), sigma = sqrt(<R^2>/<R>^2 - 1) within ~1e-5
+#: (the error of <R> times 2/sigma^2; tests/theory/test_polydispersity.py).
+_GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(24)
 _GH_W = _GH_W / _GH_W.sum()
 
 
@@ -442,7 +444,7 @@ def generation_moments(
     .. math:: R_i^2 = R_\mathrm{cav}^2 + G(t_i)\,(1 + \epsilon_i),
 
     epsilon_i independent of t_i, of mean 0 and standard deviation ``growth_spread`` (normal, by
-    12-node Gauss-Hermite; 1 + epsilon clipped at 0). ``growth_spread = 0``: the radii of
+    24-node Gauss-Hermite; 1 + epsilon clipped at 0). ``growth_spread = 0``: the radii of
     :func:`generation_radii`. Uptake as there.
     """
     return _moments(_generation_uptake(params, densities, steps), params.R_cav, growth_spread)
