@@ -90,6 +90,54 @@ def fit_spread(rows) -> tuple[float, float, float]:
     return s, se, chi2
 
 
+SI_FIGURE = Path(__file__).resolve().parents[1] / "docs" / "figures" / "si_polydispersity_full.json"
+
+
+def si_figure_check() -> str:
+    """A further 3D check outside the ensemble: the SI polydispersity figure's full-mode runs
+    (docs/figures.md; Fig. 2 Breakage set over eta/m (A) and, at eta/m = 3e5 E, over alpha (B);
+    8 seeds, other boxes and spacing than the ensemble) against [A5e]-[A5p]."""
+    import json
+
+    from elastocav import get_preset
+    from elastocav.theory import predict_density
+
+    data = json.loads(SI_FIGURE.read_text())
+    base = get_preset("fig2_breakage")
+    lines = [
+        "SI polydispersity figure (full mode, 8 seeds; not in the ensemble, never fitted):",
+        "",
+        "| panel | varied | value | 3D std R/<R> | sem | constant err | [A5e]-[A5p] | err |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    errors, constant = [], []
+    for panel in ("A", "B"):
+        d = data[panel]
+        for x, mean, sem in zip(
+            d["x"], d["polydispersity_mean"], d["polydispersity_sem"], strict=True
+        ):
+            if panel == "A":
+                params = base.replace(eta_over_m=x)
+            else:
+                params = base.replace(alpha=x, eta_over_m=3e5 * base.E)
+            sigma = predict_density(params, model="free_growth").polydispersity
+            errors.append(sigma / mean - 1.0)
+            constant.append(POLYDISPERSITY / mean - 1.0)
+            lines.append(
+                f"| {panel} | {d['varied']} | {x:.3g} | {mean:.3f} | {sem:.3f} "
+                f"| {100 * constant[-1]:+.1f}% | {sigma:.3f} "
+                f"| {100 * errors[-1]:+.1f}% |"
+            )
+    med, worst, _ = _stats(errors)
+    c_med, c_worst, _ = _stats(constant)
+    lines += [
+        "",
+        f"[A5e]-[A5p]: median abs err {100 * med:.1f}%, worst {100 * worst:.1f}%; "
+        f"constant 0.114: {100 * c_med:.1f}%, {100 * c_worst:.1f}%",
+    ]
+    return "\n".join(lines)
+
+
 def _stats(values) -> tuple[float, float, int]:
     a = np.abs(np.asarray(values, float))
     i = int(np.argmax(a))
@@ -217,6 +265,8 @@ def main(argv=None) -> int:
             for r in moved
         )
     )
+    say("")
+    say(si_figure_check())
     text = "\n".join(out)
     print(text)
     if args.markdown:
