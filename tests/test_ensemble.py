@@ -153,3 +153,24 @@ def test_batch_two_breaks_the_tie_of_pressure_mode_and_eta_over_m(ensemble):
         params = bench._breakage_point(bench._scale(u), p.record["pressures"] == "independent")
         assert params == p.params, p.id
         assert np.allclose(u[:6], sobol[p.record["sobol_row"]][:6])
+
+
+def test_batch_three_seeds_follow_the_frozen_rule():
+    """Batch 3 (more seeds for the thin test points, frozen at commit a3e5750 before any of its
+    runs): each test point's seed count is the rule of ``MORE_SEEDS_RULE`` applied to the recorded
+    inputs (the shipped four seeds' cavitated droplets and wall time per seed) -- never a model's
+    error -- and fit points keep their four seeds."""
+    bench = _bench()
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
+    batch3 = next(b for b in frozen["batches"] if b["batch"] == 3)
+    assert set(batch3["seeds_total"]) == TEST_POINTS | TEST_POINTS_BATCH2
+    for point in frozen["points"]:
+        k = point.get("seeds_total")
+        if point["split"] != "test":
+            assert k is None, point["id"]
+            continue
+        inputs = batch3["inputs"][point["id"]]
+        want = max(bench.SEEDS, math.ceil(bench.SEEDS / bench.MORE_SEEDS_SE**2 / inputs["N4"]))
+        want = min(want, bench.SEEDS + math.floor(bench.MORE_SEEDS_CAP / inputs["wall_per_seed_s"]))
+        assert k == batch3["seeds_total"][point["id"]] == want, point["id"]
+        assert bench.seeds_of(point) == [1000 * point["index"] + j for j in range(1, k + 1)]
