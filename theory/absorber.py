@@ -486,17 +486,18 @@ def generation_radii(params: Parameters, densities, *, steps: int = 200) -> tupl
 
 
 def generation_spread(weights, moments) -> float:
-    r"""sigma_t = std R/<R> of the mixture of generations, Eq. [A5p] (cavitation times only).
+    r"""sigma = std R/<R> of the mixture of generations, Eq. [A5p].
 
     ``weights``: the number fractions w_k of the generations (sum 1), ``moments``: their
-    (<R>_k, <R^2>_k) (:func:`generation_moments`). Over the mixture
+    (<R>_k, <R^2>_k) (:func:`generation_moments`, with or without [A5e]'s environmental spread).
+    Over the mixture
 
-    .. math:: \sigma_t^2 = \frac{\sum_k w_k\langle R^2\rangle_k}{\bigl(\sum_k w_k\langle R\rangle_k\bigr)^2} - 1 :
+    .. math:: \sigma^2 = \frac{\sum_k w_k\langle R^2\rangle_k}{\bigl(\sum_k w_k\langle R\rangle_k\bigr)^2} - 1 :
 
     the first generation's spread over its window (every droplet grows in the same mean excess,
     so the spread of R^2 set by the cavitation times is carried over to t_final,
     R_i^2 = R_x^2 + (2D/c_in) int E dt), the later ones' radii apart. One generation with a
-    window of zero length: 0.
+    window of zero length and no environmental spread: 0.
     """
     m1 = sum(w * m[0] for w, m in zip(weights, moments, strict=True))
     m2 = sum(w * m[1] for w, m in zip(weights, moments, strict=True))
