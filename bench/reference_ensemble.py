@@ -50,6 +50,7 @@ and writes the ensemble file. ``--dry-run`` prints the design, its settings and 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import sys
@@ -875,7 +876,7 @@ def collect_more_seeds(points: list[dict], cache_dir: Path, shipped: dict, comma
 
     cache = ResultCache(cache_dir)
     commit = git_commit(ROOT)
-    out = json.loads(json.dumps(shipped))
+    out = copy.deepcopy(shipped)
     by_id = {p["id"]: p for p in points}
     for record in out["points"]:
         point = by_id[record["id"]]
