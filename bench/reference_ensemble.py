@@ -868,20 +868,29 @@ def more_seeds_jobs(points: list[dict]) -> list:
     return jobs
 
 
-def collect_more_seeds(points: list[dict], cache_dir: Path, shipped: dict, command: str) -> dict:
-    """The ensemble file with batch 3 merged in: each frozen test point's runs are its batch-3 runs
+def rerun_fit_jobs(points: list[dict]) -> list:
+    """The fit points' four seeds again with batch 3's solver (``--more-seeds --rerun-fit``),
+    round by round, so that the whole file can become one solver's answer; no choice in it
+    depends on a result."""
+    fit = [p for p in points if "seeds_total" not in p]
+    return [_more_seeds_job(p, seeds_of(p)[k]) for k in range(SEEDS) for p in fit]
+
+
+def collect_more_seeds(
+    points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
+) -> dict:
+    """The ensemble file with batch 3 merged in: each point's runs (a fit point's four, a test
+    point's frozen ``seeds_total``) are its batch-3 runs
     from the cache where they finished, else its shipped run of that seed (tagged with its
     solver); its statistics are recomputed over all of them (:func:`summarise`)."""
     from elastocav.app.sweep import ResultCache
 
     cache = ResultCache(cache_dir)
-    commit = git_commit(ROOT)
+    commit = runs_commit or git_commit(ROOT)
     out = copy.deepcopy(shipped)
     by_id = {p["id"]: p for p in points}
     for record in out["points"]:
         point = by_id[record["id"]]
-        if "seeds_total" not in point:
-            continue
         old_commit = record.get("runs_git_commit", BATCH1["runs_git_commit"])
         shipped_runs = {r["seed"]: r for r in record["runs"]}
         runs = []
@@ -914,7 +923,7 @@ def collect_more_seeds(points: list[dict], cache_dir: Path, shipped: dict, comma
         }
     )
     out["generated_by"] = command
-    out["git_commit"] = commit
+    out["git_commit"] = git_commit(ROOT)
     out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     out["complete"] = all(p["result"]["complete"] for p in out["points"])
     return out
@@ -953,6 +962,11 @@ def main(argv=None) -> None:
         "--more-seeds",
         action="store_true",
         help="batch 3: more seeds for the thin test points (frozen once), run, merge into --out",
+    )
+    parser.add_argument(
+        "--rerun-fit",
+        action="store_true",
+        help="with --more-seeds: also rerun the fit points' four seeds with batch 3's solver",
     )
     args = parser.parse_args(argv)
     if args.cache is None:
@@ -1029,13 +1043,14 @@ def _main_more_seeds(args) -> None:
         " --collect" if args.collect else ""
     )
     if not args.collect:
-        outcomes = run_sweep(
-            more_seeds_jobs(points), cache_dir=args.cache, max_workers=1, progress=True
-        )
+        jobs = more_seeds_jobs(points) + (rerun_fit_jobs(points) if args.rerun_fit else [])
+        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
         for o in outcomes:
             if not o.ok:
                 print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
-    write_json_atomic(args.out, collect_more_seeds(points, args.cache, shipped, command))
+    write_json_atomic(
+        args.out, collect_more_seeds(points, args.cache, shipped, command, args.runs_commit)
+    )
     print(f"wrote {args.out}")
 
 
