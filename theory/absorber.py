@@ -177,7 +177,8 @@ POLYDISPERSITY = 0.114
 #: each weighted by the 3D standard error of sigma) on the 20 FIT points of the 3D reference
 #: ensemble (every kind; file of 2026-12-17 23:55 UTC), never on a test point: 0.224 +- 0.007
 #: (chi^2/dof 5.7: the points scatter beyond their errors, a model error of about 11 % in sigma);
-#: ``python bench/polydispersity.py`` (bench/polydispersity.md, docs/beyond_si_theory.md). Its
+#: ``python bench/polydispersity.py`` (bench/polydispersity.md, docs/beyond_si_theory.md; it
+#: prints the refit on a new ensemble file: refit here when the fit points change). Its
 #: form in dimensionless groups: a relative spread of the uptake, a function of the volume
 #: fraction of the droplets (R/L, 0.21-0.25 at the end of every design point but br03 and the
 #: triple quench) and so a constant over the design.
