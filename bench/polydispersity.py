@@ -189,6 +189,11 @@ def main(argv=None) -> int:
         f"(chi^2/dof {chi2:.2f}); the module's ENVIRONMENTAL_SPREAD = {ENVIRONMENTAL_SPREAD} "
         "(used below)"
     )
+    off = abs(s_env - ENVIRONMENTAL_SPREAD) / s_env_se
+    say(
+        f"refit - module constant = {off:.1f} fit se: "
+        + ("consistent" if off <= 1.0 else "REFIT: set ENVIRONMENTAL_SPREAD to the value above")
+    )
     say("")
     say(
         "| point | split, batch | kind | N cav (seeds) | 3D std R/<R> | se | var R^2 explained by t_i "
