@@ -44,10 +44,9 @@ from elastocav.theory import NoCavitationError, predict_density
 from elastocav.theory.absorber import (
     ABSORBED_FRACTION,
     ABSORBER_CLOSURES,
-    final_mean_volume,
     free_growth_volume,
     generation_densities,
-    mean_radius,
+    predict_density_absorber,
 )
 from elastocav.theory.density import _residual, _solve_one
 
@@ -232,8 +231,12 @@ def table(points: list[Point], phi: float, cell: bool = False) -> tuple[str, dic
     for p in points:
         try:
             si = predict_density(p.params, model="si")
-            n_abs = absorber_n(p, phi)
-            R_abs = float(mean_radius(final_mean_volume(n_abs, p.params)))
+            # the model itself at this phi: "absorber" ([A4], screened uptake) or "free_growth"
+            # ([A4u] unscreened, [A5g] generations) -- not [A4] for both
+            model = predict_density_absorber(
+                p.params, phi=phi, absorber=CLOSURE[0], screened=CLOSURE[0] == "fraction"
+            )
+            n_abs, R_abs = model.n, model.R_final
         except NoCavitationError:
             continue
         e = {
