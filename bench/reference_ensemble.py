@@ -912,6 +912,8 @@ def collect_more_seeds(
             "far_field_correction": sum(r["far_field_correction"] for r in runs),
             "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
         }
+        commits = {r["git_commit"] for r in runs}
+        record["runs_git_commit"] = commits.pop() if len(commits) == 1 else sorted(commits)
     out["batches"] = [b for b in out["batches"] if b.get("batch") != 3]
     out["batches"].append(
         {
@@ -922,6 +924,24 @@ def collect_more_seeds(
             "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         }
     )
+    every_run = [r for record in out["points"] for r in record["runs"]]
+    commits = {r["git_commit"] for r in every_run}
+    if len(commits) == 1 and all(r["far_field_correction"] for r in every_run):
+        out["runs_git_commit"] = commits.pop()
+        notes = [
+            {**n, "superseded": f"batch 3 ({time.strftime('%Y-%m-%d')}): every run redone"}
+            for n in out.get("provenance_notes", [])
+        ]
+        out["provenance_notes"] = [
+            *notes,
+            {
+                "date": time.strftime("%Y-%m-%d"),
+                "note": "Every run of the file was made by batch 3 (--more-seeds --rerun-fit) "
+                "with the far-field correction of the sphere coupling, at runs_git_commit; the "
+                "earlier kernel-average runs are gone from it. The batches' own runs_git_commit "
+                "fields say what their first runs ran with.",
+            },
+        ]
     out["generated_by"] = command
     out["git_commit"] = git_commit(ROOT)
     out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
