@@ -174,3 +174,20 @@ def test_batch_three_seeds_follow_the_frozen_rule():
         want = min(want, bench.SEEDS + math.floor(bench.MORE_SEEDS_CAP / inputs["wall_per_seed_s"]))
         assert k == batch3["seeds_total"][point["id"]] == want, point["id"]
         assert bench.seeds_of(point) == [1000 * point["index"] + j for j in range(1, k + 1)]
+
+
+def test_every_run_says_which_solver_made_it(ensemble):
+    """Batch 3 reran the points with the far-field correction of the sphere coupling; each run
+    record says whether it had it and the commit it ran with, and each point counts both kinds
+    (so a file mixing solvers cannot pass for one solver's answer)."""
+    for p in ensemble:
+        runs = p.record["runs"]
+        flags = [run["far_field_correction"] for run in runs]
+        assert all(isinstance(f, bool) for f in flags), p.id
+        assert all(len(run["git_commit"]) == 40 for run in runs), p.id
+        assert p.record["runs_solver"] == {
+            "far_field_correction": sum(flags),
+            "kernel_average_read": len(flags) - sum(flags),
+        }
+        if p.split == "test":  # batch 3's first phase reran every test point
+            assert all(flags), p.id

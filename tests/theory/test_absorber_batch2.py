@@ -20,8 +20,15 @@ from elastocav.theory import predict_density
 
 POINTS = load_reference_ensemble().select(batch=2)
 
-#: filled from the first evaluation of the frozen points (docs/beyond_si_theory.md)
-KNOWN_FAILURES: dict[tuple[str, str], str] = {}
+#: Filled from the evaluations of the frozen points (docs/beyond_si_theory.md): empty on the
+#: four-seed references (se of n 5-18 %); with batch 3's seeds (2026-12-22, se 5.0-7.4 %) the
+#: absorber model's large-gap and fast-quench misses stand out of the sampling error. The
+#: `free_growth` model passes these points (tests/theory/test_absorber_free_growth.py).
+KNOWN_FAILURES: dict[tuple[str, str], str] = {
+    ("br42", "n"): "large P_cav_min - P_inf gap (s_gap/s_ramp = 21): absorber too large, n -43 %",
+    ("br42", "R_mean"): "the radius of br42's n error (R ~ n^(-1/3)): +21 %",
+    ("br39", "R_mean"): "fast quench, slow diffusion: [A4]'s screened uptake too fast, +11 %",
+}
 
 
 def _errors(observable, points=POINTS):
@@ -49,3 +56,14 @@ def test_out_of_sample_errors_within_target_plus_sampling_error(observable):
     ]
     assert not bad, f"{observable}: points beyond target + 2.5 se: {bad}"
     assert np.median(np.abs(e)) <= median_target + 0.674 * np.median(se)
+
+
+@pytest.mark.parametrize("key", list(KNOWN_FAILURES), ids="-".join)
+@pytest.mark.xfail(strict=True, reason="a known failure of the absorber model (KNOWN_FAILURES)")
+def test_known_failure_is_still_a_failure(key):
+    """Strict, one per failure: a model change that brings one of them within target + 2.5 se
+    turns its case red."""
+    point_id, observable = key
+    e, se = _errors(observable, [p for p in POINTS if p.id == point_id])
+    worst_target = 0.10 if observable == "n" else 0.04
+    assert np.all(np.abs(e) <= worst_target + 2.5 * se), KNOWN_FAILURES[key]
