@@ -177,6 +177,8 @@ POLYDISPERSITY = 0.114
 #: each weighted by the 3D standard error of sigma) on the 20 FIT points of the 3D reference
 #: ensemble (every kind; file of 2026-12-17 23:55 UTC), never on a test point: 0.224 +- 0.007
 #: (chi^2/dof 5.7: the points scatter beyond their errors, a model error of about 11 % in sigma);
+#: on the batch-3 file (2026-12-22 02:25 UTC, fit points re-run with today's solver) the refit is
+#: 0.2266 +- 0.0070, 0.4 se away: kept;
 #: ``python bench/polydispersity.py`` (bench/polydispersity.md, docs/beyond_si_theory.md; it
 #: prints the refit on a new ensemble file: refit here when the fit points change). Its
 #: form in dimensionless groups: a relative spread of the uptake, a function of the volume

@@ -9,7 +9,7 @@ have none. Tolerances: the 3D polydispersity's relative standard error se
 (:attr:`~elastocav.ensemble.EnsemblePoint.polydispersity_se`: seed scatter of the per-seed std
 R/<R>, not below the sampling error of a standard deviation) combined with the model's own scatter
 tau, which one constant cannot remove: tau^2 = mean over the FIT points of (log error)^2 - se^2
-(tau = 0.108 on the shipped file, chi^2/dof of the fit 5.7), computed here from the file so that
+(tau = 0.111 on the shipped batch-3 file; 0.108 before it), computed here from the file so that
 the test re-runs on a new ensemble. A point fails beyond 3 sqrt(se^2 + tau^2) (for normal errors
 0.27 % per point, 5 % for one of the 20 test points), the test points together beyond the 99 %
 quantile of chi^2 with N degrees of freedom.
@@ -181,9 +181,8 @@ def test_the_test_points_were_not_fitted():
 
 
 def test_out_of_sample_every_test_point_within_its_tolerance():
-    # on the shipped file the largest |log error| / tolerance: br02 0.59 (3D 0.174 from 91
-    # droplets, se 21 %), br32 0.46, br28 0.43; s_env = 0.15 or 0.30 instead of 0.224 fails
-    # 6-7 test points
+    # on the shipped (batch-3) file the largest |log error| / tolerance: br28 0.44, br32 0.36,
+    # br23 0.35; s_env = 0.15 or 0.30 instead of 0.224 fails 12 or 3 test points
     bad = [
         (p.id, round(_log_error(p), 3), round(_tolerance(p), 3))
         for p in TEST
@@ -193,8 +192,8 @@ def test_out_of_sample_every_test_point_within_its_tolerance():
 
 
 def test_out_of_sample_no_scatter_beyond_the_reference_and_the_model_error():
-    # shipped file: 10.3 of 37.6 (the constant 0.114: 14.1 -- on the test points, whose windows
-    # are short, the two are not told apart; s_env = 0.15 / 0.30: 168 / 136)
+    # shipped (batch-3) file: 7.6 of 37.6 (the constant 0.114: 11.8 -- on the test points, whose
+    # windows are short, this check does not tell the two apart; s_env = 0.15 / 0.30: 214 / 137)
     chi2, limit = _chi2([_log_error(p) for p in TEST], TEST)
     assert chi2 <= limit, (chi2, limit)
 
@@ -212,9 +211,9 @@ def test_the_window_and_the_generations_where_the_constant_fails(point_id):
     # fit points (in sample for s_env, which hardly matters there; the window and the mixture
     # have no constant): br03's fast quench with slow diffusion spreads the cavitation times
     # over 2/3 of the protocol (3D 0.237, window alone 0.254), the two multi-rate protocols'
-    # generations make the distribution multimodal (0.247 and 0.639; mixture alone 0.208 and
-    # 0.528). The constant 0.114 misses each by 50-80 %, beyond the tolerance; [A5e]-[A5p] is
-    # within it (+15 %, -4 %, -15 % on the shipped file).
+    # generations make the distribution multimodal (0.246 and 0.643; mixture alone 0.208 and
+    # 0.528). The constant 0.114 misses each by 52-82 %, beyond the tolerance (0.35-0.38 in log);
+    # [A5e]-[A5p] is within it (+15 %, -3 %, -16 % on the shipped file).
     point = _point(point_id)
     assert abs(_log_error(point)) <= _tolerance(point)
     assert abs(_log_error_of_constant(point)) > _tolerance(point)
