@@ -115,8 +115,15 @@ CALIBRATED_MODELS = frozenset({"theory:absorber", "theory:free_growth"})
 SIGNAL_BOUNDS = (1e-3, 3.0)
 #: Bounds of the correlation length in the scaled coordinates (the design spans [0, 1] in each of
 #: up to 8 coordinates, nearest neighbours of 24 points lie about 0.4 apart): from well below
-#: the spacing (uncorrelated errors) to far beyond the design (a constant plus a gentle trend).
-LENGTH_BOUNDS = (0.05, 100.0)
+#: the spacing (uncorrelated errors) to the design's diameter sqrt(8). Not beyond: for lengths
+#: much longer than every distance in the design the covariance over it is
+#: s^2 (1 - O(d^2/length^2)), so the data fix only s/length (a gentle trend), the likelihood is
+#: flat along s ~ length, and the maximum runs to whichever bound comes first -- which then sets
+#: the prior uncertainty far from the design, not the data. (Measured on batch 3's ensemble with
+#: the bound at 100: free_growth's n error fitted s = 3.0 at length 97, a prior of 424 % far
+#: away for errors of standard deviation 7 % on the design; with sqrt(8): s = 0.096, prior 13 %,
+#: and the same leave-one-out coverage, 72 % / 94 % within 1 / 2 sigma.)
+LENGTH_BOUNDS = (0.05, math.sqrt(8.0))
 #: A group estimates its own hyperparameters from at least this many points (module docstring).
 MIN_POINTS_FOR_HYPERPARAMETERS = 6
 #: Floor of a point's noise variance (a relative standard error of 0.1 %), so that the covariance
