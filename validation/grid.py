@@ -178,17 +178,22 @@ class SpectralDiffusion:
         per_step = 3 * self._lam.size * self.dtype.itemsize
         self._cache_size = max(2, min(_CACHED_STEP_SIZES, _CACHE_BYTES // per_step))
 
-    def forward(self, c: np.ndarray) -> np.ndarray:
-        """Field -> modes."""
+    def forward(self, c: np.ndarray, *, overwrite: bool = False) -> np.ndarray:
+        """Field -> modes. ``overwrite``: ``c`` may be destroyed (the cosine transform then
+        works in its memory: the same bits, no new grid)."""
         if self.box.periodic:
-            return scipy.fft.rfftn(c, workers=self.workers)
-        return scipy.fft.dctn(c, type=2, norm="ortho", workers=self.workers)
+            return scipy.fft.rfftn(c, workers=self.workers, overwrite_x=overwrite)
+        return scipy.fft.dctn(c, type=2, norm="ortho", workers=self.workers, overwrite_x=overwrite)
 
-    def inverse(self, spec: np.ndarray) -> np.ndarray:
-        """Modes -> field."""
+    def inverse(self, spec: np.ndarray, *, overwrite: bool = False) -> np.ndarray:
+        """Modes -> field (``overwrite`` as in :meth:`forward`)."""
         if self.box.periodic:
-            return scipy.fft.irfftn(spec, s=self.box.shape, workers=self.workers)
-        return scipy.fft.idctn(spec, type=2, norm="ortho", workers=self.workers)
+            return scipy.fft.irfftn(
+                spec, s=self.box.shape, workers=self.workers, overwrite_x=overwrite
+            )
+        return scipy.fft.idctn(
+            spec, type=2, norm="ortho", workers=self.workers, overwrite_x=overwrite
+        )
 
     def factors(
         self, dt: float, *, cache: bool = True

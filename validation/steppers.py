@@ -63,6 +63,87 @@ __all__ = [
 _REGISTRY: dict[Integrator, type[Stepper]] = {}
 
 
+# The etd2 step's arithmetic on whole grids, fused: one pass per line instead of one per operator
+# (3-4 temporaries of the grid's size each). The compiled loops do the operations of the numpy
+# expressions in the same order on the same types (no fastmath, so no fused multiply-add), hence
+# the same bits; sums stay with numpy (its pairwise order). tests/validation/test_steppers_fused.py
+# checks both against each other. ``dt`` comes in the spectra's dtype (float32 transforms).
+def _predictor_numpy(em1, spec, dt, phi1, s1):
+    return em1 * spec - dt * phi1 * s1
+
+
+def _corrector_numpy(spec_a, dt, phi2, s2, s1, spec):
+    increment = spec_a - dt * phi2 * (s2 - s1)
+    return increment, spec + increment
+
+
+def _add_uniform_numpy(field, increment, shift):
+    return field + (increment.astype(np.float64, copy=False) + shift)
+
+
+_predictor_compiled = _corrector_compiled = _add_uniform_compiled = None
+if kernels.numba is not None:
+    # the outputs come from numpy (np.empty): numpy asks the kernel for huge pages for large
+    # arrays, numba's own allocations do not, and their 4 KiB page faults made these loops
+    # slower than numpy on a 200^3 grid
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _predictor_compiled(em1, spec, dt, phi1, s1, out):  # pragma: no cover - compiled
+        e, x, p, s, o = em1.ravel(), spec.ravel(), phi1.ravel(), s1.ravel(), out.ravel()
+        for k in range(o.size):
+            o[k] = e[k] * x[k] - dt * p[k] * s[k]
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _corrector_compiled(spec_a, dt, phi2, s2, s1, spec, inc, modes):  # pragma: no cover
+        a, p, b, c, x = spec_a.ravel(), phi2.ravel(), s2.ravel(), s1.ravel(), spec.ravel()
+        i, m = inc.ravel(), modes.ravel()
+        for k in range(a.size):
+            v = a[k] - dt * p[k] * (b[k] - c[k])
+            i[k] = v
+            m[k] = x[k] + v
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _add_uniform_compiled(field, increment, shift, out):  # pragma: no cover - compiled
+        f, x, o = field.ravel(), increment.ravel(), out.ravel()
+        for k in range(o.size):
+            o[k] = f[k] + (np.float64(x[k]) + shift)
+
+
+def _compiled(*arrays) -> bool:
+    """Whether the compiled loops apply: numba installed and the grids C-contiguous (the loops
+    run over the flat memory)."""
+    return kernels.numba is not None and all(a.flags.c_contiguous for a in arrays)
+
+
+def etd_predictor(em1, spec, dt, phi1, s1):
+    """``em1 * spec - dt * phi1 * s1``: the modes of etd2's predictor a - c^n."""
+    dt = spec.real.dtype.type(dt)
+    if not _compiled(em1, spec, phi1, s1):
+        return _predictor_numpy(em1, spec, dt, phi1, s1)
+    out = np.empty_like(spec)
+    _predictor_compiled(em1, spec, dt, phi1, s1, out)
+    return out
+
+
+def etd_corrector(spec_a, dt, phi2, s2, s1, spec):
+    """``(increment, spec + increment)``, increment = ``spec_a - dt * phi2 * (s2 - s1)``."""
+    dt = spec.real.dtype.type(dt)
+    if not _compiled(spec_a, phi2, s2, s1, spec):
+        return _corrector_numpy(spec_a, dt, phi2, s2, s1, spec)
+    increment, modes = np.empty_like(spec_a), np.empty_like(spec_a)
+    _corrector_compiled(spec_a, dt, phi2, s2, s1, spec, increment, modes)
+    return increment, modes
+
+
+def add_uniform(field, increment, shift: float):
+    """``field + (increment + shift)`` in float64 (increment of any float dtype)."""
+    if not _compiled(field, increment):
+        return _add_uniform_numpy(field, increment, shift)
+    out = np.empty(field.shape)
+    _add_uniform_compiled(field, increment, float(shift), out)
+    return out
+
+
 class Stepper:
     """Base class: the coupling, the exchange and the step-control memory of every scheme."""
 
@@ -510,8 +591,9 @@ class ExponentialRosenbrockStepper(Stepper):
         em1, phi1, phi2 = sd.factors(dt, cache=dt == snap_to_ladder(dt, self.config.dt_max))
         spec = self._spectrum(field)
         if not len(V):
-            field_new = self._add(field, sd.inverse(em1 * spec), 0.0)
-            self._attempt = (field_new, spec + em1 * spec, None)
+            increment = em1 * spec
+            field_new = self._add(field, sd.inverse(increment), 0.0)
+            self._attempt = (field_new, spec + increment, None)
             return field_new, V, np.zeros(0), 0.0
         active = V > 0.0
         # stage 1 reads c^n, which holds the last step's sink ramp; stage 2 the predictor, which
@@ -526,21 +608,23 @@ class ExponentialRosenbrockStepper(Stepper):
         k1 = np.maximum(k1, -(V - self.V_min) / dt)
         k1[~active] = 0.0
         sink1 = self._sink(k1, groups1)
-        s1 = sd.forward(sink1.astype(dtype, copy=False))
-        spec_a = em1 * spec - dt * phi1 * s1
+        taken1 = sink1.sum()
+        # the sinks are not needed after their transforms (only their sums): transformed in place
+        s1 = sd.forward(sink1.astype(dtype, copy=False), overwrite=True)
+        spec_a = etd_predictor(em1, spec, dt, phi1, s1)
         V_a = V + dt * k1
-        field_a = self._add(field, sd.inverse(spec_a), -dt * sink1.sum())
+        field_a = self._add(field, sd.inverse(spec_a), -dt * taken1)
         recent = (c_in * k1, c_in * k1)
         f2, _, groups2, _ = self._rates(field_a, V_a, state.t + dt, dt, recent, dt)
         k2 = (f2 - 2.0 * k1 - f_t) / W
         k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
         k2[~active] = 0.0
         sink2 = self._sink(2.0 * k1 + k2, groups2)
-        s2 = sd.forward(sink2.astype(dtype, copy=False))
-        removed = 0.5 * dt * (sink1.sum() + sink2.sum())
-        increment = spec_a - dt * phi2 * (s2 - s1)
-        field_new = self._add(field, sd.inverse(increment), -removed)
-        self._attempt = (field_new, spec + increment, (c_in * k1, c_in * (2.0 * k1 + k2)))
+        removed = 0.5 * dt * (taken1 + sink2.sum())
+        s2 = sd.forward(sink2.astype(dtype, copy=False), overwrite=True)
+        increment, modes = etd_corrector(spec_a, dt, phi2, s2, s1, spec)
+        field_new = self._add(field, sd.inverse(increment, overwrite=True), -removed)
+        self._attempt = (field_new, modes, (c_in * k1, c_in * (2.0 * k1 + k2)))
         V_new = V + dt * (1.5 * k1 + 0.5 * k2)
         V_new[~active] = 0.0
         err = self._error(0.5 * dt * np.abs(k1 + k2), V_new, W, active)
@@ -563,8 +647,8 @@ class ExponentialRosenbrockStepper(Stepper):
     @staticmethod
     def _add(field: np.ndarray, increment: np.ndarray, total: float) -> np.ndarray:
         """``field + increment`` in float64, the increment's sum corrected to ``total``."""
-        increment = increment.astype(np.float64, copy=False)
-        return field + (increment + (total - increment.sum()) / increment.size)
+        shift = (total - increment.astype(np.float64, copy=False).sum()) / increment.size
+        return add_uniform(field, increment, shift)
 
     def _advance(self, state, dt):
         tol = self.config.error_tolerance
