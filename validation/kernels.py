@@ -27,7 +27,7 @@ import math
 import numpy as np
 import scipy.special
 
-try:  # optional (extra 'fast'): compiled scatter, bit for bit numpy's
+try:  # optional (extra 'fast'): compiled gather and scatter (numpy does the same, slower)
     import numba
 except ImportError:  # pragma: no cover - depends on the installation
     numba = None
@@ -42,6 +42,7 @@ __all__ = [
     "cross_correlation",
     "fold_indices",
     "gather",
+    "gather_numpy",
     "scatter",
     "scatter_add",
     "scatter_add_numpy",
@@ -103,7 +104,21 @@ def _product(wx, wy, wz):
 
 
 def gather(field_flat: np.ndarray, flat: np.ndarray, wprod: np.ndarray) -> np.ndarray:
-    """Kernel reads sum_j w_j c_j for each droplet; ``flat`` and ``wprod`` have shape (N, M)."""
+    """Kernel reads sum_j w_j c_j for each droplet; ``flat`` and ``wprod`` have shape (N, M).
+
+    Compiled with numba when it is installed: each row summed in the order of its cells, with
+    no (N, M) temporary of field values (12e6 of them in a 1 mm box); numpy's einsum orders its
+    sums by the SIMD width, so the two agree to rounding (a few ulp of the read), not to the bit.
+    """
+    if numba is None or not len(flat):
+        return gather_numpy(field_flat, flat, wprod)
+    out = np.empty(len(flat))
+    _gather(field_flat, flat, wprod, out)
+    return out
+
+
+def gather_numpy(field_flat: np.ndarray, flat: np.ndarray, wprod: np.ndarray) -> np.ndarray:
+    """:func:`gather` in numpy (the reference of the compiled one)."""
     return np.einsum("ij,ij->i", field_flat[flat], wprod)
 
 
@@ -122,6 +137,14 @@ if numba is not None:
             if a != 0.0:  # adds nothing (padding; a wide droplet's row in the static group)
                 for m in range(flat.shape[1]):
                     out[flat[i, m]] += a * wprod[i, m]
+
+    @numba.njit(cache=True, nogil=True)
+    def _gather(field_flat, flat, wprod, out):  # pragma: no cover - compiled
+        for i in range(flat.shape[0]):
+            s = 0.0
+            for m in range(flat.shape[1]):
+                s += field_flat[flat[i, m]] * wprod[i, m]
+            out[i] = s
 
     @numba.njit(cache=True, nogil=True)
     def _flush(out, scratch, flat, amounts):  # pragma: no cover - compiled
@@ -163,11 +186,18 @@ def scatter(size: int, flat: np.ndarray, wprod: np.ndarray, amounts: np.ndarray)
 
 
 def compute_flat(jx, jy, jz, wx, wy, wz, n: int, periodic: bool):
-    """Flattened folded cell indices and 3D weight products, each (N, Wx*Wy*Wz)."""
+    """Flattened folded cell indices and 3D weight products, each (N, Wx*Wy*Wz).
+
+    The indices are int32 where the grid allows (n^3 < 2^31): half the memory and the memory
+    traffic of every gather and scatter (1.5e8 bytes less per array in a 1 mm box at h 5 um).
+    """
     fx, fy, fz = (fold_indices(j, n, periodic) for j in (jx, jy, jz))
     k = len(jx)
     m = wx.shape[1] * wy.shape[1] * wz.shape[1]
-    return _flat(fx, fy, fz, n).reshape(k, m), _product(wx, wy, wz).reshape(k, m)
+    flat = _flat(fx, fy, fz, n).reshape(k, m)
+    if n**3 < 2**31:
+        flat = flat.astype(np.int32)
+    return flat, _product(wx, wy, wz).reshape(k, m)
 
 
 def autocorrelation(w: np.ndarray) -> np.ndarray:
@@ -220,7 +250,8 @@ def _heat_table(W: int, taus: np.ndarray) -> np.ndarray:
 
 
 def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
-    """prod_d f_d(tau) for each droplet (rows) and time tau (columns).
+    """prod_d f_d(tau) for each droplet (rows) and time tau (columns) (numpy; the reference of
+    the compiled :func:`_weighted_overlap`).
 
     The products with the heat-kernel table go through ``np.einsum`` (no BLAS): each row is then
     the same sum in the same order whatever batch it comes in. With BLAS (``@``) it was not --
@@ -228,8 +259,7 @@ def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     could differ in the last bit between a batch of the changed ones (an uninterrupted run) and
     a batch of all (a resumed one): the Fig. 3 set in a 60 um box at h = 2 um resumed from steps
     250, 300 or 350 of 407 differed by 3e-15 um, and OpenBLAS's threads made thin products 2-7x
-    slower on the loaded 2-core machine (12000 x 4 x 40: 74 ms). einsum is ~2x slower than
-    one-threaded BLAS here; the quadratures are computed once per kernel width or pair.
+    slower on the loaded 2-core machine (12000 x 4 x 40: 74 ms).
     """
     W = max(ax.shape[1], ay.shape[1], az.shape[1])
     table = _heat_table(W, taus)
@@ -239,25 +269,75 @@ def _overlap(ax, ay, az, taus: np.ndarray) -> np.ndarray:
     return out
 
 
-_ROWS = 8192  # kernels per block of the quadratures: temporaries of rows x points stay small
+_ROWS = 8192  # kernels per block of the numpy quadratures: rows x points temporaries stay small
+
+
+def _weighted_overlap(ax, ay, az, taus: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """``sum_k weights[r, k] prod_d f_d(taus[k])`` for each row: (N, R), weights (R, P).
+
+    Every quadrature of this module is such a weighted sum over its nodes taus. Compiled with
+    numba when it is installed: one row at a time (no rows x points temporaries; a 1 mm box has
+    1.9e5 kernels and ~1e6 pairs), each row's arithmetic independent of the batch, as with
+    einsum (see :func:`_overlap`), so a resumed run repeats the uninterrupted run's bits. numpy
+    (in blocks of ``_ROWS`` rows) otherwise; the two agree to rounding.
+    """
+    W = max(ax.shape[1], ay.shape[1], az.shape[1])
+    table = _heat_table(W, taus)
+    if numba is not None:
+        out = np.empty((len(ax), len(weights)))
+        _weighted_overlap_compiled(ax, ay, az, table, weights, out)
+        return out
+    blocks = [
+        np.einsum("ik,rk->ir", _overlap(*(a[k : k + _ROWS] for a in (ax, ay, az)), taus), weights)
+        for k in range(0, len(ax), _ROWS)
+    ]
+    return np.concatenate(blocks) if blocks else np.zeros((0, len(weights)))
+
+
+if numba is not None:
+
+    @numba.njit(cache=True, nogil=True)
+    def _row_heat(a, i, table, out):  # pragma: no cover - compiled
+        # out[k] = f_d(tau_k) = sum_m a[i, m] table[m, k], in the order of m (the loop over k
+        # vectorises)
+        out[:] = 0.0
+        for m in range(a.shape[1]):
+            c = a[i, m]
+            for k in range(out.size):
+                out[k] += c * table[m, k]
+
+    @numba.njit(cache=True, nogil=True)
+    def _weighted_overlap_compiled(ax, ay, az, table, weights, out):  # pragma: no cover
+        P = table.shape[1]
+        f, g, h = np.empty(P), np.empty(P), np.empty(P)
+        for i in range(ax.shape[0]):
+            _row_heat(ax, i, table, f)
+            _row_heat(ay, i, table, g)
+            _row_heat(az, i, table, h)
+            for r in range(weights.shape[0]):
+                s = 0.0
+                for k in range(P):
+                    s += weights[r, k] * (f[k] * g[k] * h[k])
+                out[i, r] = s
+
+
+def _log_nodes(tau_end: float, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes taus of the trapezoid rule in u = log(tau) from _TAU_MIN to tau_end, and the
+    weights of int f dtau = int f tau du at them (tau times the trapezoid weights in u)."""
+    u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), points)
+    taus = np.exp(u)
+    d = np.diff(u)
+    w = np.zeros(points)
+    w[:-1] += 0.5 * d
+    w[1:] += 0.5 * d
+    return taus, w * taus
 
 
 def _integral(ax, ay, az, tau_end: float, points: int = _N_QUAD) -> np.ndarray:
-    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0).
-
-    In blocks of ``_ROWS`` kernels (or pairs): a dense scene has ~1e6 pairs, and rows x points
-    temporaries of that size cost more in memory traffic (and GiB) than the arithmetic.
-    """
-    if len(ax) > _ROWS:
-        blocks = range(0, len(ax), _ROWS)
-        return np.concatenate(
-            [_integral(*(a[k : k + _ROWS] for a in (ax, ay, az)), tau_end, points) for k in blocks]
-        )
-    u = np.linspace(math.log(_TAU_MIN), math.log(tau_end), points)
-    taus = np.exp(u)
-    vals = _overlap(ax, ay, az, taus) * taus[None, :]
+    """int_0^tau_end prod_d f_d dtau by the trapezoid rule in log(tau) (integrand ~ tau near 0)."""
+    taus, w = _log_nodes(tau_end, points)
     head = _TAU_MIN * (ax[:, 0] * ay[:, 0] * az[:, 0])  # int_0^tau_min of ~constant
-    return head + np.trapezoid(vals, u, axis=1)
+    return head + _weighted_overlap(ax, ay, az, taus, w[None, :])[:, 0]
 
 
 def compute_self_potential(ax, ay, az, points: int = _N_QUAD) -> np.ndarray:
@@ -288,22 +368,8 @@ def compute_history_potential(
     rule for the smooth tail n > M). Tends to g_self as tau -> 0. With cross-correlations and the
     pair potential in place of g_self, the same sum is the pair's history field.
     """
-    if len(ax) > _ROWS:
-        blocks = range(0, len(ax), _ROWS)
-        return np.concatenate(
-            [
-                compute_history_potential(
-                    *(a[k : k + _ROWS] for a in (ax, ay, az)),
-                    tau,
-                    g_self[k : k + _ROWS],
-                    terms,
-                    points,
-                )
-                for k in blocks
-            ]
-        )
     n = np.arange(1, terms + 1) * tau
-    partial_sum = tau * _overlap(ax, ay, az, n).sum(axis=1)
+    partial_sum = _weighted_overlap(ax, ay, az, n, np.full((1, terms), tau))[:, 0]
     # fewer points suffice here: the result is a small correction to g_self
     head = _integral(ax, ay, az, min((terms + 0.5) * tau, _TAU_MAX), points=points)
     return g_self - (head - partial_sum)
@@ -322,10 +388,7 @@ def compute_step_potentials(ax, ay, az, tau: float, points: int = _N_QUAD // 3):
     (u: time since release). G_1 tends to the self-potential g as tau -> oo (a steady sink)
     and to tau a_0 as tau -> 0. Returns ``(G1, G2)``.
     """
-    u = np.linspace(math.log(_TAU_MIN), math.log(min(tau, _TAU_MAX)), points)
-    taus = np.exp(u)
-    vals = _overlap(ax, ay, az, taus) * taus[None, :]
+    taus, w = _log_nodes(min(tau, _TAU_MAX), points)
+    G = _weighted_overlap(ax, ay, az, taus, np.stack([w, w * (1.0 - taus / tau)]))
     head = _TAU_MIN * (ax[:, 0] * ay[:, 0] * az[:, 0])
-    G1 = head + np.trapezoid(vals, u, axis=1)
-    G2 = head + np.trapezoid(vals * (1.0 - taus / tau)[None, :], u, axis=1)
-    return G1, G2
+    return head + G[:, 0], head + G[:, 1]

@@ -117,3 +117,51 @@ def test_compiled_scatter_is_bit_for_bit_the_numpy_one():
     assert not scratch.any()  # left zero for the next group
     # what is scattered is what the amounts were (material conservation)
     assert kernels.scatter(field.size, flat, wprod, amounts).sum() == pytest.approx(amounts.sum())
+
+
+def test_compiled_gather_is_the_numpy_one_to_rounding():
+    require("numba")
+    flat, wprod = _random_kernels(2)
+    assert flat.dtype == np.int32  # a 20^3 grid: the compact indices
+    field = np.random.default_rng(3).random(20**3) + 0.5  # concentrations: positive
+    compiled = kernels.gather(field, flat, wprod)
+    reference = kernels.gather_numpy(field, flat, wprod)
+    # the two sum the same M = 216 positive products in different orders (einsum by SIMD
+    # lanes): each sum's rounding error is below M eps of it, 216 * 1.1e-16 = 2.4e-14
+    np.testing.assert_allclose(compiled, reference, rtol=2.4e-14, atol=0)
+    # and a read is a weighted mean: between the smallest and largest value of its cells
+    assert np.all(compiled <= field[flat].max(axis=1) * (1 + 1e-15))
+    assert np.all(compiled >= field[flat].min(axis=1) * (1 - 1e-15))
+
+
+def test_compiled_quadratures_are_the_numpy_ones_to_rounding(monkeypatch):
+    require("numba")
+    rng = np.random.default_rng(4)
+    # narrow (the static kernels) and wide kernels, and pairs (cross-correlations, wider rows)
+    rows = []
+    for s, K in ((1.0, 2), (2.7, 6)):
+        a = [
+            autocorrelation(compute_gaussian_weights(rng.random(50) * 9, np.full(50, s), K)[1])
+            for _ in range(3)
+        ]
+        rows.append(a)
+    ja, wa = compute_gaussian_weights(rng.random(40) * 9, np.full(40, 1.0), 2)
+    jb, wb = compute_gaussian_weights(rng.random(40) * 9, np.full(40, 2.7), 6)
+    c = kernels.cross_correlation(ja[:, 0], wa, jb[:, 0], wb)
+    rows.append([c, c[::-1].copy(), c])
+
+    def quadratures():
+        out = []
+        for a in rows:
+            g = compute_self_potential(*a)
+            out += [g, compute_history_potential(*a, 3.7, g)]
+            out += list(kernels.compute_step_potentials(*a, 0.8))
+        return out
+
+    compiled = quadratures()
+    monkeypatch.setattr(kernels, "numba", None)
+    reference = quadratures()
+    for x, y in zip(compiled, reference, strict=True):
+        # the same weighted sums of 160-480 positive terms in another order: within 1e-13 of
+        # the value (480 eps = 5e-14 per sum, a few sums per value)
+        np.testing.assert_allclose(x, y, rtol=1e-13, atol=0)
