@@ -342,7 +342,6 @@ class DropletCoupling:
         self._hist_cache: dict[tuple[str, float], np.ndarray] = {}
         idx = np.arange(self.N)
         self._system_of: tuple | None = None  # (pair list, active, _PairSystem) of the last call
-        self._scratch_field: np.ndarray | None = None
         self._groups_of: tuple | None = None  # (widths, groups) of the last call of groups()
         self._wide_cache: dict[int, _Group] = {}  # window half-width K -> last group built
         self._g_width = np.full(self.N, np.nan)  # width of each droplet's last self-potential
@@ -356,7 +355,12 @@ class DropletCoupling:
             zero = np.zeros(self.N)
             self._static = _Group(idx, flat, wprod, a, zero, zero, zero)
         else:
-            self._static = self._build(idx, np.full(self.N, float(width_cells)))
+            # the static kernels in the order of their cells (x, then y, then z: the field's
+            # memory order), not the droplets': consecutive rows of a gather or scatter then
+            # touch neighbouring memory (a 1 mm box: 1.9e5 kernels of 64 cells in a 64 MB field)
+            cell = np.floor(self.p + 0.5).astype(np.int64)
+            order = np.lexsort((cell[:, 2], cell[:, 1], cell[:, 0]))
+            self._static = self._build(order, np.full(self.N, float(width_cells)))
         self._pairs = (
             PairTable(positions, box, cutoff, width_cells) if coupling is Coupling.SPHERE else None
         )
@@ -440,12 +444,13 @@ class DropletCoupling:
 
     def _narrow_group(self, narrow: np.ndarray, last: tuple | None) -> _Group:
         """The static kernels, scattering for the droplets in ``narrow`` only (no copies)."""
+        st = self._static
+        use = narrow[st.idx]  # per row of the static group
         if last is not None:
             old = last[1][0]
-            if old.use is not None and np.array_equal(old.use, narrow):
+            if old.use is not None and np.array_equal(old.use, use):
                 return old
-        st = self._static
-        return _Group(st.idx, st.flat, st.wprod, st.a, st.g, st.s, st.m2, use=narrow)
+        return _Group(st.idx, st.flat, st.wprod, st.a, st.g, st.s, st.m2, use=use)
 
     def read(self, field: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Kernel reads c_read (N,)."""
@@ -485,7 +490,7 @@ class DropletCoupling:
                     if len(self._hist_cache) > 256:
                         self._hist_cache.clear()
                     self._hist_cache[key] = full
-                out[gr.idx] = full[gr.idx]
+                out[gr.idx] = full  # rows of the static group
             else:
                 out[gr.idx] = kernels.compute_history_potential(*gr.a, tau, gr.g)
         return out
@@ -493,21 +498,13 @@ class DropletCoupling:
     def scatter(self, amounts: np.ndarray, groups: list[_Group]) -> np.ndarray:
         """Field (shape of the grid) with amounts[i] * w_ij put into the cells of droplet i."""
         out = np.zeros(self.size)
-        for k, gr in enumerate(groups):
+        for gr in groups:
             if len(gr.idx):
                 a = amounts[gr.idx]
                 if gr.use is not None:
                     a = np.where(gr.use, a, 0.0)
-                # each group's sum is formed apart, then added (the same bits as before)
-                kernels.scatter_add(out, gr.flat, gr.wprod, a, None if k == 0 else self._scratch)
+                kernels.scatter_add(out, gr.flat, gr.wprod, a)
         return out.reshape(self.box.shape)
-
-    @property
-    def _scratch(self) -> np.ndarray:
-        """A zero field (flat) that the compiled scatter sums a group into (and leaves zero)."""
-        if self._scratch_field is None:
-            self._scratch_field = np.zeros(self.size)
-        return self._scratch_field
 
     def fluxes(
         self,

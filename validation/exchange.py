@@ -153,4 +153,6 @@ def compute_exchange(
 
 def exchange_field(coupling: DropletCoupling, amounts: np.ndarray, groups: list) -> np.ndarray:
     """Concentration change (grid shape) that removes ``amounts[i]`` through droplet i's kernel."""
-    return coupling.scatter(amounts, groups) / coupling.box.cell_volume
+    out = coupling.scatter(amounts, groups)
+    out /= coupling.box.cell_volume  # in place: the same bits, no second grid
+    return out

@@ -146,42 +146,25 @@ if numba is not None:
                 s += field_flat[flat[i, m]] * wprod[i, m]
             out[i] = s
 
-    @numba.njit(cache=True, nogil=True)
-    def _flush(out, scratch, flat, amounts):  # pragma: no cover - compiled
-        # out += scratch at the touched cells, each once; scratch back to zero
-        for i in range(flat.shape[0]):
-            if amounts[i] != 0.0:
-                for m in range(flat.shape[1]):
-                    c = flat[i, m]
-                    out[c] += scratch[c]
-                    scratch[c] = 0.0
 
-
-def scatter_add(
-    out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts, scratch=None
-) -> None:
+def scatter_add(out: np.ndarray, flat: np.ndarray, wprod: np.ndarray, amounts) -> None:
     """``out += bincount(...)``: ``amounts[i] * w_ij`` added at cells ``flat[i, j]``, in place.
 
-    Bit for bit the numpy version (:func:`scatter_add_numpy`: the group's sums are formed first,
-    in bincount's order, then added), compiled with numba when it is installed: no full-size
-    temporaries. ``scratch``: a zero array of out's size that the compiled version sums into
-    (and leaves zero); None when ``out`` is all zeros (the sums are then formed in place).
+    Compiled with numba when it is installed (no full-size temporaries): each product is added
+    to its cell in bincount's order (rows, then the cells of a row), so into a zero ``out`` the
+    result is bit for bit numpy's (:func:`scatter_add_numpy`); onto a field it agrees to
+    rounding (numpy forms the group's sums first, then adds them).
     """
     if numba is None or not len(flat):
         scatter_add_numpy(out, flat, wprod, amounts)
         return
-    amounts = np.ascontiguousarray(amounts, dtype=float)
-    if scratch is None:
-        _accumulate(out, flat, wprod, amounts)
-    else:
-        _accumulate(scratch, flat, wprod, amounts)
-        _flush(out, scratch, flat, amounts)
+    _accumulate(out, flat, wprod, np.ascontiguousarray(amounts, dtype=float))
 
 
 def scatter(size: int, flat: np.ndarray, wprod: np.ndarray, amounts: np.ndarray) -> np.ndarray:
     """Flat field of length ``size`` with ``amounts[i] * w_ij`` added at cells ``flat[i, j]``."""
     out = np.zeros(size)
-    scatter_add(out, flat, wprod, amounts)  # out is zero: no scratch needed
+    scatter_add(out, flat, wprod, amounts)
     return out
 
 

@@ -97,24 +97,30 @@ def _random_kernels(seed, N=300, n=20, K=3):
     return compute_flat(*js, *ws, n, False)
 
 
-def test_compiled_scatter_is_bit_for_bit_the_numpy_one():
+def test_compiled_scatter_is_the_numpy_one():
     require("numba")  # the compiled path must be the one tested (extra 'fast', in 'dev')
     flat, wprod = _random_kernels(0)
     rng = np.random.default_rng(1)
     amounts = rng.normal(size=len(flat))
     amounts[::7] = 0.0  # rows that scatter nothing (padding, masked rows) are skipped
-    # into zeros (the first group of a scatter: summed in place)
+    # into zeros (the first group of a scatter): the sums of bincount, in its order, to the bit
     compiled, reference = np.zeros(20**3), np.zeros(20**3)
     kernels.scatter_add(compiled, flat, wprod, amounts)
     kernels.scatter_add_numpy(reference, flat, wprod, amounts)
     np.testing.assert_array_equal(compiled, reference)
-    # onto a field (a later group: summed apart in the scratch, then added)
+    # onto a field (a later group): numpy adds each cell's group sum, the compiled loop adds the
+    # products one by one -- the same n + 1 terms of a cell summed in another order, so they
+    # differ by at most 2 n eps (|field| + sum of |products|) (the standard bound of each order)
     field = rng.random(20**3)
-    compiled, reference, scratch = field.copy(), field.copy(), np.zeros(20**3)
-    kernels.scatter_add(compiled, flat, wprod, amounts, scratch)
+    compiled, reference = field.copy(), field.copy()
+    kernels.scatter_add(compiled, flat, wprod, amounts)
     kernels.scatter_add_numpy(reference, flat, wprod, amounts)
-    np.testing.assert_array_equal(compiled, reference)
-    assert not scratch.any()  # left zero for the next group
+    n = np.bincount(flat.ravel(), minlength=field.size) + 1
+    size = field + np.bincount(
+        flat.ravel(), weights=np.abs(amounts[:, None] * wprod).ravel(), minlength=field.size
+    )
+    assert np.all(np.abs(compiled - reference) <= 2 * n * np.finfo(float).eps * size)
+    assert not np.array_equal(compiled, field)  # something was added
     # what is scattered is what the amounts were (material conservation)
     assert kernels.scatter(field.size, flat, wprod, amounts).sum() == pytest.approx(amounts.sum())
 
