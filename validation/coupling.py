@@ -495,9 +495,16 @@ class DropletCoupling:
                 out[gr.idx] = kernels.compute_history_potential(*gr.a, tau, gr.g)
         return out
 
-    def scatter(self, amounts: np.ndarray, groups: list[_Group]) -> np.ndarray:
-        """Field (shape of the grid) with amounts[i] * w_ij put into the cells of droplet i."""
-        out = np.zeros(self.size)
+    def scatter(
+        self, amounts: np.ndarray, groups: list[_Group], out: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Field (shape of the grid) with amounts[i] * w_ij put into the cells of droplet i;
+        ``out``: a float64 grid to write it into (overwritten), else a new one."""
+        if out is None:
+            out = np.zeros(self.size)
+        else:
+            out = out.reshape(-1)  # a view (a grid is C-contiguous)
+            out.fill(0.0)
         for gr in groups:
             if len(gr.idx):
                 a = amounts[gr.idx]

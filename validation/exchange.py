@@ -151,8 +151,11 @@ def compute_exchange(
     )
 
 
-def exchange_field(coupling: DropletCoupling, amounts: np.ndarray, groups: list) -> np.ndarray:
-    """Concentration change (grid shape) that removes ``amounts[i]`` through droplet i's kernel."""
-    out = coupling.scatter(amounts, groups)
+def exchange_field(
+    coupling: DropletCoupling, amounts: np.ndarray, groups: list, out: np.ndarray | None = None
+) -> np.ndarray:
+    """Concentration change (grid shape) that removes ``amounts[i]`` through droplet i's kernel
+    (written into ``out`` if given: a float64 grid, overwritten)."""
+    out = coupling.scatter(amounts, groups, out)
     out /= coupling.box.cell_volume  # in place: the same bits, no second grid
     return out

@@ -111,36 +111,52 @@ if kernels.numba is not None:
 
 def _compiled(*arrays) -> bool:
     """Whether the compiled loops apply: numba installed and the grids C-contiguous (the loops
-    run over the flat memory)."""
+    run over the flat memory). The grids (outputs included) must have one shape: the loops do not
+    broadcast and do not check bounds."""
+    shape = arrays[0].shape
+    if any(a.shape != shape for a in arrays):
+        raise ValueError(f"grids of shapes {[a.shape for a in arrays]}: need one shape")
     return kernels.numba is not None and all(a.flags.c_contiguous for a in arrays)
 
 
-def etd_predictor(em1, spec, dt, phi1, s1):
-    """``em1 * spec - dt * phi1 * s1``: the modes of etd2's predictor a - c^n."""
+def etd_predictor(em1, spec, dt, phi1, s1, out=None):
+    """``em1 * spec - dt * phi1 * s1``: the modes of etd2's predictor a - c^n (into ``out``, an
+    array like ``spec``, if given)."""
     dt = spec.real.dtype.type(dt)
-    if not _compiled(em1, spec, phi1, s1):
-        return _predictor_numpy(em1, spec, dt, phi1, s1)
-    out = np.empty_like(spec)
+    if not _compiled(em1, spec, phi1, s1, *([] if out is None else [out])):
+        result = _predictor_numpy(em1, spec, dt, phi1, s1)
+        return result if out is None else _into(out, result)
+    out = np.empty_like(spec) if out is None else out
     _predictor_compiled(em1, spec, dt, phi1, s1, out)
     return out
 
 
-def etd_corrector(spec_a, dt, phi2, s2, s1, spec):
-    """``(increment, spec + increment)``, increment = ``spec_a - dt * phi2 * (s2 - s1)``."""
+def etd_corrector(spec_a, dt, phi2, s2, s1, spec, increment=None):
+    """``(increment, spec + increment)``, increment = ``spec_a - dt * phi2 * (s2 - s1)`` (into
+    ``increment``, an array like ``spec_a``, if given; the modes are always a new array)."""
     dt = spec.real.dtype.type(dt)
-    if not _compiled(spec_a, phi2, s2, s1, spec):
-        return _corrector_numpy(spec_a, dt, phi2, s2, s1, spec)
-    increment, modes = np.empty_like(spec_a), np.empty_like(spec_a)
+    if not _compiled(spec_a, phi2, s2, s1, spec, *([] if increment is None else [increment])):
+        inc, modes = _corrector_numpy(spec_a, dt, phi2, s2, s1, spec)
+        return (inc if increment is None else _into(increment, inc)), modes
+    increment = np.empty_like(spec_a) if increment is None else increment
+    modes = np.empty_like(spec_a)
     _corrector_compiled(spec_a, dt, phi2, s2, s1, spec, increment, modes)
     return increment, modes
 
 
-def add_uniform(field, increment, shift: float):
-    """``field + (increment + shift)`` in float64 (increment of any float dtype)."""
-    if not _compiled(field, increment):
-        return _add_uniform_numpy(field, increment, shift)
-    out = np.empty(field.shape)
+def add_uniform(field, increment, shift: float, out=None):
+    """``field + (increment + shift)`` in float64 (increment of any float dtype); into ``out``
+    (a float64 grid, which may be ``increment`` itself) if given."""
+    if not _compiled(field, increment, *([] if out is None else [out])):
+        result = _add_uniform_numpy(field, increment, shift)
+        return result if out is None else _into(out, result)
+    out = np.empty(field.shape) if out is None else out
     _add_uniform_compiled(field, increment, float(shift), out)
+    return out
+
+
+def _into(out, values):
+    out[...] = values
     return out
 
 
@@ -479,6 +495,7 @@ class ExponentialRosenbrockStepper(Stepper):
         self._static_steps: dict = {}  # the same for the static (narrow) kernels
         self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
         self._attempt: tuple = (None, None)
+        self._buffers: dict[str, np.ndarray] = {}  # grid-sized work arrays (_buffer)
 
     def memory(self) -> dict:
         # the modes of the last field too, so that a resumed run repeats the same arithmetic
@@ -576,8 +593,31 @@ class ExponentialRosenbrockStepper(Stepper):
         out[stiff] = -k[stiff] * c_eq[stiff] * rel / ex.dc_dV[stiff]
         return out
 
-    def _sink(self, rates, groups):
-        return exchange_field(self.coupling, self.params.c_in * rates, groups)
+    def _sink(self, rates, groups, out=None):
+        return exchange_field(self.coupling, self.params.c_in * rates, groups, out)
+
+    def _buffer(self, name: str, shape: tuple, dtype) -> np.ndarray:
+        """A grid-sized work array of this stepper, reused by every attempt.
+
+        Fresh grids each attempt were the cost at 1 mm: above glibc's 32 MB mmap threshold every
+        new 64 MB array is mapped anew and page-faults on first write (20-100 ms of system time
+        per 200^3 grid, measured, against 20 ms for the loop that fills it). Only the arrays
+        that outlive the attempt (the new field, its modes) are new ones. ``shape``: the grid's,
+        or the modes' (another in a periodic box).
+        """
+        buf = self._buffers.get(name)
+        if buf is None or buf.dtype != np.dtype(dtype) or buf.shape != tuple(shape):
+            buf = self._buffers[name] = np.empty(shape, dtype)
+        return buf
+
+    def _transform_sink(self, sink: np.ndarray, name: str) -> np.ndarray:
+        """Modes of a sink (destroyed: transformed in place, or cast into a work array first)."""
+        dtype = self.diffusion.dtype
+        if sink.dtype != dtype:
+            cast = self._buffer(name, sink.shape, dtype)
+            np.copyto(cast, sink)  # the rounding of astype
+            sink = cast
+        return self.diffusion.forward(sink, overwrite=True)
 
     def _try(self, state, dt):
         """One attempt: ``(field, volumes, q, error)``.
@@ -587,7 +627,7 @@ class ExponentialRosenbrockStepper(Stepper):
         took, in float64 -- so a float32 transform costs no conservation.
         """
         field, V, c_in = state.field, state.volumes, self.params.c_in
-        sd, dtype = self.diffusion, self.diffusion.dtype
+        sd = self.diffusion
         em1, phi1, phi2 = sd.factors(dt, cache=dt == snap_to_ladder(dt, self.config.dt_max))
         spec = self._spectrum(field)
         if not len(V):
@@ -607,22 +647,32 @@ class ExponentialRosenbrockStepper(Stepper):
         # a droplet cannot give away more than it holds (V stays >= V_min; rates are per stage)
         k1 = np.maximum(k1, -(V - self.V_min) / dt)
         k1[~active] = 0.0
-        sink1 = self._sink(k1, groups1)
+        # work arrays (self._buffer) for what does not outlive the attempt: the sinks, their
+        # modes (transformed in place: only their sums are needed after), the predictor
+        sink1 = self._sink(k1, groups1, self._buffer("sink1", field.shape, np.float64))
         taken1 = sink1.sum()
-        # the sinks are not needed after their transforms (only their sums): transformed in place
-        s1 = sd.forward(sink1.astype(dtype, copy=False), overwrite=True)
-        spec_a = etd_predictor(em1, spec, dt, phi1, s1)
+        s1 = self._transform_sink(sink1, "modes1")
+        spec_a = etd_predictor(
+            em1, spec, dt, phi1, s1, self._buffer("spec_a", spec.shape, spec.dtype)
+        )
         V_a = V + dt * k1
-        field_a = self._add(field, sd.inverse(spec_a), -dt * taken1)
+        a = self._buffer("inverse", spec.shape, spec.dtype)
+        np.copyto(a, spec_a)  # spec_a is needed again below: its inverse from a copy, in place
+        a = sd.inverse(a, overwrite=True)
+        field_a = self._add(
+            field, a, -dt * taken1, out=self._buffer("field_a", field.shape, np.float64)
+        )
         recent = (c_in * k1, c_in * k1)
         f2, _, groups2, _ = self._rates(field_a, V_a, state.t + dt, dt, recent, dt)
         k2 = (f2 - 2.0 * k1 - f_t) / W
         k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
         k2[~active] = 0.0
-        sink2 = self._sink(2.0 * k1 + k2, groups2)
+        sink2 = self._sink(2.0 * k1 + k2, groups2, self._buffer("sink2", field.shape, np.float64))
         removed = 0.5 * dt * (taken1 + sink2.sum())
-        s2 = sd.forward(sink2.astype(dtype, copy=False), overwrite=True)
-        increment, modes = etd_corrector(spec_a, dt, phi2, s2, s1, spec)
+        s2 = self._transform_sink(sink2, "modes2")
+        increment, modes = etd_corrector(
+            spec_a, dt, phi2, s2, s1, spec, self._buffer("inverse", spec.shape, spec.dtype)
+        )
         field_new = self._add(field, sd.inverse(increment, overwrite=True), -removed)
         self._attempt = (field_new, modes, (c_in * k1, c_in * (2.0 * k1 + k2)))
         V_new = V + dt * (1.5 * k1 + 0.5 * k2)
@@ -645,10 +695,11 @@ class ExponentialRosenbrockStepper(Stepper):
         return spec
 
     @staticmethod
-    def _add(field: np.ndarray, increment: np.ndarray, total: float) -> np.ndarray:
-        """``field + increment`` in float64, the increment's sum corrected to ``total``."""
+    def _add(field: np.ndarray, increment: np.ndarray, total: float, out=None) -> np.ndarray:
+        """``field + increment`` in float64, the increment's sum corrected to ``total`` (into
+        ``out`` if given)."""
         shift = (total - increment.astype(np.float64, copy=False).sum()) / increment.size
-        return add_uniform(field, increment, shift)
+        return add_uniform(field, increment, shift, out)
 
     def _advance(self, state, dt):
         tol = self.config.error_tolerance

@@ -56,3 +56,11 @@ def test_transforms_in_place_give_the_same_bits():
         spec = sd.forward(c)
         np.testing.assert_array_equal(sd.forward(c.copy(), overwrite=True), spec)
         np.testing.assert_array_equal(sd.inverse(spec.copy(), overwrite=True), sd.inverse(spec))
+
+
+def test_fused_arithmetic_refuses_grids_of_different_shapes():
+    # the loops neither broadcast nor check bounds: a work array of the field's shape given for
+    # the modes of a periodic box (n, n, n/2 + 1) would read past the inputs' ends
+    spec = np.zeros((4, 4, 3))
+    with pytest.raises(ValueError, match="need one shape"):
+        steppers.etd_predictor(spec, spec, 0.1, spec, spec, out=np.zeros((4, 4, 4)))
