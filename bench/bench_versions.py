@@ -29,11 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
+from elastocav.storage import dumps_json
+
 # the child: one run of the default solver (plus config overrides), its radii to a file
 CHILD = r"""
 import json, resource, sys, time
 import numpy as np
 from elastocav import get_preset
+from elastocav.storage import dumps_json
 from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
 L, h, steps, out, overrides = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4], json.loads(sys.argv[5])
 P = get_preset("fig3_breakage")
@@ -48,7 +51,7 @@ res = simulate_droplets(P, box, droplets, t_end=P.t_final, save_times=[P.t_final
 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 np.save(out, res.final_radii)
 d = res.diagnostics
-print(json.dumps({"wall_s": wall, "cpu_s": cpu, "steps": d["steps"], "t": d["t"],
+print(dumps_json({"wall_s": wall, "cpu_s": cpu, "steps": d["steps"], "t": d["t"],
                   "cavitated": int((res.final_radii > P.R_cav).sum()),
                   "conservation": d["conservation_error"],
                   "rss_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
@@ -85,7 +88,7 @@ def main(argv=None) -> int:
                 load = Path("/proc/loadavg").read_text().split()[:3]
                 cmd = [python, "-c", CHILD, str(L), str(h), str(n), str(tmp / f"{label}_{L}.npy")]
                 done = subprocess.run(
-                    [*cmd, json.dumps(overrides)], capture_output=True, text=True, check=True
+                    [*cmd, dumps_json(overrides)], capture_output=True, text=True, check=True
                 )
                 r = json.loads(done.stdout.strip().splitlines()[-1])
                 r["load"] = " ".join(load)
