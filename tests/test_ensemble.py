@@ -153,3 +153,41 @@ def test_batch_two_breaks_the_tie_of_pressure_mode_and_eta_over_m(ensemble):
         params = bench._breakage_point(bench._scale(u), p.record["pressures"] == "independent")
         assert params == p.params, p.id
         assert np.allclose(u[:6], sobol[p.record["sobol_row"]][:6])
+
+
+def test_batch_three_seeds_follow_the_frozen_rule():
+    """Batch 3 (more seeds for the thin test points, frozen at commit a3e5750 before any of its
+    runs): each test point's seed count is the rule of ``MORE_SEEDS_RULE`` applied to the recorded
+    inputs (the shipped four seeds' cavitated droplets and wall time per seed) -- never a model's
+    error -- and fit points keep their four seeds."""
+    bench = _bench()
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
+    batch3 = next(b for b in frozen["batches"] if b["batch"] == 3)
+    assert set(batch3["seeds_total"]) == TEST_POINTS | TEST_POINTS_BATCH2
+    for point in frozen["points"]:
+        k = point.get("seeds_total")
+        if point["split"] != "test":
+            assert k is None, point["id"]
+            continue
+        inputs = batch3["inputs"][point["id"]]
+        want = max(bench.SEEDS, math.ceil(bench.SEEDS / bench.MORE_SEEDS_SE**2 / inputs["N4"]))
+        want = min(want, bench.SEEDS + math.floor(bench.MORE_SEEDS_CAP / inputs["wall_per_seed_s"]))
+        assert k == batch3["seeds_total"][point["id"]] == want, point["id"]
+        assert bench.seeds_of(point) == [1000 * point["index"] + j for j in range(1, k + 1)]
+
+
+def test_every_run_says_which_solver_made_it(ensemble):
+    """Batch 3 reran the points with the far-field correction of the sphere coupling; each run
+    record says whether it had it and the commit it ran with, and each point counts both kinds
+    (so a file mixing solvers cannot pass for one solver's answer)."""
+    for p in ensemble:
+        runs = p.record["runs"]
+        flags = [run["far_field_correction"] for run in runs]
+        assert all(isinstance(f, bool) for f in flags), p.id
+        assert all(len(run["git_commit"]) == 40 for run in runs), p.id
+        assert p.record["runs_solver"] == {
+            "far_field_correction": sum(flags),
+            "kernel_average_read": len(flags) - sum(flags),
+        }
+        if p.split == "test":  # batch 3's first phase reran every test point
+            assert all(flags), p.id
