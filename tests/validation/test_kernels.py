@@ -97,23 +97,77 @@ def _random_kernels(seed, N=300, n=20, K=3):
     return compute_flat(*js, *ws, n, False)
 
 
-def test_compiled_scatter_is_bit_for_bit_the_numpy_one():
+def test_compiled_scatter_is_the_numpy_one():
     require("numba")  # the compiled path must be the one tested (extra 'fast', in 'dev')
     flat, wprod = _random_kernels(0)
     rng = np.random.default_rng(1)
     amounts = rng.normal(size=len(flat))
     amounts[::7] = 0.0  # rows that scatter nothing (padding, masked rows) are skipped
-    # into zeros (the first group of a scatter: summed in place)
+    # into zeros (the first group of a scatter): the sums of bincount, in its order, to the bit
     compiled, reference = np.zeros(20**3), np.zeros(20**3)
     kernels.scatter_add(compiled, flat, wprod, amounts)
     kernels.scatter_add_numpy(reference, flat, wprod, amounts)
     np.testing.assert_array_equal(compiled, reference)
-    # onto a field (a later group: summed apart in the scratch, then added)
+    # onto a field (a later group): numpy adds each cell's group sum, the compiled loop adds the
+    # products one by one -- the same n + 1 terms of a cell summed in another order, so they
+    # differ by at most 2 n eps (|field| + sum of |products|) (the standard bound of each order)
     field = rng.random(20**3)
-    compiled, reference, scratch = field.copy(), field.copy(), np.zeros(20**3)
-    kernels.scatter_add(compiled, flat, wprod, amounts, scratch)
+    compiled, reference = field.copy(), field.copy()
+    kernels.scatter_add(compiled, flat, wprod, amounts)
     kernels.scatter_add_numpy(reference, flat, wprod, amounts)
-    np.testing.assert_array_equal(compiled, reference)
-    assert not scratch.any()  # left zero for the next group
+    n = np.bincount(flat.ravel(), minlength=field.size) + 1
+    size = field + np.bincount(
+        flat.ravel(), weights=np.abs(amounts[:, None] * wprod).ravel(), minlength=field.size
+    )
+    assert np.all(np.abs(compiled - reference) <= 2 * n * np.finfo(float).eps * size)
+    assert not np.array_equal(compiled, field)  # something was added
     # what is scattered is what the amounts were (material conservation)
     assert kernels.scatter(field.size, flat, wprod, amounts).sum() == pytest.approx(amounts.sum())
+
+
+def test_compiled_gather_is_the_numpy_one_to_rounding():
+    require("numba")
+    flat, wprod = _random_kernels(2)
+    assert flat.dtype == np.int32  # a 20^3 grid: the compact indices
+    field = np.random.default_rng(3).random(20**3) + 0.5  # concentrations: positive
+    compiled = kernels.gather(field, flat, wprod)
+    reference = kernels.gather_numpy(field, flat, wprod)
+    # the two sum the same M = 216 positive products in different orders (einsum by SIMD
+    # lanes): each sum's rounding error is below M eps of it, 216 * 1.1e-16 = 2.4e-14
+    np.testing.assert_allclose(compiled, reference, rtol=2.4e-14, atol=0)
+    # and a read is a weighted mean: between the smallest and largest value of its cells
+    assert np.all(compiled <= field[flat].max(axis=1) * (1 + 1e-15))
+    assert np.all(compiled >= field[flat].min(axis=1) * (1 - 1e-15))
+
+
+def test_compiled_quadratures_are_the_numpy_ones_to_rounding(monkeypatch):
+    require("numba")
+    rng = np.random.default_rng(4)
+    # narrow (the static kernels) and wide kernels, and pairs (cross-correlations, wider rows)
+    rows = []
+    for s, K in ((1.0, 2), (2.7, 6)):
+        a = [
+            autocorrelation(compute_gaussian_weights(rng.random(50) * 9, np.full(50, s), K)[1])
+            for _ in range(3)
+        ]
+        rows.append(a)
+    ja, wa = compute_gaussian_weights(rng.random(40) * 9, np.full(40, 1.0), 2)
+    jb, wb = compute_gaussian_weights(rng.random(40) * 9, np.full(40, 2.7), 6)
+    c = kernels.cross_correlation(ja[:, 0], wa, jb[:, 0], wb)
+    rows.append([c, c[::-1].copy(), c])
+
+    def quadratures():
+        out = []
+        for a in rows:
+            g = compute_self_potential(*a)
+            out += [g, compute_history_potential(*a, 3.7, g)]
+            out += list(kernels.compute_step_potentials(*a, 0.8))
+        return out
+
+    compiled = quadratures()
+    monkeypatch.setattr(kernels, "numba", None)
+    reference = quadratures()
+    for x, y in zip(compiled, reference, strict=True):
+        # the same weighted sums of 160-480 positive terms in another order: within 1e-13 of
+        # the value (480 eps = 5e-14 per sum, a few sums per value)
+        np.testing.assert_allclose(x, y, rtol=1e-13, atol=0)
