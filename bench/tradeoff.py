@@ -545,16 +545,27 @@ def _timed_prediction(params, density_model: str):
     return pred, float(np.median(times))
 
 
-def _refresh_theory_rows(payload: dict) -> dict:
+def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
     """The theory rows of every density model recomputed against the stored 3D references (the
-    same arithmetic as :func:`measure`; milliseconds), the other measured rows kept."""
+    same arithmetic as :func:`measure`; milliseconds), the other measured rows kept. The errors
+    are deterministic and always recomputed; a row's stored wall time is kept unless ``retime``
+    (a model without a stored row is timed): the file's times should come from one run on an
+    idle machine, and this refresh is often run on a loaded one (at load 3 it timed the theory
+    10x slower, 2026-12-22)."""
     from elastocav.theory import DENSITY_MODELS
 
+    stored = {
+        (r["set"], r["setting"]["density_model"]): r["wall_time"]
+        for r in payload["per_set"]
+        if r["model"] == "theory"
+    }
     per_set = [r for r in payload["per_set"] if r["model"] != "theory"]
     for ref in payload["reference"]:
         params = get_preset(ref["set"])
         for density_model in DENSITY_MODELS:
             pred, wall = _timed_prediction(params, density_model)
+            if not retime and (ref["set"], density_model) in stored:
+                wall = stored[ref["set"], density_model]
             per_set.append(
                 {
                     "set": ref["set"],
@@ -593,6 +604,11 @@ def main(argv=None) -> None:
         help="keep the measured rows of --out; redo only the ensemble table and the plot",
     )
     parser.add_argument(
+        "--retime",
+        action="store_true",
+        help="with --ensemble-only: also re-time the theory rows (else their stored times stay)",
+    )
+    parser.add_argument(
         "--cache",
         type=Path,
         default=None,
@@ -604,7 +620,7 @@ def main(argv=None) -> None:
     CACHE[:] = [] if args.cache is None else [args.cache]
     if args.ensemble_only:
         payload = json.loads(args.out.read_text())
-        payload = _refresh_theory_rows(payload)
+        payload = _refresh_theory_rows(payload, retime=args.retime)
         write_json_atomic(args.out, payload)
     else:
         if args.quick:
