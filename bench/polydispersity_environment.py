@@ -25,24 +25,11 @@ import sys
 import time
 
 import numpy as np
-from scipy.spatial import ConvexHull, Voronoi, cKDTree
+from scipy.spatial import cKDTree
 
 from elastocav.ensemble import load_reference_ensemble
 from elastocav.paper_figures._tasks import simulate_density
-
-
-def cell_volumes(X: np.ndarray, box: float) -> np.ndarray:
-    """Voronoi cell volume of each point of X in the cube [0, box]^3 with mirror walls."""
-    images = [X]
-    for axis in range(3):
-        for wall in (0.0, box):
-            Y = X.copy()
-            Y[:, axis] = 2.0 * wall - Y[:, axis]
-            images.append(Y)
-    vor = Voronoi(np.vstack(images))
-    return np.array(
-        [ConvexHull(vor.vertices[vor.regions[vor.point_region[i]]]).volume for i in range(len(X))]
-    )
+from elastocav.validation.analysis import VoronoiVolumes
 
 
 def explained(R: np.ndarray, columns: list) -> tuple[float, float]:
@@ -78,7 +65,7 @@ def main(argv=None) -> int:
         wall = time.time() - t0
         X, R = np.asarray(run["positions"]), np.asarray(run["radii"])
         t = np.asarray(run["cavitation_times"])
-        v = cell_volumes(X, run["box"])
+        v = VoronoiVolumes(run["box"]).compute(X).volumes  # mirror walls, as the run's box
         nn = cKDTree(X).query(X, k=2)[0][:, 1]
         to_wall = np.minimum(X, run["box"] - X).min(axis=1)
         cols = {
