@@ -122,6 +122,15 @@ class ReferenceEnsemble:
     def __iter__(self):
         return iter(self.points)
 
+    def point(self, point_id: str) -> EnsemblePoint:
+        """The design point named ``point_id`` (e.g. ``"br42"``)."""
+        for p in self.points:
+            if p.id == point_id:
+                return p
+        raise KeyError(
+            f"parameter point_id={point_id!r}: not a point of {self.source or 'the ensemble'}"
+        )
+
     def select(
         self, *, split: str | None = None, kind: str | None = None, batch: int | None = None
     ) -> list[EnsemblePoint]:

@@ -191,3 +191,9 @@ def test_every_run_says_which_solver_made_it(ensemble):
         }
         if p.split == "test":  # batch 3's first phase reran every test point
             assert all(flags), p.id
+
+
+def test_a_point_is_found_by_its_id_and_a_wrong_id_is_named(ensemble):
+    assert ensemble.point("br42").id == "br42"
+    with pytest.raises(KeyError, match="point_id='br99'"):
+        ensemble.point("br99")

@@ -42,10 +42,6 @@ TEST = ENSEMBLE.select(split="test")
 BREAKAGE = ENSEMBLE.select(kind="breakage")
 
 
-def _point(point_id):
-    return next(p for p in ENSEMBLE if p.id == point_id)
-
-
 def _free_growth_volume_by_ode(params, n):
     """Eq. [A2g] from scratch: R dR/dt = D (c0 - p_inf c_sat(t)) / c_in integrated by solve_ivp
     from each cavitation time t_c in [t_cav, t_bar] to t_bar, its volume averaged over t_c by quad."""
@@ -69,7 +65,7 @@ def _free_growth_volume_by_ode(params, n):
 
 @pytest.mark.parametrize("point_id", ["br17", "br42", "br10", "br12"])
 def test_the_volume_is_the_mean_of_freely_grown_droplets(point_id):
-    params = _point(point_id).params
+    params = ENSEMBLE.point(point_id).params
     n = predict_density(params, model="free_growth").n
     expected = _free_growth_volume_by_ode(params, n)
     got = float(free_growth_volume(n, _Arrays.of(params), params.c_in))
@@ -231,7 +227,7 @@ def test_it_beats_the_fraction_closure_out_of_sample():
 
 def test_neo_hookean_differs_only_in_the_uptake():
     # one growth threshold: n = m for both models; the final radius differs by the uptake only
-    nh = _point("nh_fig2").params
+    nh = ENSEMBLE.point("nh_fig2").params
     free, fraction = (predict_density(nh, model=m) for m in ("free_growth", "absorber"))
     assert free.n == fraction.n == nh.m
     assert free.V_final == final_mean_volume(nh.m, nh, screened=False)
@@ -241,7 +237,7 @@ def test_neo_hookean_differs_only_in_the_uptake():
 def test_one_generation_keeps_the_mean_volume_radius():
     # [A5g] applies only where a rate increase started a generation; elsewhere R is [A5]'s
     for point_id in ("br00", "br17", "multi_fast_slow"):
-        params = _point(point_id).params
+        params = ENSEMBLE.point(point_id).params
         pred = predict_density(params, model="free_growth")
         assert pred.R_final == float(mean_radius(final_mean_volume(pred.n, params, screened=False)))
 
@@ -251,12 +247,12 @@ def test_generations_mean_radius_against_3d():
     # constant of [A5g] was fitted on them; tolerance as for the test points, target 4 % + 2.5 se.
     # The mean-volume radius of [A5] (+36 % for the triple quench) fails it.
     for point_id in ("multi_fig5_double", "multi_si_triple"):
-        p = _point(point_id)
+        p = ENSEMBLE.point(point_id)
         pred = predict_density(p.params, model="free_growth")
         se = np.hypot(p.R_mean_se, p.n_se / 3.0)
         assert abs(pred.R_final / p.R_mean - 1.0) <= 0.04 + 2.5 * se, point_id
         assert len(generation_densities(p.params, absorber="free_growth", screened=False)) > 1
-    p = _point("multi_si_triple")
+    p = ENSEMBLE.point("multi_si_triple")
     mean_volume = float(mean_radius(final_mean_volume(p.n, p.params, screened=False)))
     assert abs(mean_volume / p.R_mean - 1.0) > 0.04 + 2.5 * np.hypot(p.R_mean_se, p.n_se / 3.0)
 
@@ -268,7 +264,7 @@ def test_generation_radii_follow_the_3d_generations():
     # Why 5 %: ~2.5 seed-to-seed standard errors of the 3D generation means (1.9 % and 1.8 %,
     # 4 seeds; 205 and 84 droplets), as the other ensemble checks here use 2.5 se. A fit point:
     # an in-sample check of [A5g]'s form, not out of sample.
-    p = _point("multi_fig5_double")
+    p = ENSEMBLE.point("multi_fig5_double")
     times = np.concatenate([r["cavitation_times"] for r in p.record["runs"]])
     radii = np.concatenate([r["radii"] for r in p.record["runs"]])
     measured = [radii[times < 960.0].mean(), radii[times >= 960.0].mean()]

@@ -41,10 +41,6 @@ TEST = ENSEMBLE.select(split="test")
 FIT = ENSEMBLE.select(split="fit")
 
 
-def _point(point_id):
-    return next(p for p in ENSEMBLE if p.id == point_id)
-
-
 def _densities(params):
     return generation_densities(params, absorber="free_growth", screened=False)
 
@@ -153,7 +149,7 @@ def test_two_generations_are_the_mixture_of_their_radii():
 
 
 def test_generation_radii_are_the_moments_without_environment():
-    params = _point("multi_si_triple").params
+    params = ENSEMBLE.point("multi_si_triple").params
     densities = _densities(params)
     means = [m for m, _ in generation_moments(params, densities)]
     assert generation_radii(params, densities) == pytest.approx(means, rel=1e-14)
@@ -214,6 +210,6 @@ def test_the_window_and_the_generations_where_the_constant_fails(point_id):
     # generations make the distribution multimodal (0.246 and 0.643; mixture alone 0.208 and
     # 0.528). The constant 0.114 misses each by 52-82 %, beyond the tolerance (0.35-0.38 in log);
     # [A5e]-[A5p] is within it (+15 %, -3 %, -16 % on the shipped file).
-    point = _point(point_id)
+    point = ENSEMBLE.point(point_id)
     assert abs(_log_error(point)) <= _tolerance(point)
     assert abs(_log_error_of_constant(point)) > _tolerance(point)
