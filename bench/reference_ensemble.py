@@ -949,6 +949,93 @@ def collect_more_seeds(
     return out
 
 
+#: Batch 4 (2026-12-22): every point again in a periodic box. Batch 3's boxes have the paper's
+#: no-flux walls, and a box of 4-6 droplet spacings with walls is biased (docs/reference_ensemble.md,
+#: "Known flaw 2": on the Fig. 3 set n +7 %, <R> -3.6 % against the same droplets in a periodic
+#: box). The rule uses nothing but batch 3's frozen design: each point's seeds (its
+#: ``seeds_total``, else :data:`SEEDS`), box, grid spacing and solver (:data:`MORE_SEEDS_CONFIG`)
+#: unchanged, boundaries periodic; the seed rounds first (a stopped sweep leaves every point with
+#: some seeds), then the box-size check :data:`BOX_CHECK_POINTS`: the first :data:`BOX_CHECK_SEEDS`
+#: seeds of each in a periodic box of twice the side (8x the volume, same h), which tells whether
+#: the periodic box of the ensemble is large enough. The batch-3 (no-flux) statistics stay in the
+#: file beside the periodic ones, so that the wall bias is measured at every point, paired.
+PERIODIC_OPTIONS = {"periodic": True}
+#: Box-size check: the step/grid check's points (:data:`CHECK_POINTS`: slow, fast, medium quench,
+#: chosen 2026-12-15 as cheap ones) and br42, the free_growth model's worst test point of batch 3
+#: (a large pressure gap: chosen by a model's error, so it is a check only, never a reference).
+BOX_CHECK_POINTS = (*CHECK_POINTS, "br42")
+BOX_CHECK_SEEDS = 2
+BOX_CHECK_FACTOR = 2
+PERIODIC_RULE = (
+    "every point; batch 3's seeds, box, grid spacing and solver (far_field_correction=True), "
+    "periodic boundaries; seed rounds first, then the box-size check: the first "
+    f"{BOX_CHECK_SEEDS} seeds of {', '.join(BOX_CHECK_POINTS)} in a periodic box of "
+    f"{BOX_CHECK_FACTOR}x the side"
+)
+
+
+def freeze_periodic() -> list[dict]:
+    """Record batch 4's rule (:data:`PERIODIC_RULE`) in :data:`DESIGN_FILE`, once."""
+    from elastocav.storage import write_json_atomic
+
+    data = json.loads(DESIGN_FILE.read_text())
+    if any(b.get("batch") == 4 for b in data.get("batches", [])):
+        return prepare()
+    data.setdefault("batches", []).append(
+        {
+            "batch": 4,
+            "kind": "every point in a periodic box, and a box-size check",
+            "generated_by": "python bench/reference_ensemble.py --periodic",
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "git_commit": git_commit(ROOT),
+            "rule": PERIODIC_RULE,
+            "options": PERIODIC_OPTIONS,
+            "box_check": {
+                "points": list(BOX_CHECK_POINTS),
+                "seeds": BOX_CHECK_SEEDS,
+                "box_factor": BOX_CHECK_FACTOR,
+            },
+        }
+    )
+    write_json_atomic(DESIGN_FILE, data)
+    return prepare()
+
+
+def _periodic_job(point: dict, seed: int, box_factor: int = 1):
+    from elastocav.app.sweep import Job
+
+    s = point["settings"]
+    return Job(
+        TASK,
+        point["params"],
+        seed=seed,
+        options={
+            "box": s["box"] * box_factor,
+            "grid_spacing": s["grid_spacing"],
+            "config": {**s["config"], **MORE_SEEDS_CONFIG},
+            **PERIODIC_OPTIONS,
+        },
+    )
+
+
+def periodic_jobs(points: list[dict]) -> list:
+    """Batch 4's jobs: seed rounds over every point, then the box-size check."""
+    most = max(len(seeds_of(p)) for p in points)
+    jobs = [
+        _periodic_job(p, seeds_of(p)[k])
+        for k in range(most)
+        for p in points
+        if k < len(seeds_of(p))
+    ]
+    by_id = {p["id"]: p for p in points}
+    for pid in BOX_CHECK_POINTS:
+        jobs += [
+            _periodic_job(by_id[pid], seed, BOX_CHECK_FACTOR)
+            for seed in seeds_of(by_id[pid])[:BOX_CHECK_SEEDS]
+        ]
+    return jobs
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
@@ -988,9 +1075,16 @@ def main(argv=None) -> None:
         action="store_true",
         help="with --more-seeds: also rerun the fit points' four seeds with batch 3's solver",
     )
+    parser.add_argument(
+        "--periodic",
+        action="store_true",
+        help="batch 4: every point in a periodic box and a box-size check, run, merge into --out",
+    )
     args = parser.parse_args(argv)
     if args.cache is None:
         args.cache = default_cache_dir()
+    if args.periodic:
+        return _main_periodic(args)
     if args.more_seeds:
         return _main_more_seeds(args)
     points = extend_design() if args.extend else prepare(args.redesign)
@@ -1072,6 +1166,19 @@ def _main_more_seeds(args) -> None:
         args.out, collect_more_seeds(points, args.cache, shipped, command, args.runs_commit)
     )
     print(f"wrote {args.out}")
+
+
+def _main_periodic(args) -> None:
+    from elastocav.app.sweep import run_sweep
+
+    points = freeze_periodic()
+    jobs = periodic_jobs(points)
+    print(f"batch 4: {len(jobs)} jobs", flush=True)
+    if not args.collect:
+        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
+        for o in outcomes:
+            if not o.ok:
+                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
 
 
 if __name__ == "__main__":

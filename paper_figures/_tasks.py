@@ -26,8 +26,10 @@ def simulate_density(
     t_end_factor: float = 1.0,
     keep_history: bool = False,
     config: dict | None = None,
+    periodic: bool = False,
 ) -> dict:
-    """Droplets drawn with ``seed`` in a no-flux cube of side ``box`` (um), simulated until
+    """Droplets drawn with ``seed`` in a cube of side ``box`` (um) with no-flux walls (the paper's
+    boundary; ``periodic``: periodic boundaries, the bulk without walls), simulated until
     ``t_end_factor * t_final`` with the default solver (etd2 integrator, sphere coupling) or the
     SolverConfig fields in ``config``.
 
@@ -35,7 +37,7 @@ def simulate_density(
     deviation and polydispersity, their positions, radii and cavitation times, and diagnostics;
     with ``keep_history`` also the output times and the radii over time of the cavitated droplets.
     """
-    geometry = Box(length=box, spacing=grid_spacing)
+    geometry = Box(length=box, spacing=grid_spacing, periodic=periodic)
     droplets = sample_droplets(params, box, rng=seed)
     t_end = t_end_factor * params.t_final
     result = simulate_droplets(
@@ -62,6 +64,7 @@ def simulate_density(
         "t_end": t_end,
         "box": box,
         "grid_spacing": grid_spacing,
+        "periodic": periodic,
         "seed": droplets.seed,
         "wall_time": result.diagnostics["wall_time"],
         "conservation_error": result.diagnostics["conservation_error"],
