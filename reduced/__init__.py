@@ -19,6 +19,7 @@ Example (executed by ``tests/reduced/test_example.py``)::
 """
 
 from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
+from .fast import FastDensity, density_fast
 from .generations import GenerationsResult, solve_generations
 from .growth import SharingRule, compute_generation_volumes
 from .result import CellResult
@@ -28,11 +29,13 @@ from .state import InnerBoundary
 __all__ = [
     "CellResult",
     "DensityDetails",
+    "FastDensity",
     "GenerationsResult",
     "InnerBoundary",
     "SharingRule",
     "compute_generation_volumes",
     "density_dynamic_details",
+    "density_fast",
     "max_density",
     "simulate_cell",
     "solve_density_dynamic",

@@ -1,0 +1,178 @@
+"""The fast path of the cell model (reduced/fast.py) against the standard path (issue 11)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from elastocav import get_preset
+from elastocav.reduced import density_fast, simulate_cell, solve_density_dynamic
+from elastocav.reduced import fast as fast_module
+from elastocav.reduced.dynamics import compute_bdf_coefficients, solve_field_step
+from elastocav.reduced.fast import compile_kernels, run_cell_fast
+from elastocav.reduced.grid import compute_faces, compute_shell_volumes
+from elastocav.theory.density import NoCavitationError
+
+#: The standard path's numbers at the Fig. 3 and Fig. 2 Neo-Hookean sets (24 cells, rtol 1e-3),
+#: computed once per test session.
+_STANDARD: dict = {}
+
+
+def _standard(preset: str) -> tuple[float, float]:
+    """(n, final radius) of the standard path: solve_density_dynamic and simulate_cell at it."""
+    if preset not in _STANDARD:
+        params = get_preset(preset)
+        n = solve_density_dynamic(params)
+        _STANDARD[preset] = (n, float(simulate_cell(params, n, n_cells=24, rtol=1e-3).R[-1]))
+    return _STANDARD[preset]
+
+
+def _field_case(rng, held: bool, bdf2: bool):
+    """A random moving-grid step: old levels and a new radius, as the stepper produces them."""
+    L, n = 40.0, 24
+    R_m, R_n = 1.0 + 0.2 * rng.random(), 1.3 + 0.2 * rng.random()
+    R_new = R_n * (1.0 + 0.05 * rng.random())
+    c_m, c_n = 1.0 + 0.1 * rng.random(n), 1.0 + 0.1 * rng.random(n)
+    dt = 10.0 ** rng.uniform(-2, 2)
+    coefficients = compute_bdf_coefficients(dt, 0.7 * dt if bdf2 else None)
+    M_n, M_m = 4.0 * R_n**3, 4.0 * R_m**3
+    return L, n, R_m, R_n, R_new, c_m, c_n, dt, coefficients, M_n, M_m
+
+
+@pytest.mark.parametrize("held", [True, False], ids=["held", "dirichlet"])
+@pytest.mark.parametrize("bdf2", [True, False], ids=["bdf2", "euler"])
+def test_compiled_field_step_is_the_standard_one(held, bdf2):
+    """field_step is solve_field_step's arithmetic: same concentrations and loss up to round-off.
+
+    The two differ in the faces (one exp per face instead of two powers: a few ulp), the
+    tridiagonal solver (Thomas instead of LAPACK's gttrf) and summation order. The system is an
+    M-matrix (condition ~ 1 + dt D / h^2), and one step of refinement brings both to the
+    round-off of the fluxes: measured <= 9e-16 relative in c and 6e-16 in the faces. 1e-11 leaves 1000x for the
+    condition of these random cases and still fails on any wrong coefficient, which moves c by
+    more than 1e-6."""
+    compile_kernels()
+    rng = np.random.default_rng(11)
+    for _ in range(20):
+        L, n, R_m, R_n, R_new, c_m, c_n, dt, (a0, a1, a2), M_n, M_m = _field_case(rng, held, bdf2)
+        faces = {R: compute_faces(R, L, n) for R in (R_m, R_n, R_new)}
+        history = ((c_n, faces[R_n]), (c_m, faces[R_m])) if bdf2 else ((c_n, faces[R_n]),)
+        c_b, removed = (0.0, 4.5 * R_new**3) if held else (0.9, None)
+        c_std, loss_std = solve_field_step(
+            history,
+            faces[R_new],
+            c_b,
+            dt,
+            1.0,
+            (a0, a1, a2),
+            (M_n, M_m),
+            removed_to=removed,
+        )
+        out = (np.empty(n), np.empty(n + 1), np.empty(n))
+        old = [fast_module._new_grid(R, L, n) for R in (R_n, R_m)]
+        loss = fast_module.field_step(
+            c_n, *old[0], c_m, *old[1], bdf2, R_new, L, c_b, dt, 1.0, a0, a1, a2, held,
+            0.0 if removed is None else removed, M_n, M_m, *out,
+        )  # fmt: skip
+        scale = float(np.dot(c_n, compute_shell_volumes(faces[R_n])))  # material in the field
+        np.testing.assert_allclose(out[0], c_std, rtol=1e-11)
+        np.testing.assert_allclose(out[1], faces[R_new], rtol=1e-13)  # exp vs pow: a few ulp
+        assert loss == pytest.approx(loss_std, abs=1e-11 * scale)
+
+
+def test_field_step_runs_without_numba_to_the_same_numbers():
+    """Without numba the same loops run in Python (py_func): the same numbers to the last bits
+    (the compiled code does the same operations in the same order; 1e-14 allows LLVM's choice of
+    instructions)."""
+    if not compile_kernels():
+        pytest.skip("numba is not installed: the Python loops are the only path")
+    rng = np.random.default_rng(3)
+    L, n, R_m, R_n, R_new, c_m, c_n, dt, (a0, a1, a2), M_n, M_m = _field_case(rng, False, True)
+    old = [fast_module._new_grid(R, L, n) for R in (R_n, R_m)]
+    args = (c_n, *old[0], c_m, *old[1], True, R_new, L, 0.9, dt, 1.0, a0, a1, a2, False, 0.0)
+    compiled = (np.empty(n), np.empty(n + 1), np.empty(n))
+    python = (np.empty(n), np.empty(n + 1), np.empty(n))
+    loss_c = fast_module.field_step(*args, M_n, M_m, *compiled)
+    loss_p = fast_module.field_step.py_func(*args, M_n, M_m, *python)
+    assert loss_p == pytest.approx(loss_c, rel=1e-14)
+    np.testing.assert_allclose(python[0], compiled[0], rtol=1e-14)
+
+
+@pytest.mark.parametrize("preset", ["fig3_breakage", "fig2_neo_hookean"])
+def test_fast_run_takes_the_standard_runs_steps(preset):
+    """One cell run: the same step control, so the same accepted and rejected steps, and N_max,
+    t_cav and the curve R(t) to round-off. Measured on the Fig. 2/3 Breakage and Fig. 2
+    Neo-Hookean sets: identical step counts, |dN_max| <= 8e-12, |dt_cav|/t_cav <= 5e-11 (the
+    secant starts elsewhere, so R differs in the last bits, and the cavitation event, located by
+    shortening steps, inherits that), and along the curve |dt|/t <= 4e-10, |dR|/R <= 5e-10 (the
+    steps after the event start from that time, where R grows fastest). Tolerances 1e-9 for N_max
+    and t_cav (20-100x the worst) and 1e-7 along the curve (200x): far below rtol = 1e-3, which a
+    changed step rule or law call would show, or a different step count."""
+    params = get_preset(preset)
+    n = _standard(preset)[0]
+    std = simulate_cell(params, n, n_cells=24, rtol=1e-3)
+    fast = run_cell_fast(params, n, n_cells=24, rtol=1e-3)
+    assert (fast.steps, fast.rejected) == (std.steps, std.rejected)
+    assert fast.stop_reason == std.stop_reason == "t_end reached"
+    assert fast.N_max == pytest.approx(std.N_max[-1], rel=1e-9)
+    assert fast.t_cav == pytest.approx(std.t_cav, rel=1e-9)
+    np.testing.assert_allclose(fast.times, std.times, rtol=1e-7)
+    np.testing.assert_allclose(fast.R, std.R, rtol=1e-7)
+
+
+@pytest.mark.parametrize("preset", ["fig3_breakage", "fig2_neo_hookean"])
+def test_fast_density_is_the_standard_one(preset):
+    """density_fast finds the standard path's n and final radius.
+
+    Both search the root of the same function (to round-off, test above) to 1e-4 in log n,
+    brentq in the standard path, a secant / inverse-quadratic search in the fast one, so they may
+    stop up to about 2e-4 apart; bench/bench_reduced.md measured max |dn|/n = 2.0e-4 and
+    max |dR|/R = 6.5e-5 over the 40 ensemble points and the Fig. 2/3 sets (R ~ n^(-1/3)).
+    Tolerances 5e-4 (n) and 2e-4 (R): 2.5-3x the worst measured, 400x below the cell model's
+    errors against 3D (20 % median), and any change of the model or of the root condition moves
+    n by more than the discretisation error (~1 %)."""
+    params = get_preset(preset)
+    n_std, R_std = _standard(preset)
+    fast = density_fast(params)
+    assert fast.n == pytest.approx(n_std, rel=5e-4)
+    assert fast.R_final == pytest.approx(R_std, rel=2e-4)
+    assert fast.R[-1] == fast.R_final and fast.times[-1] == pytest.approx(params.t_final)
+    assert 1 <= fast.evaluations <= 10
+
+
+@pytest.mark.parametrize("start", [1e-9, 3e-6, 1e-4])
+def test_root_search_finds_the_root_from_any_start(start):
+    """The search brackets the root from any first density (below, near, above it) and ends at
+    the same n to its tolerance: 1e-4 in log n each, so 3e-4 apart at most (see above)."""
+    params = get_preset("fig3_breakage")
+    reference = density_fast(params).n
+    assert density_fast(params, n_start=start).n == pytest.approx(reference, rel=3e-4)
+
+
+def test_error_estimate_is_the_coarse_root_and_t_end_cuts_the_curve():
+    """The error estimate's n_coarse (one secant step from n on the coarse grid) is the coarse
+    root search's to 1e-3 of n (the step is <= 5 % in log n; curvature x step^2 below that), and
+    t_end shortens the growth curve without moving n."""
+    params = get_preset("fig3_breakage")
+    d = density_fast(params, error_estimate=True, t_end=0.5 * params.t_final)
+    coarse = fast_module._root(params, 12, 2e-3, d.n)[0]
+    assert d.n_coarse == pytest.approx(coarse, rel=1e-3)
+    assert d.error_estimate == pytest.approx(abs(d.n - coarse) / d.n, abs=1e-3)
+    assert d.times[-1] == pytest.approx(0.5 * params.t_final)
+    assert d.n == density_fast(params).n
+
+
+def test_fast_path_refuses_what_the_standard_path_refuses():
+    params = get_preset("fig3_breakage")
+    with pytest.raises(ValueError, match="n_cells"):
+        density_fast(params, n_cells=4)
+    with pytest.raises(ValueError, match="rtol"):
+        density_fast(params, rtol=0.5)
+    with pytest.raises(ValueError, match="parameter n="):
+        run_cell_fast(params, 1.0)
+    # a quench that cavitates nothing: the shared check (n = 0, nothing to solve for)
+    stiff = params.with_stiffness(10e6)
+    with pytest.raises(NoCavitationError):
+        solve_density_dynamic(stiff)
+    with pytest.raises(NoCavitationError):
+        density_fast(stiff)
+    assert math.isfinite(density_fast(params).n)
