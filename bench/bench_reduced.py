@@ -7,6 +7,8 @@ finest setting. Target: under 1 s for a result within 1% of the converged one.
     python bench/bench_reduced.py            # full table (a minute or two)
     python bench/bench_reduced.py --quick    # three resolutions
     python bench/bench_reduced.py --cost     # where a density's time goes (bench/bench_reduced.md)
+    python bench/bench_reduced.py --fast [--write]     # fast path vs standard path, every point
+    python bench/bench_reduced.py --fast --predictions-only --write    # only the data file
 
 ``--cost`` (issue 11: a path of <= 50 ms per density if the cell model stays in the runner's menu)
 splits the time of one density into cell runs per root search, time steps per run and time per
@@ -18,7 +20,15 @@ for the error estimate, and the runs at the root), side by side in one process.
 from __future__ import annotations
 
 import argparse
+import datetime
+import json
+import math
+import os
 import time
+import warnings
+from pathlib import Path
+
+import numpy as np
 
 from elastocav import get_preset
 from elastocav.reduced import (
@@ -29,6 +39,8 @@ from elastocav.reduced import (
     solve_density_dynamic,
 )
 from elastocav.reduced.density import DEFAULT_N_CELLS, DEFAULT_RTOL
+
+ROOT = Path(__file__).resolve().parents[1]
 
 RESOLUTIONS = [(8, 3e-2), (12, 1e-2), (16, 1e-2), (16, 3e-3), (24, 1e-3), (32, 1e-3), (48, 1e-4)]
 REFERENCE = (128, 1e-6)
@@ -74,6 +86,168 @@ def cost(presets=("fig2_breakage", "fig3_breakage"), coarsest=(8, 5e-2)) -> None
             )
 
 
+#: Timed calls of the fast path per point (the best is kept: one call is tens of milliseconds,
+#: and on the shared machine a single call can catch a scheduler slice).
+FAST_REPEATS = 3
+
+
+def _fast_points():
+    """(label, params, 3D n, 3D R, ensemble point or None) of every ensemble point and the Fig.
+    2/3 sets."""
+    from elastocav.ensemble import load_reference_ensemble
+
+    out = [(p.id, p.params, p.n, p.R_mean, p) for p in load_reference_ensemble()]
+    table = json.loads((ROOT / "elastocav" / "data" / "tradeoff.json").read_text())
+    for ref in table["reference"]:
+        out.append(
+            (ref["set"], get_preset(ref["set"]), ref["reference"]["n"], ref["reference"]["R"], None)
+        )
+    return out
+
+
+def _time_fast(params, repeats, **kwargs):
+    """(result, best wall time, best CPU time of the process) of ``repeats`` calls."""
+    from elastocav.reduced import density_fast
+
+    best, cpu, result = math.inf, math.inf, None
+    for _ in range(repeats):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        result = density_fast(params, **kwargs)
+        best = min(best, time.perf_counter() - start)
+        cpu = min(cpu, time.process_time() - start_cpu)
+    return result, best, cpu
+
+
+def fast_comparison(predictions_only: bool = False) -> tuple[str, dict]:
+    """The --fast tables (markdown) and the predictions file's payload."""
+    from elastocav.app.error_map import params_key
+    from elastocav.reduced import density_fast
+
+    density_fast(get_preset("fig2_breakage"))  # compile / load the kernels outside the timings
+    load = [os.getloadavg()[0]]
+    rows, predictions = [], {}
+    for label, params, n3, R3, point in _fast_points():
+        row = {"label": label, "n3": n3, "R3": R3}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                fast, t_fast, cpu_fast = _time_fast(params, FAST_REPEATS)
+                fast_est, t_est, _ = _time_fast(params, FAST_REPEATS, error_estimate=True)
+            except Exception as err:  # recorded: the table shows it
+                row["error"] = f"{type(err).__name__}: {err}"
+                if point is not None:
+                    predictions[point.id] = {"params": params_key(params), "error": row["error"]}
+                rows.append(row)
+                continue
+            row.update(
+                n_fast=fast.n, R_fast=fast.R_final, t_fast=t_fast, cpu_fast=cpu_fast,
+                runs=fast.evaluations, t_est=t_est,
+            )  # fmt: skip
+            if point is not None:
+                predictions[point.id] = {
+                    "params": params_key(params),
+                    "n": fast.n,
+                    "R_mean": fast.R_final,
+                    "error_estimate": fast_est.error_estimate,
+                    "evaluations": fast.evaluations,
+                    "wall_time": t_fast,
+                }
+            if not predictions_only:
+                start, start_cpu = time.perf_counter(), time.process_time()
+                n_std, calls = density._root(
+                    params, DEFAULT_N_CELLS, DEFAULT_RTOL, InnerBoundary.MOVING, False, False
+                )
+                run = simulate_cell(params, n_std, n_cells=DEFAULT_N_CELLS, rtol=DEFAULT_RTOL)
+                row.update(
+                    n_std=n_std, R_std=float(run.R[-1]), t_std=time.perf_counter() - start,
+                    cpu_std=time.process_time() - start_cpu, runs_std=calls + 1,
+                )  # fmt: skip
+        load.append(os.getloadavg()[0])
+        rows.append(row)
+    payload = {
+        "kind": "elastocav.cell_fast_predictions",
+        "generated_by": "python bench/bench_reduced.py --fast"
+        + (" --predictions-only" if predictions_only else "")
+        + " --write",
+        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "package_version": __import__("elastocav").__version__,
+        "setting": {"n_cells": DEFAULT_N_CELLS, "rtol": DEFAULT_RTOL},
+        "note": "the cell model's density n (1/um^3) and final radius R_mean (um, at the end of "
+        "the quench) by elastocav.reduced.density_fast at every point of the reference ensemble; "
+        "'params' is the hash of the point's parameters (elastocav.app.error_map.params_key), so "
+        "that a replaced ensemble is not matched with stale predictions",
+        "points": predictions,
+    }
+    return _fast_tables(rows, load, predictions_only), payload
+
+
+def _fast_tables(rows, load, predictions_only) -> str:
+    lines = [
+        f"load average {min(load):.1f}-{max(load):.1f} during the run (`uptime`; the shared "
+        "2-core machine, pinned to core 1)",
+        "",
+    ]
+    head = "| point | n 3D | n fast | runs | t fast (ms) | CPU fast (ms) | t fast + error estimate (ms) |"
+    sep = "|---|---|---|---|---|---|---|"
+    if not predictions_only:
+        head += " n std | t std (s) | std / fast | dn/n | dR/R | n err std | n err fast | R err std | R err fast |"
+        sep += "---|---|---|---|---|---|---|---|---|"
+    lines += [head, sep]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['label']} | {r['n3']:.3g} | {r['error']} |")
+            continue
+        text = (
+            f"| {r['label']} | {r['n3']:.3g} | {r['n_fast']:.5g} | {r['runs']} | "
+            f"{1e3 * r['t_fast']:.1f} | {1e3 * r['cpu_fast']:.1f} | {1e3 * r['t_est']:.1f} |"
+        )
+        if not predictions_only:
+            r["dn"] = r["n_fast"] / r["n_std"] - 1
+            r["dR"] = r["R_fast"] / r["R_std"] - 1
+            r["en_std"], r["en_fast"] = r["n_std"] / r["n3"] - 1, r["n_fast"] / r["n3"] - 1
+            r["eR_std"], r["eR_fast"] = r["R_std"] / r["R3"] - 1, r["R_fast"] / r["R3"] - 1
+            text += (
+                f" {r['n_std']:.5g} | {r['t_std']:.2f} | {r['t_std'] / r['t_fast']:.0f} | "
+                f"{r['dn']:+.1e} | {r['dR']:+.1e} | {r['en_std']:+.1%} | {r['en_fast']:+.1%} | "
+                f"{r['eR_std']:+.1%} | {r['eR_fast']:+.1%} |"
+            )
+        lines.append(text)
+    ok = [r for r in rows if "error" not in r]
+    t_fast = np.array([r["t_fast"] for r in ok])
+    t_est = np.array([r["t_est"] for r in ok])
+    cpu = np.array([r["cpu_fast"] for r in ok])
+    lines += [
+        "",
+        f"Fast path over {len(ok)} points ({len(rows) - len(ok)} without an answer): time per "
+        f"density median {1e3 * np.median(t_fast):.1f} ms, max {1e3 * t_fast.max():.1f} ms "
+        f"(CPU time median {1e3 * np.median(cpu):.1f} ms, max {1e3 * cpu.max():.1f} ms); "
+        f"with the error estimate median {1e3 * np.median(t_est):.1f} ms, max "
+        f"{1e3 * t_est.max():.1f} ms; cell runs per density median "
+        f"{np.median([r['runs'] for r in ok]):.0f}, max {max(r['runs'] for r in ok)}.",
+    ]
+    if not predictions_only:
+        both = [r for r in ok if "n_std" in r]
+        ratio = np.array([r["t_std"] / r["t_fast"] for r in both])
+
+        def worst(key):
+            return max(abs(r[key]) for r in both)
+
+        def med(key):
+            return float(np.median([abs(r[key]) for r in both]))
+
+        lines += [
+            f"Standard path: time per density median {np.median([r['t_std'] for r in both]):.2f} s "
+            f"(CPU {np.median([r['cpu_std'] for r in both]):.2f} s); ratio standard / fast "
+            f"median {np.median(ratio):.0f}, min {ratio.min():.0f}.",
+            f"Fast vs standard: max |dn|/n = {worst('dn'):.1e}, max |dR|/R = {worst('dR'):.1e}.",
+            f"Against 3D: |n error| median {med('en_std'):.1%} (standard) / {med('en_fast'):.1%} "
+            f"(fast), worst {worst('en_std'):.1%} / {worst('en_fast'):.1%}; |R error| median "
+            f"{med('eR_std'):.1%} / {med('eR_fast'):.1%}, worst {worst('eR_std'):.1%} / "
+            f"{worst('eR_fast'):.1%}.",
+        ]
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -81,7 +255,24 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--repeat", type=int, default=1, help="timings: best of this many runs")
     parser.add_argument("--cost", action="store_true", help="where a density's time goes")
+    parser.add_argument("--fast", action="store_true", help="fast vs standard path, every point")
+    parser.add_argument(
+        "--predictions-only", action="store_true", help="with --fast: the fast path only"
+    )
+    parser.add_argument(
+        "--write",
+        action="store_true",
+        help="with --fast: write elastocav/data/cell_fast_predictions.json",
+    )
     args = parser.parse_args(argv)
+    if args.fast:
+        from elastocav.storage import write_json_atomic
+
+        text, payload = fast_comparison(args.predictions_only)
+        print(text)
+        if args.write:
+            write_json_atomic(ROOT / "elastocav" / "data" / "cell_fast_predictions.json", payload)
+        return 0
     if args.cost:
         cost()
         return 0

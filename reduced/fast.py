@@ -21,12 +21,13 @@ until it cavitates, no uptake by sub-cavitation droplets -- the defaults the sce
   :math:`f = \log N_\max`, which is nearly linear: :math:`N \propto 1/n` at fixed depletion and
   a denser cell is depleted more, so :math:`df/dx \le -1`. From the first run (the largest
   allowed density, as the standard search) secant steps with the last two runs' slope (clipped
-  to [-20, -1]; -1.5 before there are two) and, with three runs, inverse quadratic interpolation
+  to [-20, -1]; -1.75 before there are two) and, with three runs, inverse quadratic interpolation
   where it agrees with the secant, kept inside the bracket once there is one, until
-  :math:`|f| \le 10^{-4}` (so the root lies within the standard search's tolerance, 1e-4 in
-  :math:`\log n`, of the last run) or the bracket is that narrow. Where :math:`f` is not smooth at
-  that level (the adaptive steps of nearby densities differ; about 1e-3 at one ensemble point),
-  brentq takes over the bracket after three runs in it, as the standard search does. Every run is
+  :math:`|f| \le 10^{-4} s` (so the root lies within the standard search's tolerance, 1e-4 in
+  :math:`\log n`, of the last run; s is the bracket's chord slope in [1, 2], 1 before there is a
+  bracket) or the bracket is that narrow. Where :math:`f` is not smooth at that level (the
+  adaptive steps of nearby densities differ; 1e-4 to 1e-3 at a few ensemble points), brentq takes
+  over the bracket after four runs in it, as the standard search does. Every run is
   remembered; the answer's final radius and growth curve are those of the root's own run. A
   density takes 3-10 runs (median 5; 1-2 for Neo-Hookean) instead of 10-13.
 
@@ -594,12 +595,15 @@ class FastDensity:
 
 
 #: Root search (module docstring): the slope d log N / d log n assumed for the first step (the
-#: Fig. 2/3 sets have -1.6 to -1.8 between the largest density and the root), the steepest slope
-#: a secant may use (a shallower one than -1 is replaced by -1), the largest step in log n (two
-#: decades; a run without any crossing has log N = log 1e-300) and the most runs.
-_FIRST_SLOPE = -1.5
+#: chord from the largest density to the root has a median -1.71, range -1.53 to -2.13, over the
+#: Breakage points of the reference ensemble; Neo-Hookean: -1), the steepest slope a secant may
+#: use (a shallower one than -1 is replaced by -1), the largest step in log n (three decades; two
+#: from a run without any crossing, whose log N = log 1e-300 says nothing of the distance) and
+#: the most runs.
+_FIRST_SLOPE = -1.75
 _STEEPEST_SLOPE = -20.0
-_MAX_STEP = math.log(100.0)
+_MAX_STEP = math.log(1000.0)
+_BLIND_STEP = math.log(100.0)
 _MAX_RUNS = 40
 #: Largest |log(n_coarse / n)| that the error estimate takes from one secant step.
 _ONE_STEP = 0.05
@@ -607,8 +611,8 @@ _ONE_STEP = 0.05
 _NO_CROSSINGS = math.log(1e-300) + 1.0
 
 
-#: Runs inside a bracket before the search hands it to brentq (a smooth log N converges in 2-3).
-_BRACKETED_RUNS = 3
+#: Runs inside a bracket before the search hands it to brentq (a smooth log N converges in 2-4).
+_BRACKETED_RUNS = 4
 
 
 def _slope(recent, x: float) -> float:
@@ -676,8 +680,14 @@ def _root(params: Parameters, n_cells: int, rtol: float, n_start: float | None, 
             above = (x, fx)
         if fx > _NO_CROSSINGS:
             recent = [*recent[-2:], (x, fx)]
-        # |d log N / d log n| >= 1, so |log N| <= xtol puts the root within xtol in log n
-        if abs(fx) <= _LOG_N_XTOL:
+        # |d log N / d log n| >= 1, so |log N| <= xtol puts the root within xtol in log n; once
+        # bracketed, the chord across the bracket (which averages the noise of log N) says how
+        # much steeper it is, up to 2
+        steepness = 1.0
+        if below is not None and above is not None:
+            chord = (above[1] - below[1]) / (above[0] - below[0])
+            steepness = min(max(-chord, 1.0), 2.0)
+        if abs(fx) <= _LOG_N_XTOL * steepness:
             return math.exp(x), runs[x], len(runs), _slope(recent, x)
         if below is not None and above is not None:
             if above[0] - below[0] <= _LOG_N_XTOL:  # bracketed to the tolerance
@@ -691,7 +701,8 @@ def _root(params: Parameters, n_cells: int, rtol: float, n_start: float | None, 
                 f(x)
                 return math.exp(x), runs[x], len(runs), _slope(recent, x)
         slope = _slope(recent, x)
-        step = max(min(-fx / slope, _MAX_STEP), -_MAX_STEP)
+        limit = _MAX_STEP if fx > _NO_CROSSINGS else _BLIND_STEP
+        step = max(min(-fx / slope, limit), -limit)
         if len(recent) == 3 and recent[-1][0] == x:
             # inverse quadratic interpolation through the last three points: log N is not quite
             # linear in log n, and this saves about one run; taken only where it agrees with the

@@ -125,9 +125,9 @@ def test_fast_density_is_the_standard_one(preset):
 
     Both search the root of the same function (to round-off, test above) to 1e-4 in log n,
     brentq in the standard path, a secant / inverse-quadratic search in the fast one, so they may
-    stop up to about 2e-4 apart; bench/bench_reduced.md measured max |dn|/n = 2.0e-4 and
-    max |dR|/R = 6.5e-5 over the 40 ensemble points and the Fig. 2/3 sets (R ~ n^(-1/3)).
-    Tolerances 5e-4 (n) and 2e-4 (R): 2.5-3x the worst measured, 400x below the cell model's
+    stop up to about 2e-4 apart; bench/bench_reduced.md measured max |dn|/n = 2.4e-4 and
+    max |dR|/R = 8.0e-5 over the 40 ensemble points and the Fig. 2/3 sets (R ~ n^(-1/3)).
+    Tolerances 5e-4 (n) and 2e-4 (R): 2-2.5x the worst measured, 400x below the cell model's
     errors against 3D (20 % median), and any change of the model or of the root condition moves
     n by more than the discretisation error (~1 %)."""
     params = get_preset(preset)
