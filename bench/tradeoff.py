@@ -7,7 +7,8 @@ For the Fig. 2 and Fig. 3 Breakage sets this runs
 * the 3D solver on coarser grids, with a looser error tolerance, and with the paper's method (point
   coupling with forward Euler -- ``SolverConfig(coupling="point")`` picks explicit Euler) on the
   same seeds (``--point-seeds``: fewer seeds for the costly forward-Euler rows);
-* the reduced cell model at several radial resolutions;
+* the reduced cell model at several radial resolutions (the runner's fast path,
+  :func:`elastocav.reduced.density_fast`);
 * the analytic theory;
 
 and writes, for each model setting, its wall time, its seed-to-seed scatter (3D: the statistical
@@ -23,7 +24,8 @@ hyperparameters and the leave-one-out check of its uncertainty (:mod:`elastocav.
 against the 3D ones (``bench/tradeoff.png``, log-log with the 1:1 line).
 
 Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--point-seeds K] [--quick]``; with
-``--ensemble-only`` the measured rows are kept and only the ensemble part is redone.
+``--ensemble-only`` the 3D rows are kept, the theory and cell-model rows recomputed against the
+stored 3D references, and the ensemble part redone.
 """
 
 from __future__ import annotations
@@ -139,7 +141,6 @@ def _growth_error(times, R_t, ref_times, ref_R_t, t_final):
 
 def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
     """Rows of (model, setting, errors, wall time) for one parameter set."""
-    from elastocav.reduced import density_dynamic_details, simulate_cell
     from elastocav.theory import DENSITY_MODELS
 
     params = get_preset(name)
@@ -175,15 +176,10 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         pred, wall = _timed_prediction(params, density_model)
         setting = {"density_model": density_model}
         row("theory", setting, pred.n, pred.R_final, None, None, wall)
-    for n_cells, rtol in ((8, 3e-2), (16, 1e-2), (24, 1e-3), (48, 1e-4)):
-        start = time.perf_counter()
-        d = density_dynamic_details(params, n_cells=n_cells, rtol=rtol)
-        run = simulate_cell(params, d.n, n_cells=n_cells, rtol=rtol)
-        wall = time.perf_counter() - start
-        growth = _growth_error(run.times, run.R, ref_times, ref_R_t, t_final)
-        row(
-            "reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, float(run.R[-1]), None, growth, wall
-        )
+    for n_cells, rtol in REDUCED_SETTINGS:
+        d, wall = _timed_cell_model(params, n_cells, rtol)
+        growth = _growth_error(d.times, d.R, ref_times, ref_R_t, t_final)
+        row("reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, d.R_final, None, growth, wall)
     # the knobs: grid spacing, coupling, and etd2's step control (error tolerance)
     knobs = [("sphere", h, 1e-2) for h in (*coarser, finest)]
     knobs += [("sphere", coarser[0], 5e-2), *(("point", h, None) for h in coarser)]
@@ -545,9 +541,71 @@ def _timed_prediction(params, density_model: str):
     return pred, float(np.median(times))
 
 
+#: The cell model's settings (radial cells, rtol) of the table.
+REDUCED_SETTINGS = ((8, 3e-2), (16, 1e-2), (24, 1e-3), (48, 1e-4))
+#: Timed calls per cell-model row (after one warm-up call that compiles or loads the kernels).
+CELL_TIMING_CALLS = 3
+
+
+def _timed_cell_model(params, n_cells: int, rtol: float):
+    """(result, median wall time in s) of the runner's cell-model path,
+    :func:`elastocav.reduced.density_fast` with its error estimate (density, final radius,
+    growth curve; bench/bench_reduced.md), after one warm-up call."""
+    from elastocav.reduced import density_fast
+
+    def call():
+        return density_fast(params, n_cells=n_cells, rtol=rtol, error_estimate=True)
+
+    result = call()
+    times = []
+    for _ in range(CELL_TIMING_CALLS):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return result, float(np.median(times))
+
+
+def _refresh_reduced_rows(payload: dict) -> list[dict]:
+    """The cell-model rows recomputed with the runner's fast path against the stored 3D
+    references (density and final radius; milliseconds), re-timed (a stored time is the standard
+    path's, seconds). The growth-curve error needs the 3D runs' mean R(t), which the file does not
+    keep: it stays the stored one, whose curve the fast path reproduces (the same method at a
+    density within 1e-4, bench/bench_reduced.md)."""
+    stored = {
+        (r["set"], dumps_json(r["setting"], sort_keys=True)): r
+        for r in payload["per_set"]
+        if r["model"] == "reduced"
+    }
+    rows = []
+    for ref in payload["reference"]:
+        params = get_preset(ref["set"])
+        for n_cells, rtol in REDUCED_SETTINGS:
+            setting = {"n_cells": n_cells, "rtol": rtol}
+            d, wall = _timed_cell_model(params, n_cells, rtol)
+            errors = {
+                "density": d.n / ref["reference"]["n"] - 1,
+                "final_radius": d.R_final / ref["reference"]["R"] - 1,
+            }
+            old = stored.get((ref["set"], dumps_json(setting, sort_keys=True)))
+            if old is not None and "growth_curve" in old["errors"]:
+                errors["growth_curve"] = old["errors"]["growth_curve"]
+            rows.append(
+                {
+                    "set": ref["set"],
+                    "model": "reduced",
+                    "setting": setting,
+                    "errors": errors,
+                    "scatter": {},
+                    "wall_time": wall,
+                }
+            )
+    return rows
+
+
 def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
     """The theory rows of every density model recomputed against the stored 3D references (the
-    same arithmetic as :func:`measure`; milliseconds), the other measured rows kept. The errors
+    same arithmetic as :func:`measure`; milliseconds), the cell-model rows too
+    (:func:`_refresh_reduced_rows`), the 3D rows kept. The errors
     are deterministic and always recomputed; a row's stored wall time is kept unless ``retime``
     (a model without a stored row is timed): the file's times should come from one run on an
     idle machine, and this refresh is often run on a loaded one (at load 3 it timed the theory
@@ -559,7 +617,8 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
         for r in payload["per_set"]
         if r["model"] == "theory"
     }
-    per_set = [r for r in payload["per_set"] if r["model"] != "theory"]
+    per_set = [r for r in payload["per_set"] if r["model"] not in ("theory", "reduced")]
+    per_set += _refresh_reduced_rows(payload)
     for ref in payload["reference"]:
         params = get_preset(ref["set"])
         for density_model in DENSITY_MODELS:
@@ -586,7 +645,8 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
         "per_set": per_set,
         "rows": combine(per_set),
         "theory_rows_updated": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-        + " by python bench/tradeoff.py --ensemble-only",
+        + " by python bench/tradeoff.py --ensemble-only (and the cell-model rows, fast path, "
+        f"re-timed at load {os.getloadavg()[0]:.1f})",
     }
 
 
@@ -601,7 +661,8 @@ def main(argv=None) -> None:
     parser.add_argument(
         "--ensemble-only",
         action="store_true",
-        help="keep the measured rows of --out; redo only the ensemble table and the plot",
+        help="keep the 3D rows of --out; recompute the theory and cell-model rows and redo the "
+        "ensemble table and the plot",
     )
     parser.add_argument(
         "--retime",

@@ -19,6 +19,7 @@ import subprocess
 import sys
 import termios
 import time
+from pathlib import Path
 
 import pytest
 
@@ -127,7 +128,10 @@ def test_reduced_interrupt_writes_nothing(tmp_path):
 
 
 def test_run_interrupt_writes_nothing(tmp_path):
-    process, master = _start(["run", "--model", "reduced"], tmp_path)
+    # the cell model's density takes tens of ms (its fast path); the generations of the Fig. 5
+    # scene take seconds after it (standard path): the interrupt comes during those
+    scene = Path(__file__).resolve().parents[1] / "scenes" / "fig5_double_quench.toml"
+    process, master = _start(["run", "--model", "reduced", str(scene)], tmp_path)
     code, text, stdout = _interrupt_when(process, master, "root search for n")
     _check_clean_interrupt(code, text, stdout, "run")
     assert not (tmp_path / "elastocav-run.h5").exists()

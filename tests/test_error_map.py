@@ -353,3 +353,39 @@ def test_prediction_cache_gives_the_same_map(tmp_path, monkeypatch):
         )
         == expected
     )
+
+
+def test_the_cell_models_map_describes_the_runners_fast_path():
+    """The map takes the cell model's n and R at every shipped design point from
+    elastocav/data/cell_fast_predictions.json, i.e. from the path the runner runs
+    (elastocav.reduced.density_fast), matched by the hash of the point's parameters. A replaced
+    ensemble with new parameters fails here until the file is regenerated (the message says
+    how); a changed fast path fails the recomputation below.
+
+    The recomputation (two points: a Neo-Hookean one, one cell run, and a Breakage one) is the
+    same deterministic code, measured equal to the bit on this machine; 5e-4 allows another
+    platform's libm to move the root search's stopping point within its tolerance (1e-4 in
+    log n, tests/reduced/test_fast.py), and is still 40x below the cell model's discretisation
+    error, which a change of the model would move."""
+    from elastocav.app.error_map import cell_model_predictions, params_key
+    from elastocav.reduced import density_fast
+
+    ensemble = load_reference_ensemble()
+    stored = cell_model_predictions()
+    command = "python bench/bench_reduced.py --fast --predictions-only --write"
+    for point in ensemble:
+        assert point.id in stored, f"{point.id}: no fast-path prediction; run {command}"
+        assert stored[point.id]["params"] == params_key(point.params), (
+            f"{point.id}: the prediction is for other parameters; run {command}"
+        )
+    error_map = ErrorMap(ensemble, models=("reduced",))
+    for obs, name in (("density", "n"), ("final_radius", "R_mean")):
+        errors = error_map.design_errors["reduced", obs]
+        for point in ensemble:
+            if name in stored[point.id]:
+                expected = stored[point.id][name] / getattr(point, name) - 1.0
+                assert errors[point.id] == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    for point_id in ("nh_fig2", "br28"):
+        d = density_fast(ensemble.point(point_id).params)
+        assert d.n == pytest.approx(stored[point_id]["n"], rel=5e-4)
+        assert d.R_final == pytest.approx(stored[point_id]["R_mean"], rel=5e-4)

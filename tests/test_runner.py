@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 
 import elastocav
@@ -279,3 +280,21 @@ def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path, accur
     ).stdout
     assert out.splitlines()[-1] == "0" + " False" * len(_NOT_LOADED_BY_A_THEORY_RUN)
     assert (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()
+
+
+def test_a_cell_model_run_is_the_fast_path():
+    """The runner's cell-model answers (density, final radius, growth curve, error estimate) are
+    those of elastocav.reduced.density_fast at the chosen setting, the path the error map
+    describes (tests/test_error_map.py); the same deterministic code, so equal to the bit."""
+    from elastocav.reduced import density_fast
+
+    scene = parse_scene({"preset": "fig2_neo_hookean"})
+    result = run_scene(scene, forced=Model.REDUCED)
+    setting = result.choice.setting
+    d = density_fast(
+        scene.params, n_cells=setting["n_cells"], rtol=setting["rtol"], error_estimate=True
+    )
+    assert result.observables["density"] == d.n
+    assert result.observables["final_radius"] == d.R_final
+    assert result.observables["density_error_estimate"] == d.error_estimate
+    np.testing.assert_array_equal(result.arrays["radius"], d.R)

@@ -44,8 +44,14 @@ instead of at the two Breakage sets it was once measured on.
 
 The map is built from the shipped ensemble, each (group, model, observable) when first asked for;
 the predictions of the density models of :data:`elastocav.theory.DENSITY_MODELS` are recomputed at
-the design points with today's code, the cell model's are the ones stored in the ensemble file
-(seconds each). Recomputing the theory at every design point costs more than the rest of a scene
+the design points with today's code. The cell model's are those of the runner's fast path
+(:func:`elastocav.reduced.density_fast`) stored in ``elastocav/data/cell_fast_predictions.json``
+(:func:`cell_model_predictions`; ``python bench/bench_reduced.py --fast --predictions-only
+--write`` regenerates it for a new ensemble in seconds), matched to a design point by the hash of
+its parameters; a point the file does not cover falls back to the prediction stored in the
+ensemble file (the standard path, :func:`~elastocav.reduced.density_dynamic_details`, which the
+fast path matches to 1e-4, bench/bench_reduced.md). Computing the cell model here would load it
+and numba into every scene run, theory answers included. Recomputing the theory at every design point costs more than the rest of a scene
 run, so :func:`default_error_map` keeps the predictions in a cache file
 (:func:`elastocav.app.cache.cache_dir`) named by :func:`code_fingerprint`, a hash of the package's source and of the numpy and scipy versions:
 any change of the code starts a new file, and each prediction is stored under its model and the
@@ -67,6 +73,7 @@ import math
 import sys
 import warnings
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -86,17 +93,20 @@ from elastocav.storage import dumps_json, write_json_atomic
 from elastocav.theory import DENSITY_MODELS, predict_density
 
 __all__ = [
+    "CELL_PREDICTIONS",
     "MODEL_KEYS",
     "OBSERVABLES",
     "ErrorEstimate",
     "ErrorMap",
     "Kriging",
     "LeaveOneOut",
+    "cell_model_predictions",
     "code_fingerprint",
     "coordinates",
     "fit_hyperparameters",
     "group_of",
     "matern52",
+    "params_key",
     "restricted_log_likelihood",
 ]
 
@@ -526,6 +536,12 @@ class ErrorMap:
         )
 
 
+def params_key(params: Parameters) -> str:
+    """sha256 of a parameter set (its sorted JSON): names a prediction at these parameters."""
+    text = dumps_json(params.to_dict(), sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 @functools.lru_cache(maxsize=1)
 def code_fingerprint() -> str:
     """sha256 of the source of every module of the package and of the numpy/scipy/python versions:
@@ -567,8 +583,7 @@ class _PredictionCache:
 
     @staticmethod
     def _key(model: str, point) -> str:
-        text = dumps_json(point.params.to_dict(), sort_keys=True)
-        return f"{model}|{hashlib.sha256(text.encode()).hexdigest()}"
+        return f"{model}|{params_key(point.params)}"
 
     def get(self, model: str, point) -> dict:
         key = self._key(model, point)
@@ -610,9 +625,27 @@ class _PredictionCache:
             pass
 
 
+#: The cell model's predictions at the design points (module docstring), package data.
+CELL_PREDICTIONS = "data/cell_fast_predictions.json"
+
+
+@functools.lru_cache(maxsize=1)
+def cell_model_predictions() -> dict[str, dict]:
+    """Point id -> the fast path's ``{"params", "n", "R_mean", ...}`` (or ``{"params", "error"}``)
+    from :data:`CELL_PREDICTIONS`; empty without the file."""
+    try:
+        text = resources.files("elastocav").joinpath(CELL_PREDICTIONS).read_text()
+    except FileNotFoundError:  # pragma: no cover - the file is package data
+        return {}
+    return dict(json.loads(text)["points"])
+
+
 def _predict(model: str, point) -> dict:
     """A model's n and R_mean at a design point ({}: no answer)."""
     if model == "reduced":
+        fast = cell_model_predictions().get(point.id)
+        if fast is not None and fast["params"] == params_key(point.params):
+            return {k: fast[k] for k in ("n", "R_mean") if k in fast}
         return point.predictions.get("reduced", {})
     name = model.split(":", 1)[1]
     try:

@@ -20,8 +20,11 @@ when no model meets the target the most accurate one that can deliver runs, and 
 For the density and the final radius the map makes the absorber theory the fast model of choice
 almost everywhere; the cell model is picked only where it alone meets the target or is the most
 accurate when none does (a few scenes, ``bench/runner_menu.md``), and for the growth curve and
-the generations, which only it delivers short of the 3D solver. It costs seconds per density
-(issue 11's <= 50 ms path is not built, ``bench/bench_reduced.md``).
+the generations, which only it delivers short of the 3D solver. Its density, final radius and
+growth curve come from the fast path (:func:`elastocav.reduced.density_fast`: the standard
+path's numbers to 1e-4 in tens of milliseconds per density, ``bench/bench_reduced.md``; the
+first call of a process adds about a second for numba and its cached kernels), and the error
+map describes that path; the generations still take the standard path (seconds).
 """
 
 from __future__ import annotations
@@ -792,22 +795,27 @@ def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict
 
 def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     # lazy: a run loads only the model it runs (start-up time of the fast models)
-    from elastocav.reduced import density_dynamic_details, simulate_cell, solve_generations
+    from elastocav.reduced import density_fast, solve_generations
 
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
-    details = density_dynamic_details(scene.params, n_cells=n_cells, rtol=rtol, progress=progress)
-    run = simulate_cell(
-        scene.params, details.n, n_cells=n_cells, rtol=rtol, t_end=scene.t_end, progress=progress
+    # the fast path (tens of ms; bench/bench_reduced.md): the standard path's density and final
+    # radius to 1e-4, the growth curve of the run at the root, the coarse root's error estimate
+    fast = density_fast(
+        scene.params,
+        n_cells=n_cells,
+        rtol=rtol,
+        t_end=scene.t_end,
+        error_estimate=True,
+        progress=progress,
     )
-    _check_stop(run.stop_reason, "t_end reached", float(run.times[-1]))
     obs: dict[str, object] = {
-        "density": details.n,
-        "final_radius": float(run.R[-1]),
-        "t_cav": details.t_cav,
-        "density_error_estimate": details.error_estimate,
+        "density": fast.n,
+        "final_radius": fast.R_final,
+        "t_cav": fast.t_cav,
+        "density_error_estimate": fast.error_estimate,
     }
-    arrays = {"times": run.times, "radius": run.R}
+    arrays = {"times": fast.times, "radius": fast.R}
     if Observable.GENERATIONS in scene.observables:
         gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol)
         obs["generations"] = gen.n_generations
