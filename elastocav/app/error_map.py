@@ -50,7 +50,7 @@ the design points with today's code. The cell model's are those of the runner's 
 --write`` regenerates it for a new ensemble in seconds), matched to a design point by the hash of
 its parameters; a point the file does not cover falls back to the prediction stored in the
 ensemble file (the standard path, :func:`~elastocav.reduced.density_dynamic_details`, which the
-fast path matches to 1e-4, bench/bench_reduced.md). Computing the cell model here would load it
+fast path matches to 2.4e-4 in n, bench/bench_reduced.md). Computing the cell model here would load it
 and numba into every scene run, theory answers included. Recomputing the theory at every design point costs more than the rest of a scene
 run, so :func:`default_error_map` keeps the predictions in a cache file
 (:func:`elastocav.app.cache.cache_dir`) named by :func:`code_fingerprint`, a hash of the package's source and of the numpy and scipy versions:

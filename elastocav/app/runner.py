@@ -22,7 +22,7 @@ almost everywhere; the cell model is picked only where it alone meets the target
 accurate when none does (a few scenes, ``bench/runner_menu.md``), and for the growth curve and
 the generations, which only it delivers short of the 3D solver. Its density, final radius and
 growth curve come from the fast path (:func:`elastocav.reduced.density_fast`: the standard
-path's numbers to 1e-4 in tens of milliseconds per density, ``bench/bench_reduced.md``; the
+path's numbers to 2.4e-4 in tens of milliseconds per density, ``bench/bench_reduced.md``; the
 first call of a process adds about a second for numba and its cached kernels), and the error
 map describes that path; the generations still take the standard path (seconds).
 """
@@ -800,7 +800,8 @@ def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dic
     n_cells = int(setting.get("n_cells", 24))
     rtol = float(setting.get("rtol", 1e-3))
     # the fast path (tens of ms; bench/bench_reduced.md): the standard path's density and final
-    # radius to 1e-4, the growth curve of the run at the root, the coarse root's error estimate
+    # radius to 2.4e-4 and 8e-5, the growth curve of the run at the root, the coarse root's error
+    # estimate
     fast = density_fast(
         scene.params,
         n_cells=n_cells,
