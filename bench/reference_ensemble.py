@@ -1036,6 +1036,158 @@ def periodic_jobs(points: list[dict]) -> list:
     return jobs
 
 
+def _paired(no_flux: list[dict], periodic: list[dict]) -> dict:
+    """Wall effect at one point, paired by seed (same droplets, walls vs periodic): the relative
+    change of the pooled count and of the per-seed mean radii, with the standard error of the
+    paired per-seed differences."""
+    p_by = {r["seed"]: r for r in periodic}
+    pairs = [(r, p_by[r["seed"]]) for r in no_flux if r["seed"] in p_by]
+    if not pairs:
+        return {}
+    c_nf = np.array([a["count"] for a, _ in pairs], dtype=float)
+    c_p = np.array([b["count"] for _, b in pairs], dtype=float)
+    d = c_nf - c_p
+    out = {
+        "seeds_paired": len(pairs),
+        "n": float(d.sum() / c_p.sum()),
+        "n_se": float(d.std(ddof=1) * math.sqrt(len(d)) / c_p.sum()) if len(d) > 1 else None,
+    }
+    both = [(a, b) for a, b in pairs if a["mean_radius"] and b["mean_radius"]]
+    if both:
+        dr = np.array([a["mean_radius"] / b["mean_radius"] - 1 for a, b in both])
+        out["R_mean"] = float(dr.mean())
+        out["R_mean_se"] = float(dr.std(ddof=1) / math.sqrt(len(dr))) if len(dr) > 1 else None
+    return out
+
+
+def collect_periodic(
+    points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
+) -> dict:
+    """The ensemble file with batch 4 merged in: each point's ``runs`` and ``result`` become its
+    periodic runs (the same seeds as batch 3); batch 3's no-flux statistics move to ``no_flux``
+    (its runs without the radii lists), ``wall_effect`` compares the two paired by seed, and the
+    file's ``box_check`` holds the 2x-box runs of :data:`BOX_CHECK_POINTS`."""
+    from elastocav.app.sweep import ResultCache
+
+    cache = ResultCache(cache_dir)
+    commit = runs_commit or git_commit(ROOT)
+    out = copy.deepcopy(shipped)
+    by_id = {p["id"]: p for p in points}
+    for record in out["points"]:
+        point = by_id[record["id"]]
+        if "no_flux" not in record:  # first merge: keep batch 3's answer beside the new one
+            record["no_flux"] = {
+                "result": record["result"],
+                "runs": [
+                    {k: v for k, v in r.items() if k not in ("radii", "cavitation_times")}
+                    for r in record["runs"]
+                ],
+                "runs_git_commit": record["runs_git_commit"],
+                "wall_time": record["wall_time"],
+            }
+        runs = []
+        for seed in seeds_of(point):
+            result = cache.get(_periodic_job(point, seed).key())
+            if result is not None:
+                runs.append(
+                    {
+                        **_run_record(result),
+                        "far_field_correction": True,
+                        "periodic": True,
+                        "git_commit": commit,
+                    }
+                )
+        record["boundaries"] = "periodic"
+        record["runs"] = runs
+        record["result"] = summarise(point, runs)
+        record["wall_time"] = float(sum(r["wall_time"] for r in runs))
+        record["runs_solver"] = {
+            "far_field_correction": sum(r["far_field_correction"] for r in runs),
+            "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
+        }
+        record["runs_git_commit"] = commit
+        nf, pr = record["no_flux"]["result"], record["result"]
+        record["wall_effect"] = {
+            **_paired(record["no_flux"]["runs"], runs),
+            "polydispersity": nf["polydispersity"] / pr["polydispersity"] - 1
+            if pr["cavitated_total"]
+            else None,
+            "note": "no-flux walls / periodic - 1, same seeds and droplets",
+        }
+    checks = {}
+    for pid in BOX_CHECK_POINTS:
+        point = by_id[pid]
+        seeds = seeds_of(point)[:BOX_CHECK_SEEDS]
+        runs = []
+        for seed in seeds:
+            result = cache.get(_periodic_job(point, seed, BOX_CHECK_FACTOR).key())
+            if result is not None:
+                runs.append({**_run_record(result), "periodic": True, "git_commit": commit})
+        big = {
+            **point,
+            "settings": {**point["settings"], "box": point["settings"]["box"] * BOX_CHECK_FACTOR},
+        }
+        summary = summarise(big, runs)
+        ref = next(r for r in out["points"] if r["id"] == pid)["result"]
+        checks[pid] = {
+            "box": big["settings"]["box"],
+            "box_factor": BOX_CHECK_FACTOR,
+            "seeds": seeds,
+            "result": {
+                k: summary[k]
+                for k in (
+                    "n",
+                    "n_se",
+                    "n_se_poisson",
+                    "R_mean",
+                    "R_mean_se",
+                    "R_mean_se_pooled",
+                    "polydispersity",
+                    "cavitated_total",
+                    "seeds_done",
+                )
+            },
+            "runs": [
+                {k: v for k, v in r.items() if k not in ("radii", "cavitation_times")} for r in runs
+            ],
+            "vs_ensemble_box": {
+                "n": summary["n"] / ref["n"] - 1,
+                "R_mean": summary["R_mean"] / ref["R_mean"] - 1,
+                "polydispersity": summary["polydispersity"] / ref["polydispersity"] - 1,
+                "note": "2x-box periodic / the point's periodic reference - 1 (different droplets)",
+            },
+        }
+    out["box_check"] = checks
+    out["boundaries"] = "periodic"
+    out["batches"] = [b for b in out["batches"] if b.get("batch") != 4]
+    out["batches"].append(
+        {
+            "batch": 4,
+            "kind": "every point in a periodic box, and a box-size check",
+            "rule": PERIODIC_RULE,
+            "runs_git_commit": commit,
+            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        }
+    )
+    notes = [n for n in out.get("provenance_notes", []) if "batch 4" not in n.get("note", "")]
+    out["provenance_notes"] = [
+        *notes,
+        {
+            "date": time.strftime("%Y-%m-%d"),
+            "note": "batch 4 (--periodic): every point's runs and result are now periodic boxes "
+            "(same seeds, boxes, h and solver as batch 3, at runs_git_commit); batch 3's no-flux "
+            "statistics are kept per point under no_flux, their paired difference under "
+            "wall_effect, and the 2x-box check under box_check.",
+        },
+    ]
+    out["runs_git_commit"] = commit
+    out["generated_by"] = command
+    out["git_commit"] = git_commit(ROOT)
+    out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    out["complete"] = all(p["result"]["complete"] for p in out["points"])
+    return out
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
@@ -1170,6 +1322,7 @@ def _main_more_seeds(args) -> None:
 
 def _main_periodic(args) -> None:
     from elastocav.app.sweep import run_sweep
+    from elastocav.storage import write_json_atomic
 
     points = freeze_periodic()
     jobs = periodic_jobs(points)
@@ -1179,6 +1332,13 @@ def _main_periodic(args) -> None:
         for o in outcomes:
             if not o.ok:
                 print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+        return  # the file is written by --collect (--runs-commit: the commit the runs ran at)
+    shipped = json.loads(args.out.read_text())
+    command = "python bench/reference_ensemble.py --periodic --collect"
+    write_json_atomic(
+        args.out, collect_periodic(points, args.cache, shipped, command, args.runs_commit)
+    )
+    print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
