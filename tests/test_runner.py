@@ -124,8 +124,14 @@ def test_forced_theory_run_gives_the_theory(tmp_path):
     assert density_model in DENSITY_MODELS
     expected = predict_density(result.scene.params, model=density_model)
     assert result.observables["density"] == expected.n
+    # the polydispersity of the density models that predict one (free_growth: Eq. [A5p])
+    if expected.polydispersity is None:
+        assert "polydispersity" not in result.observables
+    else:
+        assert result.observables["polydispersity"] == expected.polydispersity
     si = run_scene(parse_scene({}), forced=Model.THEORY, table=_si_table())
     assert si.observables["density"] == solve_density(si.scene.params)
+    assert "polydispersity" not in si.observables  # the SI theory predicts none
     path = result.save(tmp_path / "run.h5")
     with h5py.File(path) as h5:
         assert h5.attrs["model"] == "theory" and h5["parameters"].attrs["alpha"] == 1.864e-5
@@ -280,6 +286,24 @@ def test_a_theory_run_loads_neither_the_3d_solver_nor_matplotlib(tmp_path, accur
     ).stdout
     assert out.splitlines()[-1] == "0" + " False" * len(_NOT_LOADED_BY_A_THEORY_RUN)
     assert (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()
+
+
+def test_a_free_growth_run_reports_its_polydispersity():
+    """Where the theory answers with the free-growth model, the run reports that model's
+    std R/<R> (Eqs. [A5e]-[A5p], DensityPrediction.polydispersity), to the bit."""
+    table = TradeoffTable(
+        rows=tuple(
+            r
+            for r in TradeoffTable.load().rows
+            if r["model"] != "theory" or r["setting"]["density_model"] == "free_growth"
+        ),
+        source="free_growth only",
+    )
+    result = run_scene(parse_scene({}), forced=Model.THEORY, table=table)
+    assert result.choice.setting["density_model"] == "free_growth"
+    expected = predict_density(result.scene.params, model="free_growth").polydispersity
+    assert expected is not None and 0.0 < expected < 1.0
+    assert result.observables["polydispersity"] == expected
 
 
 def test_a_cell_model_run_is_the_fast_path():

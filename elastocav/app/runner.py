@@ -790,7 +790,13 @@ def _check_stop(stop_reason: str, complete: str, t: float) -> None:
 
 def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
     pred = predict_density(scene.params, model=setting.get("density_model", DEFAULT_DENSITY_MODEL))
-    return {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}, {}
+    obs = {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}
+    if pred.polydispersity is not None:
+        # the density model's own std R/<R> (free_growth: Eqs. [A5e]-[A5p], bench/
+        # polydispersity.md: 5 % median, 15 % worst out of sample), reported with the answer; a
+        # scene that asks for the polydispersity still runs the 3D solver (no error map of it)
+        obs["polydispersity"] = pred.polydispersity
+    return obs, {}
 
 
 def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict]:
