@@ -80,8 +80,28 @@ def compile_kernels() -> bool:
         module = globals()
         for name in _KERNELS:  # callees first: a kernel's globals are bound when it compiles
             module[name] = jit(module[name])
+        _warm_up()
         _COMPILED.append(True)
     return _COMPILED[0]
+
+
+def _warm_up() -> None:
+    """Call every kernel once with the argument types of a run, so that numba compiles them (or
+    loads them from its cache: 0.5-1.5 s) here, before a progress bar says that the search runs.
+    A Ctrl-C that lands in numba's cache callbacks is reported by Python as an ignored exception
+    with a traceback on the terminal (the command still stops cleanly,
+    :mod:`elastocav.app.interrupts`); after the warm-up no compiled call goes through them."""
+    c = np.ones(4)
+    faces, volumes = _new_grid(1.0, 2.0, 4)
+    out = (np.empty(4), np.empty(5), np.empty(4))
+    for held in (True, False):
+        for bdf2 in (True, False):
+            field_step(
+                c, faces, volumes, c, faces, volumes, bdf2, 1.1, 2.0, 1.0, 1.0, 1.0, 1.0, -1.0,
+                0.0, held, 4.0, 1.0, 0.0, *out,
+            )  # fmt: skip
+    _crossings(c, volumes, 1.0, 1.0, 1.0, 0.0, 1.0)
+    _relative_deviation(c, c, c, c, 1.0, 0.0, 0.0, 2)
 
 
 def _grid(r_in, L, faces, volumes):
