@@ -44,8 +44,12 @@ class SolverConfig:
     Fig. 3 scene the error estimate, not dt_max, sets 660 of 771 steps (200 um; dt_max only
     before t = 300 s), so removing it saves 6-9 % of the steps for twice the step error
     (docs/validation_solver.md, "Where the steps and the time go"), and recorded default results
-    and budget.minimum_steps stay valid; for slow quenches pass dt_max=1e9 (with
-    error_tolerance 3e-3 where 0.1 % matters)."""
+    and budget.minimum_steps stay valid; for slow quenches pass dt_max=1e9 together with
+    equilibrium_drift="c_sat" (with error_tolerance 3e-3 where 0.1 % matters; see
+    equilibrium_drift). With the background drift (the default since 2026-12-22) dt_max sets
+    most of the Fig. 3 scene's steps after the cavitation window (100 um: 457 steps, 104 with
+    dt_max unbounded) and keeps the slow quench accurate (docs/validation_solver.md, "Fewer
+    steps")."""
     dt_initial: float = 0.01
     """First step of the fast and etd2 integrators, in s (then at most doubled per step)."""
     growth_tolerance: float = 0.01
@@ -78,6 +82,21 @@ class SolverConfig:
     width). False: the kernel average (``sphere`` before the correction, kept for comparison).
     No effect on ``sphere_self`` (kept as it was: the coupling before the overlap correction)
     or ``point`` (the paper's sink reads its cell)."""
+
+    equilibrium_drift: str = "background"
+    """etd2: the non-autonomous term f_t of its W-method, the drift of each droplet's
+    equilibrium (ExponentialRosenbrockStepper). ``"background"`` (default since 2026-12-22):
+    df/dt at fixed V through c_sat(t) AND the droplet's background, whose rate is the far-field
+    correction's filtered one (validation/far_field.py; sampled for this term also where the
+    correction is off). ``"c_sat"``: through c_sat(t) alone, at a fixed field (the default
+    before), which pushes intact droplets along a drift that does not happen once the field near
+    them follows the cavitated droplets' c_eq. Measured (bench/bench_validation.md, "Fewer
+    steps"; reference tol 1e-4 or 3e-4): Fig. 3 scene 100 um 576 -> 457 steps, rms error of the
+    cavitated radii 6.6e-3 -> 2.5e-3 um; 200 um (h 4) 773 -> 546 steps, 3.5e-3 -> 1.9e-3 um; the
+    slow quench (alpha = 1e-6, dt_max 2 s) the same 7961 steps and 2.47e-4 um either way. Keep
+    ``"c_sat"`` for slow quenches with dt_max unbounded: there the background term's error is not
+    controlled by the estimate (1.9e-2 um at tol 1e-2, 2.1e-2 at tol 3e-3, against c_sat's
+    8.1e-3 and 1.3e-3)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
@@ -114,6 +133,11 @@ class SolverConfig:
         if self.field_dtype not in ("float64", "float32"):
             raise ValueError(
                 f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"
+            )
+        if self.equilibrium_drift not in ("c_sat", "background"):
+            raise ValueError(
+                f"parameter equilibrium_drift={self.equilibrium_drift!r}: need 'c_sat' or "
+                "'background'"
             )
         if not (0 < self.explicit_safety <= 1):
             raise ValueError(f"parameter explicit_safety={self.explicit_safety!r}: need (0, 1]")

@@ -190,6 +190,11 @@ class Stepper:
         # far-field correction (coupling docstring): d c_far/dt of each droplet, estimated from
         # its background at the first evaluation of each accepted step (validation/far_field.py)
         self._far_field = config.far_field_correction and config.coupling.value == "sphere"
+        # the background's rate is sampled for the correction, and for etd2's background drift
+        self._background_drift = config.equilibrium_drift == "background"
+        self._sample_far = self._far_field or (
+            self._background_drift and config.coupling.value != "point"
+        )
         self.far_field = FarFieldRate()
         self._read_now: tuple | None = None  # (t, background, m2) of the step in progress
 
@@ -286,7 +291,7 @@ class Stepper:
             carried=carried,
             far_rate=self.far_field.at(t_field) if self._far_field else None,
         )
-        if first and self._far_field:
+        if first and self._sample_far:
             background = np.where(V > 0.0, ex.background, np.nan)
             self._read_now = (t_field, background, self.coupling.second_moments(ex.groups))
         return ex
@@ -435,18 +440,27 @@ class ExponentialRosenbrockStepper(Stepper):
     :math:`\Delta t\,(s(k_1) + s(2k_1+k_2))/2`, the droplets' gain, since phi_1(0) = 1 and
     phi_2(0) = 1/2: material is conserved to rounding).
 
-    What f_t does not see (measured, bench/bench_validation.py --work-precision): it is the drift
-    of c_eq through c_sat(t) alone, exact for a droplet in a static field. Once droplets cavitate,
-    the field near them follows their c_eq, which falls with c_sat too, so an intact stiff
-    droplet's background falls with its c_eq and its equilibrium hardly moves; f_t/k still pushes
+    Which drift (``SolverConfig.equilibrium_drift``). ``"c_sat"`` takes the drift of c_eq
+    through c_sat(t) alone, exact for a droplet in a static field. Once droplets cavitate, the
+    field near them follows their c_eq, which falls with c_sat too, so an intact stiff droplet's
+    background falls with its c_eq and its equilibrium hardly moves; the c_sat term still pushes
     it along the static-field drift, an O(dt) lag that decides when the next droplet cavitates.
     The embedded estimate is blind to it (f_t cancels from k_1 + k_2 = (f_1 + f_2 - 2k_1)/W, and
-    both solutions share the stiff droplets' k_1 ~ f_t/k). On the Fig. 3 100 um scene this (with
-    the unlocated crossings of R_cav) makes fixed-step etd2 first order and sets the default's
-    error; without f_t, crossings located, fixed steps are second order there. A term with the
-    background's drift as well (the read's secant, or the far-field correction's filtered rate)
-    helps that scene 3-5x and hurts the slow quench of the measurement above ~10x at dt_max 2 s,
-    so f_t stays as it is (docs/validation_solver.md, "The error the estimate does not control").
+    both solutions share the stiff droplets' k_1 ~ f_t/k). ``"background"`` (the default) is
+    df/dt at fixed V through both, :math:`f_t = k_i\,(\dot b_i - c_\mathrm{eq,i}\,d\ln
+    c_\mathrm{sat}/dt)/(dc_\mathrm{eq,i}/dV_i)`, with :math:`\dot b_i` the far-field
+    correction's filtered rate of the droplet's background (validation/far_field.py, the rate
+    at t^n): for a stiff droplet on a drifting equilibrium V_eq(t) the W-step then has the
+    fixed point V = V_eq (lag 0, the exact lag V_eq'/k vanishing as k dt grows), where a drift
+    d in place of k V_eq' leaves :math:`-(1 - \tfrac{1}{2\gamma})(\dot V_\mathrm{eq} -
+    d/k)\Delta t`. Any f_t keeps ROS2 second order (a W-method: order 2 for any approximation
+    of the Jacobian of the autonomised system, whose time column f_t is). Measured
+    (docs/validation_solver.md, "Fewer steps"; tight references): Fig. 3 scene 100 um, 576 ->
+    457 steps and rms error of the cavitated radii 6.6e-3 -> 2.5e-3 um; 200 um (h 4) 773 -> 546
+    steps, 3.5e-3 -> 1.9e-3 um; the slow quench of the measurement above at dt_max 2 s: the same
+    steps and 2.47e-4 um either way. With dt_max unbounded the slow quench is worse with the
+    background term (1.9e-2 against 8.1e-3 um, and the estimate does not control it: 2.1e-2 at
+    tol 3e-3), so ``"c_sat"`` stays selectable for that use.
 
     Self-field carried by the stages. The coupling's flux assumes that the read holds the
     steady self-field g q/(D h) of the droplet's *current* flux q. A stage, however, reads a
@@ -578,19 +592,28 @@ class ExponentialRosenbrockStepper(Stepper):
         return rho, r
 
     def _time_derivative(self, ex, k, t, dt):
-        """df/dt through the droplets' own c_eq(t) = c_sat(t) e^{P/c_in kT} (0 where k = 0).
+        """df/dt at fixed V through the droplets' own c_eq(t) = c_sat(t) e^{P/c_in kT} and, for
+        ``equilibrium_drift="background"``, their background's rate (0 where k = 0).
 
-        df/dc_eq = -k / (dc_eq/dV) is the conductance that k is made of; dc_sat/dt is the
-        secant over the step (exact on each linear segment of the quench).
+        df/dc_eq = -df/db = -k / (dc_eq/dV) is the conductance that k is made of; dc_sat/dt is
+        the secant over the step (exact on each linear segment of the quench); db/dt the far-field
+        rate at t (FarFieldRate.at; before its first sample, the c_sat part alone).
         """
         c_sat = float(self.protocol.c_sat(t))
         rel = (float(self.protocol.c_sat(t + dt)) - c_sat) / (dt * c_sat)  # d ln c_sat / dt
         out = np.zeros(len(k))
-        if rel == 0.0:
+        rate = self.far_field.at(t) if self._background_drift and self._sample_far else None
+        if rate is None:
+            if rel == 0.0:
+                return out
+            c_eq, _ = compute_equilibrium(ex.radii, self.thresholds, c_sat, self.params)
+            stiff = (k > 0.0) & (ex.dc_dV > 0.0)
+            out[stiff] = -k[stiff] * c_eq[stiff] * rel / ex.dc_dV[stiff]
             return out
         c_eq, _ = compute_equilibrium(ex.radii, self.thresholds, c_sat, self.params)
         stiff = (k > 0.0) & (ex.dc_dV > 0.0)
-        out[stiff] = -k[stiff] * c_eq[stiff] * rel / ex.dc_dV[stiff]
+        drift = np.nan_to_num(rate) - c_eq * rel  # d(b - c_eq)/dt at fixed V
+        out[stiff] = k[stiff] * drift[stiff] / ex.dc_dV[stiff]
         return out
 
     def _sink(self, rates, groups, out=None):

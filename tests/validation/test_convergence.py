@@ -92,7 +92,7 @@ def test_grid_halving_keeps_the_observables(reference):
     assert abs(fine / poly_ref - 1.0) < 0.02, (fine, poly_ref)
 
 
-def stiff_quench_radii(dt):
+def stiff_quench_radii(dt, drift="c_sat"):
     """Three intact droplets on the Breakage ramp (thresholds 2-3 MPa: none cavitates) follow
     their moving equilibrium under the Fig. 3 quench for 400 s; fixed steps dt (k dt up to 160:
     stiff), 32 um box, h = 4 um."""
@@ -109,14 +109,19 @@ def stiff_quench_radii(dt):
         protocol=CoolingProtocol.from_parameters(PARAMS),
         initial_radii=0.3,
         config=SolverConfig(
-            integrator="etd2", error_tolerance=10.0, dt_max=dt, dt_initial=dt
+            integrator="etd2",
+            error_tolerance=10.0,
+            dt_max=dt,
+            dt_initial=dt,
+            equilibrium_drift=drift,
         ),  # every step is dt
     )
     return res.final_radii
 
 
 def test_etd2_is_second_order_on_stiff_droplets_under_a_quench():
-    """The non-autonomous ROS2 terms (gamma dt df/dt through c_sat(t)) keep etd2 second order
+    """The non-autonomous ROS2 terms (gamma dt df/dt through c_sat(t) alone:
+    ``equilibrium_drift="c_sat"``, the default until 2026-12-22) keep etd2 second order
     where k dt >> 1. Measured errors against dt = 1.25 s at dt = 40 / 20 / 10 s: 2.1e-3 / 1.8e-4 /
     3.6e-5 um (fitted order 2.9: pre-asymptotic, the ramp's c_eq is exponential in R); without
     the terms (and with the old flux cap) 4.3e-2 / 2.0e-2 / 8.9e-3 (order 1.1); without them and
@@ -130,3 +135,21 @@ def test_etd2_is_second_order_on_stiff_droplets_under_a_quench():
     assert order > 1.6, (order, errors)
     assert errors[-1] < 3e-4, errors
     assert math.isfinite(order)
+
+
+def test_background_drift_is_second_order_on_stiff_droplets_at_the_default_steps():
+    """The default f_t (through c_sat and the background's filtered rate) on the scene above,
+    against dt = 0.3125 s. Measured errors at dt = 40 / 20 / 10 / 5 / 2.5 s: 5.2e-4 / 6.4e-4 /
+    2.1e-4 / 5.0e-5 / 6.2e-6 um, fitted order 2.55 over 10-2.5 s (the test above's fit over
+    40-10 s would be 0.65: at steps >> the default dt_max 2 s the background term is the less
+    accurate one, c_sat's errors being 2.1e-3 / 1.6e-4 / 2.1e-5 / 4.6e-5 / 2.7e-5 um against its
+    own dt = 0.3125 s run). Bounds: order > 1.6 over 10-2.5 s, and at 2.5 s below half of
+    c_sat's error (measured 0.23x)."""
+    ref = stiff_quench_radii(0.3125, "background")
+    assert np.all((ref > 0.4) & (ref < 0.7))  # intact, on the ramp
+    dts = [10.0, 5.0, 2.5]
+    errors = [np.abs(stiff_quench_radii(dt, "background") - ref).max() for dt in dts]
+    order = np.polyfit(np.log(dts), np.log(errors), 1)[0]
+    assert order > 1.6, (order, errors)
+    c_sat = np.abs(stiff_quench_radii(2.5) - stiff_quench_radii(0.3125)).max()
+    assert errors[-1] < 0.5 * c_sat, (errors, c_sat)

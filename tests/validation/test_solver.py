@@ -297,3 +297,8 @@ def test_result_converts_to_a_py_droplets_emulsion(scene):
     )
     with pytest.raises(ValueError, match="not an output time"):
         scene.to_emulsion(1.234)
+
+
+def test_an_unknown_equilibrium_drift_is_refused():
+    with pytest.raises(ValueError, match="equilibrium_drift='none'"):
+        SolverConfig(equilibrium_drift="none")

@@ -160,3 +160,41 @@ def test_far_field_correction_converges_in_grid_spacing():
     assert errors[0] > errors[1] > errors[2], errors
     assert errors[2] < errors[0] / 2, errors
     assert max(errors) < 0.01 * (ref - 3.0).min(), errors
+
+
+def test_background_drift_takes_fewer_steps_and_is_more_accurate_on_the_fig3_scene():
+    """etd2's f_t through c_sat AND the background (the default) against through c_sat alone,
+    Fig. 3 scene, 100 um, h 5, seed 1 (4 cavitated), against tol 1e-3 (SolverConfig.
+    equilibrium_drift; docs/validation_solver.md, "Fewer steps")."""
+    from elastocav import get_preset
+    from elastocav.validation import sample_droplets
+
+    params = get_preset("fig3_breakage")
+    box = Box(length=100.0, spacing=5.0)
+    droplets = sample_droplets(params, box.length, rng=1)
+
+    def run(**config):
+        res = simulate_droplets(
+            params,
+            box,
+            droplets,
+            t_end=params.t_final,
+            save_times=[params.t_final],
+            config=SolverConfig(**config),
+        )
+        return res.final_radii, res.diagnostics["steps"]
+
+    ref, _ = run(error_tolerance=1e-3)
+    cav = ref > params.R_cav
+    assert cav.sum() == 4
+    out = {}
+    for drift in ("c_sat", "background"):
+        radii, steps = run(equilibrium_drift=drift)
+        assert ((radii > params.R_cav) == cav).all()  # the same droplets cavitate
+        out[drift] = (float(np.sqrt(np.mean((radii - ref)[cav] ** 2))), steps)
+    # measured against tol 1e-4 (itself 4.6e-4 um from tol 1e-3): c_sat 576 steps, rms 6.6e-3 um;
+    # background 457 steps, 2.5e-3 um. Bounds 0.9 and 0.6 of c_sat's: about halfway between the
+    # measured ratios (0.79, 0.38) and 1; tol 1e-3's own error (4.6e-4 um) is 7 % of c_sat's
+    (err_c, steps_c), (err_b, steps_b) = out["c_sat"], out["background"]
+    assert steps_b < 0.9 * steps_c
+    assert err_b < 0.6 * err_c
