@@ -18,9 +18,11 @@ Fig. 3 100 um scene (h = 5, seed 1; cheap enough to run the whole ladder): steps
 the error of n, <R>, std R and of the cavitated radii, for the default, tighter tolerances, fixed
 steps, relaxed error norms (volume floored at V(1 um), W-filtered) and two diagnostic runs that
 refine only the cavitation window (t < 250 s) or only after it, and variants of etd2's
-non-autonomous term f_t (off; with the droplet's read drift; with the far-field correction's
-filtered rate), with the crossings of R_cav located or not. The norms are swapped in for the
-run only (``ExponentialRosenbrockStepper._error``); they are measured here, not offered.
+non-autonomous term f_t (through c_sat alone, ``SolverConfig(equilibrium_drift="c_sat")``, the
+default before 2026-12-22; off; with the droplet's read drift; the default takes the far-field
+correction's filtered rate), with the crossings of R_cav located or not. The slow quench's
+reference is tol 1e-4 at dt_max 0.5 s. The norms are swapped in for the run only
+(``ExponentialRosenbrockStepper._error``); they are measured here, not offered.
 
 Part 2, the scaling table: our default on boxes L = 100 um ... (``--sizes``) at h = 5 um, each in a
 fresh subprocess (peak resident memory from ``resource``): wall time, peak memory, steps, droplets,
@@ -273,22 +275,6 @@ def _read_drift(stepper, ex, k, t, dt):
     return out
 
 
-def _far_drift(stepper, ex, k, t, dt):
-    """f_t through c_sat(t) AND the droplet's background drift, the far-field correction's
-    filtered rate d c_far/dt (validation/far_field.py; 0 where it has none yet)."""
-    from elastocav.validation.dynamics import compute_equilibrium
-
-    c_sat = float(stepper.protocol.c_sat(t))
-    rel = (float(stepper.protocol.c_sat(t + dt)) - c_sat) / (dt * c_sat)
-    c_eq, _ = compute_equilibrium(ex.radii, stepper.thresholds, c_sat, stepper.params)
-    rate = stepper.far_field.at(t)
-    drift = np.zeros(len(k)) if rate is None else np.nan_to_num(rate)
-    stiff = (k > 0.0) & (ex.dc_dV > 0.0)
-    out = np.zeros(len(k))
-    out[stiff] = k[stiff] * (drift[stiff] - c_eq[stiff] * rel) / ex.dc_dV[stiff]
-    return out
-
-
 @contextlib.contextmanager
 def _patched(norm=None, window=None, drift=None, locate=None, ladder=None, snap=True, carried=True):
     """Run etd2 with another error norm (``_error``), dt <= cap for a <= t < b (``window``),
@@ -368,10 +354,13 @@ _V_CAV = 4.0 * math.pi / 3.0 * PARAMS.R_cav**3
 _LOC = {"locate": _V_CAV}
 _LOC_NO_FT = {"locate": _V_CAV, "drift": _no_drift}
 _LOC_READ = {"locate": _V_CAV, "drift": _read_drift}
-_LOC_FAR = {"locate": _V_CAV, "drift": _far_drift}
 #: (name, config, patches) of part 3 on the Fig. 3 scene
+_C_SAT = {"equilibrium_drift": "c_sat"}  # etd2's f_t through c_sat alone (default before)
 WP_ROWS = [
     ("default: tol 1e-2, dt_max 2 s", SolverConfig(), {}),
+    ("f_t through c_sat (default before), tol 1e-2", SolverConfig(**_C_SAT), {}),
+    ("f_t through c_sat, tol 3e-3", SolverConfig(error_tolerance=3e-3, **_C_SAT), {}),
+    ("f_t through c_sat, dt_max unbounded", SolverConfig(dt_max=_FREE, **_C_SAT), {}),
     ("tol 3e-3", SolverConfig(error_tolerance=3e-3), {}),
     ("tol 1e-3", SolverConfig(error_tolerance=1e-3), {}),
     ("tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {}),
@@ -429,18 +418,22 @@ WP_ROWS = [
     ("located + f_t with read drift, fixed dt 2 s", _fixed(2.0), _LOC_READ),
     ("located + f_t with read drift, fixed dt 1 s", _fixed(1.0), _LOC_READ),
     ("located + f_t with read drift, fixed dt 0.5 s", _fixed(0.5), _LOC_READ),
-    ("f_t with far-field rate, tol 1e-2", SolverConfig(), {"drift": _far_drift}),
-    (
-        "f_t with far-field rate, tol 3e-3",
-        SolverConfig(error_tolerance=3e-3),
-        {"drift": _far_drift},
-    ),
-    ("located + f_t with far-field rate, fixed dt 1 s", _fixed(1.0), _LOC_FAR),
-    ("located + f_t with far-field rate, fixed dt 0.5 s", _fixed(0.5), _LOC_FAR),
 ]
 #: part 3 on the slow quench (alpha = 1e-6, the scene etd2's f_t was introduced for)
 WP_SLOW_ROWS = [
     ("default: tol 1e-2, dt_max 2 s", SolverConfig(), {}),
+    ("f_t through c_sat (default before), tol 1e-2", SolverConfig(**_C_SAT), {}),
+    ("tol 1e-3, dt_max 2 s (the reference before)", SolverConfig(error_tolerance=1e-3), {}),
+    (
+        "f_t through c_sat, tol 1e-2, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, **_C_SAT),
+        {},
+    ),
+    (
+        "f_t through c_sat, tol 3e-3, dt_max unbounded",
+        SolverConfig(dt_max=_FREE, error_tolerance=3e-3, **_C_SAT),
+        {},
+    ),
     ("tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {}),
     ("tol 3e-3, dt_max unbounded", SolverConfig(dt_max=_FREE, error_tolerance=3e-3), {}),
     ("no f_t, tol 1e-2, dt_max unbounded", SolverConfig(dt_max=_FREE), {"drift": _no_drift}),
@@ -454,12 +447,6 @@ WP_SLOW_ROWS = [
         "f_t with read drift, tol 3e-3, dt_max unbounded",
         SolverConfig(dt_max=_FREE, error_tolerance=3e-3),
         {"drift": _read_drift},
-    ),
-    ("f_t with far-field rate, tol 1e-2, dt_max 2 s", SolverConfig(), {"drift": _far_drift}),
-    (
-        "f_t with far-field rate, tol 1e-2, dt_max unbounded",
-        SolverConfig(dt_max=_FREE),
-        {"drift": _far_drift},
     ),
 ]
 
@@ -526,7 +513,13 @@ def work_precision(args) -> list[dict]:
     ]
     if not (args.quick or args.wp_no_slow):
         slow = PARAMS.replace(alpha=1e-6)
-        slow_ref = ("reference: tol 1e-3, dt_max 2 s", SolverConfig(error_tolerance=1e-3))
+        # not tol 1e-3 at dt_max 2 s (the reference until 2026-12-22): that took the default's
+        # steps (7981 against 7961, dt_max-limited), so it measured the default's error as 4e-5
+        # um where tol 1e-4 at dt_max 0.5 s or 1 s (which agree to 1.3e-5 um) give 2.5e-4
+        slow_ref = (
+            "reference: tol 1e-4, dt_max 0.5 s",
+            SolverConfig(error_tolerance=1e-4, dt_max=0.5),
+        )
         tables.append(
             _wp_table(
                 slow,
