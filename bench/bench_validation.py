@@ -497,7 +497,14 @@ def work_precision(args) -> list[dict]:
     box = Box(length=args.wp_box, spacing=args.wp_grid_spacing)
     print(f"part 3: work-precision, L = {box.length} um, h = {box.spacing} um", flush=True)
     tol = args.wp_reference_tol
-    ref = (f"reference: tol {tol:g}, dt_max 2 s", SolverConfig(error_tolerance=tol))
+    # the references take f_t through c_sat (not the default's background rate): at tol 1e-4 that
+    # takes 18577 steps on this scene and agrees with fixed dt 0.125 s, crossings located, no f_t
+    # (a third scheme) to 2.3e-5 um; the background term takes 3433 steps at tol 1e-4 and is
+    # itself ~2.5e-4 um off (its located fixed-step rows stop converging there)
+    ref = (
+        f"reference: tol {tol:g}, dt_max 2 s, f_t through c_sat",
+        SolverConfig(error_tolerance=tol, **_C_SAT),
+    )
     rows = WP_ROWS if not args.quick else WP_ROWS[:2]
     if args.wp_rows:
         rows = [r for r in WP_ROWS if r[0] in args.wp_rows]
@@ -516,9 +523,11 @@ def work_precision(args) -> list[dict]:
         # not tol 1e-3 at dt_max 2 s (the reference until 2026-12-22): that took the default's
         # steps (7981 against 7961, dt_max-limited), so it measured the default's error as 4e-5
         # um where tol 1e-4 at dt_max 0.5 s or 1 s (which agree to 1.3e-5 um) give 2.5e-4
+        # (f_t through c_sat: 45305 steps, 1.3e-5 um rms from the same at dt_max 1 s; with the
+        # background term, 31906 steps, the two references differ by ~5e-5 um in std R)
         slow_ref = (
-            "reference: tol 1e-4, dt_max 0.5 s",
-            SolverConfig(error_tolerance=1e-4, dt_max=0.5),
+            "reference: tol 1e-4, dt_max 0.5 s, f_t through c_sat",
+            SolverConfig(error_tolerance=1e-4, dt_max=0.5, **_C_SAT),
         )
         tables.append(
             _wp_table(
