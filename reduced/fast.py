@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from elastocav.errors import RunInterrupted
 from elastocav.geometry import FOUR_PI_OVER_3, cell_radius
 from elastocav.materials import Material, UniformThresholds
 from elastocav.parameters import Parameters
@@ -787,6 +788,7 @@ def density_fast(
     start = time.perf_counter()
     _check(params, n_cells, rtol)
     params.material.require("reduced")
+    compile_kernels()  # before the bar: loading the kernels takes 0.5-1.5 s (see _warm_up)
     bar = None
     if progress:  # counts cell runs, as the standard search's bar (a search has no known length)
         bar = progress_bar(
@@ -797,6 +799,10 @@ def density_fast(
         )
     try:
         n, run, calls, slope = _root(params, int(n_cells), rtol, n_start, bar)
+    except KeyboardInterrupt as err:  # Ctrl-C: no density (as the standard search says it)
+        raise RunInterrupted(
+            f"dynamic density search (fast path) interrupted; no density was found ({err})"
+        ) from err
     finally:
         if bar is not None:
             bar.close()
