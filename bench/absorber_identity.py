@@ -38,25 +38,28 @@ SWEEP_ALPHA = np.geomspace(1e-6, 1e-4, 5)
 SWEEP_ETA_PER_E = np.geomspace(1e4, 1e6, 4)
 
 
-def record(params: Parameters) -> dict:
-    """Everything the model answers at ``params`` (or why it does not)."""
+def record(params: Parameters, phi: float | None = None) -> dict:
+    """Everything the model answers at ``params`` (or why it does not); ``phi``: the absorbed
+    fraction (default: the module's ABSORBED_FRACTION)."""
+    phi = {} if phi is None else {"phi": phi}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            pred = predict_density_absorber(params)
+            pred = predict_density_absorber(params, **phi)
         except (NoCavitationError, ValueError) as err:
             return {"error": f"{type(err).__name__}: {err}"}
         return {
             **pred.as_dict(),
-            "generations": list(generation_densities(params)),
+            "generations": list(generation_densities(params, **phi)),
             "kinetic_cavitation_time": kinetic_cavitation_time(params),
         }
 
 
-def sweep() -> dict:
+def sweep(phi: float | None = None) -> dict:
     base = Parameters()
     alpha, eta = np.meshgrid(SWEEP_ALPHA, SWEEP_ETA_PER_E * base.E, indexing="ij")
-    n = solve_density_absorber_many(base, alpha=alpha, eta_over_m=eta)
+    phi = {} if phi is None else {"phi": phi}
+    n = solve_density_absorber_many(base, alpha=alpha, eta_over_m=eta, **phi)
     return {"alpha": alpha.tolist(), "eta_over_m": eta.tolist(), "n": n.tolist()}
 
 

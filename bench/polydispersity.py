@@ -133,7 +133,7 @@ def si_figure_check() -> str:
     lines += [
         "",
         f"[A5e]-[A5p]: median abs err {100 * med:.1f}%, worst {100 * worst:.1f}%; "
-        f"constant 0.114: {100 * c_med:.1f}%, {100 * c_worst:.1f}%",
+        f"constant {POLYDISPERSITY}: {100 * c_med:.1f}%, {100 * c_worst:.1f}%",
     ]
     return "\n".join(lines)
 

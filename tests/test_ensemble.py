@@ -197,3 +197,43 @@ def test_a_point_is_found_by_its_id_and_a_wrong_id_is_named(ensemble):
     assert ensemble.point("br42").id == "br42"
     with pytest.raises(KeyError, match="point_id='br99'"):
         ensemble.point("br99")
+
+
+def test_batch_four_references_are_periodic_boxes_of_batch_three_droplets(ensemble):
+    """Batch 4 (frozen at commit d2b343b before any of its runs): every point's references are
+    periodic boxes with batch 3's seeds, boxes, h and solver -- the same droplets, since a seed
+    and a box fix them -- and batch 3's no-flux runs stay beside them, so that the wall effect of
+    each point is a paired difference the file's numbers reproduce."""
+    bench = _bench()
+    assert ensemble.meta["boundaries"] == "periodic"
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
+    assert next(b for b in frozen["batches"] if b["batch"] == 4)["rule"] == bench.PERIODIC_RULE
+    for p in ensemble:
+        runs, no_flux = p.record["runs"], p.record["no_flux"]["runs"]
+        assert p.record["boundaries"] == "periodic"
+        assert all(r["periodic"] and r["far_field_correction"] for r in runs), p.id
+        assert [r["seed"] for r in runs] == [r["seed"] for r in no_flux] == p.record["seeds"]
+        for r, q in zip(runs, no_flux, strict=True):
+            assert r["nucleated"] == q["nucleated"], (p.id, r["seed"])  # the same droplets
+        counts = sum(r["count"] for r in runs), sum(q["count"] for q in no_flux)
+        assert counts[0] == p.record["result"]["cavitated_total"]
+        assert counts[1] == p.record["no_flux"]["result"]["cavitated_total"]
+        assert p.record["wall_effect"]["n"] == pytest.approx(counts[1] / counts[0] - 1, abs=1e-12)
+
+
+def test_box_size_check_doubles_the_side_at_its_frozen_points(ensemble):
+    """The box-size check of batch 4: the first seeds of its points in a periodic box of twice
+    the side (8x the volume), its difference to the point's reference recomputed from both."""
+    bench = _bench()
+    checks = ensemble.meta["box_check"]
+    assert set(checks) == set(bench.BOX_CHECK_POINTS)
+    for pid, check in checks.items():
+        point = ensemble.point(pid)
+        assert check["box"] == pytest.approx(2 * point.record["settings"]["box"])
+        assert check["seeds"] == point.record["seeds"][: bench.BOX_CHECK_SEEDS]
+        assert [r["seed"] for r in check["runs"]] == check["seeds"]
+        assert all(r["periodic"] and r["stop_reason"] == "t_end" for r in check["runs"])
+        count = sum(r["count"] for r in check["runs"])
+        n = count / (len(check["runs"]) * check["box"] ** 3)
+        assert check["result"]["n"] == pytest.approx(n, rel=1e-12)
+        assert check["vs_ensemble_box"]["n"] == pytest.approx(n / point.n - 1, rel=1e-9)

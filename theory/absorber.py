@@ -156,35 +156,39 @@ __all__ = [
 
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
-#: errors) on the 16 single-rate Breakage FIT points of the final 3D reference ensemble (4 seeds,
-#: file of 21:47 UTC, commit 7633a87; pooled with our runs of the same step rule), 0.182 +- 0.019
-#: (the ensemble alone 0.184 +- 0.020; its partial files gave 0.160 and 0.164):
-#: ``python bench/absorber_fit.py --ensemble ENSEMBLE.json --runs RUNS.jsonl``
-#: (docs/beyond_si_theory.md). Chosen before any 3D run on the design: 0.2 (docs/figures/fig4_full.json).
-ABSORBED_FRACTION = 0.182
+#: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble in periodic boxes
+#: (batch 4, file of 2026-12-22 04:50 UTC, runs at commit d2b343b): 0.241 +- 0.026, by
+#: ``python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json``
+#: (docs/beyond_si_theory.md). History: 0.2 chosen before any 3D run on the design; 0.182 +- 0.019
+#: on the no-flux boxes of batch 1 (whose walls raise n by 0-20 %, docs/reference_ensemble.md);
+#: refitted by the rule written before batch 4's results were seen (adopt iff the refit is more
+#: than 2 fit se from the old value: 2.3 se).
+ABSORBED_FRACTION = 0.241
 
 #: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
-#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 1 % correction). Measured: median of the 16 Breakage
-#: FIT points of the 3D reference ensemble (partial file of 20:56 UTC; not refitted on the final
-#: file), 0.114 (range 0.078-0.245);
-#: the SI's Fig. [Polydispersity] shows about 0.1 at the paper's densities.
-POLYDISPERSITY = 0.114
+#: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 0.6 % correction). Measured: median of the 16
+#: Breakage FIT points of the 3D reference ensemble in periodic boxes (batch 4, 2026-12-22),
+#: 0.076 (range 0.049-0.238); the 1 mm box's interior has 0.076 on the Fig. 3 set
+#: (bench/bench_validation.md). Was 0.114, the median of the no-flux boxes, whose walls inflate
+#: the spread (droplets near a wall end smaller); replaced by the rule written before batch 4's
+#: results were seen (adopt iff the median moves by more than 0.01).
+POLYDISPERSITY = 0.076
 
 #: s_env of Eq. [A5e]: the relative standard deviation of a droplet's growth of R^2 after its
 #: cavitation about the common (2D/c_in) int E dt of [A5g] -- the part of the spread that the
 #: cavitation times leave unexplained (the droplets' environment: neighbours, the volume each
 #: drains), independent of the cavitation time. Fitted (least squares of log sigma_model/sigma_3D,
 #: each weighted by the 3D standard error of sigma) on the 20 FIT points of the 3D reference
-#: ensemble (every kind; file of 2026-12-17 23:55 UTC), never on a test point: 0.224 +- 0.007
-#: (chi^2/dof 5.7: the points scatter beyond their errors, a model error of about 11 % in sigma);
-#: on the batch-3 file (2026-12-22 02:25 UTC, fit points re-run with today's solver) the refit is
-#: 0.2266 +- 0.0070, 0.4 se away: kept;
+#: ensemble in periodic boxes (every kind; batch 4, file of 2026-12-22 04:50 UTC), never on a
+#: test point: 0.158 +- 0.006 (chi^2/dof 7.9: the points scatter beyond their errors);
 #: ``python bench/polydispersity.py`` (bench/polydispersity.md, docs/beyond_si_theory.md; it
-#: prints the refit on a new ensemble file: refit here when the fit points change). Its
+#: prints the refit on a new ensemble file: refit here when the fit points change). Was 0.224
+#: on the no-flux boxes (walls inflate the spread); replaced by the rule written before batch 4's
+#: results were seen (adopt iff more than 2 fit se away: 10.7 se). Its
 #: form in dimensionless groups: a relative spread of the uptake, a function of the volume
 #: fraction of the droplets (R/L, 0.21-0.25 at the end of every design point but br03 and the
 #: triple quench) and so a constant over the design.
-ENVIRONMENTAL_SPREAD = 0.224
+ENVIRONMENTAL_SPREAD = 0.158
 
 _GL16_X, _GL16_W = np.polynomial.legendre.leggauss(16)
 
@@ -780,7 +784,7 @@ def predict_density_absorber(
             sigma = generation_spread(weights.tolist(), moments)
     else:
         v_final = final_mean_volume(n, params, screened=screened)
-        r_final = float(mean_radius(v_final))
+        r_final = float(mean_radius(v_final, POLYDISPERSITY))  # the constant read at call time
         if spread:
             sigma = predicted_polydispersity(params, densities)
     limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)

@@ -43,6 +43,19 @@ def _load_generator():
 
 GEN = _load_generator()
 
+#: The calibrated constants of the model when the reference was written (commit 9e17aa4); they
+#: were refitted since (batch 4's periodic boxes, theory/absorber.py), which changes the answers
+#: but not the implementation this test guards, so it runs the model at the stored constants.
+STORED_PHI = 0.182
+STORED_POLYDISPERSITY = 0.114
+
+
+@pytest.fixture(autouse=True)
+def _stored_constants(monkeypatch):
+    import elastocav.theory.absorber as absorber
+
+    monkeypatch.setattr(absorber, "POLYDISPERSITY", STORED_POLYDISPERSITY)
+
 
 #: Fields of DensityPrediction added after the reference was stored: ``polydispersity`` (the
 #: absorber model reports the constant its Eq. [A5] assumes; tests/theory/test_polydispersity.py).
@@ -71,17 +84,17 @@ def test_the_reference_covers_every_preset_and_design_point():
 
 @pytest.mark.parametrize("name", sorted(PRESETS))
 def test_presets_unchanged(name):
-    _compare(GEN.record(PRESETS[name]), DATA["presets"][name], name)
+    _compare(GEN.record(PRESETS[name], STORED_PHI), DATA["presets"][name], name)
 
 
 def test_design_points_unchanged():
     for point_id, stored in DATA["design_points"].items():
-        _compare(GEN.record(Parameters.from_dict(stored["params"])), stored, point_id)
+        _compare(GEN.record(Parameters.from_dict(stored["params"]), STORED_PHI), stored, point_id)
 
 
 def test_vectorised_sweep_unchanged():
     stored = DATA["sweep"]
-    now = GEN.sweep()
+    now = GEN.sweep(STORED_PHI)
     assert np.array_equal(now["alpha"], stored["alpha"])
     np.testing.assert_allclose(now["n"], stored["n"], rtol=RTOL, atol=0)
 
