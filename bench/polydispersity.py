@@ -8,7 +8,7 @@
 2. **Fit** of the one constant s_env of Eq. [A5e] (the relative spread of the growth of R^2,
    :data:`elastocav.theory.absorber.ENVIRONMENTAL_SPREAD`) on the FIT points only: least squares
    of log(sigma_model / sigma_3D), each point weighted by its relative 3D standard error.
-3. **Out of sample**: the per-point table (3D, the constant 0.114 of [A5], the new [A5e]-[A5p])
+3. **Out of sample**: the per-point table (3D, the constant POLYDISPERSITY of [A5], the new [A5e]-[A5p])
    and median / worst |relative error| on the test points (batch 1 and fresh batch 2 apart), and the
    mean radius R of [A5] with the constant sigma against the predicted one.
 
@@ -226,7 +226,7 @@ def main(argv=None) -> int:
         sel = [r for r in rows if keep(r)]
         if not sel:
             continue
-        for model, key in (("constant 0.114", "err_const"), ("[A5e]-[A5p]", "err_new")):
+        for model, key in ((f"constant {POLYDISPERSITY}", "err_const"), ("[A5e]-[A5p]", "err_new")):
             med, worst, i = _stats([r[key] for r in sel])
             say(
                 f"| {label} ({len(sel)}) | {model} | {100 * med:.1f}% "
@@ -236,7 +236,7 @@ def main(argv=None) -> int:
     say("")
     say(
         "Mean radius R of [A5] (single generation: V^(1/3) (1 - sigma^2); several: the "
-        "generations' mean of [A5g] times 1 - 0.114^2 in both), constant sigma against predicted:"
+        "generations' mean of [A5g] times 1 - sigma_const^2 in both), constant sigma against predicted:"
     )
     say("")
     say("| points | R with | median abs err R | worst abs err R |")
@@ -255,7 +255,7 @@ def main(argv=None) -> int:
         r["R_before"], r["R_after"] = before / p.R_mean - 1.0, after / p.R_mean - 1.0
     for label, keep in groups:
         sel = [r for r in rows if keep(r)]
-        for model, key in (("constant 0.114", "R_before"), ("predicted sigma", "R_after")):
+        for model, key in ((f"constant {POLYDISPERSITY}", "R_before"), ("predicted sigma", "R_after")):
             med, worst, i = _stats([r[key] for r in sel])
             say(
                 f"| {label} ({len(sel)}) | {model} | {100 * med:.2f}% "

@@ -177,8 +177,9 @@ def test_the_test_points_were_not_fitted():
 
 
 def test_out_of_sample_every_test_point_within_its_tolerance():
-    # on the shipped (batch-3) file the largest |log error| / tolerance: br28 0.44, br32 0.36,
-    # br23 0.35; s_env = 0.15 or 0.30 instead of 0.224 fails 12 or 3 test points
+    # largest |log error| / tolerance on batch 4's periodic file (s_env 0.158): br14 0.60, br32
+    # 0.46, br31 0.45 (on the batch-3 no-flux file, s_env 0.224: br28 0.44, br32 0.36, br23 0.35;
+    # there s_env = 0.15 or 0.30 failed 12 or 3 test points)
     bad = [
         (p.id, round(_log_error(p), 3), round(_tolerance(p), 3))
         for p in TEST
@@ -188,8 +189,8 @@ def test_out_of_sample_every_test_point_within_its_tolerance():
 
 
 def test_out_of_sample_no_scatter_beyond_the_reference_and_the_model_error():
-    # shipped (batch-3) file: 7.6 of 37.6 (the constant 0.114: 11.8 -- on the test points, whose
-    # windows are short, this check does not tell the two apart; s_env = 0.15 / 0.30: 214 / 137)
+    # batch 4's periodic file: 13.2 of 37.6 (the constant 0.076: 11.2 -- on the test points, whose
+    # windows are short, this check does not tell the two apart; batch 3: 7.6 and 11.8)
     chi2, limit = _chi2([_log_error(p) for p in TEST], TEST)
     assert chi2 <= limit, (chi2, limit)
 
@@ -208,8 +209,8 @@ def test_the_window_and_the_generations_where_the_constant_fails(point_id):
     # have no constant): br03's fast quench with slow diffusion spreads the cavitation times
     # over 2/3 of the protocol (3D 0.237, window alone 0.254), the two multi-rate protocols'
     # generations make the distribution multimodal (0.246 and 0.643; mixture alone 0.208 and
-    # 0.528). The constant 0.114 misses each by 52-82 %, beyond the tolerance (0.35-0.38 in log);
-    # [A5e]-[A5p] is within it (+15 %, -3 %, -16 % on the shipped file).
+    # 0.528). On batch 4's periodic file the constant 0.076 misses each by 67-88 %, beyond the
+    # tolerance (0.61 in log); [A5e]-[A5p] is within it (+11 %, -10 %, -18 %).
     point = ENSEMBLE.point(point_id)
     assert abs(_log_error(point)) <= _tolerance(point)
     assert abs(_log_error_of_constant(point)) > _tolerance(point)
