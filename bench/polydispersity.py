@@ -255,7 +255,10 @@ def main(argv=None) -> int:
         r["R_before"], r["R_after"] = before / p.R_mean - 1.0, after / p.R_mean - 1.0
     for label, keep in groups:
         sel = [r for r in rows if keep(r)]
-        for model, key in ((f"constant {POLYDISPERSITY}", "R_before"), ("predicted sigma", "R_after")):
+        for model, key in (
+            (f"constant {POLYDISPERSITY}", "R_before"),
+            ("predicted sigma", "R_after"),
+        ):
             med, worst, i = _stats([r[key] for r in sel])
             say(
                 f"| {label} ({len(sel)}) | {model} | {100 * med:.2f}% "
