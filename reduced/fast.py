@@ -269,7 +269,8 @@ class FastCellRun:
 
     Attributes:
         n: density (1/um^3); L: cell radius (um).
-        times, R: accepted times (s) and droplet radius (um) ``(T,)``.
+        times: accepted times (s) ``(T,)``.
+        R: droplet radius (um) at those times ``(T,)``.
         N_max: largest expected number of threshold crossings over the run.
         t_cav: cavitation time of the central droplet (s), NaN if it never did.
         steps, rejected: accepted and rejected steps; stop_reason: ``"t_end reached"`` or why not.
@@ -593,7 +594,8 @@ class FastDensity:
     Attributes:
         n: density of cavitated droplets (1/um^3), the root of max_t N = 1.
         R_final: droplet radius at ``t_end`` of the run at n (um); t_cav: its cavitation time (s).
-        times, R: that run's accepted times (s) and radii (um).
+        times: that run's accepted times (s).
+        R: that run's radii (um) at those times.
         n_cells, rtol: resolution.
         evaluations: cell runs of the root search (its final run included).
         n_coarse, error_estimate: with ``error_estimate=True`` the root at half the cells and
