@@ -84,6 +84,42 @@ def default_cache_dir() -> Path:
     return root / "reference_ensemble"
 
 
+def _utc_now() -> str:
+    """The time stamp of the file's and the batches' ``date`` fields."""
+    return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+
+
+def _runs_solver(runs: list[dict]) -> dict:
+    """Per point: how many of its runs had the far-field correction and how many did not."""
+    return {
+        "far_field_correction": sum(r["far_field_correction"] for r in runs),
+        "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
+    }
+
+
+def _replace_batch(out: dict, record: dict) -> None:
+    """Put a batch's provenance record into the file, replacing an earlier one of that batch."""
+    out["batches"] = [b for b in out["batches"] if b.get("batch") != record["batch"]] + [record]
+
+
+def _stamp(out: dict, command: str) -> dict:
+    """The file-level provenance a write sets: command, commit, date, completeness."""
+    out["generated_by"] = command
+    out["git_commit"] = git_commit(ROOT)
+    out["date"] = _utc_now()
+    out["complete"] = all(p["result"]["complete"] for p in out["points"])
+    return out
+
+
+def _run_jobs(jobs: list, cache_dir: Path) -> None:
+    """Run the sweep on one local worker (cached per job: rerun to resume); report failures."""
+    from elastocav.app.sweep import run_sweep
+
+    for o in run_sweep(jobs, cache_dir=cache_dir, max_workers=1, progress=True):
+        if not o.ok:
+            print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+
+
 TASK = "elastocav.paper_figures._tasks:simulate_density"
 
 SOBOL_SEED = 20261215
@@ -541,7 +577,7 @@ def extend_design() -> list[dict]:
         {
             "batch": 2,
             "generated_by": "python bench/reference_ensemble.py --extend",
-            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "date": _utc_now(),
             "git_commit": git_commit(ROOT),
             "rule": BATCH2_RULE,
             "split": "test (every point)",
@@ -744,9 +780,7 @@ def collect(
                 "design_date": rule["date"],
                 "points": sum(p["batch"] == 2 for p in points),
                 "runs_git_commit": commit if done else previous_b2.get("runs_git_commit"),
-                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-                if done
-                else previous_b2.get("date"),
+                "date": _utc_now() if done else previous_b2.get("date"),
             }
         )
     return {
@@ -757,7 +791,7 @@ def collect(
         "git_commit": git_commit(ROOT),
         # the code batch 1's 3D runs ran with; later batches: "batches" and each point's record
         "runs_git_commit": BATCH1["runs_git_commit"] if batch is not None else commit,
-        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "date": _utc_now(),
         "task": TASK,
         "design": {
             "sampler": "scipy.stats.qmc.Sobol(d=8, scramble=True)",
@@ -831,7 +865,7 @@ def freeze_more_seeds(shipped: dict) -> list[dict]:
             "batch": 3,
             "kind": "more seeds for the test points",
             "generated_by": "python bench/reference_ensemble.py --more-seeds",
-            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "date": _utc_now(),
             "git_commit": git_commit(ROOT),
             "rule": MORE_SEEDS_RULE,
             "seeds_total": plan,
@@ -908,21 +942,18 @@ def collect_more_seeds(
         record["runs"] = runs
         record["result"] = summarise(point, runs)
         record["wall_time"] = float(sum(r["wall_time"] for r in runs))
-        record["runs_solver"] = {
-            "far_field_correction": sum(r["far_field_correction"] for r in runs),
-            "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
-        }
+        record["runs_solver"] = _runs_solver(runs)
         commits = {r["git_commit"] for r in runs}
         record["runs_git_commit"] = commits.pop() if len(commits) == 1 else sorted(commits)
-    out["batches"] = [b for b in out["batches"] if b.get("batch") != 3]
-    out["batches"].append(
+    _replace_batch(
+        out,
         {
             "batch": 3,
             "kind": "more seeds for the test points",
             "rule": MORE_SEEDS_RULE,
             "runs_git_commit": commit,
-            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        }
+            "date": _utc_now(),
+        },
     )
     every_run = [r for record in out["points"] for r in record["runs"]]
     commits = {r["git_commit"] for r in every_run}
@@ -942,11 +973,7 @@ def collect_more_seeds(
                 "fields say what their first runs ran with.",
             },
         ]
-    out["generated_by"] = command
-    out["git_commit"] = git_commit(ROOT)
-    out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out["complete"] = all(p["result"]["complete"] for p in out["points"])
-    return out
+    return _stamp(out, command)
 
 
 #: Batch 4 (2026-12-22): every point again in a periodic box. Batch 3's boxes have the paper's
@@ -986,7 +1013,7 @@ def freeze_periodic() -> list[dict]:
             "batch": 4,
             "kind": "every point in a periodic box, and a box-size check",
             "generated_by": "python bench/reference_ensemble.py --periodic",
-            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "date": _utc_now(),
             "git_commit": git_commit(ROOT),
             "rule": PERIODIC_RULE,
             "options": PERIODIC_OPTIONS,
@@ -1101,10 +1128,7 @@ def collect_periodic(
         record["runs"] = runs
         record["result"] = summarise(point, runs)
         record["wall_time"] = float(sum(r["wall_time"] for r in runs))
-        record["runs_solver"] = {
-            "far_field_correction": sum(r["far_field_correction"] for r in runs),
-            "kernel_average_read": sum(not r["far_field_correction"] for r in runs),
-        }
+        record["runs_solver"] = _runs_solver(runs)
         record["runs_git_commit"] = commit
         nf, pr = record["no_flux"]["result"], record["result"]
         record["wall_effect"] = {
@@ -1159,15 +1183,15 @@ def collect_periodic(
         }
     out["box_check"] = checks
     out["boundaries"] = "periodic"
-    out["batches"] = [b for b in out["batches"] if b.get("batch") != 4]
-    out["batches"].append(
+    _replace_batch(
+        out,
         {
             "batch": 4,
             "kind": "every point in a periodic box, and a box-size check",
             "rule": PERIODIC_RULE,
             "runs_git_commit": commit,
-            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        }
+            "date": _utc_now(),
+        },
     )
     notes = [n for n in out.get("provenance_notes", []) if "batch 4" not in n.get("note", "")]
     out["provenance_notes"] = [
@@ -1181,11 +1205,7 @@ def collect_periodic(
         },
     ]
     out["runs_git_commit"] = commit
-    out["generated_by"] = command
-    out["git_commit"] = git_commit(ROOT)
-    out["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    out["complete"] = all(p["result"]["complete"] for p in out["points"])
-    return out
+    return _stamp(out, command)
 
 
 def main(argv=None) -> None:
@@ -1268,7 +1288,6 @@ def main(argv=None) -> None:
     print(f"estimated total: {total / 60:.0f} min ({len(selected)} points x {SEEDS} seeds)")
     if args.dry_run:
         return
-    from elastocav.app.sweep import run_sweep
     from elastocav.storage import write_json_atomic
 
     command = "python bench/reference_ensemble.py" + (" --collect" if args.collect else "")
@@ -1279,10 +1298,7 @@ def main(argv=None) -> None:
         jobs = jobs_of(selected)
         if args.batch in (None, 1):
             jobs += [job for _, _, job in check_jobs(selected)]
-        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
-        for o in outcomes:
-            if not o.ok:
-                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+        _run_jobs(jobs, args.cache)
     if not args.collect:  # after the runs: the fast models' answers for the file
         for point in selected:
             point["predictions"] = predictions(point["params"])
@@ -1295,7 +1311,6 @@ def main(argv=None) -> None:
 
 
 def _main_more_seeds(args) -> None:
-    from elastocav.app.sweep import run_sweep
     from elastocav.storage import write_json_atomic
 
     shipped = json.loads(args.out.read_text())
@@ -1310,10 +1325,7 @@ def _main_more_seeds(args) -> None:
     )
     if not args.collect:
         jobs = more_seeds_jobs(points) + (rerun_fit_jobs(points) if args.rerun_fit else [])
-        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
-        for o in outcomes:
-            if not o.ok:
-                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+        _run_jobs(jobs, args.cache)
     write_json_atomic(
         args.out, collect_more_seeds(points, args.cache, shipped, command, args.runs_commit)
     )
@@ -1321,17 +1333,13 @@ def _main_more_seeds(args) -> None:
 
 
 def _main_periodic(args) -> None:
-    from elastocav.app.sweep import run_sweep
     from elastocav.storage import write_json_atomic
 
     points = freeze_periodic()
     jobs = periodic_jobs(points)
     print(f"batch 4: {len(jobs)} jobs", flush=True)
     if not args.collect:
-        outcomes = run_sweep(jobs, cache_dir=args.cache, max_workers=1, progress=True)
-        for o in outcomes:
-            if not o.ok:
-                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+        _run_jobs(jobs, args.cache)
         return  # the file is written by --collect (--runs-commit: the commit the runs ran at)
     shipped = json.loads(args.out.read_text())
     command = "python bench/reference_ensemble.py --periodic --collect"
