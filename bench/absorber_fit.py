@@ -216,6 +216,24 @@ def fit_kappa(points: list[Point]) -> tuple[float, float]:
     return _fit_log_n(points, free_growth_n, (0.05, 3.0))
 
 
+def kappa_check(points: list[Point], kappa: float) -> str:
+    """n of the single-rate Breakage TEST points with the grown volume scaled by the fitted kappa
+    against kappa = 1 (Eq. [A2g]): what a calibrated free growth would score out of sample."""
+    test = [p for p in points if p.split != "fit" and p.kind == "breakage"]
+    lines = []
+    for k in (1.0, kappa):
+        errors = sorted(
+            ((free_growth_n(p, k) / p.n - 1.0, p.id) for p in test), key=lambda e: -abs(e[0])
+        )
+        worst = ", ".join(f"{pid} {e:+.1%}" for e, pid in errors[:3])
+        median = float(np.median([abs(e) for e, _ in errors]))
+        lines.append(
+            f"kappa {k:.3f}: {len(test)} Breakage test points, |err n| median "
+            f"{median:.1%}; largest {worst}"
+        )
+    return "\n".join(lines)
+
+
 def fit_phi(points: list[Point]) -> tuple[float, float]:
     """Weighted least squares of log(n_model/n_3D) over ``points``; returns (phi, its 1-sigma)."""
     return _fit_log_n(points, absorber_n, (0.0, 0.8))
@@ -372,6 +390,7 @@ def main(argv=None) -> int:
             f"free growth: scale kappa of the grown volume fitted on the {used} single-rate "
             f"Breakage fit points: {kappa:.4f} +- {kappa_err:.4f} (Eq. [A2g]: 1; the table uses 1)"
         )
+        print(kappa_check(points, kappa))
         if args.phi is None:
             args.phi = ABSORBED_FRACTION  # [A7] only
     if args.phi is None:

@@ -1087,6 +1087,36 @@ def _paired(no_flux: list[dict], periodic: list[dict]) -> dict:
     return out
 
 
+def wall_effect_summary(out: dict) -> str:
+    """The numbers docs/reference_ensemble.md quotes for batch 4: the paired wall effect over the
+    design (median and range of n and R, the polydispersity with and without walls, how the n
+    effect goes with the droplets per box) and the box-size check."""
+    points = out["points"]
+    dn = np.array([p["wall_effect"]["n"] for p in points])
+    dR = np.array([p["wall_effect"]["R_mean"] for p in points])
+    per_box = np.array([p["result"]["cavitated_total"] / len(p["runs"]) for p in points])
+    poly = [
+        np.median([r["polydispersity"] for r in results])
+        for results in ([p["no_flux"]["result"] for p in points], [p["result"] for p in points])
+    ]
+    lines = [
+        f"wall effect over {len(points)} points (no-flux / periodic - 1, paired by seed): "
+        f"n median {np.median(dn):+.1%} ({dn.min():+.1%} .. {dn.max():+.1%}), "
+        f"R median {np.median(dR):+.1%} ({dR.min():+.1%} .. {dR.max():+.1%}); "
+        f"std R/<R> median {poly[0]:.3f} no-flux, {poly[1]:.3f} periodic; correlation of the n "
+        f"effect with log droplets per box {np.corrcoef(np.log(per_box), dn)[0, 1]:.2f}"
+    ]
+    for pid, c in out.get("box_check", {}).items():
+        ref = next(p for p in points if p["id"] == pid)["result"]
+        r, v = c["result"], c["vs_ensemble_box"]
+        lines.append(
+            f"box check {pid}: {c['box']:.0f} um, {r['cavitated_total']} cavitated; n {v['n']:+.1%} "
+            f"(se {r['n_se_poisson']:.1%} + {ref['n_se']:.1%}), R {v['R_mean']:+.1%}, std R/<R> "
+            f"{r['polydispersity']:.3f} / {ref['polydispersity']:.3f}"
+        )
+    return "\n".join(lines)
+
+
 def collect_periodic(
     points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
 ) -> dict:
@@ -1343,10 +1373,10 @@ def _main_periodic(args) -> None:
         return  # the file is written by --collect (--runs-commit: the commit the runs ran at)
     shipped = json.loads(args.out.read_text())
     command = "python bench/reference_ensemble.py --periodic --collect"
-    write_json_atomic(
-        args.out, collect_periodic(points, args.cache, shipped, command, args.runs_commit)
-    )
+    content = collect_periodic(points, args.cache, shipped, command, args.runs_commit)
+    write_json_atomic(args.out, content)
     print(f"wrote {args.out}")
+    print(wall_effect_summary(content))
 
 
 if __name__ == "__main__":
