@@ -86,10 +86,10 @@ class EnsemblePoint:
         1/sqrt(2 (N - 1)) (normal radii). NaN with fewer than 2 droplets."""
         per_seed = [
             float(np.std(r["radii"]) / np.mean(r["radii"]))
-            for r in self.record["runs"]
+            for r in self.record.get("runs", ())
             if len(r.get("radii") or ()) >= 2
         ]
-        total = sum(len(r.get("radii") or ()) for r in self.record["runs"])
+        total = sum(len(r.get("radii") or ()) for r in self.record.get("runs", ()))
         if total < 2 or not math.isfinite(self.polydispersity) or self.polydispersity == 0:
             return math.nan
         floor = 1.0 / math.sqrt(2.0 * (total - 1))

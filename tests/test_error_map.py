@@ -389,3 +389,89 @@ def test_the_cell_models_map_describes_the_runners_fast_path():
         d = density_fast(ensemble.point(point_id).params)
         assert d.n == pytest.approx(stored[point_id]["n"], rel=5e-4)
         assert d.R_final == pytest.approx(stored[point_id]["R_mean"], rel=5e-4)
+
+
+def test_the_polydispersity_is_mapped_for_the_models_that_predict_it():
+    """The map's polydispersity error is the kriging of log(sigma_model / sigma_3D) over the points
+    each model was not fitted on, with the 3D polydispersity's relative standard error squared as
+    the noise: recomputed here from predict_density and the ensemble, to 1e-12 (the same
+    arithmetic). free_growth's s_env was fitted on all 20 fit points: test points only; the
+    absorber's constant 0.076 on the 16 Breakage fit points: the Neo-Hookean and multi-rate fit
+    points enter its map too."""
+    from elastocav.app.error_map import default_error_map
+    from elastocav.theory import predict_density
+
+    error_map = default_error_map()
+    ensemble = error_map.ensemble
+    for model, name in (("theory:free_growth", "free_growth"), ("theory:absorber", "absorber")):
+        for group in ("breakage", "neo_hookean", "multi_rate"):
+            kriging = error_map.kriging(model, "polydispersity", group)
+            points = [
+                p
+                for p in ensemble
+                if group_of(p.params) == group
+                and (p.split == "test" or (name == "absorber" and p.kind != "breakage"))
+            ]
+            assert len(kriging.y) == len(points) > 0
+            expected = [
+                math.log(predict_density(p.params, model=name).polydispersity / p.polydispersity)
+                for p in points
+            ]
+            np.testing.assert_allclose(kriging.y, expected, rtol=1e-12, atol=1e-14)
+            # the noise: polydispersity_se (3.6-16.7 %), far above the map's 0.1 % floor
+            np.testing.assert_allclose(
+                kriging.noise, [p.polydispersity_se**2 for p in points], rtol=1e-12
+            )
+        # at each Breakage test point: an estimate, with an uncertainty below that point's 3D
+        # standard error (a posterior at an observed point is narrower than the observation)
+        for p in ensemble.select(split="test", kind="breakage"):
+            est = error_map.estimate(p.params, model, "polydispersity")
+            assert est.group == "breakage" and est.points == 18 and est.outside == ()
+            assert 0 < est.uncertainty < math.expm1(p.polydispersity_se)
+    # the absorber's constant misses the Fig. 5 double quench's bimodal sizes by -67 %
+    # (bench/polydispersity.md); its multi-rate map, holding that point, says so (the map's value
+    # there is the point's -67 % pulled by its 4.4 % noise, not the single-generation test
+    # protocol's -2 %)
+    from elastocav import get_preset
+
+    est = error_map.estimate(get_preset("fig5_double_quench"), "theory:absorber", "polydispersity")
+    assert est.group == "multi_rate" and est.error < -0.5
+
+
+@pytest.mark.parametrize("model", ["theory:si", "reduced"])
+def test_the_map_refuses_the_polydispersity_of_a_model_that_predicts_none(model):
+    from elastocav.app.error_map import NotPredictedError, default_error_map
+
+    error_map = default_error_map()
+    params = parse_scene({}).params
+    with pytest.raises(NotPredictedError, match=f"model '{model}' does not predict 'polyd"):
+        error_map.estimate(params, model, "polydispersity")
+    with pytest.raises(NotPredictedError, match="not predicted"):
+        error_map.kriging(model, "polydispersity")
+    assert error_map.groups(model, "polydispersity") == []
+    assert (model, "polydispersity") not in error_map.design_errors
+    # its n and R are mapped as before
+    assert error_map.estimate(params, model, "density") is not None
+
+
+def test_the_declared_observables_are_what_the_models_return():
+    """PREDICTED_OBSERVABLES against the models themselves: at every design point a density
+    model returns a polydispersity exactly where the map declares that it predicts one (a new
+    density model that predicts one, or an old one that stops, fails here until declared)."""
+    import warnings
+
+    from elastocav.app.error_map import MODEL_KEYS, PREDICTED_OBSERVABLES, predicts
+    from elastocav.theory import DENSITY_MODELS, predict_density
+
+    assert set(PREDICTED_OBSERVABLES) == set(MODEL_KEYS)
+    for name in DENSITY_MODELS:
+        declared = predicts(f"theory:{name}", "polydispersity")
+        for point in load_reference_ensemble():
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    pred = predict_density(point.params, model=name)
+                except ValueError:  # no cavitation in this model
+                    continue
+            assert (pred.polydispersity is not None) == declared, (name, point.id)
+    assert not predicts("reduced", "polydispersity")  # one droplet per cell: no size spread

@@ -12,7 +12,7 @@ import pytest
 import elastocav
 from elastocav.app.cli import main
 from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
-from elastocav.app.scene import SceneError, load_scene, parse_scene
+from elastocav.app.scene import Observable, SceneError, load_scene, parse_scene
 from elastocav.theory import DENSITY_MODELS, predict_density, solve_density
 
 SCENES = sorted((Path(__file__).resolve().parents[1] / "scenes").glob("*.toml"))
@@ -322,3 +322,57 @@ def test_a_cell_model_run_is_the_fast_path():
     assert result.observables["final_radius"] == d.R_final
     assert result.observables["density_error_estimate"] == d.error_estimate
     np.testing.assert_array_equal(result.arrays["radius"], d.R)
+
+
+def _polydispersity_scene(accuracy, box=None):
+    data = {"observables": ["polydispersity"], "accuracy": accuracy}
+    if box is not None:
+        data["domain"] = {"box": f"{box} um", "grid_spacing": "5 um"}
+    return parse_scene(data)
+
+
+def test_a_polydispersity_scene_runs_the_3d_solver_or_the_best_fast_model():
+    """The runner picks by the error map's polydispersity error (the density models that predict
+    one: absorber's constant, free_growth's Eqs. [A5e]-[A5p]); the SI theory is never chosen for
+    it. At a tight 5 %: the fast models' expected errors on the default scene (Fig. 2 Breakage)
+    exceed 5 % (checked below: the map's signal s is 0.12-0.15 in log sigma over its 18 Breakage
+    test points, bench/tradeoff.md), while the 3D solver in a 1 mm box does not (the table's scatter of one 200 um run,
+    13 %, times (200/1000)^1.5, plus its systematic 0.5 %): the 3D solver. Without a box the
+    most accurate fast model runs, and says that it misses the target."""
+    from elastocav.app.error_map import default_error_map
+    from elastocav.app.runner import _expected_error
+
+    table, error_map = TradeoffTable.load(), default_error_map()
+    fast = {
+        r["setting"]["density_model"]: _expected_error(
+            r, Observable.POLYDISPERSITY, params=parse_scene({}).params, error_map=error_map
+        )
+        for r in table.settings(Model.THEORY)
+        if r["setting"]["density_model"] != "si"
+    }
+    assert set(fast) == {"absorber", "free_growth"} and min(fast.values()) > 0.05
+    choice = choose_model(_polydispersity_scene(0.05, box=1000), table, error_map=error_map)
+    assert choice.model is Model.FULL_3D and choice.meets_target
+    choice = choose_model(_polydispersity_scene(0.05), table, error_map=error_map)
+    assert choice.model is Model.THEORY and not choice.meets_target
+    best = min(fast, key=fast.get)
+    assert choice.setting["density_model"] == best
+    assert choice.expected_errors["polydispersity"] == pytest.approx(fast[best], rel=1e-12)
+    assert "error map" in choice.reason
+    # a loose target: the theory answers, with the polydispersity of its density model
+    result = run_scene(_polydispersity_scene(0.5))
+    assert result.choice.model is Model.THEORY and result.choice.meets_target
+    name = result.choice.setting["density_model"]
+    expected = predict_density(result.scene.params, model=name).polydispersity
+    assert name != "si" and result.observables["polydispersity"] == expected
+
+
+def test_the_si_theory_is_no_candidate_for_the_polydispersity():
+    # the SI theory predicts none: with it as the table's only theory setting the 3D solver runs
+    # (given a box), and a forced theory run is refused
+    scene = _polydispersity_scene(1.0, box=100)
+    assert choose_model(scene, _table()).model is Model.FULL_3D
+    with pytest.raises(SceneError, match="no setting in test table delivers polydispersity"):
+        choose_model(scene, _table(), forced=Model.THEORY)
+    with pytest.raises(SceneError, match="no setting in test table delivers polydispersity"):
+        choose_model(_polydispersity_scene(1.0), _si_table())

@@ -1,8 +1,10 @@
 r"""The expected error of each fast model as a function of the parameters (issue 11, item 4).
 
 At every point of the 3D reference ensemble (:mod:`elastocav.ensemble`) a fast model's error is
-known: :math:`e = \log(\mathrm{model}/\mathrm{3D})` of the density n and of the mean final radius R,
-up to the 3D answer's own statistical error. :class:`ErrorMap` interpolates e over the design in
+known: :math:`e = \log(\mathrm{model}/\mathrm{3D})` of the density n, of the mean final radius R
+and, for the models that predict it (:data:`PREDICTED_OBSERVABLES`), of the polydispersity
+:math:`\sigma = \mathrm{std}\,R/\langle R\rangle` of the cavitated droplets, up to the 3D answer's
+own statistical error. :class:`ErrorMap` interpolates e over the design in
 log-parameter space with a local uncertainty, so that the scene runner
 (:mod:`elastocav.app.runner`) picks a model by its expected error *at the scene's parameters*
 instead of at the two Breakage sets it was once measured on.
@@ -16,8 +18,14 @@ instead of at the two Breakage sets it was once measured on.
 * Interpolation: Gaussian-process regression (kriging, :class:`Kriging`) of e with a constant
   mean, a Matérn-5/2 covariance :math:`s^2 k(|x - x'| / \ell)` over the scaled coordinates
   (isotropic: two dozen points cannot estimate eight length scales) and, as each point's noise,
-  the variance of its 3D answer (its relative standard error squared, ``n_se`` or ``R_mean_se``;
-  the models themselves are deterministic). The constant mean is integrated out under a flat prior
+  the variance of its 3D answer (its relative standard error squared, ``n_se``, ``R_mean_se`` or
+  ``polydispersity_se``; the models themselves are deterministic). The polydispersity's is
+  derived from the per-run radii the ensemble keeps
+  (:attr:`~elastocav.ensemble.EnsemblePoint.polydispersity_se`): the seed scatter of the
+  per-seed std R/<R> (sample standard deviation over the K seeds, over sqrt(K), relative to the
+  pooled value), not below the sampling error 1/sqrt(2 (N - 1)) of a standard deviation of N
+  pooled radii -- as n_se is the seed scatter floored by Poisson; 3.6-16.7 % on the shipped
+  ensemble. The constant mean is integrated out under a flat prior
   (universal kriging), so its uncertainty is part of the prediction's.
 * Hyperparameters s and :math:`\ell`: maximum of the restricted marginal likelihood (the
   likelihood of the data with the mean integrated out, :func:`restricted_log_likelihood`) over
@@ -38,7 +46,11 @@ instead of at the two Breakage sets it was once measured on.
   hyperparameters refitted without it; ``bench/tradeoff.py`` tabulates how often the residual
   falls within one and two predictive standard deviations).
 * Out of sample: a model calibrated on the ensemble's fit points (:data:`CALIBRATED_MODELS`) is
-  mapped on the test points only, so that its map does not report the fit's own residuals.
+  mapped on the test points only, so that its map does not report the fit's own residuals; where
+  a constant was fitted on the fit points of some kinds only (:data:`FITTED_KINDS`: the
+  absorber's constant polydispersity, Breakage), the other fit points are out of sample and enter.
+* Not predicted: a model that predicts no polydispersity (the SI theory, the cell model) has no
+  map of it; :meth:`ErrorMap.estimate` raises :class:`NotPredictedError`.
 * Range: a scene outside the design's range in any coordinate (for the small groups: outside the
   range of their points) is flagged; :meth:`ErrorMap.estimate` names the coordinates.
 
@@ -96,10 +108,12 @@ __all__ = [
     "CELL_PREDICTIONS",
     "MODEL_KEYS",
     "OBSERVABLES",
+    "PREDICTED_OBSERVABLES",
     "ErrorEstimate",
     "ErrorMap",
     "Kriging",
     "LeaveOneOut",
+    "NotPredictedError",
     "cell_model_predictions",
     "code_fingerprint",
     "coordinates",
@@ -107,18 +121,62 @@ __all__ = [
     "group_of",
     "matern52",
     "params_key",
+    "predicts",
     "restricted_log_likelihood",
 ]
 
-#: Observables of the map: the runner's name -> the ensemble's name (and of its standard error).
-OBSERVABLES = {"density": "n", "final_radius": "R_mean"}
+#: Observables of the map: the runner's name -> the ensemble's name (and, with ``_se``, of its
+#: relative standard error: ``n_se``, ``R_mean_se``, ``polydispersity_se``).
+OBSERVABLES = {"density": "n", "final_radius": "R_mean", "polydispersity": "polydispersity"}
 #: The mapped models: ``"theory:NAME"`` for each density model, ``"reduced"`` the cell model.
 MODEL_KEYS = (*(f"theory:{name}" for name in DENSITY_MODELS), "reduced")
 
+#: The observables each model predicts (a model not listed: density and final radius). The
+#: polydispersity std R/<R>: ``free_growth`` predicts it by Eqs. [A5e]-[A5p] of
+#: :mod:`elastocav.theory.absorber`, ``absorber`` answers with the constant
+#: :data:`~elastocav.theory.absorber.POLYDISPERSITY` that its Eq. [A5] assumes (both:
+#: ``DensityPrediction.polydispersity``); the SI theory predicts none (its
+#: ``DensityPrediction.polydispersity`` is None) and neither does the cell model (one droplet in
+#: one radial cell: no distribution of sizes). For those the map refuses
+#: (:class:`NotPredictedError`) and the runner does not pick them for the polydispersity.
+PREDICTED_OBSERVABLES = {
+    "theory:si": frozenset({"density", "final_radius"}),
+    "theory:absorber": frozenset(OBSERVABLES),
+    "theory:free_growth": frozenset(OBSERVABLES),
+    "reduced": frozenset({"density", "final_radius"}),
+}
+
 #: Models whose constants were fitted on the ensemble's "fit" points: mapped on "test" points only.
 #: (``free_growth`` fits none in n, but shares [A5]'s polydispersity and [A7]'s phi with
-#: ``absorber``, and its form was chosen after the large-gap test points had been studied.)
+#: ``absorber``, and its form was chosen after the large-gap test points had been studied; its
+#: polydispersity's one constant, s_env of Eq. [A5e], was fitted on all 20 fit points.)
 CALIBRATED_MODELS = frozenset({"theory:absorber", "theory:free_growth"})
+#: (model, observable) -> the kinds of fit points its constant was fitted on, where that is not
+#: every fit point: the other fit points are out of sample for it and the map takes them too.
+#: ``absorber``'s polydispersity is the constant POLYDISPERSITY = 0.076, the median of the 16
+#: Breakage fit points (theory/absorber.py): the Neo-Hookean and multi-rate fit points never
+#: entered it (with them the multi-rate group holds the two protocols with a second generation,
+#: where the constant misses by -67 and -88 %, bench/polydispersity.md, instead of only the
+#: single-generation test protocol).
+FITTED_KINDS = {("theory:absorber", "polydispersity"): frozenset({"breakage"})}
+
+
+class NotPredictedError(ValueError):
+    """A model asked for an observable it does not predict (:data:`PREDICTED_OBSERVABLES`)."""
+
+
+def predicts(model: str, observable: str) -> bool:
+    """Whether ``model`` (a key of :data:`MODEL_KEYS`) predicts ``observable`` at all."""
+    return observable in PREDICTED_OBSERVABLES.get(model, frozenset({"density", "final_radius"}))
+
+
+def _out_of_sample(model: str, observable: str, point) -> bool:
+    """Whether ``point`` may enter the map of ``model``'s ``observable`` (module docstring)."""
+    if model not in CALIBRATED_MODELS or point.split == "test":
+        return True
+    fitted = FITTED_KINDS.get((model, observable))
+    return fitted is not None and point.kind not in fitted
+
 
 #: Bounds of the kriging signal standard deviation s of the log error: from 0.1 % (the error is
 #: a constant) to a factor e^3 = 20 (beyond any model of the menu).
@@ -441,11 +499,12 @@ class ErrorMap:
 
     @functools.cached_property
     def design_errors(self) -> dict[tuple[str, str], dict[str, float]]:
-        """(model, observable) -> {point id: relative error} at every design point (fit and test)."""
+        """(model, observable) -> {point id: relative error} at every design point (fit and test),
+        for the observables each model predicts (:data:`PREDICTED_OBSERVABLES`)."""
         out: dict[tuple[str, str], dict[str, float]] = {}
         for points in self._points.values():
             for model in self.models:
-                for obs in OBSERVABLES:
+                for obs in (o for o in OBSERVABLES if predicts(model, o)):
                     y = self._log_errors(model, obs, points)
                     for p, value in zip(points, y, strict=True):
                         out.setdefault((model, obs), {})[p.id] = math.expm1(value)
@@ -459,10 +518,16 @@ class ErrorMap:
             return self._maps[key]
         self._maps[key] = None
         points = self._points.get(group, [])
-        if model not in self.models or observable not in OBSERVABLES or not points:
+        if (
+            model not in self.models
+            or observable not in OBSERVABLES
+            or not predicts(model, observable)
+            or not points
+        ):
             return None
-        # a calibrated model is mapped out of sample: on the test points only
-        points = [p for p in points if model not in CALIBRATED_MODELS or p.split == "test"]
+        # a calibrated model is mapped out of sample: on the test points (and the fit points of
+        # kinds its constant was not fitted on, FITTED_KINDS)
+        points = [p for p in points if _out_of_sample(model, observable, p)]
         y = self._log_errors(model, observable, points)
         ok = np.isfinite(y)
         points = [p for p, good in zip(points, ok, strict=True) if good]
@@ -498,6 +563,7 @@ class ErrorMap:
 
     def kriging(self, model: str, observable: str, group: str = "breakage") -> Kriging:
         """The fitted :class:`Kriging` of one group (its hyperparameters, mean and points)."""
+        _require_predicted(model, observable)
         gmap = self._map(group, model, observable)
         if gmap is None:
             raise KeyError(f"no map of {model!r} {observable!r} in group {group!r}")
@@ -514,7 +580,11 @@ class ErrorMap:
         return np.expm1(self.leave_one_out_check(model, observable, group).residuals)
 
     def estimate(self, params: Parameters, model: str, observable: str) -> ErrorEstimate | None:
-        """The expected error of ``model`` for ``observable`` at ``params`` (None: not mapped)."""
+        """The expected error of ``model`` for ``observable`` at ``params`` (None: not mapped).
+
+        Raises :class:`NotPredictedError` where the model does not predict the observable at all
+        (:data:`PREDICTED_OBSERVABLES`: the SI theory's and the cell model's polydispersity)."""
+        _require_predicted(model, observable)
         group = group_of(params)
         gmap = self._map(group, model, observable)
         if gmap is None:
@@ -641,7 +711,8 @@ def cell_model_predictions() -> dict[str, dict]:
 
 
 def _predict(model: str, point) -> dict:
-    """A model's n and R_mean at a design point ({}: no answer)."""
+    """A model's n, R_mean and (where it predicts one) polydispersity at a design point ({}: no
+    answer)."""
     if model == "reduced":
         fast = cell_model_predictions().get(point.id)
         if fast is not None and fast["params"] == params_key(point.params):
@@ -654,7 +725,19 @@ def _predict(model: str, point) -> dict:
             pred = predict_density(point.params, model=name)
     except ValueError:  # no cavitation in this model: no error to map
         return {}
-    return {"n": pred.n, "R_mean": pred.R_final}
+    out = {"n": pred.n, "R_mean": pred.R_final}
+    if pred.polydispersity is not None:
+        out["polydispersity"] = pred.polydispersity
+    return out
+
+
+def _require_predicted(model: str, observable: str) -> None:
+    if observable in OBSERVABLES and not predicts(model, observable):
+        who = [m for m in MODEL_KEYS if predicts(m, observable)]
+        raise NotPredictedError(
+            f"model {model!r} does not predict {observable!r} (not predicted: no error to map); "
+            f"the models that predict it: {', '.join(who)}"
+        )
 
 
 def _log_error(value, reference: float) -> float:

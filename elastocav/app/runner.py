@@ -2,7 +2,9 @@
 
 Three models, from cheap to expensive:
 
-* ``theory`` -- the SI's analytic theory (:mod:`elastocav.theory`): density and final radius;
+* ``theory`` -- the SI's analytic theory (:mod:`elastocav.theory`): density and final radius, and
+  the polydispersity with the density models that predict it (``free_growth``: Eqs. [A5e]-[A5p];
+  ``absorber``: the constant of its Eq. [A5]; not the SI theory ``si``);
 * ``reduced`` -- the radial cell model (:mod:`elastocav.reduced`): density, final radius, growth
   curve of the cavitated droplets, generations of multi-rate protocols;
 * ``3d`` -- the many-droplet solver (:mod:`elastocav.validation`): everything, spatial statistics
@@ -11,11 +13,14 @@ Three models, from cheap to expensive:
 How accurate each model is, and what it costs, is measured against 3D references: what each
 setting costs and the 3D solver's own (discretisation and statistical) error come from
 ``bench/tradeoff.py`` (``elastocav/data/tradeoff.json``); the systematic error of the fast models
-(the theory's density models and the cell model) for the density and the final radius comes from
-the error map over the 3D reference ensemble (:mod:`elastocav.app.error_map`), evaluated at the
-scene's parameters, with its local (kriging) uncertainty; a scene outside the ensemble's design says
-so in its reason. A model whose measured error exceeds the target is not called accurate:
-when no model meets the target the most accurate one that can deliver runs, and the choice says so.
+(the theory's density models and the cell model) for the density and the final radius, and of the
+density models that predict it for the polydispersity, comes from the error map over the 3D
+reference ensemble (:mod:`elastocav.app.error_map`), evaluated at the scene's parameters, with its
+local (kriging) uncertainty; a scene outside the ensemble's design says so in its reason. A model
+that does not predict an observable (the SI theory and the cell model: no polydispersity) is no
+candidate for a scene that asks for it. A model whose measured error exceeds the target is not
+called accurate: when no model meets the target the most accurate one that can deliver runs, and
+the choice says so.
 
 For the density and the final radius the map makes the absorber theory the fast model of choice
 almost everywhere; the cell model is picked only where it alone meets the target or is the most
@@ -41,7 +46,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from elastocav.app.error_map import ErrorMap, default_error_map
+from elastocav.app.error_map import ErrorMap, default_error_map, predicts
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.progress import progress_enabled
 from elastocav.results import SUMMARY_UNITS, Record, Result
@@ -59,9 +64,12 @@ class Model(enum.Enum):
     FULL_3D = "3d"
 
 
-#: Observables each model can deliver at all (whatever its accuracy).
+#: Observables each model can deliver at all (whatever its accuracy). The theory's polydispersity
+#: only with a density model that predicts one (:func:`_row_delivers`).
 CAPABILITIES: dict[Model, frozenset[Observable]] = {
-    Model.THEORY: frozenset({Observable.DENSITY, Observable.FINAL_RADIUS}),
+    Model.THEORY: frozenset(
+        {Observable.DENSITY, Observable.FINAL_RADIUS, Observable.POLYDISPERSITY}
+    ),
     Model.REDUCED: frozenset(
         {
             Observable.DENSITY,
@@ -122,6 +130,16 @@ def _map_key(model: Model, setting: dict) -> str | None:
     if model is Model.REDUCED:
         return "reduced"
     return None
+
+
+def _row_delivers(model: Model, setting: dict, observables) -> bool:
+    """Whether a table row's model setting delivers every one of ``observables``: the model's
+    :data:`CAPABILITIES` and, for the theory, what its density model predicts
+    (:data:`~elastocav.app.error_map.PREDICTED_OBSERVABLES`: the SI theory no polydispersity)."""
+    if not set(observables) <= CAPABILITIES[model]:
+        return False
+    key = _map_key(model, setting)
+    return model is not Model.THEORY or all(predicts(key, o.value) for o in observables)
 
 
 #: The cell model's setting the ensemble's predictions were made with (bench/reference_ensemble.py:
@@ -364,6 +382,14 @@ def choose_model(
                     for m in law_models
                 )
             )
+    if forced is None:
+        # a model none of whose table settings delivers the observables (the theory with only the
+        # SI theory's setting, for the polydispersity) is no candidate
+        candidates = [
+            m
+            for m in candidates
+            if any(_row_delivers(m, r["setting"], wanted) for r in table.settings(m))
+        ] or candidates
     if Model.FULL_3D in candidates and scene.domain is None and forced is None:
         # a 3D run needs a box; without one the 3D solver is only chosen if nothing else can deliver
         if len(candidates) > 1:
@@ -373,6 +399,18 @@ def choose_model(
         raise SceneError(
             f"no measured setting in {table.source} for models {[m.value for m in candidates]}"
         )
+    # a theory setting whose density model does not predict a wanted observable (the SI theory's
+    # polydispersity) is no candidate: it could not deliver it
+    delivering = [(m, r) for m, r in rows if _row_delivers(m, r["setting"], wanted)]
+    if not delivering:
+        names = ", ".join(sorted(o.value for o in wanted))
+        settings = "; ".join(f"{m.value} {r['setting']}" for m, r in rows)
+        raise SceneError(
+            f"no setting in {table.source} delivers {names} (settings: {settings}); the "
+            "polydispersity needs a density model that predicts it (absorber, free_growth) or "
+            "the 3D solver"
+        )
+    rows = delivering
     box = None if scene.domain is None else scene.domain.box
     map_args = {"params": scene.params, "error_map": error_map, "table": table}
     scored = [(m, r, _worst_error(r, scene.observables, box, **map_args)) for m, r in rows]
@@ -792,9 +830,9 @@ def _run_theory(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dict
     pred = predict_density(scene.params, model=setting.get("density_model", DEFAULT_DENSITY_MODEL))
     obs = {"density": pred.n, "final_radius": pred.R_final, "t_cav": pred.t_cav}
     if pred.polydispersity is not None:
-        # the density model's own std R/<R> (free_growth: Eqs. [A5e]-[A5p], bench/
-        # polydispersity.md: 5 % median, 15 % worst out of sample), reported with the answer; a
-        # scene that asks for the polydispersity still runs the 3D solver (no error map of it)
+        # the density model's std R/<R> (free_growth: Eqs. [A5e]-[A5p]; absorber: the constant
+        # of its Eq. [A5]), with an error map of its own (elastocav.app.error_map); the SI theory
+        # predicts none and is not chosen for a scene that asks for it (_row_delivers)
         obs["polydispersity"] = pred.polydispersity
     return obs, {}
 
