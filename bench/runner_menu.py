@@ -16,7 +16,10 @@ and accuracies, which model it picks:
 
 For each scene it also records the expected worst error (over n and R) of the absorber theory and
 of the cell model at the mapped setting (24 cells, rtol 1e-3; the other settings only add the
-table's difference to it). No model runs: this is the runner's choice, not a measurement.
+table's difference to it). The same scenes asking for the polydispersity std R/<R> (no box: the
+density models that predict it, ``absorber``'s constant and ``free_growth``; the SI theory and the
+cell model predict none) give the second table, with the expected error of each of the two. No
+model runs: this is the runner's choice, not a measurement.
 
     python bench/runner_menu.py [--points 256] [--write]
 
@@ -56,6 +59,8 @@ import reference_ensemble  # noqa: E402  (the design's ranges and point construc
 SEED = 20261218
 ACCURACIES = (0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 1.0)
 OBSERVABLES = (Observable.DENSITY, Observable.FINAL_RADIUS)
+#: The second table's scenes ask for this alone.
+POLYDISPERSITY = (Observable.POLYDISPERSITY,)
 PRESETS = ("fig2_breakage", "fig3_breakage", "fig2_neo_hookean", "fig5_double_quench")
 
 
@@ -75,6 +80,67 @@ def label(choice) -> str:
     if choice.model is Model.THEORY:
         return f"theory:{choice.setting.get('density_model', 'si')}"
     return choice.model.value
+
+
+def polydispersity_section(scenes, table, error_map) -> list[str]:
+    """Markdown lines: the runner's picks for scenes asking for the polydispersity (no box), and
+    the expected error |e| + uncertainty of each density model that predicts it."""
+    theory = {
+        r["setting"]["density_model"]: r
+        for r in table.settings(Model.THEORY)
+        if r["setting"].get("density_model") in ("absorber", "free_growth")
+    }
+    base = parse_scene({"observables": [o.value for o in POLYDISPERSITY]})
+    picks: dict[tuple[str, float], Counter] = {}
+    expected: dict[str, dict[str, list[float]]] = {}
+    counts = Counter()
+    for name, params in scenes:
+        group = group_of(params)
+        counts[group] += 1
+        for model, row in theory.items():
+            value = _worst_error(
+                row, POLYDISPERSITY, None, params=params, error_map=error_map, table=table
+            )
+            expected.setdefault(group, {}).setdefault(model, []).append(value)
+        for accuracy in ACCURACIES:
+            scene = dataclasses.replace(base, name=name, params=params, accuracy=accuracy)
+            choice = choose_model(scene, table, error_map=error_map)
+            counter = picks.setdefault((group, accuracy), Counter())
+            counter[label(choice)] += 1
+            counter["none meets"] += not choice.meets_target
+    models = [*sorted({m for c in picks.values() for m in c} - {"none meets"}), "none meets"]
+    lines = [
+        "",
+        "## Scenes asking for the polydispersity",
+        "",
+        "The same scenes asking for the polydispersity std R/<R> alone, no 3D box. Candidates: "
+        "the density models that predict it (`absorber`: its constant 0.076; `free_growth`: Eqs. "
+        "[A5e]-[A5p]); the SI theory and the cell model predict none and are never picked. Counts "
+        "of the model `choose_model` picks:",
+        "",
+        "| group | scenes | accuracy | " + " | ".join(models) + " |",
+        "|---|---|---|" + "---|" * len(models),
+    ]
+    for (group, accuracy), counter in picks.items():
+        lines.append(
+            f"| {group} | {counts[group]} | {accuracy:.0%} | "
+            + " | ".join(str(counter.get(m, 0)) for m in models)
+            + " |"
+        )
+    lines += [
+        "",
+        "Expected error of the polydispersity (|e| + uncertainty of the error map), per scene, "
+        "min / median / max:",
+        "",
+        "| group | scenes | " + " | ".join(f"theory:{m}" for m in theory) + " |",
+        "|---|---|" + "---|" * len(theory),
+    ]
+    for group, values in expected.items():
+        cells = [
+            f"{min(v):.1%} / {np.median(v):.1%} / {max(v):.1%}" for v in (values[m] for m in theory)
+        ]
+        lines.append(f"| {group} | {counts[group]} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def main(argv=None) -> int:
@@ -162,6 +228,7 @@ def main(argv=None) -> int:
             + (f" ({', '.join(better[:8])}{', ...' if len(better) > 8 else ''})" if better else "")
             + " |"
         )
+    lines += polydispersity_section(scenes, table, error_map)
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:
