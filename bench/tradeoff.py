@@ -25,7 +25,9 @@ against the 3D ones (``bench/tradeoff.png``, log-log with the 1:1 line).
 
 Run: ``python bench/tradeoff.py [--seeds 3] [--box 200] [--point-seeds K] [--quick]``; with
 ``--ensemble-only`` the 3D rows are kept, the theory and cell-model rows recomputed against the
-stored 3D references, and the ensemble part redone.
+stored 3D references, and the ensemble part redone; with ``--markdown-only`` the table file is
+read as it is (nothing recomputed or re-timed) and only ``bench/tradeoff.md`` and the plot are
+redone.
 """
 
 from __future__ import annotations
@@ -293,12 +295,16 @@ def _fmt_pair(values) -> str:
 def ensemble_section(ensemble, error_map) -> str:
     """Markdown: per-region errors of the fast models against the 3D reference ensemble, the
     error map's kriging with its leave-one-out coverage, and the per-point table."""
+    from elastocav.app.error_map import OBSERVABLES, predicts
+
     models = [m for m in FAST_MODELS if m in error_map.models]
     errors = {
         (m, obs): error_map.design_errors.get((m, obs), {})
         for m in models
-        for obs in ("density", "final_radius")
+        for obs in OBSERVABLES
+        if predicts(m, obs)
     }
+    poly_models = [m for m in models if predicts(m, "polydispersity")]
     regions: dict[str, list] = {}
     for point in ensemble:
         if math.isfinite(point.n):
@@ -331,6 +337,34 @@ def ensemble_section(ensemble, error_map) -> str:
         "The rows 'eta/m < 1e5 E' and 'pressures scaled with E' (and their complements) hold the "
         "same points: the design confounds the two (bench/reference_ensemble.py, KNOWN FLAW).",
         "",
+        "The polydispersity std R/<R>, per region (the models that predict it: "
+        + ", ".join(FAST_MODELS[m] for m in poly_models)
+        + "; the SI theory and the cell model predict none). Entries as above: median / largest "
+        "|relative error| over fit and test points together, then over the points the model was "
+        "not fitted on (the points of its error map):",
+        "",
+        "| region | points | "
+        + " | ".join(f"{FAST_MODELS[m]} all | {FAST_MODELS[m]} not fitted" for m in poly_models)
+        + " |",
+        "|---|---|" + "---|---|" * len(poly_models),
+    ]
+    mapped = {
+        m: {
+            i
+            for g in error_map.groups(m, "polydispersity")
+            for i in error_map.point_ids(m, "polydispersity", g)
+        }
+        for m in poly_models
+    }
+    for region, points in regions.items():
+        cells = []
+        for m in poly_models:
+            e = errors[m, "polydispersity"]
+            cells.append(_fmt_pair([e.get(p.id, math.nan) for p in points]))
+            cells.append(_fmt_pair([e.get(p.id, math.nan) for p in points if p.id in mapped[m]]))
+        lines.append(f"| {region} | {len(points)} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
         "Error map (elastocav.app.error_map; what the scene runner uses): kriging of the log "
         "error per group; s, length: its signal standard deviation and correlation length (scaled "
         "coordinates; 'Breakage's': too few points, borrowed); at the default scene (Fig. 2 "
@@ -347,11 +381,11 @@ def ensemble_section(ensemble, error_map) -> str:
     default = parse_scene({}).params  # the scene `elastocav run` runs without a file
     pooled = []
     for m in models:
-        for obs in ("density", "final_radius"):
+        for obs in (o for o in OBSERVABLES if predicts(m, o)):
             for group in error_map.groups(m, obs):
                 kriging = error_map.kriging(m, obs, group)
                 loo = error_map.leave_one_out_check(m, obs, group)
-                if group == "breakage":
+                if group == "breakage" and obs != "polydispersity":
                     pooled.append(loo.z)
                 coverage = f"{loo.coverage(1):.0%} / {loo.coverage(2):.0%}" if len(loo.z) else "-"
                 at = "-"
@@ -368,19 +402,22 @@ def ensemble_section(ensemble, error_map) -> str:
     if z.size:
         lines += [
             "",
-            f"Pooled over the Breakage maps: {z.size} leave-one-out residuals, "
+            f"Pooled over the Breakage maps of n and R: {z.size} leave-one-out residuals, "
             f"{np.mean(z <= 1):.0%} within 1 sigma, {np.mean(z <= 2):.0%} within 2 sigma "
             "(the residuals of one model share their points, so they are not independent).",
         ]
     lines += [
         "",
         "Per point (3D: n in 1/um^3 with its relative standard error SE (seed scatter, at least "
-        "Poisson), R in um; models: relative error):",
+        "Poisson), R in um, the polydispersity sigma = std R/<R> with its relative SE (seed "
+        "scatter of the per-seed sigma, at least 1/sqrt(2(N-1)) of N pooled radii); models: "
+        "relative error):",
         "",
-        "| point | split | 3D n | SE n | 3D R | "
+        "| point | split | 3D n | SE n | 3D R | 3D sigma | SE sigma | "
         + " | ".join(f"{FAST_MODELS[m]} n | {FAST_MODELS[m]} R" for m in models)
+        + "".join(f" | {FAST_MODELS[m]} sigma" for m in poly_models)
         + " |",
-        "|---|---|---|---|---|" + "---|---|" * len(models),
+        "|---|---|---|---|---|---|---|" + "---|---|" * len(models) + "---|" * len(poly_models),
     ]
     for p in ensemble:
         cells = []
@@ -388,12 +425,16 @@ def ensemble_section(ensemble, error_map) -> str:
             for obs in ("density", "final_radius"):
                 e = errors[m, obs].get(p.id, math.nan)
                 cells.append(f"{e:+.0%}" if math.isfinite(e) else "-")
+        for m in poly_models:
+            e = errors[m, "polydispersity"].get(p.id, math.nan)
+            cells.append(f"{e:+.0%}" if math.isfinite(e) else "-")
         se = "-" if p.n_se is None else f"{p.n_se:.1%}"
         flag = "" if p.record["result"]["n_se_below_5pc"] else " (>5 %)"
+        sigma_se = p.polydispersity_se
+        sigma_se = f"{sigma_se:.1%}" if math.isfinite(sigma_se) else "-"
         lines.append(
             f"| {p.id} | {p.split} | {p.n:.3g} | {se}{flag} | {p.R_mean:.3g} | "
-            + " | ".join(cells)
-            + " |"
+            f"{p.polydispersity:.3f} | {sigma_se} | " + " | ".join(cells) + " |"
         )
     return "\n".join(lines)
 
@@ -473,8 +514,9 @@ def _knob_table(payload) -> str:
         f"Generated by `{payload['generated_by']}` on {payload['date']}: errors against the 3D "
         "sphere-coupling runs at the finest grid spacing (same seeds), the larger |error| of the two "
         "sets; the scatter is that of one run in the benchmark's box. The scene runner takes the "
-        "fast models' errors of n and R from the error map below instead (at the scene's "
-        "parameters); it uses these rows for the 3D solver and for the other observables.",
+        "fast models' errors of n and R, and of the polydispersity of the density models that "
+        "predict one, from the error map below instead (at the scene's parameters); it uses these "
+        "rows for the 3D solver and for the other observables.",
         "",
         "3D runs on solver commit(s) "
         + ", ".join(
@@ -665,6 +707,12 @@ def main(argv=None) -> None:
         "ensemble table and the plot",
     )
     parser.add_argument(
+        "--markdown-only",
+        action="store_true",
+        help="keep --out as it is (no row recomputed or re-timed); redo bench/tradeoff.md and the "
+        "plot from it and the ensemble",
+    )
+    parser.add_argument(
         "--retime",
         action="store_true",
         help="with --ensemble-only: also re-time the theory rows (else their stored times stay)",
@@ -679,7 +727,9 @@ def main(argv=None) -> None:
     parser.add_argument("--out", type=Path, default=ROOT / "elastocav" / "data" / "tradeoff.json")
     args = parser.parse_args(argv)
     CACHE[:] = [] if args.cache is None else [args.cache]
-    if args.ensemble_only:
+    if args.markdown_only:
+        payload = json.loads(args.out.read_text())
+    elif args.ensemble_only:
         payload = json.loads(args.out.read_text())
         payload = _refresh_theory_rows(payload, retime=args.retime)
         write_json_atomic(args.out, payload)

@@ -569,6 +569,12 @@ class ErrorMap:
             raise KeyError(f"no map of {model!r} {observable!r} in group {group!r}")
         return gmap.kriging
 
+    def point_ids(self, model: str, observable: str, group: str = "breakage") -> tuple[str, ...]:
+        """The ids of the design points one group's map is built on (its out-of-sample points)."""
+        _require_predicted(model, observable)
+        gmap = self._map(group, model, observable)
+        return () if gmap is None else gmap.ids
+
     def leave_one_out_check(
         self, model: str, observable: str, group: str = "breakage"
     ) -> LeaveOneOut:
