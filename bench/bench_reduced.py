@@ -9,6 +9,13 @@ finest setting. Target: under 1 s for a result within 1% of the converged one.
     python bench/bench_reduced.py --cost     # where a density's time goes (bench/bench_reduced.md)
     python bench/bench_reduced.py --fast [--write]     # fast path vs standard path, every point
     python bench/bench_reduced.py --fast --predictions-only --write    # only the data file
+    python bench/bench_reduced.py --generations   # multi-rate generations: fast vs standard
+
+``--generations``: :func:`~elastocav.reduced.solve_generations` with the standard cell runs and
+with the fast path's (``fast=True``), side by side in one process (alternating, best of
+``--repeat`` each), on the multi-rate protocols of the reference ensemble and the paper's
+presets with rate changes, at the runner's setting (24 cells, rtol 1e-3): the generations found,
+the largest differences of their densities, final radii and times, and the times.
 
 ``--cost`` (issue 11: a path of <= 50 ms per density if the cell model stays in the runner's menu)
 splits the time of one density into cell runs per root search, time steps per run and time per
@@ -248,6 +255,86 @@ def _fast_tables(rows, load, predictions_only) -> str:
     return "\n".join(lines)
 
 
+#: The presets with rate changes (the ensemble's multi-rate points come with them).
+GENERATION_PRESETS = ("fig5_double_quench", "si_double_quench", "si_triple_quench")
+
+
+def _generation_cases():
+    from elastocav.ensemble import load_reference_ensemble
+
+    cases = [(p.id, p.params) for p in load_reference_ensemble().select(kind="multi_rate")]
+    return cases + [(name, get_preset(name)) for name in GENERATION_PRESETS]
+
+
+def _max_rel(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if a.shape != b.shape:
+        return math.nan
+    if a.size == 0:
+        return 0.0
+    return float(np.max(np.abs(a - b) / np.abs(b)))
+
+
+def generations_comparison(repeat: int = 3) -> str:
+    """The --generations table (markdown)."""
+    from elastocav.reduced import solve_generations
+
+    solve_generations(get_preset("fig5_double_quench"), n_cells=8, rtol=3e-2, fast=True)  # kernels
+    load = [os.getloadavg()[0]]
+    lines = [
+        "| protocol | generations std / fast | n_g std (1/um^3) | max dn_g/n_g | max dR_g/R_g | "
+        "max d(onset, completion)/t_final | cell runs std / fast | t std (s) | t fast (s) | "
+        "CPU fast (s) | std / fast |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    ratios = []
+    worst = {"n": 0.0, "R": 0.0, "t": 0.0}
+    for label, params in _generation_cases():
+        best = {False: math.inf, True: math.inf}
+        cpu = {False: math.inf, True: math.inf}
+        result = {}
+        for _ in range(repeat):
+            for fast in (False, True):
+                start, start_cpu = time.perf_counter(), time.process_time()
+                result[fast] = solve_generations(params, fast=fast)
+                best[fast] = min(best[fast], time.perf_counter() - start)
+                cpu[fast] = min(cpu[fast], time.process_time() - start_cpu)
+            load.append(os.getloadavg()[0])
+        std, fast = result[False], result[True]
+        same = std.n_generations == fast.n_generations
+        dn = _max_rel(fast.densities, std.densities)
+        dR = _max_rel(fast.final_radii, std.final_radii)
+        dt = math.nan
+        if same:
+            times_f = np.r_[fast.onset_times, fast.completion_times]
+            times_s = np.r_[std.onset_times, std.completion_times]
+            dt = float(np.max(np.abs(times_f - times_s), initial=0.0)) / std.t_final
+            worst = {
+                "n": max(worst["n"], dn),
+                "R": max(worst["R"], dR),
+                "t": max(worst["t"], dt),
+            }
+        ratio = best[False] / best[True]
+        ratios.append(ratio)
+        lines.append(
+            f"| {label} | {std.n_generations} / {fast.n_generations} | "
+            + ", ".join(f"{v:.4g}" for v in std.densities)
+            + f" | {dn:.1e} | {dR:.1e} | {dt:.1e} | {std.evaluations} / {fast.evaluations} | "
+            f"{best[False]:.2f} | {best[True]:.3f} | {cpu[True]:.3f} | {ratio:.0f} |"
+        )
+    lines = [
+        f"load average {min(load):.1f}-{max(load):.1f} during the run (`os.getloadavg`); both "
+        f"paths in one process, alternating, best of {repeat} each; 24 cells, rtol 1e-3",
+        "",
+        *lines,
+        "",
+        f"Over {len(ratios)} protocols: std / fast median {np.median(ratios):.0f}x, min "
+        f"{min(ratios):.0f}x; fast vs standard: max |dn_g|/n_g = {worst['n']:.1e}, "
+        f"max |dR_g|/R_g = {worst['R']:.1e}, max |d t|/t_final = {worst['t']:.1e}.",
+    ]
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -264,7 +351,13 @@ def main(argv=None) -> int:
         action="store_true",
         help="with --fast: write elastocav/data/cell_fast_predictions.json",
     )
+    parser.add_argument(
+        "--generations", action="store_true", help="multi-rate generations: fast vs standard"
+    )
     args = parser.parse_args(argv)
+    if args.generations:
+        print(generations_comparison(max(args.repeat, 1)))
+        return 0
     if args.fast:
         from elastocav.storage import write_json_atomic
 

@@ -271,7 +271,10 @@ class FastCellRun:
         n: density (1/um^3); L: cell radius (um).
         times: accepted times (s) ``(T,)``.
         R: droplet radius (um) at those times ``(T,)``.
-        N_max: largest expected number of threshold crossings over the run.
+        N: expected number of threshold crossings in the cell at those times ``(T,)`` (the
+            trace of :class:`~elastocav.reduced.observers.TraceObserver`; its running maximum is
+            ``CellResult.N_max``, which :func:`~elastocav.reduced.solve_generations` reads).
+        N_max: largest expected number of threshold crossings over the run (``max(N)``).
         t_cav: cavitation time of the central droplet (s), NaN if it never did.
         steps, rejected: accepted and rejected steps; stop_reason: ``"t_end reached"`` or why not.
     """
@@ -280,6 +283,7 @@ class FastCellRun:
     L: float
     times: np.ndarray
     R: np.ndarray
+    N: np.ndarray
     N_max: float
     t_cav: float
     steps: int
@@ -490,7 +494,7 @@ def _run(cell: _Cell, p: Parameters, protocol: CoolingProtocol, t_end, rtol, n) 
     targets = np.unique(np.concatenate([protocol.breakpoints[0], [t_end]]))
     targets = targets[(targets > 0.0) & (targets <= t_end)]
     N_max = cell.crossings(state[1], state[5], cell.c_sat(0.0))
-    times, radii = [0.0], [p.ell]
+    times, radii, crossings = [0.0], [p.ell], [N_max]
     history = [state]
     steps = rejected = k = 0
     stop_reason = "t_end reached"
@@ -548,12 +552,14 @@ def _run(cell: _Cell, p: Parameters, protocol: CoolingProtocol, t_end, rtol, n) 
         dt = max(dt, step_dt * factor) if landing else step_dt * factor
         times.append(new[0])
         radii.append(new[2])
-        N_max = max(N_max, cell.crossings(new[1], new[5], cell.c_sat(new[0])))
+        crossings.append(cell.crossings(new[1], new[5], cell.c_sat(new[0])))
+        N_max = max(N_max, crossings[-1])
     return FastCellRun(
         n=float(n),
         L=L,
         times=np.asarray(times),
         R=np.asarray(radii),
+        N=np.asarray(crossings),
         N_max=float(N_max),
         t_cav=t_cav,
         steps=steps,

@@ -61,6 +61,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 import elastocav
+from elastocav.errors import RunIncomplete
 from elastocav.geometry import sphere_radius
 from elastocav.parameters import Parameters
 from elastocav.protocols import CoolingProtocol
@@ -68,6 +69,7 @@ from elastocav.results import Diagnostics, Result
 from elastocav.storage import to_json_compatible
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
+from .fast import run_cell_fast
 from .growth import SharingRule, compute_generation_volumes
 from .simulate import max_density, simulate_cell
 from .state import InnerBoundary
@@ -188,11 +190,27 @@ class GenerationsResult(Result):
         return to_json_compatible({**out, "units": self._units_of(out)})
 
 
-class _CellRuns:
-    """Full-protocol cell runs at one resolution, cached by log n (the roots share bracket points)."""
+@dataclass(frozen=True)
+class _Trace:
+    """What the generations read of a cell run: times, N(t), its running maximum, t_cav."""
 
-    def __init__(self, params, n_cells, rtol, inner, uptake) -> None:
+    times: np.ndarray
+    N: np.ndarray
+    N_max: np.ndarray
+    t_cav: float
+
+
+class _CellRuns:
+    """Full-protocol cell runs at one resolution, cached by log n (the roots share bracket points).
+
+    ``fast``: each run by :func:`~elastocav.reduced.fast.run_cell_fast` (the compiled field step
+    and lean loop of the fast path: the same accepted and rejected steps as
+    :func:`~elastocav.reduced.simulate_cell`, N(t) to round-off, tests/reduced/test_fast.py)
+    instead of :func:`~elastocav.reduced.simulate_cell`."""
+
+    def __init__(self, params, n_cells, rtol, inner, uptake, fast: bool = False) -> None:
         self._args = (params, n_cells, rtol, inner, uptake)
+        self._fast = fast
         self._cache: dict[float, object] = {}
         self.calls = 0
 
@@ -200,9 +218,23 @@ class _CellRuns:
         if log_n not in self._cache:
             params, n_cells, rtol, inner, uptake = self._args
             self.calls += 1
-            self._cache[log_n] = simulate_cell(
-                params, math.exp(log_n), n_cells=n_cells, rtol=rtol, inner=inner, uptake=uptake
-            )
+            if self._fast:
+                n = math.exp(log_n)
+                res = run_cell_fast(params, n, n_cells=n_cells, rtol=rtol)
+                if res.stop_reason != "t_end reached":  # as simulate_cell's RunIncomplete
+                    raise RunIncomplete(
+                        f"cell run at n = {n:.6g} 1/um^3 stopped: {res.stop_reason} "
+                        f"(rtol={rtol!r})",
+                        t=float(res.times[-1]),
+                        t_end=params.t_final,
+                    )
+                self._cache[log_n] = _Trace(
+                    res.times, res.N, np.maximum.accumulate(res.N), res.t_cav
+                )
+            else:
+                self._cache[log_n] = simulate_cell(
+                    params, math.exp(log_n), n_cells=n_cells, rtol=rtol, inner=inner, uptake=uptake
+                )
         return self._cache[log_n]
 
     def crossings_by(self, log_n: float, T: float) -> float:
@@ -253,6 +285,7 @@ def solve_generations(
     inner: InnerBoundary = InnerBoundary.MOVING,
     uptake: bool = False,
     sharing: SharingRule = SharingRule.DIFFUSION_LIMITED,
+    fast: bool = False,
 ) -> GenerationsResult:
     """Densities, cavitation times and final radii of the generations of cavitated droplets.
 
@@ -263,6 +296,11 @@ def solve_generations(
         n_cells, rtol, inner, uptake: resolution, inner-boundary mode and uptake by small
             droplets of every cell run, as in :func:`~elastocav.reduced.solve_density_dynamic`.
         sharing: how the generations share the excess material (:class:`SharingRule`).
+        fast: run the cells by the fast path (:func:`~elastocav.reduced.fast.run_cell_fast`,
+            what the scene runner uses): the same model, step control and root searches, so the
+            same generations to round-off of the cell runs (``bench/bench_reduced.md``
+            "Generations"), 30-40x faster. Only the default inner boundary
+            (``InnerBoundary.MOVING``) without ``uptake``, the runs the fast path implements.
 
     Returns:
         A :class:`GenerationsResult`; for a single-rate protocol it has one generation whose density
@@ -273,12 +311,19 @@ def solve_generations(
     """
     start = time.perf_counter()
     _check(params, n_cells, rtol)
+    if fast and (inner is not InnerBoundary.MOVING or uptake):
+        raise ValueError(
+            f"parameter fast=True with inner={inner.value!r}, uptake={uptake!r}: the fast path "
+            "runs the moving inner boundary without uptake only (use fast=False)"
+        )
     if not isinstance(sharing, SharingRule):
         raise ValueError(f"parameter sharing={sharing!r}: must be a SharingRule member")
     protocol = CoolingProtocol.from_parameters(params)
     ends = protocol.breakpoints[0][1:]
-    fine = _CellRuns(params, int(n_cells), rtol, inner, uptake)
-    coarse = _CellRuns(params, max(8, int(n_cells) // 2), min(2.0 * rtol, 0.05), inner, uptake)
+    fine = _CellRuns(params, int(n_cells), rtol, inner, uptake, fast)
+    coarse = _CellRuns(
+        params, max(8, int(n_cells) // 2), min(2.0 * rtol, 0.05), inner, uptake, fast
+    )
     n_tot = np.array([_cumulative_density(params, fine, T) for T in ends])
     n_tot_coarse = np.array([_cumulative_density(params, coarse, T) for T in ends])
     errors = np.abs(n_tot - n_tot_coarse)

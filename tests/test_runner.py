@@ -324,6 +324,24 @@ def test_a_cell_model_run_is_the_fast_path():
     np.testing.assert_array_equal(result.arrays["radius"], d.R)
 
 
+def test_the_runners_generations_are_the_fast_paths():
+    """A scene asking for the generations gets solve_generations(fast=True) at the chosen
+    setting (the same deterministic code: equal to the bit), which equals the standard path's to
+    round-off (tests/reduced/test_generations.py)."""
+    from elastocav.reduced import solve_generations
+
+    scene = parse_scene({"preset": "fig5_double_quench", "observables": ["generations"]})
+    result = run_scene(scene)
+    assert result.choice.model is Model.REDUCED
+    setting = result.choice.setting
+    gen = solve_generations(
+        scene.params, n_cells=setting["n_cells"], rtol=setting["rtol"], fast=True
+    )
+    assert result.observables["generations"] == gen.n_generations == 2
+    np.testing.assert_array_equal(result.arrays["generation_densities"], gen.densities)
+    np.testing.assert_array_equal(result.arrays["generation_final_radii"], gen.final_radii)
+
+
 def _polydispersity_scene(accuracy, box=None):
     data = {"observables": ["polydispersity"], "accuracy": accuracy}
     if box is not None:

@@ -29,7 +29,9 @@ the generations, which only it delivers short of the 3D solver. Its density, fin
 growth curve come from the fast path (:func:`elastocav.reduced.density_fast`: the standard
 path's numbers to 2.4e-4 in tens of milliseconds per density, ``bench/bench_reduced.md``; the
 first call of a process adds about a second for numba and its cached kernels), and the error
-map describes that path; the generations still take the standard path (seconds).
+map describes that path; the generations of a multi-rate protocol run their cells by the same
+fast path (``solve_generations(fast=True)``: the standard path's generations to round-off,
+``bench/bench_reduced.md`` "Generations").
 """
 
 from __future__ import annotations
@@ -862,7 +864,9 @@ def _run_reduced(scene: Scene, setting: dict, progress: bool) -> tuple[dict, dic
     }
     arrays = {"times": fast.times, "radius": fast.R}
     if Observable.GENERATIONS in scene.observables:
-        gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol)
+        # the cell runs by the fast path: the same generations as the standard path's to
+        # round-off (bench/bench_reduced.md "Generations")
+        gen = solve_generations(scene.params, n_cells=n_cells, rtol=rtol, fast=True)
         obs["generations"] = gen.n_generations
         arrays["generation_densities"] = np.asarray(gen.densities)
         arrays["generation_final_radii"] = np.asarray(gen.final_radii)

@@ -129,3 +129,38 @@ def test_a_second_rate_must_be_high_enough():
 def test_bad_sharing_is_refused():
     with pytest.raises(ValueError, match="sharing="):
         solve_generations(get_preset("fig3_breakage"), sharing="volume")
+
+
+def test_the_fast_path_gives_the_standard_generations(double_quench):
+    """solve_generations(fast=True) runs the same cells by the fast path (run_cell_fast: the same
+    accepted and rejected steps, N(t) to round-off, tests/reduced/test_fast.py) through the same
+    brentq searches: the same cell runs are visited and every number agrees to round-off.
+    Measured on the Fig. 5 double and the SI triple quench (16 cells): densities, radii and
+    times within 5e-12 relative, the density error bounds (differences of two roots) within
+    3e-11. Tolerance 1e-8 (300x): far below the roots' tolerance (1e-4 in log n), which a changed
+    step rule, law call or root condition would exceed, and a different visit count fails."""
+    fast = solve_generations(get_preset("fig5_double_quench"), **COARSE, fast=True)
+    std = double_quench
+    assert fast.n_generations == std.n_generations == 2
+    assert fast.evaluations == std.evaluations
+    assert fast.segments.tolist() == std.segments.tolist()
+    for name in (
+        "cumulative_densities",
+        "cumulative_densities_coarse",
+        "densities",
+        "density_errors",
+        "onset_times",
+        "completion_times",
+        "final_radii",
+    ):
+        np.testing.assert_allclose(getattr(fast, name), getattr(std, name), rtol=1e-8, err_msg=name)
+
+
+def test_the_fast_path_refuses_the_options_it_does_not_run():
+    from elastocav.reduced import InnerBoundary
+
+    params = get_preset("fig5_double_quench")
+    with pytest.raises(ValueError, match="fast path runs the moving inner boundary"):
+        solve_generations(params, **COARSE, uptake=True, fast=True)
+    with pytest.raises(ValueError, match="fast path runs the moving inner boundary"):
+        solve_generations(params, **COARSE, inner=InnerBoundary.FIXED_AT_R_CAV, fast=True)
