@@ -12,8 +12,8 @@ finest setting. Target: under 1 s for a result within 1% of the converged one.
     python bench/bench_reduced.py --generations   # multi-rate generations: fast vs standard
 
 ``--generations``: :func:`~elastocav.reduced.solve_generations` with the standard cell runs and
-with the fast path's (``fast=True``), side by side in one process (alternating, best of
-``--repeat`` each), on the multi-rate protocols of the reference ensemble and the paper's
+with the fast path's (``fast=True``), side by side in one process (per protocol one standard call,
+seconds, then the best of ``--repeat`` fast calls), on the multi-rate protocols of the reference ensemble and the paper's
 presets with rate changes, at the runner's setting (24 cells, rtol 1e-3): the generations found,
 the largest differences of their densities, final radii and times, and the times.
 
@@ -263,7 +263,14 @@ def _generation_cases():
     from elastocav.ensemble import load_reference_ensemble
 
     cases = [(p.id, p.params) for p in load_reference_ensemble().select(kind="multi_rate")]
-    return cases + [(name, get_preset(name)) for name in GENERATION_PRESETS]
+    for name in GENERATION_PRESETS:
+        params = get_preset(name)
+        same = [label for label, other in cases if other == params]
+        if same:  # the same protocol under another name: once
+            cases = [(f"{label} = {name}" if label == same[0] else label, q) for label, q in cases]
+        else:
+            cases.append((name, params))
+    return cases
 
 
 def _max_rel(a, b) -> float:
@@ -283,9 +290,9 @@ def generations_comparison(repeat: int = 3) -> str:
     load = [os.getloadavg()[0]]
     lines = [
         "| protocol | generations std / fast | n_g std (1/um^3) | max dn_g/n_g | max dR_g/R_g | "
-        "max d(onset, completion)/t_final | cell runs std / fast | t std (s) | t fast (s) | "
-        "CPU fast (s) | std / fast |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "max d(onset, completion)/t_final | cell runs std / fast | t std (s) | CPU std (s) | "
+        "t fast (s) | CPU fast (s) | std / fast (CPU) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     ratios = []
     worst = {"n": 0.0, "R": 0.0, "t": 0.0}
@@ -293,13 +300,12 @@ def generations_comparison(repeat: int = 3) -> str:
         best = {False: math.inf, True: math.inf}
         cpu = {False: math.inf, True: math.inf}
         result = {}
-        for _ in range(repeat):
-            for fast in (False, True):
-                start, start_cpu = time.perf_counter(), time.process_time()
-                result[fast] = solve_generations(params, fast=fast)
-                best[fast] = min(best[fast], time.perf_counter() - start)
-                cpu[fast] = min(cpu[fast], time.process_time() - start_cpu)
-            load.append(os.getloadavg()[0])
+        for fast in (False, *(True,) * repeat):
+            start, start_cpu = time.perf_counter(), time.process_time()
+            result[fast] = solve_generations(params, fast=fast)
+            best[fast] = min(best[fast], time.perf_counter() - start)
+            cpu[fast] = min(cpu[fast], time.process_time() - start_cpu)
+        load.append(os.getloadavg()[0])
         std, fast = result[False], result[True]
         same = std.n_generations == fast.n_generations
         dn = _max_rel(fast.densities, std.densities)
@@ -314,21 +320,23 @@ def generations_comparison(repeat: int = 3) -> str:
                 "R": max(worst["R"], dR),
                 "t": max(worst["t"], dt),
             }
-        ratio = best[False] / best[True]
+        ratio = cpu[False] / cpu[True]  # CPU: the core is shared, wall time counts the others
         ratios.append(ratio)
         lines.append(
             f"| {label} | {std.n_generations} / {fast.n_generations} | "
             + ", ".join(f"{v:.4g}" for v in std.densities)
             + f" | {dn:.1e} | {dR:.1e} | {dt:.1e} | {std.evaluations} / {fast.evaluations} | "
-            f"{best[False]:.2f} | {best[True]:.3f} | {cpu[True]:.3f} | {ratio:.0f} |"
+            f"{best[False]:.2f} | {cpu[False]:.2f} | {best[True]:.3f} | {cpu[True]:.3f} | "
+            f"{ratio:.0f} |"
         )
     lines = [
         f"load average {min(load):.1f}-{max(load):.1f} during the run (`os.getloadavg`); both "
-        f"paths in one process, alternating, best of {repeat} each; 24 cells, rtol 1e-3",
+        f"paths in one process, per protocol one standard call then the best of {repeat} fast "
+        "calls; 24 cells, rtol 1e-3 (the runner's mapped setting)",
         "",
         *lines,
         "",
-        f"Over {len(ratios)} protocols: std / fast median {np.median(ratios):.0f}x, min "
+        f"Over {len(ratios)} protocols: CPU std / fast median {np.median(ratios):.0f}x, min "
         f"{min(ratios):.0f}x; fast vs standard: max |dn_g|/n_g = {worst['n']:.1e}, "
         f"max |dR_g|/R_g = {worst['R']:.1e}, max |d t|/t_final = {worst['t']:.1e}.",
     ]
