@@ -298,8 +298,8 @@ def solve_generations(
         sharing: how the generations share the excess material (:class:`SharingRule`).
         fast: run the cells by the fast path (:func:`~elastocav.reduced.fast.run_cell_fast`,
             what the scene runner uses): the same model, step control and root searches, so the
-            same generations to round-off of the cell runs (``bench/bench_reduced.md``
-            "Generations"), 30-40x faster. Only the default inner boundary
+            same generations to round-off of the cell runs (6e-11 measured), about 15x less CPU
+            time (``bench/bench_reduced.md``, "Generations"). Only the default inner boundary
             (``InnerBoundary.MOVING``) without ``uptake``, the runs the fast path implements.
 
     Returns:

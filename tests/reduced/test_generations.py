@@ -135,9 +135,9 @@ def test_the_fast_path_gives_the_standard_generations(double_quench):
     """solve_generations(fast=True) runs the same cells by the fast path (run_cell_fast: the same
     accepted and rejected steps, N(t) to round-off, tests/reduced/test_fast.py) through the same
     brentq searches: the same cell runs are visited and every number agrees to round-off.
-    Measured on the Fig. 5 double and the SI triple quench (16 cells): densities, radii and
+    Measured on the Fig. 5 double and the SI triple quench: at 16 cells densities, radii and
     times within 5e-12 relative, the density error bounds (differences of two roots) within
-    3e-11. Tolerance 1e-8 (300x): far below the roots' tolerance (1e-4 in log n), which a changed
+    3e-11; at 24 cells within 6e-11 (bench/bench_reduced.md). Tolerance 1e-8 (150x): far below the roots' tolerance (1e-4 in log n), which a changed
     step rule, law call or root condition would exceed, and a different visit count fails."""
     fast = solve_generations(get_preset("fig5_double_quench"), **COARSE, fast=True)
     std = double_quench
