@@ -82,6 +82,34 @@ def label(choice) -> str:
     return choice.model.value
 
 
+def count_picks(picks, group, name, params, base, table, error_map) -> None:
+    """Add the model ``choose_model`` picks for the scene ``base`` at ``params``, at every
+    accuracy of :data:`ACCURACIES`, to ``picks[(group, accuracy)]`` (and "none meets")."""
+    for accuracy in ACCURACIES:
+        scene = dataclasses.replace(base, name=name, params=params, accuracy=accuracy)
+        choice = choose_model(scene, table, error_map=error_map)
+        counter = picks.setdefault((group, accuracy), Counter())
+        counter[label(choice)] += 1
+        counter["none meets"] += not choice.meets_target
+        if choice.model is Model.REDUCED and choice.meets_target:
+            counter["reduced, meeting it"] += 1
+
+
+def pick_table(picks, counts, models) -> list[str]:
+    """Markdown rows: per group and accuracy, how often each of ``models`` was picked."""
+    lines = [
+        "| group | scenes | accuracy | " + " | ".join(models) + " |",
+        "|---|---|---|" + "---|" * len(models),
+    ]
+    for (group, accuracy), counter in picks.items():
+        lines.append(
+            f"| {group} | {counts[group]} | {accuracy:.0%} | "
+            + " | ".join(str(counter.get(m, 0)) for m in models)
+            + " |"
+        )
+    return lines
+
+
 def polydispersity_section(scenes, table, error_map) -> list[str]:
     """Markdown lines: the runner's picks for scenes asking for the polydispersity (no box), and
     the expected error |e| + uncertainty of each density model that predicts it."""
@@ -102,12 +130,7 @@ def polydispersity_section(scenes, table, error_map) -> list[str]:
                 row, POLYDISPERSITY, None, params=params, error_map=error_map, table=table
             )
             expected.setdefault(group, {}).setdefault(model, []).append(value)
-        for accuracy in ACCURACIES:
-            scene = dataclasses.replace(base, name=name, params=params, accuracy=accuracy)
-            choice = choose_model(scene, table, error_map=error_map)
-            counter = picks.setdefault((group, accuracy), Counter())
-            counter[label(choice)] += 1
-            counter["none meets"] += not choice.meets_target
+        count_picks(picks, group, name, params, base, table, error_map)
     models = [*sorted({m for c in picks.values() for m in c} - {"none meets"}), "none meets"]
     lines = [
         "",
@@ -118,15 +141,8 @@ def polydispersity_section(scenes, table, error_map) -> list[str]:
         "[A5e]-[A5p]); the SI theory and the cell model predict none and are never picked. Counts "
         "of the model `choose_model` picks:",
         "",
-        "| group | scenes | accuracy | " + " | ".join(models) + " |",
-        "|---|---|---|" + "---|" * len(models),
+        *pick_table(picks, counts, models),
     ]
-    for (group, accuracy), counter in picks.items():
-        lines.append(
-            f"| {group} | {counts[group]} | {accuracy:.0%} | "
-            + " | ".join(str(counter.get(m, 0)) for m in models)
-            + " |"
-        )
     lines += [
         "",
         "Expected error of the polydispersity (|e| + uncertainty of the error map), per scene, "
@@ -181,13 +197,7 @@ def main(argv=None) -> int:
         margins.setdefault(group, []).append(worst["reduced"] - worst["theory:absorber"])
         if worst["reduced"] < worst["theory:absorber"]:
             reduced_better.setdefault(group, []).append(name)
-        for accuracy in ACCURACIES:
-            scene = dataclasses.replace(base, name=name, params=params, accuracy=accuracy)
-            choice = choose_model(scene, table, error_map=error_map)
-            counter = picks.setdefault((group, accuracy), Counter())
-            counter[label(choice)] += 1
-            counter["none meets"] += not choice.meets_target
-            counter["reduced, meeting it"] += choice.model is Model.REDUCED and choice.meets_target
+        count_picks(picks, group, name, params, base, table, error_map)
 
     extra = ["none meets", "reduced, meeting it"]
     models = [*sorted({m for c in picks.values() for m in c} - set(extra)), *extra]
@@ -202,15 +212,8 @@ def main(argv=None) -> int:
         "choices, those where no model meets the accuracy (the most accurate one is picked); "
         "`reduced, meeting it`: the cell model picked as the only fast model that meets it:",
         "",
-        "| group | scenes | accuracy | " + " | ".join(models) + " |",
-        "|---|---|---|" + "---|" * len(models),
+        *pick_table(picks, counts, models),
     ]
-    for (group, accuracy), counter in picks.items():
-        lines.append(
-            f"| {group} | {counts[group]} | {accuracy:.0%} | "
-            + " | ".join(str(counter.get(m, 0)) for m in models)
-            + " |"
-        )
     lines += [
         "",
         "Expected worst error (|e| + uncertainty, max over n and R) of the cell model (24 cells) "
