@@ -19,7 +19,6 @@ import subprocess
 import sys
 import termios
 import time
-from pathlib import Path
 
 import pytest
 
@@ -128,14 +127,34 @@ def test_reduced_interrupt_writes_nothing(tmp_path):
 
 
 def test_run_interrupt_writes_nothing(tmp_path):
-    # the cell model's density takes tens of ms (its fast path); the generations of the Fig. 5
-    # scene take seconds after it (standard path): the interrupt comes during those
-    scene = Path(__file__).resolve().parents[1] / "scenes" / "fig5_double_quench.toml"
-    process, master = _start(["run", "--model", "reduced", str(scene)], tmp_path)
-    code, text, stdout = _interrupt_when(process, master, "root search for n")
+    # the fast models answer in well under a second (the cell model's density and generations by
+    # its fast path), too fast to interrupt on purpose; a 3D scene in a 150 um box runs for
+    # about 8 s (2.7 s measured at 100 um on the shared machine): the interrupt comes during it
+    scene = tmp_path / "box.toml"
+    scene.write_text(
+        'preset = "fig2_neo_hookean"\nobservables = ["size_distribution"]\nseed = 1\n'
+        '[domain]\nbox = "150 um"\ngrid_spacing = "5 um"\n'
+    )
+    process, master = _start(["run", "--model", "3d", str(scene)], tmp_path)
+    code, text, stdout = _interrupt_when(process, master, "simulate 3D")
     _check_clean_interrupt(code, text, stdout, "run")
     assert not (tmp_path / "elastocav-run.h5").exists()
     assert not (tmp_path / "elastocav-run.png").exists()
+
+
+def test_run_interrupted_while_plotting_leaves_no_half_result(tmp_path, monkeypatch):
+    """The .h5 is written before the plot (matplotlib's import alone takes about a second): a
+    Ctrl-C then removes it again, so that the files come as a pair or not at all."""
+    from elastocav.app.cli import main
+    from elastocav.app.runner import RunResult
+
+    def interrupted_plot(self, path):
+        assert (tmp_path / "run.h5").exists()  # the interrupt comes after the .h5 was written
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(RunResult, "plot", interrupted_plot)
+    assert main(["run", "--model", "theory", "--out", str(tmp_path / "run.h5")]) == 130
+    assert not (tmp_path / "run.h5").exists() and not (tmp_path / "run.png").exists()
 
 
 def test_figures_interrupt_stops_the_workers_and_draws_nothing_half(tmp_path):

@@ -87,7 +87,14 @@ def run(args: argparse.Namespace) -> int:
     result = run_scene(scene, forced=forced, progress=args.progress)
     raise_if_interrupted("interrupted; nothing written (rerun to start again)")
     h5 = result.save(args.out)
-    png = result.plot(args.out.with_suffix(".png"))
+    try:
+        png = result.plot(args.out.with_suffix(".png"))
+    except BaseException:
+        # the run's files come as a pair or not at all: a Ctrl-C (or a failure) while the plot
+        # is drawn (importing matplotlib takes about a second) removes the .h5 just written, so
+        # that "interrupted; nothing written" holds (the plot itself is written atomically)
+        h5.unlink(missing_ok=True)
+        raise
     summary = result.summary()
     if args.json:
         obs = summary["observables"]
