@@ -2,7 +2,9 @@ r"""Fast path of the cell model's density and final radius (issue 11: <= 50 ms p
 
 The same model and the same numerical method as :func:`~elastocav.reduced.simulate_cell` and
 :func:`~elastocav.reduced.solve_density_dynamic` (moving inner boundary, droplet held by the mesh
-until it cavitates, no uptake by sub-cavitation droplets -- the defaults the scene runner uses):
+until it cavitates; without the uptake by sub-cavitation droplets, the defaults the scene runner
+uses, or with it, ``uptake=True``, which the density model ``"cell"`` takes,
+:mod:`elastocav.reduced.calibrated`):
 
 * the field step of :func:`~elastocav.reduced.dynamics.solve_field_step` (finite volumes on the
   moving geometric grid, variable-step BDF2 / backward Euler, Eq. [dilute_field_dynamics]) is one
@@ -13,6 +15,10 @@ until it cavitates, no uptake by sub-cavitation droplets -- the defaults the sce
   :mod:`~elastocav.reduced.loop` and :mod:`~elastocav.reduced.stepper`, written without the
   observers and state objects (the law's pressures, Eq. [Phi_eq] and the crossing count,
   Eq. [Cummulative_distribution], are asked of the material as there);
+* with the uptake, the field step's nonlinear system (the cells hold c + h(c), h the closed form
+  of :func:`~elastocav.reduced.dynamics.compute_held_material`, compiled as :func:`_held`) is
+  solved by the same Newton iterations as
+  :func:`~elastocav.reduced.dynamics._solve_with_uptake`, inside the kernel;
 * the secant on the droplet radius starts at the radius extrapolated from the last steps (the
   time loop's error predictor) with the last step's secant slope, instead of at the old radius:
   it stops at the same tolerance, so R changes only in the last bits, with a quarter fewer field
@@ -55,14 +61,23 @@ from elastocav.progress import progress_bar
 from elastocav.protocols import CoolingProtocol
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
-from .dynamics import compute_bdf_coefficients, compute_crossings
+from .dynamics import _NEWTON_MAX, compute_bdf_coefficients, compute_crossings
 from .loop import _MAX_GROWTH
-from .simulate import max_density
+from .simulate import check_uptake, max_density
 
 __all__ = ["FastCellRun", "FastDensity", "compile_kernels", "density_fast", "run_cell_fast"]
 
 #: The kernels below, compiled by :func:`compile_kernels` on the first fast run.
-_KERNELS = ("_swept", "_grid", "field_step", "_crossings", "_relative_deviation")
+_KERNELS = (
+    "_swept",
+    "_grid",
+    "_held",
+    "_contents",
+    "_newton_uptake",
+    "field_step",
+    "_crossings",
+    "_relative_deviation",
+)
 _COMPILED: list[bool] = []
 
 
@@ -95,12 +110,15 @@ def _warm_up() -> None:
     c = np.ones(4)
     faces, volumes = _new_grid(1.0, 2.0, 4)
     out = (np.empty(4), np.empty(5), np.empty(4))
-    for held in (True, False):
-        for bdf2 in (True, False):
-            field_step(
-                c, faces, volumes, c, faces, volumes, bdf2, 1.1, 2.0, 1.0, 1.0, 1.0, 1.0, -1.0,
-                0.0, held, 4.0, 1.0, 0.0, *out,
-            )  # fmt: skip
+    hp = np.array([0.5, 0.1, 0.9, 1.0, 0.1, 1.0, 0.9, 1e-3])  # an uptake of the Breakage ramp
+    for uptake in (False, True):
+        for held in (True, False):
+            for bdf2 in (True, False):
+                field_step(
+                    c, faces, volumes, c, faces, volumes, bdf2, 1.1, 2.0, 1.0, 1.0, 1.0, 1.0, -1.0,
+                    0.0, held, 4.0, 1.0, 0.0, *out, uptake, hp, c,
+                )  # fmt: skip
+    _contents(c, hp, out[0])
     _crossings(c, volumes, 1.0, 1.0, 1.0, 0.0, 1.0)
     _relative_deviation(c, c, c, c, 1.0, 0.0, 0.0, 2)
 
@@ -134,12 +152,50 @@ def _swept(a, b):
     return FOUR_PI_OVER_3 * (b - a) * (a * a + a * b + b * b)
 
 
+def _held(c, hp):
+    """(h, dh/dc) of :func:`~elastocav.reduced.dynamics.compute_held_material` at one
+    concentration ``c``: the material per volume that the sub-cavitation droplets hold (the
+    Breakage ramp's closed form), ``hp`` = (c_sat, ell, R_cav - ell, c_in kT, P_1, P_2, width,
+    m c_in 4 pi/3)."""
+    c_sat, ell, a, kT, P1, P2, width, scale = hp[0], hp[1], hp[2], hp[3], hp[4], hp[5], hp[6], hp[7]
+    tiny = np.finfo(np.float64).tiny
+    P_star = max(kT * math.log(max(c, tiny) / c_sat), 0.0)
+    b = a * P_star
+    lo = min(max(P_star, P1), P2)
+    G2 = (
+        ell**3 * P2 + 3.0 * ell**2 * b * math.log(P2) - 3.0 * ell * b**2 / P2 - b**3 / (2.0 * P2**2)
+    )
+    Gl = (
+        ell**3 * lo + 3.0 * ell**2 * b * math.log(lo) - 3.0 * ell * b**2 / lo - b**3 / (2.0 * lo**2)
+    )
+    mean_R3 = ((ell + a) ** 3 * (lo - P1) + G2 - Gl) / width
+    h = scale * (mean_R3 - ell**3)
+    if P_star <= 0.0:
+        return h, 0.0
+    dG2 = 3.0 * ell**2 * math.log(P2) - 6.0 * ell * b / P2 - 3.0 * b**2 / (2.0 * P2**2)
+    dGl = 3.0 * ell**2 * math.log(lo) - 6.0 * ell * b / lo - 3.0 * b**2 / (2.0 * lo**2)
+    return h, scale * a * (dG2 - dGl) / width * kT / max(c, tiny)
+
+
+def _contents(c, hp, out):
+    """``out`` = c + h(c): the material per volume of each cell with the uptake (``hp`` as in
+    :func:`_held`, at the level's own c_sat)."""
+    for i in range(c.size):
+        out[i] = c[i] + _held(c[i], hp)[0]
+
+
 def field_step(
     c_n, faces_n, vol_n, c_m, faces_m, vol_m, bdf2, R_new, L, c_b, dt, D, a0, a1, a2, held,
-    removed_to, M_n, M_m, c, faces_new, vol_new,
+    removed_to, M_n, M_m, c, faces_new, vol_new, uptake, hp, c_guess,
 ):  # fmt: skip
     """One implicit step of radial diffusion on the moving grid: the arithmetic of
-    :func:`~elastocav.reduced.dynamics.solve_field_step` (no uptake), compiled.
+    :func:`~elastocav.reduced.dynamics.solve_field_step`, compiled.
+
+    ``uptake``: the sub-cavitation droplets take up material (``hp`` as in :func:`_held`, at the
+    new level's c_sat); ``c_n`` and ``c_m`` are then the old levels' contents c + h, and the
+    nonlinear system is solved by Newton iterations from ``c_guess`` as
+    :func:`~elastocav.reduced.dynamics._solve_with_uptake` does (without uptake ``hp`` and
+    ``c_guess`` are unused).
 
     ``(c_n, faces_n, vol_n)``: concentrations, faces and shell volumes of the last level;
     ``(c_m, faces_m, vol_m)`` those of the level before (used when ``bdf2``); the new grid is the
@@ -195,6 +251,10 @@ def field_step(
     pivot = np.empty(n)
     for i in range(n):
         vol_lhs[i] = a0 * vol_new[i]
+    if uptake:
+        return _newton_uptake(
+            rhs, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, factor, pivot
+        )
     for i in range(n - 1):
         upper[i] = -Gdt[i + 1] - sp[i + 1]
     for i in range(n):
@@ -233,6 +293,66 @@ def field_step(
     if not held:
         loss = Gdt[0] * (c[0] - c_b) + sp[0] * c[0] + sm[0] * c_b
     return loss
+
+
+def _newton_uptake(
+    rhs0, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, lower, pivot
+):
+    """Newton iterations of :func:`field_step` with the uptake (the arithmetic of
+    :func:`~elastocav.reduced.dynamics._solve_with_uptake`): contents V (c + h(c)), transfers
+    carrying c + h, the tridiagonal Jacobian solved by Thomas. Writes c; returns the loss, NaN
+    when the iterations do not converge or a pivot vanishes."""
+    n = c.size
+    w = np.empty(n)
+    g = np.empty(n)
+    res = np.empty(n)
+    w_b = 0.0 if held else c_b + _held(c_b, hp)[0]
+    for i in range(n):
+        c[i] = c_guess[i]
+    for _ in range(_NEWTON_MAX):
+        for i in range(n):
+            h, dh = _held(c[i], hp)
+            w[i] = c[i] + h
+            g[i] = 1.0 + dh
+        flux_left = 0.0
+        for i in range(n):
+            left_c = c_b if i == 0 else c[i - 1]
+            left_w = w_b if i == 0 else w[i - 1]
+            flux_i = Gdt[i] * (c[i] - left_c) + sp[i] * w[i] + sm[i] * left_w
+            if i > 0:
+                res[i - 1] = rhs0[i - 1] - (vol_lhs[i - 1] * w[i - 1] + flux_left - flux_i)
+            flux_left = flux_i
+        res[n - 1] = rhs0[n - 1] - (vol_lhs[n - 1] * w[n - 1] + flux_left)
+        for i in range(n - 1):
+            upper[i] = -Gdt[i + 1] - sp[i + 1] * g[i + 1]
+        for i in range(n):
+            diag = vol_lhs[i] * g[i] + Gdt[i] + Gdt[i + 1] + (sp[i] - sm[i + 1]) * g[i]
+            if i > 0:
+                lower[i] = (-Gdt[i] + sm[i] * g[i - 1]) / pivot[i - 1]
+                diag -= lower[i] * upper[i - 1]
+                res[i] -= lower[i] * res[i - 1]
+            pivot[i] = diag
+            if not (diag != 0.0 and math.isfinite(diag)):
+                return math.nan
+        res[n - 1] /= pivot[n - 1]
+        for i in range(n - 2, -1, -1):
+            res[i] = (res[i] - upper[i] * res[i + 1]) / pivot[i]
+        step = 0.0
+        size = 0.0
+        for i in range(n):
+            c[i] += res[i]
+            step = max(step, abs(res[i]))
+            size = max(size, abs(c[i]))
+        if not math.isfinite(step):
+            return math.nan
+        if step <= 1e-15 * size:
+            break
+    else:
+        return math.nan
+    if held:
+        return loss
+    w0 = c[0] + _held(c[0], hp)[0]
+    return Gdt[0] * (c[0] - c_b) + sp[0] * w0 + sm[0] * w_b
 
 
 def _relative_deviation(c_new, c0, c1, c2, w0, w1, w2, count):
@@ -288,11 +408,33 @@ class FastCellRun:
 
 
 class _Cell:
-    """The stepper of :class:`~elastocav.reduced.stepper.CellStepper` (held, moving, no uptake)
-    on plain tuples ``(t, c, R, M)``."""
+    """The stepper of :class:`~elastocav.reduced.stepper.CellStepper` (held, moving; with or
+    without ``uptake``) on plain tuples ``(t, c, R, M)``."""
 
-    def __init__(self, params: Parameters, protocol: CoolingProtocol, L: float, n_cells: int):
+    def __init__(
+        self,
+        params: Parameters,
+        protocol: CoolingProtocol,
+        L: float,
+        n_cells: int,
+        uptake: bool = False,
+    ):
         self.p = params
+        self.uptake = bool(uptake)
+        # the held material's constants (_held), c_sat in slot 0 set per level
+        held = params.material.thresholds()
+        self._hp = np.array(
+            [
+                0.0,
+                params.ell,
+                params.R_cav - params.ell,
+                params.c_in_kT,
+                held.low,
+                held.high,
+                held.width,
+                params.m * params.c_in * FOUR_PI_OVER_3,
+            ]
+        )
         self.material = params.material
         self.protocol = protocol
         self.L = L
@@ -325,6 +467,20 @@ class _Cell:
         t0, t1 = times[k], times[k + 1]
         return values[k] + (t - t0) * (values[k + 1] - values[k]) / (t1 - t0)
 
+    def held_params(self, c_sat: float) -> np.ndarray:
+        """The constants of :func:`_held` at this c_sat."""
+        hp = self._hp.copy()
+        hp[0] = c_sat
+        return hp
+
+    def contents(self, c: np.ndarray, t: float) -> np.ndarray:
+        """Material per volume of each cell at time t (1/nu): c, plus the uptake's h(c)."""
+        if not self.uptake:
+            return c
+        out = np.empty_like(c)
+        _contents(c, self.held_params(self.c_sat(t)), out)
+        return out
+
     def c_eq(self, R: float, cavitated: bool, c_sat: float) -> float:
         """Eq. [Phi_eq] at the law's pressure (:func:`~elastocav.reduced.dynamics.boundary_concentration`)."""
         P = self._broken(R, self.P_cav) if cavitated else self._intact(R, self.P_cav)
@@ -349,13 +505,16 @@ class _Cell:
         t, c, R_n, M_n, faces_n, vol_n = state
         t_new = t + dt
         c_sat = self.c_sat(t_new)
+        w_n = self.contents(c, t)  # what the old levels hold (c itself without uptake)
         if previous is None:
             a0, a1, a2 = compute_bdf_coefficients(dt, None)
-            c_m, faces_m, vol_m, M_m, bdf2 = c, faces_n, vol_n, 0.0, False
+            w_m, faces_m, vol_m, M_m, bdf2 = w_n, faces_n, vol_n, 0.0, False
         else:
             prev, dt_prev = previous
             a0, a1, a2 = compute_bdf_coefficients(dt, dt_prev)
-            c_m, M_m, faces_m, vol_m, bdf2 = prev[1], prev[3], prev[4], prev[5], True
+            w_m, M_m, faces_m, vol_m, bdf2 = prev[1], prev[3], prev[4], prev[5], True
+            w_m = self.contents(w_m, prev[0])
+        uptake, hp = self.uptake, self.held_params(c_sat)
         vol, D = self.vol, p.D
         empty = np.empty
         if not cavitated:
@@ -363,8 +522,8 @@ class _Cell:
             def residual(R):
                 out = (empty(n), empty(n + 1), empty(n))
                 loss = field_step(
-                    c, faces_n, vol_n, c_m, faces_m, vol_m, bdf2, R, L, 0.0, dt, D, a0, a1, a2,
-                    True, vol * R**3, M_n, M_m, *out,
+                    w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, 0.0, dt, D, a0, a1, a2,
+                    True, vol * R**3, M_n, M_m, *out, uptake, hp, c,
                 )  # fmt: skip
                 if loss != loss:  # NaN: a vanishing pivot
                     raise FloatingPointError
@@ -389,15 +548,15 @@ class _Cell:
                 c_b = self.c_eq(R, True, c_sat)
                 out = (empty(n), empty(n + 1), empty(n))
                 loss = field_step(
-                    c, faces_n, vol_n, c_m, faces_m, vol_m, bdf2, R, L, c_b, dt, D, a0, a1, a2,
-                    False, 0.0, 0.0, 0.0, *out,
+                    w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, c_b, dt, D, a0, a1, a2,
+                    False, 0.0, 0.0, 0.0, *out, uptake, hp, c,
                 )  # fmt: skip
                 if loss != loss:
                     raise FloatingPointError
                 return vol * R**3 - (loss - a1 * M_n - a2 * M_m) / a0, (loss, *out)
 
             g0, out0 = residual(R_guess)
-            tol = 1e-14 * (M_n + float(np.dot(c, vol_n)))
+            tol = 1e-14 * (M_n + float(np.dot(w_n, vol_n)))
             # else: only the droplet volume responds
             slope = self.slopes[1] or vol * 3.0 * R_guess**2
             R, out, ok, slope = _secant(residual, R_guess, g0, out0, R_guess - g0 / slope, tol)
@@ -445,10 +604,11 @@ def run_cell_fast(
     n_cells: int = DEFAULT_N_CELLS,
     rtol: float = DEFAULT_RTOL,
     t_end: float | None = None,
+    uptake: bool = False,
 ) -> FastCellRun:
     """One cell run of :func:`~elastocav.reduced.simulate_cell` (its defaults: moving inner
-    boundary, held before cavitation, no uptake; lowest threshold) at ``n_cells`` and ``rtol``,
-    with the same step control (:mod:`~elastocav.reduced.loop`), returning a
+    boundary, held before cavitation, lowest threshold; ``uptake`` as there) at ``n_cells`` and
+    ``rtol``, with the same step control (:mod:`~elastocav.reduced.loop`), returning a
     :class:`FastCellRun`.
 
     Raises ValueError for arguments outside the ranges of :func:`simulate_cell`.
@@ -465,9 +625,10 @@ def run_cell_fast(
     t_end = protocol.t_final if t_end is None else float(t_end)
     if not (math.isfinite(t_end) and t_end > 0.0):
         raise ValueError(f"parameter t_end={t_end!r} outside the allowed range (0, inf) s")
+    check_uptake(params, uptake)
     L = float(cell_radius(n))
     compile_kernels()
-    cell = _Cell(params, protocol, L, int(n_cells))
+    cell = _Cell(params, protocol, L, int(n_cells), uptake)
     return _run(cell, params, protocol, t_end, rtol, n)
 
 
@@ -659,7 +820,14 @@ def _inverse_quadratic(points) -> float:
     )
 
 
-def _root(params: Parameters, n_cells: int, rtol: float, n_start: float | None, bar=None):
+def _root(
+    params: Parameters,
+    n_cells: int,
+    rtol: float,
+    n_start: float | None,
+    bar=None,
+    uptake: bool = False,
+):
     """Root in log n of log max_t N (module docstring): (n, its run, runs used, the last slope
     d log N / d log n)."""
     compile_kernels()
@@ -672,7 +840,7 @@ def _root(params: Parameters, n_cells: int, rtol: float, n_start: float | None, 
     def f(x: float) -> float:
         if x not in runs:
             n = math.exp(x)
-            cell = _Cell(params, protocol, float(cell_radius(n)), n_cells)
+            cell = _Cell(params, protocol, float(cell_radius(n)), n_cells, uptake)
             run = _run(cell, params, protocol, t_final, rtol, n)
             if run.stop_reason != "t_end reached":
                 raise ValueError(
@@ -761,6 +929,7 @@ def density_fast(
     error_estimate: bool = False,
     n_start: float | None = None,
     progress: bool = False,
+    uptake: bool = False,
 ) -> FastDensity:
     """The cell model's density and final radius by the fast path (module docstring).
 
@@ -781,6 +950,9 @@ def density_fast(
         n_start: density of the first run of the search (default: the largest allowed, as the
             standard search); a guess near the root saves runs, any positive value is safe.
         progress: show a tqdm bar counting the cell runs of the root search.
+        uptake: the sub-cavitation droplets take up material (Breakage only), as
+            ``solve_density_dynamic(..., uptake=True)``: each holds the radius where its ramp
+            balances the local driving, so the dilute phase is buffered by their volume.
 
     Raises:
         NoCavitationError: when even the softest droplet never cavitates.
@@ -790,6 +962,7 @@ def density_fast(
     start = time.perf_counter()
     _check(params, n_cells, rtol)
     params.material.require("reduced")
+    check_uptake(params, uptake)
     compile_kernels()  # before the bar: loading the kernels takes 0.5-1.5 s (see _warm_up)
     bar = None
     if progress:  # counts cell runs, as the standard search's bar (a search has no known length)
@@ -800,7 +973,7 @@ def density_fast(
             enabled=True,
         )
     try:
-        n, run, calls, slope = _root(params, int(n_cells), rtol, n_start, bar)
+        n, run, calls, slope = _root(params, int(n_cells), rtol, n_start, bar, uptake)
     except KeyboardInterrupt as err:  # Ctrl-C: no density (as the standard search says it)
         raise RunInterrupted(
             f"dynamic density search (fast path) interrupted; no density was found ({err})"
@@ -809,7 +982,7 @@ def density_fast(
         if bar is not None:
             bar.close()
     if t_end is not None and t_end != run.times[-1]:
-        run = run_cell_fast(params, n, n_cells=n_cells, rtol=rtol, t_end=t_end)
+        run = run_cell_fast(params, n, n_cells=n_cells, rtol=rtol, t_end=t_end, uptake=uptake)
         if run.stop_reason != "t_end reached":
             raise ValueError(
                 f"cell run at n = {n:.6g} 1/um^3 to t_end = {t_end:g} s stopped: "
@@ -820,12 +993,15 @@ def density_fast(
         coarse = max(8, int(n_cells) // 2)
         coarse_rtol = min(2.0 * rtol, 0.05)
         log_N = math.log(
-            max(run_cell_fast(params, n, n_cells=coarse, rtol=coarse_rtol).N_max, 1e-300)
+            max(
+                run_cell_fast(params, n, n_cells=coarse, rtol=coarse_rtol, uptake=uptake).N_max,
+                1e-300,
+            )
         )
         if abs(log_N / slope) <= _ONE_STEP:  # one secant step with the fine search's slope
             n_coarse = n * math.exp(-log_N / slope)
         else:
-            n_coarse = _root(params, coarse, coarse_rtol, n)[0]
+            n_coarse = _root(params, coarse, coarse_rtol, n, None, uptake)[0]
         estimate = abs(n - n_coarse) / n
     return FastDensity(
         n=n,

@@ -30,6 +30,15 @@ def max_density(params: Parameters) -> float:
     return float(cell_density(MIN_CELL_OVER_R_CAV * params.R_cav))
 
 
+def check_uptake(params: Parameters, uptake: bool) -> None:
+    """Refuse the uptake by sub-cavitation droplets for a law without its closed form."""
+    if uptake and not params.material.cell_uptake:
+        raise ValueError(
+            f"parameter uptake=True: the held-material closed form is the Breakage ramp's; "
+            f"pressure_law={params.material.name!r} has none (run with uptake=False)"
+        )
+
+
 def simulate_cell(
     params: Parameters,
     n: float,
@@ -105,11 +114,7 @@ def simulate_cell(
     allowed = material.threshold_error(P_cav)
     if allowed is not None:
         raise ValueError(f"parameter P_cav={P_cav!r} outside the allowed range {allowed}")
-    if uptake and not material.cell_uptake:
-        raise ValueError(
-            f"parameter uptake=True: the held-material closed form is the Breakage ramp's; "
-            f"pressure_law={material.name!r} has none (run with uptake=False)"
-        )
+    check_uptake(params, uptake)
     protocol = CoolingProtocol.from_parameters(params)
     t_end = protocol.t_final if t_end is None else float(t_end)
     if not (math.isfinite(t_end) and t_end > 0.0):

@@ -8,7 +8,12 @@ import pytest
 from elastocav import get_preset
 from elastocav.reduced import density_fast, simulate_cell, solve_density_dynamic
 from elastocav.reduced import fast as fast_module
-from elastocav.reduced.dynamics import compute_bdf_coefficients, solve_field_step
+from elastocav.reduced.dynamics import (
+    compute_bdf_coefficients,
+    compute_held_material,
+    make_held_material,
+    solve_field_step,
+)
 from elastocav.reduced.fast import compile_kernels, run_cell_fast
 from elastocav.reduced.grid import compute_faces, compute_shell_volumes
 from elastocav.theory.density import NoCavitationError
@@ -16,6 +21,8 @@ from elastocav.theory.density import NoCavitationError
 #: The standard path's numbers at the Fig. 3 and Fig. 2 Neo-Hookean sets (24 cells, rtol 1e-3),
 #: computed once per test session.
 _STANDARD: dict = {}
+#: The uptake constants of field_step when it runs without uptake (unused there).
+_NO_UPTAKE = np.zeros(8)
 
 
 def _standard(preset: str) -> tuple[float, float]:
@@ -71,12 +78,77 @@ def test_compiled_field_step_is_the_standard_one(held, bdf2):
         old = [fast_module._new_grid(R, L, n) for R in (R_n, R_m)]
         loss = fast_module.field_step(
             c_n, *old[0], c_m, *old[1], bdf2, R_new, L, c_b, dt, 1.0, a0, a1, a2, held,
-            0.0 if removed is None else removed, M_n, M_m, *out,
+            0.0 if removed is None else removed, M_n, M_m, *out, False, _NO_UPTAKE, c_n,
         )  # fmt: skip
         scale = float(np.dot(c_n, compute_shell_volumes(faces[R_n])))  # material in the field
         np.testing.assert_allclose(out[0], c_std, rtol=1e-11)
         np.testing.assert_allclose(out[1], faces[R_new], rtol=1e-13)  # exp vs pow: a few ulp
         assert loss == pytest.approx(loss_std, abs=1e-11 * scale)
+
+
+@pytest.mark.parametrize("held", [True, False], ids=["held", "dirichlet"])
+@pytest.mark.parametrize("bdf2", [True, False], ids=["bdf2", "euler"])
+def test_compiled_field_step_with_uptake_is_the_standard_one(held, bdf2):
+    """With the uptake by sub-cavitation droplets, field_step's Newton iterations are those of
+    solve_field_step(held=...): the same concentrations and loss, and _held is
+    compute_held_material's closed form (h and dh/dc).
+
+    The concentrations span the Breakage ramp (driving 0 to 1.5 times the highest threshold), so
+    h is nonlinear in c. Both Newton iterations stop at |dc| <= 1e-15 |c| and their linear
+    solves are round-off apart (test above), so c and the loss agree to the round-off of the
+    fluxes: 1e-11 as above; a wrong term of the Jacobian or of the contents moves c by more than
+    1e-6. _held evaluates compute_held_material's expressions in the same order: measured 4e-16
+    (h) and 7e-16 (dh/dc) relative over 2001 drivings on this ramp; tolerance 1e-12."""
+    compile_kernels()
+    params = get_preset("fig3_breakage")
+    kT, top = params.c_in_kT, params.material.thresholds().high
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        L, n, R_m, R_n, R_new, _, _, dt, (a0, a1, a2), M_n, M_m = _field_case(rng, held, bdf2)
+        c_sat = 0.9 * params.c0
+        c_n, c_m = (c_sat * np.exp(1.5 * top * rng.random(n) / kT) for _ in range(2))
+        w_n = c_n + compute_held_material(c_n, 1.01 * c_sat, params)[0]
+        w_m = c_m + compute_held_material(c_m, 1.02 * c_sat, params)[0]
+        faces = {R: compute_faces(R, L, n) for R in (R_m, R_n, R_new)}
+        history = ((w_n, faces[R_n]), (w_m, faces[R_m])) if bdf2 else ((w_n, faces[R_n]),)
+        c_b, removed = (0.0, 4.5 * R_new**3 * params.c_in) if held else (c_sat * 1.001, None)
+        c_std, loss_std = solve_field_step(
+            history,
+            faces[R_new],
+            c_b,
+            dt,
+            params.D,
+            (a0, a1, a2),
+            (M_n, M_m),
+            removed_to=removed,
+            held=make_held_material(params, c_sat),
+            c_guess=c_n,
+        )
+        out = (np.empty(n), np.empty(n + 1), np.empty(n))
+        old = [fast_module._new_grid(R, L, n) for R in (R_n, R_m)]
+        hp = np.array(
+            [
+                c_sat,
+                params.ell,
+                params.R_cav - params.ell,
+                kT,
+                params.material.thresholds().low,
+                top,
+                params.material.thresholds().width,
+                params.m * params.c_in * 4.0 * math.pi / 3.0,
+            ]
+        )
+        loss = fast_module.field_step(
+            w_n, *old[0], w_m, *old[1], bdf2, R_new, L, c_b, dt, params.D, a0, a1, a2, held,
+            0.0 if removed is None else removed, M_n, M_m, *out, True, hp, c_n,
+        )  # fmt: skip
+        scale = float(np.dot(w_n, compute_shell_volumes(faces[R_n])))
+        np.testing.assert_allclose(out[0], c_std, rtol=1e-11)
+        assert loss == pytest.approx(loss_std, abs=1e-11 * scale)
+        h, dh = compute_held_material(c_n, c_sat, params)
+        compiled = np.array([fast_module._held(c, hp) for c in c_n])
+        np.testing.assert_allclose(compiled[:, 0], h, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(compiled[:, 1], dh, rtol=1e-12, atol=1e-15)
 
 
 def test_field_step_runs_without_numba_to_the_same_numbers():
@@ -91,8 +163,8 @@ def test_field_step_runs_without_numba_to_the_same_numbers():
     args = (c_n, *old[0], c_m, *old[1], True, R_new, L, 0.9, dt, 1.0, a0, a1, a2, False, 0.0)
     compiled = (np.empty(n), np.empty(n + 1), np.empty(n))
     python = (np.empty(n), np.empty(n + 1), np.empty(n))
-    loss_c = fast_module.field_step(*args, M_n, M_m, *compiled)
-    loss_p = fast_module.field_step.py_func(*args, M_n, M_m, *python)
+    loss_c = fast_module.field_step(*args, M_n, M_m, *compiled, False, _NO_UPTAKE, c_n)
+    loss_p = fast_module.field_step.py_func(*args, M_n, M_m, *python, False, _NO_UPTAKE, c_n)
     assert loss_p == pytest.approx(loss_c, rel=1e-14)
     np.testing.assert_allclose(python[0], compiled[0], rtol=1e-14)
 
@@ -137,6 +209,30 @@ def test_fast_density_is_the_standard_one(preset):
     assert fast.R_final == pytest.approx(R_std, rel=2e-4)
     assert fast.R[-1] == fast.R_final and fast.times[-1] == pytest.approx(params.t_final)
     assert 1 <= fast.evaluations <= 10
+
+
+def test_fast_run_and_density_with_uptake_are_the_standard_ones():
+    """With the uptake (Fig. 3 Breakage set) the fast run takes the standard run's steps, and
+    density_fast(uptake=True) finds solve_density_dynamic(uptake=True)'s n: the same tolerances
+    and arguments as the two tests above (bench/cell_calibration.md measured the two paths side
+    by side at every ensemble point)."""
+    params = get_preset("fig3_breakage")
+    n_std = solve_density_dynamic(params, uptake=True)
+    std = simulate_cell(params, n_std, n_cells=24, rtol=1e-3, uptake=True)
+    fast = run_cell_fast(params, n_std, n_cells=24, rtol=1e-3, uptake=True)
+    assert (fast.steps, fast.rejected) == (std.steps, std.rejected)
+    assert fast.N_max == pytest.approx(std.N_max[-1], rel=1e-9)
+    np.testing.assert_allclose(fast.R, std.R, rtol=1e-7)
+    d = density_fast(params, uptake=True)
+    assert d.n == pytest.approx(n_std, rel=5e-4)
+    assert d.R_final == pytest.approx(float(std.R[-1]), rel=2e-4)
+    # the uptake matters here (it is not a no-op): n moves by more than the search's tolerance
+    assert abs(d.n / density_fast(params).n - 1.0) > 1e-3
+
+
+def test_fast_path_refuses_uptake_for_a_law_without_it():
+    with pytest.raises(ValueError, match="uptake=True"):
+        density_fast(get_preset("fig2_neo_hookean"), uptake=True)
 
 
 @pytest.mark.parametrize("start", [1e-9, 3e-6, 1e-4])
