@@ -18,6 +18,7 @@ Example (executed by ``tests/reduced/test_example.py``)::
     run.save("cell.h5")
 """
 
+from .calibrated import CELL_GEOMETRY_FACTOR, cell_density, predict_density_cell
 from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
 from .fast import FastDensity, density_fast
 from .generations import GenerationsResult, solve_generations
@@ -27,16 +28,19 @@ from .simulate import max_density, simulate_cell
 from .state import InnerBoundary
 
 __all__ = [
+    "CELL_GEOMETRY_FACTOR",
     "CellResult",
     "DensityDetails",
     "FastDensity",
     "GenerationsResult",
     "InnerBoundary",
     "SharingRule",
+    "cell_density",
     "compute_generation_volumes",
     "density_dynamic_details",
     "density_fast",
     "max_density",
+    "predict_density_cell",
     "simulate_cell",
     "solve_density_dynamic",
     "solve_generations",

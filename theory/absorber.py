@@ -150,6 +150,7 @@ __all__ = [
     "predict_density_absorber",
     "predict_density_free_growth",
     "predicted_polydispersity",
+    "prediction_at_densities",
     "solve_density_absorber",
     "solve_density_absorber_many",
 ]
@@ -767,6 +768,19 @@ def predict_density_absorber(
     R better out of sample: docs/beyond_si_theory.md).
     """
     densities = generation_densities(params, phi=phi, absorber=absorber, screened=screened)
+    return prediction_at_densities(params, densities, screened=screened, spread=spread)
+
+
+def prediction_at_densities(
+    params: Parameters, densities, *, screened: bool = False, spread: bool = True
+) -> DensityPrediction:
+    """The prediction that follows from the densities of a protocol's generations (cumulative,
+    1/um^3; one entry for a single rate): the final radius of Eqs. [A4]/[A4u] ([A5g] for several
+    generations), the SI's times at the final n and the polydispersity (``spread``: Eqs.
+    [A5e]-[A5p], else the constant of [A5]). ``screened`` as in :func:`predict_density_absorber`.
+    Shared by the models that find n by other means (``"cell"``, :mod:`elastocav.reduced.calibrated`).
+    """
+    densities = [float(x) for x in densities]
     n = densities[-1]
     t_cav = _first_cavitation_time(params)
     tb = t_cav if has_common_threshold(params) else float(t_bar(n, params))
