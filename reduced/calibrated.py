@@ -20,7 +20,8 @@ The model, in three parts:
   The cell's n is a fixed fraction of the 3D n,
   :math:`n = n_\mathrm{cell} / G` with G = :data:`CELL_GEOMETRY_FACTOR`, a pure number: it has no
   dimensionless group to depend on once the cell resolves the dynamics (the ratio of two ways of
-  packing the same drained volume). Evidence: on the 16 single-rate Breakage fit points, over
+  packing the same drained volume), capped at the bound min(m, n_thr) of the droplets whose
+  threshold the quench reaches (where the thresholds, not depletion, limit n). Evidence: on the 16 single-rate Breakage fit points, over
   three decades of n and the design's whole range of alpha, eta/m, E, R_cav and D, the residuals
   of one constant have chi^2/dof = 0.55 against the 3D standard errors (no trend left).
 * **[C3] What follows from n.** The final radius of the single-sink uptake [A4u] at this n (at the
@@ -44,6 +45,7 @@ from elastocav.theory.absorber import generation_densities, prediction_at_densit
 from elastocav.theory.density import (
     DensityPrediction,
     common_threshold_density,
+    density_upper_bound,
     has_common_threshold,
 )
 
@@ -97,7 +99,9 @@ def _prediction_from_cell(params: Parameters, n_cell: float, geometry_factor: fl
     if has_common_threshold(params):
         densities = [common_threshold_density(params)]
     else:
-        n = n_cell / geometry_factor
+        # no more than the droplets whose threshold the quench reaches: where the cell is
+        # limited by the thresholds rather than by depletion, no packing factor applies
+        n = min(n_cell / geometry_factor, density_upper_bound(params))
         densities = [n]
         if params.rate_changes:
             # the generations' shares from [A7] (free growth), scaled to this n

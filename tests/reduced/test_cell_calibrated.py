@@ -94,6 +94,17 @@ def test_the_uptake_is_what_moves_the_buffered_points():
     assert plain / _n_cell("br14") > 1.3
 
 
+def test_no_more_droplets_than_the_thresholds_allow():
+    """A handful of sites (the extremes matrix's corner m = 1e-7 1/um^3): the buffered cell is
+    threshold-limited (n_cell = 0.9999 m), and n_cell / G would exceed m; the model returns the
+    bound and says so."""
+    from elastocav.app.extremes import CORNERS
+
+    params = CORNERS["m=1e-7 (a handful)"]()
+    pred = predict_density_cell(params)
+    assert pred.n <= params.m and pred.threshold_limited
+
+
 def test_neo_hookean_gives_n_equal_m_and_bad_input_is_refused():
     params = get_preset("fig2_neo_hookean")
     assert predict_density_cell(params).n == pytest.approx(params.m, rel=1e-12)
