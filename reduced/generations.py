@@ -220,7 +220,7 @@ class _CellRuns:
             self.calls += 1
             if self._fast:
                 n = math.exp(log_n)
-                res = run_cell_fast(params, n, n_cells=n_cells, rtol=rtol)
+                res = run_cell_fast(params, n, n_cells=n_cells, rtol=rtol, uptake=uptake)
                 if res.stop_reason != "t_end reached":  # as simulate_cell's RunIncomplete
                     raise RunIncomplete(
                         f"cell run at n = {n:.6g} 1/um^3 stopped: {res.stop_reason} "
@@ -299,8 +299,9 @@ def solve_generations(
         fast: run the cells by the fast path (:func:`~elastocav.reduced.fast.run_cell_fast`,
             what the scene runner uses): the same model, step control and root searches, so the
             same generations to round-off of the cell runs (6e-11 measured), about 15x less CPU
-            time (``bench/bench_reduced.md``, "Generations"). Only the default inner boundary
-            (``InnerBoundary.MOVING``) without ``uptake``, the runs the fast path implements.
+            time (``bench/bench_reduced.md``, "Generations"); with ``uptake`` too (the fast path's
+            uptake: the same runs, 3.7e-11 measured at 8 cells, 15x). Only the default inner
+            boundary (``InnerBoundary.MOVING``), the one the fast path implements.
 
     Returns:
         A :class:`GenerationsResult`; for a single-rate protocol it has one generation whose density
@@ -311,10 +312,10 @@ def solve_generations(
     """
     start = time.perf_counter()
     _check(params, n_cells, rtol)
-    if fast and (inner is not InnerBoundary.MOVING or uptake):
+    if fast and inner is not InnerBoundary.MOVING:
         raise ValueError(
-            f"parameter fast=True with inner={inner.value!r}, uptake={uptake!r}: the fast path "
-            "runs the moving inner boundary without uptake only (use fast=False)"
+            f"parameter fast=True with inner={inner.value!r}: the fast path runs the moving inner "
+            "boundary only (use fast=False)"
         )
     if not isinstance(sharing, SharingRule):
         raise ValueError(f"parameter sharing={sharing!r}: must be a SharingRule member")

@@ -156,11 +156,43 @@ def test_the_fast_path_gives_the_standard_generations(double_quench):
         np.testing.assert_allclose(getattr(fast, name), getattr(std, name), rtol=1e-8, err_msg=name)
 
 
-def test_the_fast_path_refuses_the_options_it_does_not_run():
+def test_the_fast_path_refuses_the_inner_boundary_it_does_not_run():
     from elastocav.reduced import InnerBoundary
 
     params = get_preset("fig5_double_quench")
-    with pytest.raises(ValueError, match="fast path runs the moving inner boundary"):
-        solve_generations(params, **COARSE, uptake=True, fast=True)
-    with pytest.raises(ValueError, match="fast path runs the moving inner boundary"):
+    with pytest.raises(ValueError, match="fast path runs the moving inner boundary only"):
         solve_generations(params, **COARSE, inner=InnerBoundary.FIXED_AT_R_CAV, fast=True)
+
+
+def test_the_fast_cell_runs_of_the_generations_take_up_material_where_asked():
+    """With uptake the generations' fast cell runs are run_cell_fast(uptake=True): N(t), its
+    running maximum and t_cav of simulate_cell(uptake=True) to round-off (run_cell_fast's own
+    tolerance with uptake, tests/reduced/test_fast.py: 1e-9 for N_max and t_cav; measured here
+    to 1e-12), and distinguishable from the run without uptake (the held material depletes the
+    field a little more: N_max 1.5e-3 lower at this n, 1e6 times the agreement's tolerance)."""
+    from elastocav.reduced import InnerBoundary
+    from elastocav.reduced.generations import _CellRuns
+
+    params = get_preset("fig5_double_quench")
+    log_n = math.log(5e-6)
+    args = (params, 8, 3e-2, InnerBoundary.MOVING)
+    fast = _CellRuns(*args, True, fast=True).run(log_n)
+    std = _CellRuns(*args, True).run(log_n)
+    assert fast.t_cav == pytest.approx(std.t_cav, rel=1e-9)
+    np.testing.assert_allclose(fast.times, std.times, rtol=1e-9)
+    np.testing.assert_allclose(fast.N_max, std.N_max, rtol=1e-9)
+    without = _CellRuns(*args, False, fast=True).run(log_n)
+    assert abs(without.N_max[-1] / fast.N_max[-1] - 1) > 1e-4
+
+
+@pytest.mark.slow
+def test_the_fast_path_gives_the_standard_generations_with_uptake():
+    """As without uptake (above), measured 3.7e-11 at 8 cells (the standard path takes ~10 s)."""
+    params = get_preset("fig5_double_quench")
+    setting = {"n_cells": 8, "rtol": 3e-2, "uptake": True}
+    fast = solve_generations(params, **setting, fast=True)
+    std = solve_generations(params, **setting)
+    assert fast.n_generations == std.n_generations == 2
+    assert fast.evaluations == std.evaluations
+    for name in ("densities", "density_errors", "onset_times", "completion_times", "final_radii"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(std, name), rtol=1e-8, err_msg=name)
