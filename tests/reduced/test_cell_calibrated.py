@@ -7,7 +7,7 @@ target plus 2.5 of its relative standard error se (5.1-7.9 % at the test points)
 within the target plus the median |e| of pure sampling noise (0.674 median(se)); for R the
 standard error hypot(se(R), se(n)/3). Beyond that, the claim the model makes: its scatter about
 the 3D answers is the references' own sampling, so the chi-square of z = e/se over the test
-points stays below its 99 % quantile (20 dof: 37.6; measured 17.3 on the 19 threshold-law test
+points stays below its 99 % quantile (20 dof: 37.6; measured 16.7 on the 19 threshold-law test
 points and the Neo-Hookean one, where every model gives n = m).
 """
 
