@@ -192,7 +192,7 @@ def main(argv=None) -> int:
         s
         for s in (
             f"Measured {stamp} (load {load}); command `python bench/cell_calibration.py "
-            f"{' '.join(argv if argv is not None else sys.argv[1:])}`.",
+            f"{' '.join(argv if argv is not None else sys.argv[1:])}`.".replace(f"{ROOT}/", ""),
             fit_line + ". The tables use the module constant.",
             standard_table(points, cells),
             summary(rows),
