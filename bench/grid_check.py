@@ -20,7 +20,7 @@ from pathlib import Path
 
 from elastocav.ensemble import load_reference_ensemble
 from elastocav.paper_figures._tasks import simulate_density
-from elastocav.storage import write_json_atomic
+from elastocav.storage import dumps_json, write_json_atomic
 
 
 def main(argv=None) -> int:
@@ -67,7 +67,7 @@ def main(argv=None) -> int:
                     "shipped_R": shipped["mean_radius"],
                 }
                 results.append(row)
-                print(json.dumps(row), flush=True)
+                print(dumps_json(row, indent=None), flush=True)
                 write_json_atomic(args.out, results)
     return 0
 
