@@ -44,9 +44,11 @@ class SolverConfig:
     Fig. 3 scene the error estimate, not dt_max, sets 660 of 771 steps (200 um; dt_max only
     before t = 300 s), so removing it saves 6-9 % of the steps for twice the step error
     (docs/validation_solver.md, "Where the steps and the time go"), and recorded default results
-    and budget.minimum_steps stay valid; for slow quenches pass dt_max=1e9 together with
-    equilibrium_drift="c_sat" (with error_tolerance 3e-3 where 0.1 % matters; see
-    equilibrium_drift). With the background drift (the default since 2026-12-22) dt_max sets
+    and budget.minimum_steps stay valid. For slow quenches pass dt_max=1024 together with
+    long_step_time=1 (the Fig. 3 set at alpha = 1e-6: 1657 steps and 8.1e-5 um against the
+    default's 7961 and 2.5e-4; not the default because it takes more steps on the Fig. 3 boxes
+    of 200 um and more: docs/validation_solver.md, "Long steps"); dt_max=1e9 with the plain
+    rule (the advice before) is not controlled there (5.1e-2 um at tol 1e-2). With the background drift (the default since 2026-12-22) dt_max sets
     most of the Fig. 3 scene's steps after the cavitation window (100 um: 457 steps, 104 with
     dt_max unbounded) and keeps the slow quench accurate (docs/validation_solver.md, "Fewer
     steps")."""
@@ -93,10 +95,24 @@ class SolverConfig:
     them follows the cavitated droplets' c_eq. Measured (bench/bench_validation.md, "Fewer
     steps"; reference tol 1e-4 or 3e-4): Fig. 3 scene 100 um 576 -> 457 steps, rms error of the
     cavitated radii 6.6e-3 -> 2.5e-3 um; 200 um (h 4) 773 -> 546 steps, 3.5e-3 -> 1.9e-3 um; the
-    slow quench (alpha = 1e-6, dt_max 2 s) the same 7961 steps and 2.47e-4 um either way. Keep
-    ``"c_sat"`` for slow quenches with dt_max unbounded: there the background term's error is not
-    controlled by the estimate (1.9e-2 um at tol 1e-2, 2.1e-2 at tol 3e-3, against c_sat's
-    8.1e-3 and 1.3e-3)."""
+    slow quench (alpha = 1e-6, dt_max 2 s) the same 7961 steps and 2.47e-4 um either way. With
+    dt_max unbounded and the plain step rule the background term's error is poorly controlled on
+    slow quenches (5.1e-2 / 2.0e-2 um at tol 1e-2 / 3e-3, against c_sat's 8.1e-3 / 9.3e-4; its
+    stiff intact droplets run into a 2-cycle with their background's rate at steps of ~5 s and
+    more); use long_step_time there (docs/validation_solver.md, "Long steps")."""
+
+    long_step_time: float | None = None
+    """etd2: tau (s) beyond which a step must meet a tighter error bound, error_tolerance x
+    (tau/dt)^2 for a step dt > tau; None: error_tolerance at any dt (the rule before). Meant for
+    dt_max >> tau: the embedded estimate does not see the error that steps longer than a few s
+    make with the background drift (the drift's rate is a secant over the last step, and stiff
+    intact droplets then run into a 2-cycle whose amplitude the tolerance holds, the cavitated
+    droplets' error accumulating over the long steps; docs/validation_solver.md, "Long steps").
+    Measured (bench/bench_validation.md, "Long steps"; dt_max = 1024 s, tau = 1 s, tol 1e-2):
+    slow quench (Fig. 3 set at alpha = 1e-6, 100 um) 1657 steps, 8.1e-5 um against the
+    default's 7961 and 2.5e-4; Fig. 3 100 um 376 steps, 2.46e-3 um against 457 and 2.47e-3;
+    but Fig. 3 200 um 610 steps against 544 (it judges the late 1-2 s steps more strictly),
+    hence not the default."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
@@ -125,6 +141,13 @@ class SolverConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"parameter {name}={v!r} outside the allowed range: finite > 0")
+        tau = self.long_step_time
+        if tau is not None and not (
+            isinstance(tau, (int, float, np.floating)) and math.isfinite(tau) and tau > 0
+        ):
+            raise ValueError(
+                f"parameter long_step_time={tau!r} outside the allowed range: None or finite > 0"
+            )
         if not isinstance(self.far_field_correction, (bool, np.bool_)):
             raise ValueError(
                 f"parameter far_field_correction={self.far_field_correction!r}: need True or False"

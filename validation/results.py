@@ -100,6 +100,7 @@ class SimulationResult(Result):
         "box.length": "um",
         "box.spacing": "um",
         "config.dt_max": "s",
+        "config.long_step_time": "s",
         "config.dt_initial": "s",
         "config.growth_tolerance": "1",
         "config.error_tolerance": "1",

@@ -355,6 +355,13 @@ class ExplicitEulerStepper(Stepper):
         return dt
 
 
+#: etd2 accepts a step of at most min(1e-9 dt_max, this) s whatever its error (the rejections
+#: must end). It was 1e-9 dt_max alone: 2e-9 s at dt_max = 2 s, but 1 s at dt_max = 1e9 (the
+#: old advice for slow quenches), where every step <= 1 s was then accepted unchecked: the
+#: slow quench (Fig. 3 set at alpha = 1e-6, 100 um) at tol 1e-4 took 1335 steps, fewer than at
+#: tol 1e-3 (docs/validation_solver.md, "Long steps"). Unchanged for dt_max <= 2 s.
+_DT_FLOOR_S = 2e-9
+
 _LADDER = 8  # fast dt snaps to dt_max * 2^(-k/8): caches of propagators and self-sums hit
 
 
@@ -490,7 +497,25 @@ class ExponentialRosenbrockStepper(Stepper):
     :math:`\Delta t\,|k_1 + k_2|/2` of every droplet; a step is accepted when the largest,
     relative to 3 V (i.e. to R), is at most ``error_tolerance``, else retried with a smaller
     dt. The next step is 0.9 (tol/err)^(1/2) times this one, within [0.2, 2], at most dt_max,
-    snapped to the ladder dt_max 2^(-k/8) (cached transforms).
+    snapped to the ladder dt_max 2^(-k/8) (cached transforms). A step of at most
+    min(1e-9 dt_max, 2e-9 s) is accepted whatever its error (``_DT_FLOOR_S``).
+
+    Long steps (``SolverConfig.long_step_time`` = tau; docs/validation_solver.md, "Long
+    steps"). With dt_max >> 2 s the estimate misses error that grows faster with dt than it
+    does: f_t cancels from k_1 + k_2 for a stiff droplet, and the background drift's rate is the
+    secant of b over the last step once dt exceeds the far-field filter time 3 m2/D (2-4 s for
+    the narrow kernels at h = 4-5 um); at steps of ~5 s and more, stiff intact droplets (k dt
+    ~ 200-1000) then fall into a 2-cycle with their background's rate (R 0.1205 <-> 0.1207 um
+    at every step for 9000 s of the slow quench at dt ~ 9 s; smooth at dt = 2 s), whose
+    amplitude the plain tolerance holds, and the cavitated droplets' error accumulates over the
+    long steps of the late quench (where the slow quench's error is made: measured by capping
+    dt in one phase at a time). A step dt > tau is therefore accepted only if its estimate is
+    at most tol (tau/dt)^2: with the estimate ~ dt^2 a step grows beyond tau as
+    (tol/err(tau))^(1/4), not ^(1/2), and the next step is chosen to meet that bound
+    (:meth:`_step_factor`). This is a calibrated rule, not an estimate of the missed error:
+    tau = 0.5 / 1 / 2 s and the power 2 (3 tried) were measured on the Fig. 3 100 um scene and
+    the slow quench (bench/bench_validation.md, "Long steps"). Steps up to tau are judged as
+    before.
     """
 
     integrator = Integrator.ETD2
@@ -724,11 +749,25 @@ class ExponentialRosenbrockStepper(Stepper):
         shift = (total - increment.astype(np.float64, copy=False).sum()) / increment.size
         return add_uniform(field, increment, shift, out)
 
+    def _threshold(self, dt: float) -> float:
+        """The largest accepted error of a step dt: ``error_tolerance``, times (tau/dt)^2 for a
+        step longer than tau = ``long_step_time`` (see the class docstring, "Long steps")."""
+        tol, tau = self.config.error_tolerance, self.config.long_step_time
+        return tol if tau is None or dt <= tau else tol * (tau / dt) ** 2
+
+    def _step_factor(self, err: float, dt: float) -> float:
+        """rho: the step rho dt whose error (~ dt^2, as the estimate's) meets
+        :meth:`_threshold` -- (tol/err)^(1/2) up to tau, (tol tau^2/(err dt^2))^(1/4) beyond."""
+        tol, tau = self.config.error_tolerance, self.config.long_step_time
+        rho = math.sqrt(tol / err)
+        if tau is None or rho * dt <= tau:
+            return rho
+        return max(tau / dt, (tol * (tau / dt) ** 2 / err) ** 0.25)
+
     def _advance(self, state, dt):
-        tol = self.config.error_tolerance
         while True:
             field, V, q, err = self._try(state, dt)
-            if err <= tol or dt <= 1e-9 * self.config.dt_max:
+            if err <= self._threshold(dt) or dt <= min(1e-9 * self.config.dt_max, _DT_FLOOR_S):
                 self.error_last = err
                 # the next step starts from field: reuse its modes (the mean, mode 0, is dropped)
                 field_new, spec, self.ramp = self._attempt
@@ -736,7 +775,9 @@ class ExponentialRosenbrockStepper(Stepper):
                 self._modes = (field_new, spec)
                 return field, V, q, dt
             # rejected: retry with the step the error asks for (at most half of this one)
-            smaller = snap_to_ladder(dt * max(0.2, 0.9 * math.sqrt(tol / err)), self.config.dt_max)
+            smaller = snap_to_ladder(
+                dt * max(0.2, 0.9 * self._step_factor(err, dt)), self.config.dt_max
+            )
             dt = self._proposal = min(smaller, 0.5 * dt)
 
     def _propose(self, state):
@@ -744,7 +785,7 @@ class ExponentialRosenbrockStepper(Stepper):
         if self.dt_last is None or self.error_last is None:
             return snap_to_ladder(min(cfg.dt_initial, cfg.dt_max), cfg.dt_max)
         factor = min(
-            2.0, max(0.2, 0.9 * math.sqrt(cfg.error_tolerance / max(self.error_last, 1e-300)))
+            2.0, max(0.2, 0.9 * self._step_factor(max(self.error_last, 1e-300), self.dt_prev))
         )
         dt = self.dt_prev * factor
         if self.dt_prev < self.dt_last:  # the loop shortened the step to land on a time
