@@ -356,6 +356,37 @@ _LOC_NO_FT = {"locate": _V_CAV, "drift": _no_drift}
 _LOC_READ = {"locate": _V_CAV, "drift": _read_drift}
 #: (name, config, patches) of part 3 on the Fig. 3 scene
 _C_SAT = {"equilibrium_drift": "c_sat"}  # etd2's f_t through c_sat alone (default before)
+_LONG = 1024.0  # dt_max of the long-step rows: 2^9 x 2 s, so dt keeps the 2 s ladder's rungs
+
+
+def _long(tau=1.0, tol=1e-2, **kw):
+    """etd2 with dt_max 1024 s and steps longer than tau judged against tol (tau/dt)^2
+    (``SolverConfig.long_step_time``)."""
+    return SolverConfig(dt_max=_LONG, long_step_time=tau, error_tolerance=tol, **kw)
+
+
+#: (name, config, patches): the long-step rule against the plain one at the same dt_max, both
+#: scenes (docs/validation_solver.md, "Long steps")
+LONG_ROWS = [
+    ("dt_max 1024 s, tol 1e-2 (no long-step rule)", SolverConfig(dt_max=_LONG), {}),
+    (
+        "dt_max 1024 s, tol 3e-3 (no long-step rule)",
+        SolverConfig(dt_max=_LONG, error_tolerance=3e-3),
+        {},
+    ),
+    (
+        "dt_max 1024 s, tol 1e-3 (no long-step rule)",
+        SolverConfig(dt_max=_LONG, error_tolerance=1e-3),
+        {},
+    ),
+    ("long steps tau 1 s, dt_max 1024 s, tol 3e-2", _long(tol=3e-2), {}),
+    ("long steps tau 1 s, dt_max 1024 s, tol 1e-2", _long(), {}),
+    ("long steps tau 1 s, dt_max 1024 s, tol 3e-3", _long(tol=3e-3), {}),
+    ("long steps tau 1 s, dt_max 1024 s, tol 1e-3", _long(tol=1e-3), {}),
+    ("long steps tau 0.5 s, dt_max 1024 s, tol 1e-2", _long(tau=0.5), {}),
+    ("long steps tau 2 s, dt_max 1024 s, tol 1e-2", _long(tau=2.0), {}),
+    ("long steps tau 1 s, f_t through c_sat, tol 1e-2", _long(**_C_SAT), {}),
+]
 WP_ROWS = [
     ("default: tol 1e-2, dt_max 2 s", SolverConfig(), {}),
     ("f_t through c_sat (default before), tol 1e-2", SolverConfig(**_C_SAT), {}),
@@ -418,6 +449,7 @@ WP_ROWS = [
     ("located + f_t with read drift, fixed dt 2 s", _fixed(2.0), _LOC_READ),
     ("located + f_t with read drift, fixed dt 1 s", _fixed(1.0), _LOC_READ),
     ("located + f_t with read drift, fixed dt 0.5 s", _fixed(0.5), _LOC_READ),
+    *LONG_ROWS,
 ]
 #: part 3 on the slow quench (alpha = 1e-6, the scene etd2's f_t was introduced for)
 WP_SLOW_ROWS = [
@@ -448,6 +480,7 @@ WP_SLOW_ROWS = [
         SolverConfig(dt_max=_FREE, error_tolerance=3e-3),
         {"drift": _read_drift},
     ),
+    *LONG_ROWS,
 ]
 
 

@@ -3,7 +3,8 @@
 Each version is an interpreter with that version's ``elastocav`` installed (a venv of another
 checkout: ``git worktree add /tmp/old main && cd /tmp/old && python -m venv
 --system-site-packages .venv && .venv/bin/pip install --no-deps -e .``), optionally with a
-``SolverConfig`` string field (``PYTHON:field_dtype=float32``). For every box of ``--sizes`` (Fig. 3
+``SolverConfig`` field (``PYTHON:field_dtype=float32``, ``PYTHON:dt_max=1024,long_step_time=1``:
+values that parse as JSON numbers are numbers). For every box of ``--sizes`` (Fig. 3
 Breakage set, seed 1, h = 4 um at 200 um and 5 um above, as in bench_validation.py) each version
 runs ``--reps`` times, the versions interleaved (A B A B ...), each run in a fresh process after a
 warm-up that loads numba's compiled kernels; boxes in ``--steps`` stop after that many steps (the
@@ -53,6 +54,7 @@ np.save(out, res.final_radii)
 d = res.diagnostics
 print(dumps_json({"wall_s": wall, "cpu_s": cpu, "steps": d["steps"], "t": d["t"],
                   "cavitated": int((res.final_radii > P.R_cav).sum()),
+                  "mean_R_cavitated": float(res.final_radii[res.final_radii > P.R_cav].mean()),
                   "conservation": d["conservation_error"],
                   "rss_GiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}))
 """
@@ -64,7 +66,10 @@ def _version(spec: str):
     overrides = {}
     for item in filter(None, config.split(",")):
         key, _, value = item.partition("=")
-        overrides[key] = value
+        try:  # numbers (dt_max=1024) as numbers, names (field_dtype=float32) as strings
+            overrides[key] = json.loads(value)
+        except json.JSONDecodeError:
+            overrides[key] = value
     return label, python, overrides
 
 
@@ -74,13 +79,16 @@ def main(argv=None) -> int:
     ap.add_argument("--sizes", nargs="+", type=float, default=[200.0])
     ap.add_argument("--steps", nargs="*", default=[], help="L:STEPS, e.g. 1000:20")
     ap.add_argument("--reps", type=int, default=2)
+    ap.add_argument(
+        "--grid-spacing", type=float, default=None, help="h in um (default 4 up to 200 um, else 5)"
+    )
     args = ap.parse_args(argv)
     versions = [_version(v) for v in args.versions]
     steps = {float(s.split(":")[0]): int(s.split(":")[1]) for s in args.steps}
     tmp = Path(tempfile.mkdtemp())
     rows = []
     for L in args.sizes:
-        h = 4.0 if L <= 200 else 5.0
+        h = args.grid_spacing or (4.0 if L <= 200 else 5.0)
         n = steps.get(L, 0)
         runs = {label: [] for label, _, _ in versions}
         for _ in range(args.reps):
@@ -114,6 +122,7 @@ def main(argv=None) -> int:
                     "best_wall_s": min(r["wall_s"] for r in rs),
                     "steps": rs[-1]["steps"],
                     "cavitated": rs[-1]["cavitated"],
+                    "mean_R_cavitated": rs[-1]["mean_R_cavitated"],
                     "conservation": rs[-1]["conservation"],
                     "rss_GiB": rs[-1]["rss_GiB"],
                     "loads": [r["load"] for r in rs],
@@ -121,9 +130,9 @@ def main(argv=None) -> int:
                 }
             )
     print(
-        "\n| L (um) | h | version | steps | CPU per run (s) | wall per run (s) | best CPU x first | ms/step (best CPU) | cavitated | max abs dR vs first (um) | conservation | peak RSS (GiB) | load (1/5/15 min) |"
+        "\n| L (um) | h | version | steps | CPU per run (s) | wall per run (s) | best CPU x first | ms/step (best CPU) | cavitated | <R> cavitated (um) | max abs dR vs first (um) | conservation | peak RSS (GiB) | load (1/5/15 min) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         first = next(x for x in rows if x["L_um"] == r["L_um"])
         cpu = " / ".join(f"{c:.2f}" for c in r["cpu_s"])
@@ -131,7 +140,7 @@ def main(argv=None) -> int:
         print(
             f"| {r['L_um']:g} | {r['h_um']:g} | {r['version']} | {r['steps']} | {cpu} | {wall} | "
             f"{r['best_cpu_s'] / first['best_cpu_s']:.2f} | {1e3 * r['best_cpu_s'] / r['steps']:.1f} | "
-            f"{r['cavitated']} | {r['max_dR_vs_first_um']:.1e} | {r['conservation']:.1e} | "
+            f"{r['cavitated']} | {r['mean_R_cavitated']:.5f} | {r['max_dR_vs_first_um']:.1e} | {r['conservation']:.1e} | "
             f"{r['rss_GiB']:.2f} | {r['loads'][0]} ... {r['loads'][-1]} |"
         )
     return 0
