@@ -119,7 +119,7 @@ def test_the_long_step_rule_keeps_long_steps_accurate_on_stiff_droplets():
     from dt = 0.078 s: the background drift's order ~2.5 of test_convergence.py). Measured: plain
     rule 57 steps, 7.5e-4 um; long-step rule (tau 1 s) 123 steps, 5.5e-5 um; at tol 1e-3 288
     steps, 2.8e-5 um (the default, dt_max 2 s: 235 steps, 4.0e-6). Bounds: the rule at least 5x
-    more accurate than the plain rule (13.6x measured; a rule that did nothing fails), and
+    more accurate than the plain rule (13.5x measured; a rule that did nothing fails), and
     tightening the tolerance 10x buys at least a factor 1.25 (2x measured)."""
     ref = stiff_run(SolverConfig(error_tolerance=10.0, dt_max=0.3125, dt_initial=0.3125))
     assert np.all((ref.final_radii > 0.4) & (ref.final_radii < 0.7))  # intact, on the ramp
