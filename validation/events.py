@@ -31,6 +31,15 @@ class NucleationEvent:
     def times(self) -> np.ndarray:
         return self._times[self.problem.initial_count :]
 
+    def memory(self) -> dict:
+        """What :meth:`apply` changes, for the loop to undo an interrupted step (a checkpoint
+        needs none of it: a resumed run rebuilds ``pending`` from its time)."""
+        return {"pending": self.pending}
+
+    def restore(self, memory: dict) -> None:
+        """Inverse of :meth:`memory`."""
+        self.pending = memory["pending"]
+
     @property
     def nucleated(self) -> int:
         """Droplets nucleated so far."""

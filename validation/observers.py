@@ -101,11 +101,18 @@ class ProgressObserver(Observer):
         self._shown = state.t
 
     def finish(self, state, stats, stop_reason):
-        self._bar.close()
+        if self._bar is not None:  # None: interrupted before start() was done
+            self._bar.close()
 
 
 class Recorder(Observer):
-    """Radii at ``save_times`` and field snapshots at ``field_times`` (the loop lands on them)."""
+    """Radii at ``save_times`` and field snapshots at ``field_times`` (the loop lands on them).
+
+    A record is one (time, values) pair appended in one call, so an interrupt cannot leave a time
+    without its values; recording is idempotent (a time is recorded once), and ``finish`` after
+    an interrupt records the last state if the interrupt skipped it (the checkpoint written then
+    must hold every record up to its state: a resumed run does not go back to that time).
+    """
 
     def __init__(self, save_times, field_times, t_end: float):
         save_times = np.asarray(save_times, dtype=float)
@@ -113,15 +120,29 @@ class Recorder(Observer):
         super().__init__(every_steps=1, times=np.concatenate([save_times, field_times]))
         self.save_times, self.field_times = save_times, field_times
         self._atol = 1e-9 * max(1.0, t_end)
-        self.times_recorded: list[float] = []
-        self.radii: list[np.ndarray] = []
-        self.field_times_recorded: list[float] = []
-        self.fields: list[np.ndarray] = []
+        self._radii: list[tuple[float, np.ndarray]] = []
+        self._fields: list[tuple[float, np.ndarray]] = []
+
+    @property
+    def times_recorded(self) -> list[float]:
+        return [t for t, _ in self._radii]
+
+    @property
+    def radii(self) -> list[np.ndarray]:
+        return [r for _, r in self._radii]
+
+    @property
+    def field_times_recorded(self) -> list[float]:
+        return [t for t, _ in self._fields]
+
+    @property
+    def fields(self) -> list[np.ndarray]:
+        return [f for _, f in self._fields]
 
     def restore(self, result: SimulationResult) -> None:
         """Continue the records of a checkpointed result."""
-        self.times_recorded, self.radii = list(result.times), list(result.radii)
-        self.field_times_recorded, self.fields = list(result.field_times), list(result.fields)
+        self._radii = list(zip(result.times, result.radii, strict=True))
+        self._fields = list(zip(result.field_times, result.fields, strict=True))
 
     def start(self, state, stats):
         if stats.steps == 0:
@@ -130,13 +151,15 @@ class Recorder(Observer):
     def observe(self, state, stats):
         t = state.t
         hit = np.isclose(self.save_times, t, rtol=0, atol=self._atol)
-        if np.any(hit) and (not self.times_recorded or t > self.times_recorded[-1]):
-            self.times_recorded.append(t)
-            self.radii.append(sphere_radius(state.volumes))
+        if np.any(hit) and (not self._radii or t > self._radii[-1][0]):
+            self._radii.append((t, sphere_radius(state.volumes)))
         hit = np.isclose(self.field_times, t, rtol=0, atol=self._atol)
-        if np.any(hit) and (not self.field_times_recorded or t > self.field_times_recorded[-1]):
-            self.field_times_recorded.append(t)
-            self.fields.append(state.field.copy())
+        if np.any(hit) and (not self._fields or t > self._fields[-1][0]):
+            self._fields.append((t, state.field.copy()))
+
+    def finish(self, state, stats, stop_reason):
+        if stop_reason == "interrupted":
+            self.observe(state, stats)
 
 
 class Checkpointer(Observer):

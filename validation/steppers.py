@@ -533,12 +533,14 @@ class ExponentialRosenbrockStepper(Stepper):
         self._step_cache: dict = {}  # wide groups: (id(a_x), tau) -> (a_x, G1, G2)
         self._static_steps: dict = {}  # the same for the static (narrow) kernels
         self._modes: tuple = (None, None)  # (field, modes of field - mean) of the last step
+        self._restored_modes: np.ndarray | None = None  # of the field the next step starts from
         self._attempt: tuple = (None, None)
         self._buffers: dict[str, np.ndarray] = {}  # grid-sized work arrays (_buffer)
 
     def memory(self) -> dict:
         # the modes of the last field too, so that a resumed run repeats the same arithmetic
-        modes = self._modes[1]
+        # (restored ones not yet used: a run interrupted again before its first step keeps them)
+        modes = self._modes[1] if self._restored_modes is None else self._restored_modes
         r0, r1 = self.ramp if self.ramp is not None else (None, None)
         return {
             **super().memory(),
@@ -551,12 +553,14 @@ class ExponentialRosenbrockStepper(Stepper):
     def restore(self, memory: dict) -> None:
         super().restore(memory)
         self.error_last = memory.get("error_last")
-        self._restored_modes = memory.get("modes")
+        # modes of whichever field the memory belongs to; those of a later step are void (the
+        # loop restores the memory of the last completed step when an interrupt lands in a step)
+        self._modes, self._restored_modes = (None, None), memory.get("modes")
         r0, r1 = memory.get("ramp_start"), memory.get("ramp_end")
         self.ramp = None if r0 is None or r1 is None else (r0, r1)
 
     def advance(self, state, dt):
-        restored = getattr(self, "_restored_modes", None)
+        restored = self._restored_modes
         if restored is not None:  # the first step after a resume starts from the saved field
             self._modes, self._restored_modes = (state.field, restored), None
         return super().advance(state, dt)
@@ -565,7 +569,7 @@ class ExponentialRosenbrockStepper(Stepper):
         super().restart()
         self.error_last = None
         self.ramp = None  # the new droplet has no sink history
-        self._modes = (None, None)  # a nucleation changed the field
+        self._modes, self._restored_modes = (None, None), None  # a nucleation changed the field
 
     def _rates(self, field, V, t, dt, ramp=None, window=None, first=False):
         """``(f, k, groups, ex)``: q / c_in at theta = 0, the droplets' stiffness, their kernels,
