@@ -73,12 +73,12 @@ def fit_geometry_factor(points, cells) -> tuple[float, float, float, int]:
 
 def errors(points, cells, G) -> list[dict]:
     """Per point: the model's prediction at G and the other models', against the 3D answer."""
-    from elastocav.reduced.calibrated import _prediction_from_cell
     from elastocav.theory import predict_density
+    from elastocav.theory.cell import prediction_from_cell
 
     rows = []
     for p in points:
-        pred = _prediction_from_cell(p.params, cells[p.id]["n_cell"], G)
+        pred = prediction_from_cell(p.params, cells[p.id]["n_cell"], G)
         se_R = math.hypot(p.R_mean_se / p.R_mean, p.n_se / 3.0)
         row = {
             "id": p.id,

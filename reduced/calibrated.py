@@ -41,24 +41,13 @@ from __future__ import annotations
 import math
 
 from elastocav.parameters import Parameters
-from elastocav.theory.absorber import generation_densities, prediction_at_densities
-from elastocav.theory.density import (
-    DensityPrediction,
-    common_threshold_density,
-    density_upper_bound,
-    has_common_threshold,
-)
+from elastocav.theory.cell import CELL_GEOMETRY_FACTOR, prediction_from_cell
+from elastocav.theory.density import DensityPrediction, has_common_threshold
 
 from .density import DEFAULT_N_CELLS, DEFAULT_RTOL
 from .fast import density_fast
 
-__all__ = ["CELL_GEOMETRY_FACTOR", "cell_density", "predict_density_cell"]
-
-#: G of [C2]: n_cell / n_3D, the buffered cell's density (24 cells, rtol 1e-3, fast path) over the
-#: 3D density. Fitted (least squares of log n_cell/n_3D weighted by the 3D standard errors) on the
-#: 16 single-rate Breakage FIT points of the reference ensemble in periodic boxes (batch 4, file of
-#: 2026-12-22): 0.843 +- 0.014, chi^2/dof 0.55; ``python bench/cell_calibration.py``.
-CELL_GEOMETRY_FACTOR = 0.843
+__all__ = ["CELL_GEOMETRY_FACTOR", "cell_density", "predict_density_cell", "prediction_from_cell"]
 
 
 def cell_density(
@@ -88,23 +77,7 @@ def predict_density_cell(
             f"parameter geometry_factor={geometry_factor!r} outside the allowed range (0, 1]"
         )
     if has_common_threshold(params):
-        return _prediction_from_cell(params, math.nan, geometry_factor)
-    return _prediction_from_cell(
+        return prediction_from_cell(params, math.nan, geometry_factor)
+    return prediction_from_cell(
         params, cell_density(params, n_cells=n_cells, rtol=rtol), geometry_factor
     )
-
-
-def _prediction_from_cell(params: Parameters, n_cell: float, geometry_factor: float):
-    """[C2]-[C3] from the buffered cell's density (unused for a law with one threshold)."""
-    if has_common_threshold(params):
-        densities = [common_threshold_density(params)]
-    else:
-        # no more than the droplets whose threshold the quench reaches: where the cell is
-        # limited by the thresholds rather than by depletion, no packing factor applies
-        n = min(n_cell / geometry_factor, density_upper_bound(params))
-        densities = [n]
-        if params.rate_changes:
-            # the generations' shares from [A7] (free growth), scaled to this n
-            split = generation_densities(params, absorber="free_growth", screened=False)
-            densities = [x * n / split[-1] for x in split]
-    return prediction_at_densities(params, densities, screened=False, spread=True)

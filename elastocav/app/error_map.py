@@ -103,9 +103,11 @@ from elastocav.ensemble import ReferenceEnsemble, load_reference_ensemble
 from elastocav.parameters import Parameters, PressureLaw
 from elastocav.storage import dumps_json, write_json_atomic
 from elastocav.theory import DENSITY_MODELS, predict_density
+from elastocav.theory.cell import prediction_from_cell
 
 __all__ = [
     "CELL_PREDICTIONS",
+    "CELL_UPTAKE_PREDICTIONS",
     "MODEL_KEYS",
     "OBSERVABLES",
     "PREDICTED_OBSERVABLES",
@@ -115,6 +117,7 @@ __all__ = [
     "LeaveOneOut",
     "NotPredictedError",
     "cell_model_predictions",
+    "cell_uptake_predictions",
     "code_fingerprint",
     "coordinates",
     "fit_hyperparameters",
@@ -143,6 +146,7 @@ PREDICTED_OBSERVABLES = {
     "theory:si": frozenset({"density", "final_radius"}),
     "theory:absorber": frozenset(OBSERVABLES),
     "theory:free_growth": frozenset(OBSERVABLES),
+    "theory:cell": frozenset(OBSERVABLES),  # [C3]: free_growth's [A5e]-[A5p] at its n
     "reduced": frozenset({"density", "final_radius"}),
 }
 
@@ -150,7 +154,9 @@ PREDICTED_OBSERVABLES = {
 #: (``free_growth`` fits none in n, but shares [A5]'s polydispersity and [A7]'s phi with
 #: ``absorber``, and its form was chosen after the large-gap test points had been studied; its
 #: polydispersity's one constant, s_env of Eq. [A5e], was fitted on all 20 fit points.)
-CALIBRATED_MODELS = frozenset({"theory:absorber", "theory:free_growth"})
+#: ``cell``'s G was fitted on the 16 single-rate Breakage fit points (and its polydispersity is
+#: free_growth's).
+CALIBRATED_MODELS = frozenset({"theory:absorber", "theory:free_growth", "theory:cell"})
 #: (model, observable) -> the kinds of fit points its constant was fitted on, where that is not
 #: every fit point: the other fit points are out of sample for it and the map takes them too.
 #: ``absorber``'s polydispersity is the constant POLYDISPERSITY = 0.076, the median of the 16
@@ -703,6 +709,8 @@ class _PredictionCache:
 
 #: The cell model's predictions at the design points (module docstring), package data.
 CELL_PREDICTIONS = "data/cell_fast_predictions.json"
+#: The buffered cell's n_cell at the design points (density model ``"cell"``), package data.
+CELL_UPTAKE_PREDICTIONS = "data/cell_uptake_predictions.json"
 
 
 @functools.lru_cache(maxsize=1)
@@ -716,6 +724,31 @@ def cell_model_predictions() -> dict[str, dict]:
     return dict(json.loads(text)["points"])
 
 
+@functools.lru_cache(maxsize=1)
+def cell_uptake_predictions() -> dict[str, dict]:
+    """Point id -> ``{"params", "n_cell", ...}`` from :data:`CELL_UPTAKE_PREDICTIONS` (written by
+    ``python bench/cell_calibration.py --write``); empty without the file."""
+    try:
+        text = resources.files("elastocav").joinpath(CELL_UPTAKE_PREDICTIONS).read_text()
+    except FileNotFoundError:  # pragma: no cover - the file is package data
+        return {}
+    return dict(json.loads(text)["points"])
+
+
+def _predict_cell(point) -> dict:
+    """Model ``"cell"`` at a design point from its stored n_cell ([C2]-[C3] of
+    :func:`elastocav.theory.cell.prediction_from_cell`: no cell run, no numba); {} where the file
+    holds no n_cell for these parameters (``python bench/cell_calibration.py --write``)."""
+    stored = cell_uptake_predictions().get(point.id)
+    if stored is None or stored.get("params") != params_key(point.params):
+        return {}
+    n_cell = stored.get("n_cell")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pred = prediction_from_cell(point.params, math.nan if n_cell is None else float(n_cell))
+    return {"n": pred.n, "R_mean": pred.R_final, "polydispersity": pred.polydispersity}
+
+
 def _predict(model: str, point) -> dict:
     """A model's n, R_mean and (where it predicts one) polydispersity at a design point ({}: no
     answer)."""
@@ -724,6 +757,8 @@ def _predict(model: str, point) -> dict:
         if fast is not None and fast["params"] == params_key(point.params):
             return {k: fast[k] for k in ("n", "R_mean") if k in fast}
         return point.predictions.get("reduced", {})
+    if model == "theory:cell":
+        return _predict_cell(point)
     name = model.split(":", 1)[1]
     try:
         with warnings.catch_warnings():
