@@ -3,8 +3,9 @@
 Three models, from cheap to expensive:
 
 * ``theory`` -- the SI's analytic theory (:mod:`elastocav.theory`): density and final radius, and
-  the polydispersity with the density models that predict it (``free_growth``: Eqs. [A5e]-[A5p];
-  ``absorber``: the constant of its Eq. [A5]; not the SI theory ``si``);
+  the polydispersity with the density models that predict it (``free_growth`` and ``cell``:
+  Eqs. [A5e]-[A5p]; ``absorber``: the constant of its Eq. [A5]; not the SI theory ``si``); the
+  density model ``cell`` runs the cell model with uptake for its n (tens to hundreds of ms);
 * ``reduced`` -- the radial cell model (:mod:`elastocav.reduced`): density, final radius, growth
   curve of the cavitated droplets, generations of multi-rate protocols;
 * ``3d`` -- the many-droplet solver (:mod:`elastocav.validation`): everything, spatial statistics
@@ -235,12 +236,17 @@ _DENSITY_MODEL_NAMES = {
     "absorber": "the SI self-consistency around the grown absorber, docs/beyond_si_theory.md",
     "free_growth": "the SI self-consistency around the freely grown absorber, "
     "docs/beyond_si_theory.md",
+    "cell": "the cell model with the sub-cavitation droplets' uptake over one geometric constant "
+    "G, docs/beyond_si_theory.md",
 }
 _DENSITY_MODEL_ORIGINS = {
     "absorber": "a closure of the SI theory calibrated on the fit points of the 3D reference "
     "ensemble; its error map is built on the test points only (out of sample)",
     "free_growth": "a closure of the SI theory without a fitted constant in n (the final radius "
     "shares the absorber model's calibration); its error map is built on the test points only",
+    "cell": "one radial cell with the uptake of the droplets that have not cavitated, its n "
+    "divided by a packing constant G fitted on the fit points of the 3D reference ensemble (the "
+    "cells of random droplets are not spheres); its error map is built on the test points only",
 }
 
 
@@ -333,10 +339,12 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
 
 
 #: Costs (s) below this are not told apart by :func:`choose_model`: one timing of a call of a
-#: few milliseconds on a loaded machine does not order two such models (the density models take
-#: 2-9 ms, bench/bench_absorber.md, and their rows in elastocav/data/tradeoff.json are single
-#: timings), and 10 ms is issue 11's cost target for a fast model. Among them the most accurate
-#: is chosen.
+#: few milliseconds on a loaded machine does not order two such models (the analytic density
+#: models take 2-9 ms, bench/bench_absorber.md, and their rows in elastocav/data/tradeoff.json are
+#: single timings), and 10 ms is issue 11's cost target for a fast model. Among them the most
+#: accurate is chosen. The density model ``"cell"`` runs the cell model's fast path with uptake
+#: (50-200 ms per call, and the first call of a process loads numba's kernels, about a second):
+#: above this, so the runner takes it only where no cheaper setting meets the target.
 INDISTINGUISHABLE_COST = 0.01
 
 
