@@ -262,6 +262,7 @@ FAST_MODELS = {
     "theory:si": "SI theory",
     "theory:absorber": "absorber",
     "theory:free_growth": "free growth (new)",
+    "theory:cell": "cell + uptake / G",
     "reduced": "cell model",
 }
 
@@ -447,11 +448,18 @@ def plot_predicted_vs_3d(ensemble, error_map, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.6), constrained_layout=True)
-    markers = {"theory:si": "o", "theory:absorber": "D", "theory:free_growth": "^", "reduced": "s"}
+    markers = {
+        "theory:si": "o",
+        "theory:absorber": "D",
+        "theory:free_growth": "^",
+        "theory:cell": "v",
+        "reduced": "s",
+    }
     colors = {
         "theory:si": "C0",
         "theory:absorber": "C2",
         "theory:free_growth": "C3",
+        "theory:cell": "C4",
         "reduced": "C1",
     }
     for ax, obs, name, unit in (
@@ -607,10 +615,11 @@ def _timed_cell_model(params, n_cells: int, rtol: float):
     return result, float(np.median(times))
 
 
-def _refresh_reduced_rows(payload: dict) -> list[dict]:
+def _refresh_reduced_rows(payload: dict, retime: bool = True) -> list[dict]:
     """The cell-model rows recomputed with the runner's fast path against the stored 3D
-    references (density and final radius; milliseconds), re-timed (a stored time is the standard
-    path's, seconds). The growth-curve error needs the 3D runs' mean R(t), which the file does not
+    references (density and final radius; milliseconds); with ``retime`` re-timed, else a stored
+    row keeps its time (the fast path's since 2026-12-22, measured on a quiet core; a refresh on
+    a loaded one would move the runner's choice between the cell model and the theory by load). The growth-curve error needs the 3D runs' mean R(t), which the file does not
     keep: it stays the stored one, whose curve the fast path reproduces (the same method at a
     density within 1e-4, bench/bench_reduced.md)."""
     stored = {
@@ -631,6 +640,8 @@ def _refresh_reduced_rows(payload: dict) -> list[dict]:
             old = stored.get((ref["set"], dumps_json(setting, sort_keys=True)))
             if old is not None and "growth_curve" in old["errors"]:
                 errors["growth_curve"] = old["errors"]["growth_curve"]
+            if old is not None and not retime:  # as the theory rows: the stored time stays
+                wall = old["wall_time"]
             rows.append(
                 {
                     "set": ref["set"],
@@ -660,7 +671,7 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
         if r["model"] == "theory"
     }
     per_set = [r for r in payload["per_set"] if r["model"] not in ("theory", "reduced")]
-    per_set += _refresh_reduced_rows(payload)
+    per_set += _refresh_reduced_rows(payload, retime=retime)
     for ref in payload["reference"]:
         params = get_preset(ref["set"])
         for density_model in DENSITY_MODELS:
@@ -687,8 +698,11 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
         "per_set": per_set,
         "rows": combine(per_set),
         "theory_rows_updated": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-        + " by python bench/tradeoff.py --ensemble-only (and the cell-model rows, fast path, "
-        f"re-timed at load {os.getloadavg()[0]:.1f})",
+        + " by python bench/tradeoff.py --ensemble-only"
+        + (" --retime" if retime else "")
+        + " (the cell-model rows' errors too, fast path; rows without a stored time"
+        + (", and with --retime every row," if retime else "")
+        + f" timed at load {os.getloadavg()[0]:.1f})",
     }
 
 
