@@ -17,8 +17,9 @@ and accuracies, which model it picks:
 For each scene it also records the expected worst error (over n and R) of the absorber theory and
 of the cell model at the mapped setting (24 cells, rtol 1e-3; the other settings only add the
 table's difference to it). The same scenes asking for the polydispersity std R/<R> (no box: the
-density models that predict it, ``absorber``'s constant and ``free_growth``; the SI theory and the
-cell model predict none) give the second table, with the expected error of each of the two. No
+density models that predict it, ``absorber``'s constant, ``free_growth`` and ``cell``; the SI
+theory and the cell model without uptake predict none) give the second table, with the expected
+error of each. No
 model runs: this is the runner's choice, not a measurement.
 
     python bench/runner_menu.py [--points 256] [--write]
@@ -41,7 +42,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from elastocav import get_preset
-from elastocav.app.error_map import default_error_map, group_of
+from elastocav.app.error_map import default_error_map, group_of, predicts
 from elastocav.app.runner import (
     _MAPPED_REDUCED_SETTING,
     Model,
@@ -116,7 +117,7 @@ def polydispersity_section(scenes, table, error_map) -> list[str]:
     theory = {
         r["setting"]["density_model"]: r
         for r in table.settings(Model.THEORY)
-        if r["setting"].get("density_model") in ("absorber", "free_growth")
+        if predicts(f"theory:{r['setting'].get('density_model')}", "polydispersity")
     }
     base = parse_scene({"observables": [o.value for o in POLYDISPERSITY]})
     picks: dict[tuple[str, float], Counter] = {}
@@ -137,9 +138,10 @@ def polydispersity_section(scenes, table, error_map) -> list[str]:
         "## Scenes asking for the polydispersity",
         "",
         "The same scenes asking for the polydispersity std R/<R> alone, no 3D box. Candidates: "
-        "the density models that predict it (`absorber`: its constant 0.076; `free_growth`: Eqs. "
-        "[A5e]-[A5p]); the SI theory and the cell model predict none and are never picked. Counts "
-        "of the model `choose_model` picks:",
+        "the density models that predict it (`absorber`: its constant 0.076; `free_growth` and "
+        "`cell`: Eqs. [A5e]-[A5p], each at its own n); the SI theory and the cell model without "
+        "uptake (`reduced`) predict none and are never picked. Counts of the model "
+        "`choose_model` picks:",
         "",
         *pick_table(picks, counts, models),
     ]
