@@ -475,3 +475,36 @@ def test_the_declared_observables_are_what_the_models_return():
                     continue
             assert (pred.polydispersity is not None) == declared, (name, point.id)
     assert not predicts("reduced", "polydispersity")  # one droplet per cell: no size spread
+
+
+def test_the_cell_density_models_map_reads_the_stored_buffered_cell():
+    """Density model "cell" is mapped from elastocav/data/cell_uptake_predictions.json (n_cell
+    of the buffered cell per design point, matched by the hash of its parameters), through
+    elastocav.theory.cell.prediction_from_cell, so that building the map runs no cell model (a
+    theory run loads neither elastocav.reduced nor numba: tests/test_runner.py). A replaced
+    ensemble fails here until the file is regenerated. The map's prediction is
+    predict_density(model="cell")'s: the same [C2]-[C3] on the same n_cell, recomputed here at a
+    Breakage and a multi-rate point by the fast path (deterministic: equal to the bit on this
+    machine; 5e-4 allows another platform's libm to move the root search's stop within its
+    1e-4 in log n, as for the cell model above, 20x below the model's out-of-sample errors)."""
+    from elastocav.app.error_map import cell_uptake_predictions, params_key
+    from elastocav.theory import predict_density
+
+    ensemble = load_reference_ensemble()
+    stored = cell_uptake_predictions()
+    command = "python bench/cell_calibration.py --write"
+    for point in ensemble:
+        assert point.id in stored, f"{point.id}: no n_cell; run {command}"
+        assert stored[point.id]["params"] == params_key(point.params), (
+            f"{point.id}: n_cell is for other parameters; run {command}"
+        )
+    error_map = ErrorMap(ensemble, models=("theory:cell",))
+    kriging = error_map.kriging("theory:cell", "density")
+    assert len(kriging.y) == len(ensemble.select(split="test", kind="breakage"))  # out of sample
+    for point_id in ("br28", "multi_fig5_double"):
+        point = ensemble.point(point_id)
+        live = predict_density(point.params, model="cell")
+        mapped = error_map._prediction("theory:cell", point)
+        assert mapped["n"] == pytest.approx(live.n, rel=5e-4)
+        assert mapped["R_mean"] == pytest.approx(live.R_final, rel=5e-4)
+        assert mapped["polydispersity"] == pytest.approx(live.polydispersity, rel=5e-4)

@@ -351,8 +351,8 @@ def _polydispersity_scene(accuracy, box=None):
 
 def test_a_polydispersity_scene_runs_the_3d_solver_or_the_best_fast_model():
     """The runner picks by the error map's polydispersity error (the density models that predict
-    one: absorber's constant, free_growth's Eqs. [A5e]-[A5p]); the SI theory is never chosen for
-    it. At a tight 5 %: the fast models' expected errors on the default scene (Fig. 2 Breakage)
+    one: absorber's constant, free_growth's and cell's Eqs. [A5e]-[A5p]); the SI theory is never
+    chosen for it. At a tight 5 %: the fast models' expected errors on the default scene (Fig. 2 Breakage)
     exceed 5 % (checked below: the map's signal s is 0.12-0.15 in log sigma over its 18 Breakage
     test points, bench/tradeoff.md), while the 3D solver in a 1 mm box does not (the table's scatter of one 200 um run,
     13 %, times (200/1000)^1.5, plus its systematic 0.5 %): the 3D solver. Without a box the
@@ -368,7 +368,7 @@ def test_a_polydispersity_scene_runs_the_3d_solver_or_the_best_fast_model():
         for r in table.settings(Model.THEORY)
         if r["setting"]["density_model"] != "si"
     }
-    assert set(fast) == {"absorber", "free_growth"} and min(fast.values()) > 0.05
+    assert set(fast) == {"absorber", "free_growth", "cell"} and min(fast.values()) > 0.05
     choice = choose_model(_polydispersity_scene(0.05, box=1000), table, error_map=error_map)
     assert choice.model is Model.FULL_3D and choice.meets_target
     choice = choose_model(_polydispersity_scene(0.05), table, error_map=error_map)
