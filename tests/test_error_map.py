@@ -355,6 +355,17 @@ def test_prediction_cache_gives_the_same_map(tmp_path, monkeypatch):
     )
 
 
+def _assert_covers(stored: dict, ensemble, command: str) -> None:
+    """A stored-predictions file holds every design point, for the point's parameters."""
+    from elastocav.app.error_map import params_key
+
+    for point in ensemble:
+        assert point.id in stored, f"{point.id}: no stored prediction; run {command}"
+        assert stored[point.id]["params"] == params_key(point.params), (
+            f"{point.id}: the prediction is for other parameters; run {command}"
+        )
+
+
 def test_the_cell_models_map_describes_the_runners_fast_path():
     """The map takes the cell model's n and R at every shipped design point from
     elastocav/data/cell_fast_predictions.json, i.e. from the path the runner runs
@@ -367,17 +378,14 @@ def test_the_cell_models_map_describes_the_runners_fast_path():
     platform's libm to move the root search's stopping point within its tolerance (1e-4 in
     log n, tests/reduced/test_fast.py), and is still 40x below the cell model's discretisation
     error, which a change of the model would move."""
-    from elastocav.app.error_map import cell_model_predictions, params_key
+    from elastocav.app.error_map import cell_model_predictions
     from elastocav.reduced import density_fast
 
     ensemble = load_reference_ensemble()
     stored = cell_model_predictions()
-    command = "python bench/bench_reduced.py --fast --predictions-only --write"
-    for point in ensemble:
-        assert point.id in stored, f"{point.id}: no fast-path prediction; run {command}"
-        assert stored[point.id]["params"] == params_key(point.params), (
-            f"{point.id}: the prediction is for other parameters; run {command}"
-        )
+    _assert_covers(
+        stored, ensemble, "python bench/bench_reduced.py --fast --predictions-only --write"
+    )
     error_map = ErrorMap(ensemble, models=("reduced",))
     for obs, name in (("density", "n"), ("final_radius", "R_mean")):
         errors = error_map.design_errors["reduced", obs]
@@ -487,17 +495,11 @@ def test_the_cell_density_models_map_reads_the_stored_buffered_cell():
     Breakage and a multi-rate point by the fast path (deterministic: equal to the bit on this
     machine; 5e-4 allows another platform's libm to move the root search's stop within its
     1e-4 in log n, as for the cell model above, 20x below the model's out-of-sample errors)."""
-    from elastocav.app.error_map import cell_uptake_predictions, params_key
+    from elastocav.app.error_map import cell_uptake_predictions
     from elastocav.theory import predict_density
 
     ensemble = load_reference_ensemble()
-    stored = cell_uptake_predictions()
-    command = "python bench/cell_calibration.py --write"
-    for point in ensemble:
-        assert point.id in stored, f"{point.id}: no n_cell; run {command}"
-        assert stored[point.id]["params"] == params_key(point.params), (
-            f"{point.id}: n_cell is for other parameters; run {command}"
-        )
+    _assert_covers(cell_uptake_predictions(), ensemble, "python bench/cell_calibration.py --write")
     error_map = ErrorMap(ensemble, models=("theory:cell",))
     kriging = error_map.kriging("theory:cell", "density")
     assert len(kriging.y) == len(ensemble.select(split="test", kind="breakage"))  # out of sample
