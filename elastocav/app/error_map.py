@@ -56,7 +56,11 @@ instead of at the two Breakage sets it was once measured on.
 
 The map is built from the shipped ensemble, each (group, model, observable) when first asked for;
 the predictions of the density models of :data:`elastocav.theory.DENSITY_MODELS` are recomputed at
-the design points with today's code. The cell model's are those of the runner's fast path
+the design points with today's code, but for ``"cell"``: its n_cell (a run of the buffered cell)
+is read from ``elastocav/data/cell_uptake_predictions.json`` (:func:`cell_uptake_predictions`,
+matched by the parameters' hash; ``python bench/cell_calibration.py --write`` regenerates it) and
+the rest computed by :func:`elastocav.theory.cell.prediction_from_cell`, so that no cell model
+runs here. The cell model's are those of the runner's fast path
 (:func:`elastocav.reduced.density_fast`) stored in ``elastocav/data/cell_fast_predictions.json``
 (:func:`cell_model_predictions`; ``python bench/bench_reduced.py --fast --predictions-only
 --write`` regenerates it for a new ensemble in seconds), matched to a design point by the hash of
