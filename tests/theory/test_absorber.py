@@ -96,8 +96,8 @@ def test_final_volume_below_the_paper_estimate():
 
 
 def test_unknown_model_names_the_allowed_ones():
-    with pytest.raises(ValueError, match=r"model='cell'.*si, absorber"):
-        predict_density(Parameters(), model="cell")
+    with pytest.raises(ValueError, match=r"model='lattice'.*si, absorber"):
+        predict_density(Parameters(), model="lattice")
     assert DENSITY_MODELS[0] == "si" and "absorber" in DENSITY_MODELS
 
 
