@@ -111,8 +111,9 @@ def run(args: argparse.Namespace) -> int:
         ("material in cavitated droplets", f"{prediction.material_fraction:.3f}", "of c0"),
     ]
     if prediction.polydispersity is not None:
-        # free_growth predicts it (Eqs. A5e-A5p); absorber carries the constant its Eq. A5 assumes
-        how = "Eq. A5p" if args.density_model == "free_growth" else "assumed"
+        # free_growth and cell predict it (Eqs. A5e-A5p); absorber carries the constant its Eq. A5
+        # assumes
+        how = "Eq. A5p" if args.density_model in ("free_growth", "cell") else "assumed"
         rows.append((f"polydispersity std R/<R> ({how})", f"{prediction.polydispersity:.3f}", "1"))
     title = "SI theory" if args.density_model == "si" else f"density model {args.density_model!r}"
     print(
