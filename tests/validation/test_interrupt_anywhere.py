@@ -169,7 +169,7 @@ def test_an_interrupt_at_any_line_of_a_nucleation_step_leaves_the_uninterrupted_
     traced, tmp_path
 ):
     """Every line from the accepted attempt of the first nucleation step to the next step's
-    start (~100 interrupts, ~10 s; the other marks in the slow test below)."""
+    start (125 interrupts, 13.6 s at load 2; the other marks in the slow test below)."""
     full, log = traced
     assert full.diagnostics["nucleated"] == 13 and full.diagnostics["steps"] == 129
     ks = window(log, "nucleation")
@@ -181,9 +181,14 @@ def test_an_interrupt_at_any_line_of_a_nucleation_step_leaves_the_uninterrupted_
 @pytest.mark.slow
 def test_an_interrupt_anywhere_in_the_run_leaves_the_uninterrupted_checkpoint(traced, tmp_path):
     """The rejection and save-time windows line by line, and every 500th line of the whole run
-    (~330 interrupts; 97 s at load 4 on the shared machine)."""
+    (328 interrupts; 42 s at load 0.6 on the shared machine)."""
     _, log = traced
-    ks = sorted({*window(log, "rejection"), *window(log, "save time"), *range(1, len(log), 500)})
+    # the loop's try block (an interrupt before it or in the observers' finish propagates: no
+    # step has begun, or the run is over and its checkpoint being written)
+    start = log.index(("for obs in observers:", "run_time_loop"))  # its first line
+    end = next(i for i, (src, _) in enumerate(log) if src.startswith('if stop_reason == "inter'))
+    every = range(start + 1, end + 1, 500)  # (Lines counts from 1)
+    ks = sorted({*window(log, "rejection"), *window(log, "save time"), *every})
     assert len(check_interrupts(ks, log, tmp_path)) > 100
 
 

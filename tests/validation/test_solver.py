@@ -264,6 +264,8 @@ def test_ctrl_c_keeps_the_last_state_and_can_resume(tmp_path, error):
     resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
     # 1e-12: resuming repeats the uninterrupted arithmetic from the last completed step
     np.testing.assert_allclose(resumed.radii, full.radii, rtol=1e-12)
+    # in fact bit for bit, wherever in the step the interrupt lands (test_interrupt_anywhere.py)
+    np.testing.assert_array_equal(resumed.radii, full.radii)
 
 
 def test_a_system_error_that_is_not_an_interrupt_propagates():
