@@ -1,4 +1,4 @@
-r"""Fast path of the cell model's density and final radius (issue 11: <= 50 ms per density).
+r"""Fast path of the cell model's density and final radius (issue 11: milliseconds per density).
 
 The same model and the same numerical method as :func:`~elastocav.reduced.simulate_cell` and
 :func:`~elastocav.reduced.solve_density_dynamic` (moving inner boundary, droplet held by the mesh
@@ -12,13 +12,23 @@ uses, or with it, ``uptake=True``, which the density model ``"cell"`` takes,
   the grid, the shell volumes, the tridiagonal factorisation (Thomas; the matrix is an M-matrix,
   so no pivoting is needed) and the step of iterative refinement inside it;
 * the time loop and the secant iterations on the droplet radius are those of
-  :mod:`~elastocav.reduced.loop` and :mod:`~elastocav.reduced.stepper`, written without the
-  observers and state objects (the law's pressures, Eq. [Phi_eq] and the crossing count,
-  Eq. [Cummulative_distribution], are asked of the material as there);
+  :mod:`~elastocav.reduced.loop` and :mod:`~elastocav.reduced.stepper`, compiled too
+  (:func:`_run_kernel`, :func:`_step_kernel`), without the observers and state objects: a cell
+  run is one call. The law's pressure on the droplet (Eq. [Phi_eq]) is the kernel's formula of
+  the Breakage or the Neo-Hookean law (:func:`_pressure`; another law raises ValueError and runs
+  on the standard path), the crossing count (Eq. [Cummulative_distribution]) that of uniform
+  thresholds (:func:`_crossings`). Until 2026-12-22 the loop and the secant ran in Python and
+  took two thirds of a density's time; compiled, every one of 82 densities (the ensemble and
+  the Fig. 2/3 sets, with and without the uptake) takes the same steps, rejections and runs,
+  with n and R within 2e-8, and the median time fell from 83 to 9.6 ms, the worst from 198 to
+  32 ms (the same script before and after the change, on the same machine at load 2, with the
+  Newton start below; ``bench/bench_reduced.md`` has the fast path against the standard one,
+  side by side);
 * with the uptake, the field step's nonlinear system (the cells hold c + h(c), h the closed form
   of :func:`~elastocav.reduced.dynamics.compute_held_material`, compiled as :func:`_held`) is
   solved by the same Newton iterations as
-  :func:`~elastocav.reduced.dynamics._solve_with_uptake`, inside the kernel;
+  :func:`~elastocav.reduced.dynamics._solve_with_uptake`, inside the kernel, started at the
+  old level for a step's first secant iterate and at the last iterate's field for the others;
 * the secant on the droplet radius starts at the radius extrapolated from the last steps (the
   time loop's error predictor) with the last step's secant slope, instead of at the old radius:
   it stops at the same tolerance, so R changes only in the last bits, with a quarter fewer field
@@ -45,7 +55,6 @@ the reference ensemble and the Fig. 2/3 sets (``bench/bench_reduced.md``).
 
 from __future__ import annotations
 
-import bisect
 import math
 import time
 from dataclasses import dataclass
@@ -55,13 +64,13 @@ from scipy.optimize import brentq
 
 from elastocav.errors import RunInterrupted
 from elastocav.geometry import FOUR_PI_OVER_3, cell_radius
-from elastocav.materials import Material, UniformThresholds
+from elastocav.materials import Breakage, Material, NeoHookean, UniformThresholds
 from elastocav.parameters import Parameters
 from elastocav.progress import progress_bar
 from elastocav.protocols import CoolingProtocol
 
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
-from .dynamics import _NEWTON_MAX, compute_bdf_coefficients, compute_crossings
+from .dynamics import _NEWTON_MAX
 from .loop import _MAX_GROWTH
 from .simulate import check_uptake, max_density
 
@@ -77,6 +86,10 @@ _KERNELS = (
     "field_step",
     "_crossings",
     "_relative_deviation",
+    "_pressure",
+    "_step_kernel",
+    "_c_sat_at",
+    "_run_kernel",
 )
 _COMPILED: list[bool] = []
 
@@ -119,6 +132,11 @@ def _warm_up() -> None:
                     0.0, held, 4.0, 1.0, 0.0, *out, uptake, hp, c,
                 )  # fmt: skip
     _contents(c, hp, out[0])
+    from elastocav.presets import get_preset  # a run of the first second of a quench
+
+    params = get_preset("fig3_breakage")
+    constants = _run_constants(params, CoolingProtocol.from_parameters(params), True)
+    _run_kernel(8, 20.0, 1.0, 1e-2, *constants, _MAX_GROWTH)
     _crossings(c, volumes, 1.0, 1.0, 1.0, 0.0, 1.0)
     _relative_deviation(c, c, c, c, 1.0, 0.0, 0.0, 2)
 
@@ -382,6 +400,123 @@ def _crossings(c, volumes, c_sat, c_in_kT, m, low, width):
     return total
 
 
+#: The laws whose pressures :func:`_pressure` evaluates (:func:`_run_constants`).
+_LAW_BREAKAGE, _LAW_NEO_HOOKEAN = 0, 1
+
+
+def _pressure(law, R, cavitated, k0, k1, k2, k3):
+    """The law's pressure on the cell's droplet: ``intact_pressure`` before cavitation,
+    ``broken_pressure`` after, at the lowest threshold (the arithmetic of
+    :func:`~elastocav.materials.breakage_ramp` and
+    :func:`~elastocav.materials.neo_hookean_pressure`). Breakage: (k0, k1, k2, k3) = (ell, R_cav,
+    P_cav, P_inf); Neo-Hookean: (E, ell_i, -, -)."""
+    if law == _LAW_BREAKAGE:
+        if cavitated:
+            return k3
+        return k2 * (max(R, k0) - k0) / (k1 - k0)
+    x = k1 / max(R, np.finfo(np.float64).tiny)
+    if x > 1.0:
+        return 0.0
+    return k0 * (5.0 / 6.0 - 2.0 * x / 3.0 - x**4 / 6.0)
+
+
+def _step_kernel(
+    c, faces_n, vol_n, M_n, c_m, faces_m, vol_m, M_m, bdf2, a0, a1, a2, dt, L, D, uptake,
+    hp_n, hp_m, hp, cavitated, R_cav, R_guess, slope, law, k0, k1, k2, k3, c_sat, kT, vol, tol_c,
+    first_slope, w_n, w_m, c_new, faces_new, vol_new,
+):  # fmt: skip
+    """One step of the cell's droplet and field: :class:`~elastocav.reduced.stepper.CellStepper`'s
+    step (moving inner boundary, held droplet) with the law's pressure :func:`_pressure`.
+
+    The droplet's radius solves the step's residual by secant iterations on :func:`field_step`
+    (held: Eq. [Phi_eq]'s c_eq(R) minus the first cell's c; cavitated: the droplet's volume
+    minus its content) to the stepper's tolerances. They start at ``R_guess`` (the extrapolation
+    of the last radii to the new time) instead of the old radius, with the last step's secant
+    slope: the iterations stop at the same tolerance, so this changes R only in the last bits,
+    and it saves about a third of the field solves.
+
+    ``c``, ``c_m``: the last two levels' concentrations (``c_m`` used when ``bdf2``); with
+    ``uptake`` their contents c + h are formed into ``w_n``, ``w_m`` at the levels' own held
+    constants ``hp_n``, ``hp_m`` (else ``w_n``, ``w_m`` are ``c``, ``c_m``). ``slope``: the last
+    step's secant slope (NaN: none; then ``first_slope``, the stepper's first guess where the
+    droplet is held). ``tol_c``: the held droplet's tolerance on c_eq - c_0. Writes the new
+    level into ``c_new``, ``faces_new``, ``vol_new``.
+
+    Returns (status, R, M, slope): status 0 accepted; 1 refused, the iterations did not
+    converge (the slope memory is then reset: NaN); 2 the held droplet passes ``R_cav`` (it
+    cavitates); 3 refused, a pivot vanished (the memory is kept: the standard stepper's
+    FloatingPointError leaves it); M the droplet's content; the slope for the next step (NaN:
+    none).
+    """
+    n = c.size
+    if uptake:
+        for i in range(n):
+            w_n[i] = c[i] + _held(c[i], hp_n)[0]
+        if bdf2:
+            for i in range(n):
+                w_m[i] = c_m[i] + _held(c_m[i], hp_m)[0]
+    if not cavitated:
+        tol = tol_c
+        if slope != slope:
+            slope = first_slope
+    else:
+        tol = M_n
+        for i in range(n):
+            tol += w_n[i] * vol_n[i]
+        tol *= 1e-14
+        if slope != slope or slope == 0.0:
+            slope = vol * 3.0 * R_guess**2
+    # the secant iterations (CellStepper._secant), the first at R_guess
+    R0 = R1 = R_guess
+    g0 = 0.0
+    loss = 0.0
+    new_slope = math.nan
+    for it in range(59):  # the first residual and 58 iterations, as CellStepper._secant
+        R = R0 if it == 0 else R1
+        # Newton's start with the uptake: the old level, then the last iterate's field (R moves
+        # little between iterates: 2.6 Newton iterations per field step instead of 3.5, at the
+        # Fig. 3 set; the same root to round-off, 4e-12 in n)
+        guess = c if it == 0 else c_new
+        if cavitated:
+            c_b = c_sat * math.exp(_pressure(law, R, True, k0, k1, k2, k3) / kT)
+            loss = field_step(
+                w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, c_b, dt, D, a0, a1, a2,
+                False, 0.0, 0.0, 0.0, c_new, faces_new, vol_new, uptake, hp, guess,
+            )  # fmt: skip
+            if loss != loss:  # a vanishing pivot
+                return 3, R, 0.0, math.nan
+            g = vol * R**3 - (loss - a1 * M_n - a2 * M_m) / a0
+        else:
+            loss = field_step(
+                w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, 0.0, dt, D, a0, a1, a2,
+                True, vol * R**3, M_n, M_m, c_new, faces_new, vol_new, uptake, hp, guess,
+            )  # fmt: skip
+            if loss != loss:  # a vanishing pivot
+                return 3, R, 0.0, math.nan
+            g = c_sat * math.exp(_pressure(law, R, False, k0, k1, k2, k3) / kT) - c_new[0]
+        if it == 0:
+            g0 = g
+            if abs(g0) <= tol:
+                break
+            R1 = max(R0 - g0 / slope, 0.5 * R0)
+            continue
+        if abs(g) <= tol or abs(R1 - R0) <= 1e-15 * R1:
+            break
+        if g == g0:
+            return 1, R, 0.0, math.nan
+        new_slope = (g - g0) / (R1 - R0)
+        R2 = R1 - g / new_slope
+        if not (math.isfinite(R2) and R2 > 0.0):
+            return 1, R, 0.0, math.nan
+        R0, g0 = R1, g
+        R1 = R2
+    else:
+        return 1, R, 0.0, math.nan
+    if not cavitated and R > R_cav:
+        return 2, R, 0.0, new_slope
+    return 0, R, (loss - a1 * M_n - a2 * M_m) / a0, new_slope
+
+
 @dataclass(frozen=True)
 class FastCellRun:
     """What :func:`run_cell_fast` keeps of one cell run (a :class:`~elastocav.reduced.CellResult`
@@ -411,194 +546,225 @@ class FastCellRun:
     stop_reason: str
 
 
-class _Cell:
-    """The stepper of :class:`~elastocav.reduced.stepper.CellStepper` (held, moving; with or
-    without ``uptake``) on plain tuples ``(t, c, R, M)``."""
-
-    def __init__(
-        self,
-        params: Parameters,
-        protocol: CoolingProtocol,
-        L: float,
-        n_cells: int,
-        uptake: bool = False,
-    ):
-        self.p = params
-        self.uptake = bool(uptake)
-        # the held material's constants (_held), c_sat in slot 0 set per level
-        held = params.material.thresholds()
-        self._hp = np.array(
-            [
-                0.0,
-                params.ell,
-                params.R_cav - params.ell,
-                params.c_in_kT,
-                held.low,
-                held.high,
-                held.width,
-                params.m * params.c_in * FOUR_PI_OVER_3,
-            ]
+def _run_constants(params: Parameters, protocol: CoolingProtocol, uptake: bool) -> tuple:
+    """The arguments of :func:`_run_kernel` after (n_cells, L, t_end, rtol) that depend only on
+    the parameters: the law's code and constants (:func:`_pressure`), the thresholds of the
+    crossing count, the held material's constants (:func:`_held`, c_sat in slot 0 set per
+    level) and the protocol's breakpoints. Raises ValueError for a law the kernels do not know
+    (the standard path, :func:`~elastocav.reduced.solve_density_dynamic`, runs any law)."""
+    p, material = params, params.material
+    P_cav = float(material.default_threshold())
+    if type(material) is Breakage:
+        law = (_LAW_BREAKAGE, p.ell, p.R_cav, P_cav, p.P_inf)
+    elif type(material) is NeoHookean:
+        law = (_LAW_NEO_HOOKEAN, p.E, P_cav, 0.0, 0.0)
+    else:
+        raise ValueError(
+            f"the fast path of the cell model runs the Breakage and Neo-Hookean laws, not "
+            f"{material.title}: use elastocav.reduced.solve_density_dynamic"
         )
-        self.material = params.material
-        self.protocol = protocol
-        self.L = L
-        self.n_cells = n_cells
-        self.P_cav = self.material.default_threshold()
-        self.P_top = float(self.material.growth_pressure(self.P_cav))
-        self.vol = FOUR_PI_OVER_3 * params.c_in
-        self.kT = params.c_in_kT
-        self._intact = self.material.intact_pressure
-        self._broken = self.material.broken_pressure
-        times, values = protocol.breakpoints
-        self._times, self._values = times.tolist(), values.tolist()
-        # the crossing count compiled where the law's CDF is the uniform one of the base class
-        thresholds = self.material.growth_thresholds()
-        self.uniform = type(self.material).threshold_cdf is Material.threshold_cdf and isinstance(
-            thresholds, UniformThresholds
-        )
-        self.thresholds = thresholds
-        #: last secant slopes of the held and the cavitated droplet's residual (None: not yet)
-        self.slopes = [None, None]
-
-    def c_sat(self, t: float) -> float:
-        """c_sat(t) of the protocol (piecewise linear between its breakpoints, constant outside)."""
-        times, values = self._times, self._values
-        if t <= times[0]:
-            return values[0]
-        if t >= times[-1]:
-            return values[-1]
-        k = bisect.bisect_right(times, t) - 1
-        t0, t1 = times[k], times[k + 1]
-        return values[k] + (t - t0) * (values[k + 1] - values[k]) / (t1 - t0)
-
-    def held_params(self, c_sat: float) -> np.ndarray:
-        """The constants of :func:`_held` at this c_sat."""
-        hp = self._hp.copy()
-        hp[0] = c_sat
-        return hp
-
-    def contents(self, c: np.ndarray, t: float) -> np.ndarray:
-        """Material per volume of each cell at time t (1/nu): c, plus the uptake's h(c)."""
-        if not self.uptake:
-            return c
-        out = np.empty_like(c)
-        _contents(c, self.held_params(self.c_sat(t)), out)
-        return out
-
-    def c_eq(self, R: float, cavitated: bool, c_sat: float) -> float:
-        """Eq. [Phi_eq] at the law's pressure (:func:`~elastocav.reduced.dynamics.boundary_concentration`)."""
-        P = self._broken(R, self.P_cav) if cavitated else self._intact(R, self.P_cav)
-        return c_sat * math.exp(P / self.kT)
-
-    def crossings(self, c: np.ndarray, volumes: np.ndarray, c_sat: float) -> float:
-        """Expected threshold crossings in the cell (Eq. [Cummulative_distribution])."""
-        if self.uniform:
-            th = self.thresholds
-            return _crossings(c, volumes, c_sat, self.kT, self.p.m, th.low, th.width)
-        return compute_crossings(c, volumes, c_sat, self.p)
-
-    def step(self, state, cavitated, dt, previous, R_guess):
-        """(new state or None, cavitates); see CellStepper._step. A state is the tuple
-        ``(t, c, R, M, faces, volumes)``: the grid travels with it.
-
-        The secant starts at ``R_guess`` (the extrapolation of the last radii to the new time)
-        instead of the old radius, with the last step's secant slope: the iterations stop at the
-        stepper's tolerance, so this changes R only in the last bits, and it saves about a third
-        of the field solves."""
-        p, L, n = self.p, self.L, self.n_cells
-        t, c, R_n, M_n, faces_n, vol_n = state
-        t_new = t + dt
-        c_sat = self.c_sat(t_new)
-        w_n = self.contents(c, t)  # what the old levels hold (c itself without uptake)
-        if previous is None:
-            a0, a1, a2 = compute_bdf_coefficients(dt, None)
-            w_m, faces_m, vol_m, M_m, bdf2 = w_n, faces_n, vol_n, 0.0, False
-        else:
-            prev, dt_prev = previous
-            a0, a1, a2 = compute_bdf_coefficients(dt, dt_prev)
-            w_m, M_m, faces_m, vol_m, bdf2 = prev[1], prev[3], prev[4], prev[5], True
-            w_m = self.contents(w_m, prev[0])
-        uptake, hp = self.uptake, self.held_params(c_sat)
-        vol, D = self.vol, p.D
-        empty = np.empty
-        if not cavitated:
-
-            def residual(R):
-                out = (empty(n), empty(n + 1), empty(n))
-                loss = field_step(
-                    w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, 0.0, dt, D, a0, a1, a2,
-                    True, vol * R**3, M_n, M_m, *out, uptake, hp, c,
-                )  # fmt: skip
-                if loss != loss:  # NaN: a vanishing pivot
-                    raise FloatingPointError
-                return self.c_eq(R, False, c_sat) - out[0][0], (loss, *out)
-
-            g0, out0 = residual(R_guess)
-            slope = self.slopes[0]
-            if slope is None:  # the stepper's first guess (CellStepper._step)
-                slope = (
-                    c_sat
-                    * math.exp(self.P_top / p.c_in_kT)
-                    * self.P_top
-                    / ((p.R_cav - p.ell) * p.c_in_kT)
-                )
-                slope += a0 * p.c_in * 4.0 * np.pi * R_n**2 / vol_n[0]
-            tol = 1e-15 * p.c0
-            R, out, ok, slope = _secant(residual, R_guess, g0, out0, R_guess - g0 / slope, tol)
-            self.slopes[0] = slope
-        else:
-
-            def residual(R):
-                c_b = self.c_eq(R, True, c_sat)
-                out = (empty(n), empty(n + 1), empty(n))
-                loss = field_step(
-                    w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, c_b, dt, D, a0, a1, a2,
-                    False, 0.0, 0.0, 0.0, *out, uptake, hp, c,
-                )  # fmt: skip
-                if loss != loss:
-                    raise FloatingPointError
-                return vol * R**3 - (loss - a1 * M_n - a2 * M_m) / a0, (loss, *out)
-
-            g0, out0 = residual(R_guess)
-            tol = 1e-14 * (M_n + float(np.dot(w_n, vol_n)))
-            # else: only the droplet volume responds
-            slope = self.slopes[1] or vol * 3.0 * R_guess**2
-            R, out, ok, slope = _secant(residual, R_guess, g0, out0, R_guess - g0 / slope, tol)
-            self.slopes[1] = slope
-        if not ok:
-            return None, False
-        if not cavitated and R > p.R_cav:
-            return None, True
-        loss, c_new, faces, volumes = out
-        return (t_new, c_new, R, (loss - a1 * M_n - a2 * M_m) / a0, faces, volumes), False
+    thresholds = material.growth_thresholds()
+    if not (
+        type(material).threshold_cdf is Material.threshold_cdf
+        and isinstance(thresholds, UniformThresholds)
+    ):  # pragma: no cover - both laws above have the uniform CDF of the base class
+        raise ValueError(f"the fast path needs uniform thresholds; {material.title} has others")
+    held = material.thresholds()
+    hp = np.array(
+        [
+            0.0,
+            p.ell,
+            p.R_cav - p.ell,
+            p.c_in_kT,
+            held.low,
+            held.high,
+            held.width,
+            p.m * p.c_in * FOUR_PI_OVER_3,
+        ]
+    )
+    bp_t, bp_v = (np.asarray(a, dtype=float) for a in protocol.breakpoints)
+    return (
+        *law,
+        float(material.growth_pressure(P_cav)),
+        thresholds.low,
+        thresholds.width,
+        bool(uptake),
+        hp,
+        bp_t,
+        bp_v,
+        p.ell,
+        p.c0,
+        p.c_in,
+        p.c_in_kT,
+        p.D,
+        p.R_cav,
+        p.m,
+    )
 
 
-def _secant(residual, R0, g0, out0, R1, tol):
-    """The secant iterations of CellStepper._secant: (R, output at R, converged, last secant
-    slope or None).
+def _c_sat_at(t, bp_t, bp_v):
+    """c_sat(t) of the protocol: piecewise linear between its breakpoints, constant outside
+    (:meth:`~elastocav.protocols.CoolingProtocol.c_sat`'s interpolation)."""
+    if t <= bp_t[0]:
+        return bp_v[0]
+    if t >= bp_t[-1]:
+        return bp_v[-1]
+    k = np.searchsorted(bp_t, t, side="right") - 1
+    t0, t1 = bp_t[k], bp_t[k + 1]
+    return bp_v[k] + (t - t0) * (bp_v[k + 1] - bp_v[k]) / (t1 - t0)
 
-    The iterations stop at the same tolerance as there, so where they start changes R only in
-    the last bits; the caller starts the next step's iterations with the slope returned here (the
-    residual's slope changes little from one step to the next), which saves about two field
-    solves per step.
+
+def _run_kernel(
+    n_cells, L, t_end, rtol, law, k0, k1, k2, k3, P_top, low, width, uptake, hp_base, bp_t,
+    bp_v, ell, c0, c_in, kT, D, R_cav, m, max_growth,
+):  # fmt: skip
+    """The time loop of :func:`~elastocav.reduced.loop.run_time_loop` for the cell (moving inner
+    boundary, held droplet until it cavitates), with the trace observer's crossing count, compiled
+    (the arithmetic of :class:`~elastocav.reduced.stepper.CellStepper` and the loop's step
+    control; the steps by :func:`_step_kernel`).
+
+    The last three accepted levels are rows of small arrays (oldest first), the variable-step BDF2
+    coefficients those of :func:`~elastocav.reduced.dynamics.compute_bdf_coefficients`, the error
+    estimate that of :func:`~elastocav.reduced.loop._error_estimate` (the extrapolation of the
+    last two or three levels to the new time by Lagrange weights).
+
+    Returns (times, R, N, t_cav, steps, rejected, stop): stop 0 for "t_end reached", 1 for a step
+    size underflow.
     """
-    if abs(g0) <= tol:
-        return R0, out0, True, None
-    R1 = max(R1, 0.5 * R0)
-    slope = None
-    for _ in range(2, 60):
-        g1, out1 = residual(R1)
-        if abs(g1) <= tol or abs(R1 - R0) <= 1e-15 * R1:
-            return R1, out1, True, slope
-        if g1 == g0:
-            break
-        slope = (g1 - g0) / (R1 - R0)
-        R2 = R1 - g1 / slope
-        if not (math.isfinite(R2) and R2 > 0.0):
-            break
-        R0, g0 = R1, g1
-        R1 = R2
-    return R1, None, False, None
+    n = n_cells
+    dt_max = t_end / 50.0
+    dt_event = 1e-5 * t_end
+    dt_after = 1e-3 * R_cav**2 / D
+    dt = 1e-3 * min(t_end, L * L / D)
+    vol = FOUR_PI_OVER_3 * c_in
+    # the history: rows 0..count-1, oldest first
+    H_t, H_R, H_M = np.empty(3), np.empty(3), np.empty(3)
+    H_c, H_f, H_v = np.empty((3, n)), np.empty((3, n + 1)), np.empty((3, n))
+    H_t[0], H_R[0], H_M[0] = 0.0, ell, c_in * FOUR_PI_OVER_3 * ell**3
+    H_c[0, :] = c0
+    _grid(ell, L, H_f[0], H_v[0])
+    count = 1
+    hp_n, hp_m, hp = hp_base.copy(), hp_base.copy(), hp_base.copy()
+    w_n, w_m = np.empty(n), np.empty(n)
+    c_new, f_new, v_new = np.empty(n), np.empty(n + 1), np.empty(n)
+    w = np.zeros(3)
+    slopes = np.array([math.nan, math.nan])  # last secant slopes: held, cavitated droplet
+    cavitated, t_cav = False, math.nan
+    targets = np.unique(np.concatenate((bp_t, np.array([t_end]))))
+    targets = targets[(targets > 0.0) & (targets <= t_end)]
+    N0 = _crossings(H_c[0], H_v[0], _c_sat_at(0.0, bp_t, bp_v), kT, m, low, width)
+    times, radii, crossings = [0.0], [ell], [N0]
+    steps = rejected = k = 0
+    stop = 0
+    while H_t[count - 1] < t_end:
+        last = count - 1
+        t = H_t[last]
+        while k < targets.size and targets[k] <= t * (1 + 1e-14):
+            k += 1
+        t_next = targets[k] if k < targets.size else t_end
+        dt = min(dt, dt_max)
+        landing = t + dt >= t_next * (1 - 1e-12)
+        step_dt = t_next - t if landing else dt
+        t_new = t + step_dt
+        # the extrapolation of the last levels to the new time: the error estimate's
+        # prediction, and the secant's start
+        R_guess = R_pred = H_R[last]
+        first = max(count - 3, 0)
+        if count >= 2:
+            for j in range(first, count):
+                wj = 1.0
+                for i in range(first, count):
+                    if i != j:
+                        wj *= (t_new - H_t[i]) / (H_t[j] - H_t[i])
+                w[j - first] = wj
+            R_pred = 0.0
+            for j in range(first, count):
+                R_pred += w[j - first] * H_R[j]
+            R_guess = R_pred
+            if not R_guess > 0.0:
+                R_guess = H_R[last]
+        c_sat = _c_sat_at(t_new, bp_t, bp_v)
+        if count >= 2:  # variable-step BDF2 with the level before
+            prev = count - 2
+            ratio = step_dt / (t - H_t[prev])
+            a0, a1, a2 = (
+                (1.0 + 2.0 * ratio) / (1.0 + ratio),
+                -(1.0 + ratio),
+                ratio * ratio / (1.0 + ratio),
+            )
+            bdf2, M_m, t_m = True, H_M[prev], H_t[prev]
+        else:  # backward Euler
+            prev = last
+            a0, a1, a2 = 1.0, -1.0, 0.0
+            bdf2, M_m, t_m = False, 0.0, t
+        hp[0] = c_sat
+        hp_n[0] = _c_sat_at(t, bp_t, bp_v)
+        hp_m[0] = _c_sat_at(t_m, bp_t, bp_v)
+        first_slope = math.nan
+        if not cavitated:  # the stepper's first guess of d(c_eq - c_0)/dR (CellStepper._step)
+            first_slope = c_sat * math.exp(P_top / kT) * P_top / ((R_cav - ell) * kT)
+            first_slope += a0 * c_in * 4.0 * np.pi * H_R[last] ** 2 / H_v[last, 0]
+        which = 1 if cavitated else 0
+        contents_n, contents_m = (w_n, w_m) if uptake else (H_c[last], H_c[prev])
+        status, R, M, slope = _step_kernel(
+            H_c[last], H_f[last], H_v[last], H_M[last], H_c[prev], H_f[prev], H_v[prev], M_m,
+            bdf2, a0, a1, a2, step_dt, L, D, uptake, hp_n, hp_m, hp, cavitated, R_cav, R_guess,
+            slopes[which], law, k0, k1, k2, k3, c_sat, kT, vol, 1e-15 * c0, first_slope,
+            contents_n, contents_m, c_new, f_new, v_new,
+        )  # fmt: skip
+        if status != 3:  # a vanishing pivot leaves the memory as it was (CellStepper)
+            slopes[which] = slope
+        if status == 2:  # the held droplet passes R_cav: cavitation, located to dt_event
+            if step_dt > dt_event:
+                rejected += 1
+                dt = max(step_dt / 4.0, dt_event)
+                continue
+            cavitated, t_cav = True, t
+            if last != 0:  # the history restarts at this level
+                H_t[0], H_R[0], H_M[0] = H_t[last], H_R[last], H_M[last]
+                H_c[0, :], H_f[0, :], H_v[0, :] = H_c[last], H_f[last], H_v[last]
+            count = 1
+            dt = dt_after
+            continue
+        if status != 0:
+            rejected += 1
+            dt = step_dt / 4.0
+            if dt < 1e-12 * max(t_end, 1.0):
+                stop = 1
+                break
+            continue
+        factor = max_growth
+        if count >= 2:
+            levels = count - first
+            c2 = H_c[first + 2] if levels == 3 else H_c[first]
+            w2 = w[2] if levels == 3 else 0.0
+            err_c = _relative_deviation(
+                c_new, H_c[first], H_c[first + 1], c2, w[0], w[1], w2, levels
+            )
+            err_R = abs(R - R_pred) / R
+            if levels >= 3:
+                err, order = 0.25 * max(err_c, err_R), 3.0
+            else:
+                err, order = 0.5 * max(err_c, err_R), 2.0
+            if err > rtol:
+                rejected += 1
+                dt = step_dt * max(0.2, 0.9 * (rtol / err) ** (1.0 / order))
+                continue
+            factor = min(max_growth, max(0.2, 0.9 * (rtol / max(err, 1e-300)) ** (1.0 / order)))
+        if count == 3:  # drop the oldest level
+            for j in range(2):
+                H_t[j], H_R[j], H_M[j] = H_t[j + 1], H_R[j + 1], H_M[j + 1]
+                H_c[j, :], H_f[j, :], H_v[j, :] = H_c[j + 1], H_f[j + 1], H_v[j + 1]
+            count = 2
+        H_t[count], H_R[count], H_M[count] = t_new, R, M
+        H_c[count, :], H_f[count, :], H_v[count, :] = c_new, f_new, v_new
+        count += 1
+        steps += 1
+        dt = max(dt, step_dt * factor) if landing else step_dt * factor
+        times.append(t_new)
+        radii.append(R)
+        crossings.append(_crossings(c_new, v_new, c_sat, kT, m, low, width))
+    return (np.array(times), np.array(radii), np.array(crossings), t_cav, steps, rejected, stop)
 
 
 def run_cell_fast(
@@ -630,128 +796,29 @@ def run_cell_fast(
     if not (math.isfinite(t_end) and t_end > 0.0):
         raise ValueError(f"parameter t_end={t_end!r} outside the allowed range (0, inf) s")
     check_uptake(params, uptake)
-    L = float(cell_radius(n))
     compile_kernels()
-    cell = _Cell(params, protocol, L, int(n_cells), uptake)
-    return _run(cell, params, protocol, t_end, rtol, n)
+    return _run(params, protocol, n, n_cells, t_end, rtol, uptake)
 
 
-def _run(cell: _Cell, p: Parameters, protocol: CoolingProtocol, t_end, rtol, n) -> FastCellRun:
-    """The time loop of :func:`~elastocav.reduced.loop.run_time_loop` with the trace observer's
-    crossing count (module docstring)."""
-    L, n_cells = cell.L, cell.n_cells
-    dt_max = t_end / 50.0
-    dt_event = 1e-5 * t_end
-    dt_after = 1e-3 * p.R_cav**2 / p.D
-    dt = 1e-3 * min(t_end, L * L / p.D)
-    state = (
-        0.0,
-        np.full(n_cells, p.c0),
-        p.ell,
-        p.c_in * FOUR_PI_OVER_3 * p.ell**3,
-        *_new_grid(p.ell, L, n_cells),
-    )
-    cavitated, t_cav = False, math.nan
-    targets = np.unique(np.concatenate([protocol.breakpoints[0], [t_end]]))
-    targets = targets[(targets > 0.0) & (targets <= t_end)]
-    N_max = cell.crossings(state[1], state[5], cell.c_sat(0.0))
-    times, radii, crossings = [0.0], [p.ell], [N_max]
-    history = [state]
-    steps = rejected = k = 0
-    stop_reason = "t_end reached"
-    while state[0] < t_end:
-        t = state[0]
-        while k < len(targets) and targets[k] <= t * (1 + 1e-14):
-            k += 1
-        t_next = targets[k] if k < len(targets) else t_end
-        dt = min(dt, dt_max)
-        landing = t + dt >= t_next * (1 - 1e-12)
-        step_dt = t_next - t if landing else dt
-        previous = None
-        if len(history) >= 2:
-            previous = (history[-2], history[-1][0] - history[-2][0])
-        # the extrapolation of the last states to the new time: the error estimate's prediction,
-        # and the secant's start
-        R_guess = R_pred = state[2]
-        if len(history) >= 2:
-            recent = history[-3:]
-            w = _lagrange_weights([h[0] for h in recent], t + step_dt)
-            R_guess = R_pred = sum(wk * h[2] for wk, h in zip(w, recent, strict=True))
-            if not R_guess > 0.0:
-                R_guess = state[2]
-        try:
-            new, cavitates = cell.step(state, cavitated, step_dt, previous, R_guess)
-        except (FloatingPointError, ZeroDivisionError, OverflowError):
-            new, cavitates = None, False
-        if cavitates:
-            if step_dt > dt_event:
-                rejected += 1
-                dt = max(step_dt / 4.0, dt_event)
-                continue
-            cavitated, t_cav = True, t
-            history = [state]
-            dt = dt_after
-            continue
-        if new is None:
-            rejected += 1
-            dt = step_dt / 4.0
-            if dt < 1e-12 * max(t_end, 1.0):
-                stop_reason = "step size underflow"
-                break
-            continue
-        factor = _MAX_GROWTH
-        if len(history) >= 2:
-            err, order = _error_estimate(recent, new, w, R_pred)
-            if err > rtol:
-                rejected += 1
-                dt = step_dt * max(0.2, 0.9 * (rtol / err) ** (1.0 / order))
-                continue
-            factor = min(_MAX_GROWTH, max(0.2, 0.9 * (rtol / max(err, 1e-300)) ** (1.0 / order)))
-        history = [*history[-2:], new]
-        state = new
-        steps += 1
-        dt = max(dt, step_dt * factor) if landing else step_dt * factor
-        times.append(new[0])
-        radii.append(new[2])
-        crossings.append(cell.crossings(new[1], new[5], cell.c_sat(new[0])))
-        N_max = max(N_max, crossings[-1])
+def _run(params, protocol, n, n_cells, t_end, rtol, uptake) -> FastCellRun:
+    """One cell run at density ``n`` by :func:`_run_kernel` (arguments checked by the caller)."""
+    L = float(cell_radius(n))
+    times, R, N, t_cav, steps, rejected, stop = _run_kernel(
+        int(n_cells), L, float(t_end), float(rtol), *_run_constants(params, protocol, uptake),
+        _MAX_GROWTH,
+    )  # fmt: skip
     return FastCellRun(
         n=float(n),
         L=L,
-        times=np.asarray(times),
-        R=np.asarray(radii),
-        N=np.asarray(crossings),
-        N_max=float(N_max),
-        t_cav=t_cav,
-        steps=steps,
-        rejected=rejected,
-        stop_reason=stop_reason,
+        times=times,
+        R=R,
+        N=N,
+        N_max=float(N.max()),
+        t_cav=float(t_cav),
+        steps=int(steps),
+        rejected=int(rejected),
+        stop_reason="t_end reached" if stop == 0 else "step size underflow",
     )
-
-
-def _error_estimate(history, new, w, R_pred) -> tuple[float, int]:
-    """:func:`~elastocav.reduced.loop._error_estimate` on tuples, with the extrapolation weights
-    ``w`` of ``history`` at the new time and the extrapolated radius ``R_pred``."""
-    count = len(history)
-    c2 = history[2][1] if count == 3 else history[0][1]
-    w2 = w[2] if count == 3 else 0.0
-    err_c = _relative_deviation(new[1], history[0][1], history[1][1], c2, w[0], w[1], w2, count)
-    err_R = abs(new[2] - R_pred) / new[2]
-    if count >= 3:
-        return 0.25 * max(err_c, err_R), 3
-    return 0.5 * max(err_c, err_R), 2
-
-
-def _lagrange_weights(ts: list, t: float) -> list:
-    """:func:`~elastocav.reduced.loop._extrapolation_weights` on a short list of floats."""
-    w = []
-    for j, tj in enumerate(ts):
-        wj = 1.0
-        for k, tk in enumerate(ts):
-            if k != j:
-                wj *= (t - tk) / (tj - tk)
-        w.append(wj)
-    return w
 
 
 @dataclass(frozen=True)
@@ -846,8 +913,7 @@ def _root(
     def f(x: float) -> float:
         if x not in runs:
             n = math.exp(x)
-            cell = _Cell(params, protocol, float(cell_radius(n)), n_cells, uptake)
-            run = _run(cell, params, protocol, t_final, rtol, n)
+            run = _run(params, protocol, n, n_cells, t_final, rtol, uptake)
             if run.stop_reason != "t_end reached":
                 raise ValueError(
                     f"cell run at n = {n:.6g} 1/um^3 stopped: {run.stop_reason} (rtol={rtol!r})"

@@ -169,6 +169,67 @@ def test_field_step_runs_without_numba_to_the_same_numbers():
     np.testing.assert_allclose(python[0], compiled[0], rtol=1e-14)
 
 
+_PURE_PYTHON_RUN = """
+import json, sys
+from elastocav import get_preset
+from elastocav.reduced.fast import run_cell_fast
+run = run_cell_fast(get_preset("fig3_breakage"), 4e-6, n_cells=12, rtol=1e-2, uptake=True)
+json.dump([run.steps, run.rejected, run.t_cav, run.N_max, run.R.tolist()], sys.stdout)
+"""
+
+
+def test_a_whole_cell_run_without_numba_gives_the_compiled_numbers():
+    """With numba's JIT off (NUMBA_DISABLE_JIT=1, as without numba) the time loop, the step and
+    the field step run as Python, in another process: the same steps and rejections, and R(t),
+    t_cav and N_max to 1e-10 (the same operations in the same order; LLVM may contract or
+    reorder a few, and the step control's accept/refuse tests amplify nothing at this level:
+    measured 2e-12 in n over a whole density search at the Fig. 3 set). A coarse run with the
+    uptake (12 cells, rtol 1e-2: ~2 s in Python) covers every kernel."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    if not compile_kernels():
+        pytest.skip("numba is not installed: the Python loops are the only path")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run(
+        [sys.executable, "-c", _PURE_PYTHON_RUN],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    steps, rejected, t_cav, N_max, R = json.loads(out)
+    run = run_cell_fast(get_preset("fig3_breakage"), 4e-6, n_cells=12, rtol=1e-2, uptake=True)
+    assert (steps, rejected) == (run.steps, run.rejected)
+    assert t_cav == pytest.approx(run.t_cav, rel=1e-10)
+    assert N_max == pytest.approx(run.N_max, rel=1e-10)
+    np.testing.assert_allclose(R, run.R, rtol=1e-10)
+
+
+def test_fast_path_refuses_a_law_its_kernels_do_not_know():
+    """The kernels hold the Breakage and Neo-Hookean pressures; a subclass may change them, so
+    it is refused (by type, not isinstance) with the way out named."""
+    from elastocav.materials import Breakage
+    from elastocav.protocols import CoolingProtocol
+
+    class Softer(Breakage):
+        def intact_pressure(self, R, threshold=None):
+            return 0.5 * super().intact_pressure(R, threshold)
+
+    params = get_preset("fig3_breakage")
+
+    class Wrapped:  # the parameters, with the subclass as their material
+        def __getattr__(self, name):
+            return getattr(params, name)
+
+        material = Softer(params)
+
+    with pytest.raises(ValueError, match=r"Breakage and Neo-Hookean.*solve_density_dynamic"):
+        fast_module._run_constants(Wrapped(), CoolingProtocol.from_parameters(params), False)
+
+
 @pytest.mark.parametrize("preset", ["fig3_breakage", "fig2_neo_hookean"])
 def test_fast_run_takes_the_standard_runs_steps(preset):
     """One cell run: the same step control, so the same accepted and rejected steps, and N_max,
