@@ -66,6 +66,7 @@ from elastocav.errors import RunInterrupted
 from elastocav.geometry import FOUR_PI_OVER_3, cell_radius
 from elastocav.materials import Breakage, Material, NeoHookean, UniformThresholds
 from elastocav.parameters import Parameters
+from elastocav.presets import get_preset
 from elastocav.progress import progress_bar
 from elastocav.protocols import CoolingProtocol
 
@@ -132,9 +133,7 @@ def _warm_up() -> None:
                     0.0, held, 4.0, 1.0, 0.0, *out, uptake, hp, c,
                 )  # fmt: skip
     _contents(c, hp, out[0])
-    from elastocav.presets import get_preset  # a run of the first second of a quench
-
-    params = get_preset("fig3_breakage")
+    params = get_preset("fig3_breakage")  # a run of the first second of its quench
     constants = _run_constants(params, CoolingProtocol.from_parameters(params), True)
     _run_kernel(8, 20.0, 1.0, 1e-2, *constants, _MAX_GROWTH)
     _crossings(c, volumes, 1.0, 1.0, 1.0, 0.0, 1.0)
