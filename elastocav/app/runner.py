@@ -343,8 +343,10 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
 #: models take 2-9 ms, bench/bench_absorber.md, and their rows in elastocav/data/tradeoff.json are
 #: single timings), and 10 ms is issue 11's cost target for a fast model. Among them the most
 #: accurate is chosen. The density model ``"cell"`` runs the cell model's fast path with uptake
-#: (50-200 ms per call, and the first call of a process loads numba's kernels, about a second):
-#: above this, so the runner takes it only where no cheaper setting meets the target.
+#: (about 21 ms per call in elastocav/data/tradeoff.json, of which ~10 ms is the compiled cell run,
+#: and the first call of a process loads numba's kernels, about a second): above this, so the
+#: runner takes it only where no cheaper setting meets the target. The reduced solver's rows with
+#: 8-24 cells now time below 10 ms too, but their errors (about -25 % in n) keep them from winning.
 INDISTINGUISHABLE_COST = 0.01
 
 
