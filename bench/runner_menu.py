@@ -212,7 +212,7 @@ def main(argv=None) -> int:
         "Scenes asking for density and final_radius, no 3D box (so the 3D solver is no candidate: "
         "the fast models only). Counts of the model `choose_model` picks; `none meets`: of these "
         "choices, those where no model meets the accuracy (the most accurate one is picked); "
-        "`reduced, meeting it`: the cell model picked as the only fast model that meets it:",
+        "`reduced, meeting it`: the cell model (no uptake) picked and meeting the accuracy:",
         "",
         *pick_table(picks, counts, models),
     ]

@@ -338,15 +338,17 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
     return text + "]"
 
 
-#: Costs (s) below this are not told apart by :func:`choose_model`: one timing of a call of a
-#: few milliseconds on a loaded machine does not order two such models (the analytic density
-#: models take 2-9 ms, bench/bench_absorber.md, and their rows in elastocav/data/tradeoff.json are
-#: single timings), and 10 ms is issue 11's cost target for a fast model. Among them the most
+#: Costs (s) below this are not told apart by :func:`choose_model`: timings of calls of a few
+#: milliseconds vary by 2x with the load on a 2-core machine and do not order two such models
+#: (elastocav/data/tradeoff.json, re-timed idle 2026-12-22 with the median of 7 uncached calls:
+#: the SI theory 2.0 ms, ``"absorber"`` 3.0, ``"free_growth"`` 3.6; the same rows at load 0.8 had
+#: taken 4.3-8.0 ms), and 10 ms is issue 11's cost target for a fast model. Among them the most
 #: accurate is chosen. The density model ``"cell"`` runs the cell model's fast path with uptake
-#: (about 21 ms per call in elastocav/data/tradeoff.json, of which ~10 ms is the compiled cell run,
-#: and the first call of a process loads numba's kernels, about a second): above this, so the
-#: runner takes it only where no cheaper setting meets the target. The reduced solver's rows with
-#: 8-24 cells now time below 10 ms too, but their errors (about -25 % in n) keep them from winning.
+#: (11.8 ms per call there, of which ~9.4 ms are its four cell runs, and the first call of a
+#: process loads numba's kernels, about a second): above this, so the runner takes it only where
+#: no cheaper setting meets the target. The reduced solver's rows (2.3-8.1 ms at 8-48 cells) are
+#: below it: they win the Neo-Hookean scenes (bench/runner_menu.md), and their errors (about -25 %
+#: in n) keep them from winning the Breakage ones.
 INDISTINGUISHABLE_COST = 0.01
 
 
