@@ -114,6 +114,13 @@ class SolverConfig:
     but Fig. 3 200 um 610 steps against 544 (it judges the late 1-2 s steps more strictly),
     hence not the default."""
 
+    locate_crossings: bool = False
+    """etd2: locate each droplet's crossing of the radius where its pressure law jumps (Breakage:
+    R_cav, P_cav -> P_inf) inside the W-step instead of letting the error estimate reject the step
+    down to it (ExponentialRosenbrockStepper, "Located crossings"). Off by default: it changes
+    the answers beyond rounding (within the time-step error, measured in docs/validation_solver.md,
+    "Located crossings"), and the recorded 3D results were made without it."""
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
         if self.integrator is None:
@@ -153,6 +160,11 @@ class SolverConfig:
                 f"parameter far_field_correction={self.far_field_correction!r}: need True or False"
             )
         object.__setattr__(self, "far_field_correction", bool(self.far_field_correction))
+        if not isinstance(self.locate_crossings, (bool, np.bool_)):
+            raise ValueError(
+                f"parameter locate_crossings={self.locate_crossings!r}: need True or False"
+            )
+        object.__setattr__(self, "locate_crossings", bool(self.locate_crossings))
         if self.field_dtype not in ("float64", "float32"):
             raise ValueError(
                 f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"

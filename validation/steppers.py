@@ -500,6 +500,22 @@ class ExponentialRosenbrockStepper(Stepper):
     snapped to the ladder dt_max 2^(-k/8) (cached transforms). A step of at most
     min(1e-9 dt_max, 2e-9 s) is accepted whatever its error (``_DT_FLOOR_S``).
 
+    Located crossings (``SolverConfig.locate_crossings``, off by default). The Breakage law's
+    pressure jumps from P_cav^(i) to P_inf at R_cav: a droplet that crosses inside a step has a
+    discontinuous rate there, the W-step (whose stage 2 reads the cavitated law but is divided
+    by the ramp's W) is first order at it, and the embedded estimate rejects the step down to a
+    short one, at every crossing (in the cavitation window of a 1 mm box, nearly every step).
+    Located: a droplet intact at t^n whose predictor V^a = V^n + dt k_1 passes V_cav crosses
+    at theta = (V_cav - V^n)/(dt k_1) (the ramp's rate k_1 up to it); after it the droplet
+    takes the stage-2 rate f_2 (read at V^a, the cavitated law) for the rest of the step,
+    :math:`V^{n+1} = V_\mathrm{cav} + (1 - \theta)\Delta t\,\max(f_2, 0)`, and k_2 is set
+    so that :math:`\tfrac32 k_1 + \tfrac12 k_2 = (V^{n+1} - V^n)/\Delta t`: the field's sink
+    s(2k_1 + k_2) removes exactly what the droplet gains (conservation to rounding). The piece
+    after the crossing is explicit and first order, with no embedded estimate: it is left out of
+    the error norm (the next steps judge the droplet as cavitated). Crossings that only the
+    corrector reaches (V^a < V_cav <= V^{n+1}) are not located. Measured: docs/validation_solver.md,
+    "Located crossings".
+
     Long steps (``SolverConfig.long_step_time`` = tau; docs/validation_solver.md, "Long
     steps"). With dt_max >> 2 s the estimate misses error that grows faster with dt than it
     does: f_t cancels from k_1 + k_2 for a stiff droplet, and the background drift's rate is the
@@ -536,6 +552,9 @@ class ExponentialRosenbrockStepper(Stepper):
         self._restored_modes: np.ndarray | None = None  # of the field the next step starts from
         self._attempt: tuple = (None, None)
         self._buffers: dict[str, np.ndarray] = {}  # grid-sized work arrays (_buffer)
+        # volume at which the pressure law jumps, where crossings are located (None: not located)
+        jump = problem.params.material.pressure_jump_radius() if config.locate_crossings else None
+        self.V_jump = None if jump is None else float(sphere_volume(jump))
 
     def memory(self) -> dict:
         # the modes of the last field too, so that a resumed run repeats the same arithmetic
@@ -719,6 +738,7 @@ class ExponentialRosenbrockStepper(Stepper):
         k2 = (f2 - 2.0 * k1 - f_t) / W
         k2 = np.maximum(k2, 2.0 * (self.V_min - V) / dt - 3.0 * k1)  # V^{n+1} >= V_min
         k2[~active] = 0.0
+        located = self._locate_crossings(V, V_a, k1, k2, f2, dt, active)
         sink2 = self._sink(2.0 * k1 + k2, groups2, self._buffer("sink2", field.shape, np.float64))
         removed = 0.5 * dt * (taken1 + sink2.sum())
         s2 = self._transform_sink(sink2, "modes2")
@@ -729,8 +749,27 @@ class ExponentialRosenbrockStepper(Stepper):
         self._attempt = (field_new, modes, (c_in * k1, c_in * (2.0 * k1 + k2)))
         V_new = V + dt * (1.5 * k1 + 0.5 * k2)
         V_new[~active] = 0.0
-        err = self._error(0.5 * dt * np.abs(k1 + k2), V_new, W, active)
+        error_V = 0.5 * dt * np.abs(k1 + k2)
+        if located is not None:
+            error_V[located] = 0.0  # the located piece has no embedded estimate (class docstring)
+        err = self._error(error_V, V_new, W, active)
         return field_new, V_new, c_in * (1.5 * k1 + 0.5 * k2), err
+
+    def _locate_crossings(self, V, V_a, k1, k2, f2, dt, active):
+        """With ``locate_crossings``: the droplets whose predictor passes the jump volume, their k2
+        set in place so that the step is the ramp up to the crossing and the stage-2 rate after
+        it (class docstring, "Located crossings"); None when off or none crosses."""
+        if self.V_jump is None:
+            return None
+        crossing = active & (V < self.V_jump) & (V_a >= self.V_jump) & (k1 > 0.0)
+        if not crossing.any():
+            return None
+        i = np.flatnonzero(crossing)
+        theta = (self.V_jump - V[i]) / (dt * k1[i])  # in (0, 1]: the crossing's fraction of dt
+        V_end = self.V_jump + (1.0 - theta) * dt * np.maximum(f2[i], 0.0)
+        # 1.5 k1 + 0.5 k2 = (V_end - V)/dt: the field's sink gives exactly what the droplet gains
+        k2[i] = 2.0 * ((V_end - V[i]) / dt - 1.5 * k1[i])
+        return i
 
     def _error(self, error_V, V_new, W, active) -> float:
         """The step's error from the embedded estimate ``error_V`` = dt |k1 + k2| / 2 of each

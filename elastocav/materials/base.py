@@ -195,6 +195,12 @@ class Material(abc.ABC):
         """The elastic pressure on a droplet after cavitation (for the ``"reduced"`` cell model)."""
         raise NotImplementedError(f"the {self.title} law defines no pressure after cavitation")
 
+    def pressure_jump_radius(self) -> float | None:
+        """The radius (um) at which the pressure law jumps (a discontinuous right-hand side of the
+        droplets' dynamics, which etd2 can locate per droplet: ``SolverConfig.locate_crossings``),
+        or None for a continuous law."""
+        return None
+
     def threshold_error(self, threshold: float) -> str | None:
         """None if ``threshold`` is a valid per-droplet parameter, else its allowed range (text)."""
         return None if np.isfinite(threshold) else "a finite number"

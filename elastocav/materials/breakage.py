@@ -92,6 +92,10 @@ class Breakage(Material):
     def elastic_pressure(self, R, threshold=None):
         return breakage_pressure(R, *self._args(threshold))
 
+    def pressure_jump_radius(self) -> float:
+        """R_cav: the pressure drops from P_cav^(i) to P_inf there."""
+        return float(self.params.R_cav)
+
     def elastic_pressure_derivative(self, R, threshold=None):
         return breakage_pressure_derivative(R, *self._args(threshold))
 

@@ -1,0 +1,127 @@
+"""etd2 with and without the R_cav crossings located in the W-step (``locate_crossings``), side by side.
+
+For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--seed`` and
+``--grid-spacing`` change them) one process runs, in this order: the reference (the default at
+``--reference-tol``), then for every tolerance of ``--tols`` the default and the located variant.
+Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
+droplets, and the rms and largest error of the cavitated droplets' final radii against the
+reference, and the conservation error: a markdown table (docs/validation_solver.md, "Located
+crossings", has the measured one).
+
+    python bench/located_crossings.py --sizes 60:8 100 200 --tols 1e-2 3e-3
+
+A size ``L:SEED`` sets that box's seed (the 60 um box of tests/validation/test_located_crossings.py
+is ``60:8``). The reference is itself ~1/3-1/10 of the tolerance's error off (tol 1e-3 against
+3e-4 at 200 um: rms 3.6e-4 um), so take errors below ~3x the reference's own as unresolved.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from elastocav import get_preset
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+from elastocav.validation.steppers import ExponentialRosenbrockStepper
+
+
+class AttemptCounter:
+    """Counts etd2's attempts (accepted and rejected) of the runs inside ``with``."""
+
+    def __enter__(self):
+        self.count, self._original = 0, ExponentialRosenbrockStepper._try
+
+        def counted(stepper, state, dt):
+            self.count += 1
+            return self._original(stepper, state, dt)
+
+        ExponentialRosenbrockStepper._try = counted
+        return self
+
+    def __exit__(self, *exc):
+        ExponentialRosenbrockStepper._try = self._original
+
+
+def run(params, L: float, h: float, seed: int, **config) -> dict:
+    box = Box(length=L, spacing=h)
+    droplets = sample_droplets(params, L, rng=seed)
+    with AttemptCounter() as attempts:
+        wall, cpu = time.perf_counter(), time.process_time()
+        res = simulate_droplets(
+            params,
+            box,
+            droplets,
+            t_end=params.t_final,
+            save_times=[params.t_final],
+            config=SolverConfig(**config),
+        )
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {
+        "radii": res.final_radii,
+        "steps": res.diagnostics["steps"],
+        "attempts": attempts.count,
+        "wall": wall,
+        "cpu": cpu,
+        "conservation": res.diagnostics["conservation_error"],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", nargs="+", default=["200"], help="L or L:SEED (um)")
+    ap.add_argument("--tols", nargs="+", type=float, default=[1e-2, 3e-3])
+    ap.add_argument("--reference-tol", type=float, default=3e-4)
+    ap.add_argument("--grid-spacing", type=float, default=5.0)
+    ap.add_argument("--seed", type=int, default=1)
+    args = ap.parse_args(argv)
+    params = get_preset("fig3_breakage")
+    # load numba's compiled kernels before the first timed run
+    run(params, 20.0, args.grid_spacing, 1, locate_crossings=True)
+    load = os.getloadavg()
+    print(
+        f"`python bench/located_crossings.py {' '.join(sys.argv[1:] if argv is None else argv)}`"
+        + f" ({os.cpu_count()} cores, load at start {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f});"
+        f" Fig. 3 set, h = {args.grid_spacing:g} um; errors of the cavitated radii against the"
+        f" default at tol {args.reference_tol:g}\n"
+    )
+    print(
+        "| L (um) | seed | run | tol | steps | attempts | wall (s) | CPU (s) | cavitated "
+        "| rms error (um) | max error (um) | conservation |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for size in args.sizes:
+        L, _, seed = size.partition(":")
+        L, seed = float(L), int(seed) if seed else args.seed
+        ref = run(params, L, args.grid_spacing, seed, error_tolerance=args.reference_tol)
+        cavitated = ref["radii"] > params.R_cav
+        rows = [("reference", args.reference_tol, ref)]
+        for tol in args.tols:
+            for name, locate in (("default", False), ("located", True)):
+                out = run(
+                    params,
+                    L,
+                    args.grid_spacing,
+                    seed,
+                    error_tolerance=tol,
+                    locate_crossings=locate,
+                )
+                rows.append((name, tol, out))
+        for name, tol, out in rows:
+            err = out["radii"][cavitated] - ref["radii"][cavitated]
+            rms = float(np.sqrt(np.mean(err**2))) if err.size else 0.0
+            worst = float(np.abs(err).max(initial=0.0))
+            print(
+                f"| {L:g} | {seed} | {name} | {tol:g} | {out['steps']} | {out['attempts']} "
+                f"| {out['wall']:.1f} | {out['cpu']:.1f} | {int((out['radii'] > params.R_cav).sum())} "
+                f"| {rms:.2e} | {worst:.2e} | {out['conservation']:.1e} |",
+                flush=True,
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

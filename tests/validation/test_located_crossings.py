@@ -1,0 +1,76 @@
+"""etd2 with the R_cav crossings located inside the W-step (``SolverConfig.locate_crossings``,
+off by default; ExponentialRosenbrockStepper, "Located crossings"; measured in
+docs/validation_solver.md, "Located crossings").
+
+Scene: the whole Fig. 3 quench in the 60 um box of tests/validation/test_long_steps.py (sites of
+seed 8, two droplets cavitate, at 145 and 148 s), h = 5 um; reference: the default at
+error_tolerance 3e-4 (618 steps).
+"""
+
+import numpy as np
+import pytest
+
+from elastocav import Parameters, get_preset
+from elastocav.validation import Box, SolverConfig, sample_droplets, simulate_droplets
+
+PARAMS = get_preset("fig3_breakage")
+
+
+def run(**config):
+    box = Box(length=60.0, spacing=5.0)
+    droplets = sample_droplets(PARAMS, 60.0, rng=8)
+    return simulate_droplets(
+        PARAMS,
+        box,
+        droplets,
+        t_end=PARAMS.t_final,
+        save_times=[PARAMS.t_final],
+        config=SolverConfig(**config),
+    )
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {
+        "reference": run(error_tolerance=3e-4),
+        "plain": run(),
+        "located": run(locate_crossings=True),
+    }
+
+
+def test_located_crossings_conserve_material(runs):
+    # the located droplet's k2 is set so that the field's sink gives exactly its gain
+    assert runs["located"].diagnostics["conservation_error"] < 1e-12
+
+
+def test_located_crossings_cavitate_the_same_droplets(runs):
+    ref = runs["reference"].final_radii > PARAMS.R_cav
+    assert ref.sum() == 2
+    np.testing.assert_array_equal(runs["located"].final_radii > PARAMS.R_cav, ref)
+
+
+def test_located_crossing_costs_at_most_one_steps_error_at_r_cav(runs):
+    """The piece after the crossing is explicit and has no embedded estimate, so the tolerance
+    does not bound it; one step's allowed error at the crossing, error_tolerance x R_cav =
+    0.015 um, does (measured 1.0e-3 um; the plain default, which rejects down to short steps at
+    each crossing, 6.9e-5: locating trades accuracy for steps on this small scene)."""
+    ref = runs["reference"].final_radii
+    cavitated = ref > PARAMS.R_cav
+    error = np.abs(runs["located"].final_radii - ref)[cavitated].max()
+    assert error < 1e-2 * PARAMS.R_cav
+
+
+def test_located_crossings_take_fewer_steps(runs):
+    # measured 434 against 443 here (200 um: 448 against 544; 400 um: 635 against 842)
+    assert runs["located"].diagnostics["steps"] < runs["plain"].diagnostics["steps"]
+
+
+def test_a_continuous_law_has_nothing_to_locate():
+    params = Parameters(pressure_law="neo-hookean")
+    assert params.material.pressure_jump_radius() is None
+    assert PARAMS.material.pressure_jump_radius() == PARAMS.R_cav
+
+
+def test_locate_crossings_must_be_a_bool():
+    with pytest.raises(ValueError, match="locate_crossings"):
+        SolverConfig(locate_crossings="yes")
