@@ -2,7 +2,9 @@
 
 For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--seed`` and
 ``--grid-spacing`` change them) one process runs, in this order: the reference (the default at
-``--reference-tol``), then for every tolerance of ``--tols`` the default and the located variant.
+``--reference-tol``), then for every tolerance of ``--tols`` the default, the located variant and
+the located variant with the error judged against ``--floor`` x R_cav for smaller droplets
+(``error_radius_floor``; ``--floor 0`` skips it).
 Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
 droplets, and the rms and largest error of the cavitated droplets' final radii against the
 reference, and the conservation error: a markdown table (docs/validation_solver.md, "Located
@@ -77,6 +79,7 @@ def main(argv=None) -> int:
     ap.add_argument("--reference-tol", type=float, default=3e-4)
     ap.add_argument("--grid-spacing", type=float, default=5.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--floor", type=float, default=1.0, help="error_radius_floor / R_cav (0: none)")
     args = ap.parse_args(argv)
     params = get_preset("fig3_breakage")
     # load numba's compiled kernels before the first timed run
@@ -100,15 +103,12 @@ def main(argv=None) -> int:
         cavitated = ref["radii"] > params.R_cav
         rows = [("reference", args.reference_tol, ref)]
         for tol in args.tols:
-            for name, locate in (("default", False), ("located", True)):
-                out = run(
-                    params,
-                    L,
-                    args.grid_spacing,
-                    seed,
-                    error_tolerance=tol,
-                    locate_crossings=locate,
-                )
+            variants = [("default", {}), ("located", {"locate_crossings": True})]
+            if args.floor > 0:
+                floor = {"locate_crossings": True, "error_radius_floor": args.floor * params.R_cav}
+                variants.append((f"located, floor {args.floor:g} R_cav", floor))
+            for name, config in variants:
+                out = run(params, L, args.grid_spacing, seed, error_tolerance=tol, **config)
                 rows.append((name, tol, out))
         for name, tol, out in rows:
             err = out["radii"][cavitated] - ref["radii"][cavitated]

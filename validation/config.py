@@ -121,6 +121,15 @@ class SolverConfig:
     the answers beyond rounding (within the time-step error, measured in docs/validation_solver.md,
     "Located crossings"), and the recorded 3D results were made without it."""
 
+    error_radius_floor: float | None = None
+    """etd2: a droplet smaller than this radius (um) has its step error judged against the floor
+    instead of its own radius, i.e. an absolute tolerance error_tolerance x floor on small
+    droplets; None (default): relative to R for every droplet. Once the crossings are located
+    (``locate_crossings``) the cavitation window's steps are set by small intact droplets with
+    high thresholds dissolving toward ell as their neighbours cavitate (R 0.12-0.33 R_cav at
+    400 um), which hold almost no material; a floor of R_cav stops them from setting the step
+    (docs/validation_solver.md, "Located crossings"). Off by default, as ``locate_crossings``."""
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
         if self.integrator is None:
@@ -160,6 +169,14 @@ class SolverConfig:
                 f"parameter far_field_correction={self.far_field_correction!r}: need True or False"
             )
         object.__setattr__(self, "far_field_correction", bool(self.far_field_correction))
+        floor = self.error_radius_floor
+        if floor is not None and not (
+            isinstance(floor, (int, float, np.floating)) and math.isfinite(floor) and floor > 0
+        ):
+            raise ValueError(
+                f"parameter error_radius_floor={floor!r} outside the allowed range: None or "
+                "finite > 0 (um)"
+            )
         if not isinstance(self.locate_crossings, (bool, np.bool_)):
             raise ValueError(
                 f"parameter locate_crossings={self.locate_crossings!r}: need True or False"

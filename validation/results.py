@@ -101,6 +101,7 @@ class SimulationResult(Result):
         "box.spacing": "um",
         "config.dt_max": "s",
         "config.long_step_time": "s",
+        "config.error_radius_floor": "um",
         "config.dt_initial": "s",
         "config.growth_tolerance": "1",
         "config.error_tolerance": "1",

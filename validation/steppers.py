@@ -773,8 +773,13 @@ class ExponentialRosenbrockStepper(Stepper):
 
     def _error(self, error_V, V_new, W, active) -> float:
         """The step's error from the embedded estimate ``error_V`` = dt |k1 + k2| / 2 of each
-        droplet's volume: the largest relative to 3 V (the relative error in R)."""
+        droplet's volume: the largest relative to 3 V (the relative error in R; with
+        ``error_radius_floor``, relative to the floor for smaller droplets)."""
         err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V_new)), where=active)
+        floor = self.config.error_radius_floor
+        if floor is not None:  # |dR| / max(R, floor): an absolute tolerance on small droplets
+            R = sphere_radius(np.where(active, V_new, 0.0))
+            err *= np.minimum(R / floor, 1.0)
         return float(err.max(initial=0.0))
 
     def _spectrum(self, field: np.ndarray) -> np.ndarray:

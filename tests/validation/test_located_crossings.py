@@ -1,6 +1,7 @@
 """etd2 with the R_cav crossings located inside the W-step (``SolverConfig.locate_crossings``,
 off by default; ExponentialRosenbrockStepper, "Located crossings"; measured in
-docs/validation_solver.md, "Located crossings").
+docs/validation_solver.md, "Located crossings"), and the error floor for small droplets
+(``SolverConfig.error_radius_floor``).
 
 Scene: the whole Fig. 3 quench in the 60 um box of tests/validation/test_long_steps.py (sites of
 seed 8, two droplets cavitate, at 145 and 148 s), h = 5 um; reference: the default at
@@ -35,6 +36,7 @@ def runs():
         "reference": run(error_tolerance=3e-4),
         "plain": run(),
         "located": run(locate_crossings=True),
+        "floor": run(locate_crossings=True, error_radius_floor=PARAMS.R_cav),
     }
 
 
@@ -74,3 +76,24 @@ def test_a_continuous_law_has_nothing_to_locate():
 def test_locate_crossings_must_be_a_bool():
     with pytest.raises(ValueError, match="locate_crossings"):
         SolverConfig(locate_crossings="yes")
+
+
+def test_error_floor_keeps_the_cavitated_droplets(runs):
+    """With the floor the step error of a droplet below R_cav is judged against R_cav: it may take
+    longer steps, but the cavitated droplets' radii stay within the same bound as the located
+    run's (one step's allowed error at R_cav; measured 7.5e-4 um in 434 steps, the located run's
+    1.0e-3 in 434: on this small scene dt_max, not the small droplets, sets the steps; at 400 um
+    451 against 635, docs/validation_solver.md)."""
+    ref = runs["reference"].final_radii
+    cavitated = ref > PARAMS.R_cav
+    np.testing.assert_array_equal(runs["floor"].final_radii > PARAMS.R_cav, cavitated)
+    error = np.abs(runs["floor"].final_radii - ref)[cavitated].max()
+    assert error < 1e-2 * PARAMS.R_cav
+    assert runs["floor"].diagnostics["steps"] <= runs["located"].diagnostics["steps"]
+    assert runs["floor"].diagnostics["conservation_error"] < 1e-12
+
+
+@pytest.mark.parametrize("floor", [0.0, -1.0, float("nan"), "1"])
+def test_error_radius_floor_range(floor):
+    with pytest.raises(ValueError, match="error_radius_floor"):
+        SolverConfig(error_radius_floor=floor)
