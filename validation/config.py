@@ -128,7 +128,12 @@ class SolverConfig:
     (``locate_crossings``) the cavitation window's steps are set by small intact droplets with
     high thresholds dissolving toward ell as their neighbours cavitate (R 0.12-0.33 R_cav at
     400 um), which hold almost no material; a floor of R_cav stops them from setting the step
-    (docs/validation_solver.md, "Located crossings"). Off by default, as ``locate_crossings``."""
+    (docs/validation_solver.md, "Located crossings"). Measured with ``locate_crossings``, floor
+    R_cav: 400 um 451 steps against 635 (located alone) and 842 (default), rms error of the
+    cavitated radii 1.3e-3 against 6.2e-4 / 6.7e-4 um; 1 mm periodic 523 steps, 824 s against the
+    default's 1294 and 1940 s, 3 of 4566 more droplets cavitate (floor 0.4 R_cav: 721 steps, 1093
+    s, 1 more). Off by default, as ``locate_crossings``: the error of the intact droplets just
+    below R_cav, which decide n, is then no longer controlled relative to their size."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
