@@ -43,14 +43,7 @@ def main(argv=None) -> int:
                 if (pid, seed, variant) in done:
                     continue
                 start = time.time()
-                run = simulate_density(
-                    point.params,
-                    seed,
-                    box=s["box"],
-                    grid_spacing=h,
-                    config={**s["config"], "equilibrium_drift": "c_sat"},
-                    periodic=True,
-                )
+                run = simulate_density(point.params, seed, **point.rerun_settings(h))
                 row = {
                     "point": pid,
                     "seed": seed,

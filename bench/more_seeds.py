@@ -42,14 +42,7 @@ def main(argv=None) -> int:
             if (pid, seed) in done:
                 continue
             start = time.time()
-            run = simulate_density(
-                point.params,
-                seed,
-                box=s["box"],
-                grid_spacing=s["grid_spacing"],
-                config={**s["config"], "equilibrium_drift": "c_sat"},
-                periodic=True,
-            )
+            run = simulate_density(point.params, seed, **point.rerun_settings())
             results.append(
                 {
                     "point": pid,

@@ -98,6 +98,20 @@ class EnsemblePoint:
         scatter = float(np.std(per_seed, ddof=1)) / math.sqrt(len(per_seed))
         return max(scatter / self.polydispersity, floor)
 
+    def rerun_settings(self, grid_spacing: float | None = None) -> dict:
+        """Keyword arguments (``box``, ``grid_spacing``, ``config``, ``periodic``) that repeat this
+        point's shipped runs (:func:`elastocav.paper_figures._tasks.simulate_density` takes
+        them), optionally at another grid spacing. The stored solver config lacks etd2's drift
+        term because every batch was run while ``"c_sat"`` was the default (before
+        2026-12-22); it is pinned here so that a rerun repeats the shipped arithmetic."""
+        s = self.record["settings"]
+        return {
+            "box": s["box"],
+            "grid_spacing": s["grid_spacing"] if grid_spacing is None else grid_spacing,
+            "config": {**s["config"], "equilibrium_drift": "c_sat"},
+            "periodic": True,  # the file's boundaries (batch 4: periodic boxes)
+        }
+
     def error(self, model: str, observable: str = "n") -> float:
         """Relative error predicted/3D - 1 of ``model`` for ``observable`` (``"n"`` or
         ``"R_mean"``); NaN where the model gave no answer."""

@@ -237,3 +237,23 @@ def test_box_size_check_doubles_the_side_at_its_frozen_points(ensemble):
         n = count / (len(check["runs"]) * check["box"] ** 3)
         assert check["result"]["n"] == pytest.approx(n, rel=1e-12)
         assert check["vs_ensemble_box"]["n"] == pytest.approx(n / point.n - 1, rel=1e-9)
+
+
+def test_rerun_settings_repeat_the_shipped_runs():
+    """A rerun of a point (bench/more_seeds.py, bench/grid_check.py) takes its box, grid and
+    solver config, pins the drift term of the batches' time (c_sat, which the stored config does
+    not name) and the file's periodic boundaries; a grid spacing can be changed alone."""
+    ensemble = load_reference_ensemble()
+    meta = json.loads((ROOT / "elastocav" / "data" / "reference_ensemble.json").read_text())
+    assert meta["boundaries"] == "periodic"
+    point = ensemble.point("br17")
+    s = point.record["settings"]
+    assert "equilibrium_drift" not in s["config"]
+    kwargs = point.rerun_settings()
+    assert kwargs == {
+        "box": s["box"],
+        "grid_spacing": s["grid_spacing"],
+        "config": {**s["config"], "equilibrium_drift": "c_sat"},
+        "periodic": True,
+    }
+    assert point.rerun_settings(1.25)["grid_spacing"] == 1.25
