@@ -3,14 +3,18 @@
 For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--seed`` and
 ``--grid-spacing`` change them) one process runs, in this order: the reference (the default at
 ``--reference-tol``), then for every tolerance of ``--tols`` the default, the located variant and
-the located variant with the error judged against ``--floor`` x R_cav for smaller droplets
-(``error_radius_floor``; ``--floor 0`` skips it).
+the located variant with the error judged against each ``--floor`` x R_cav for smaller droplets
+(``error_radius_floor``; ``--floor 0`` skips it). ``--reference-tol 0``: no reference run (a box
+too large for one), the errors are then against the default at the first tolerance;
+``--periodic``: periodic boxes.
 Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
 droplets, and the rms and largest error of the cavitated droplets' final radii against the
 reference, and the conservation error: a markdown table (docs/validation_solver.md, "Located
 crossings", has the measured one).
 
     python bench/located_crossings.py --sizes 60:8 100 200 --tols 1e-2 3e-3
+    python bench/located_crossings.py --sizes 400 --reference-tol 1e-3 --floor 1 0.4 0.25
+    python bench/located_crossings.py --sizes 1000 --periodic --tols 1e-2 --reference-tol 0 --floor 1 0.4
 
 A size ``L:SEED`` sets that box's seed (the 60 um box of tests/validation/test_located_crossings.py
 is ``60:8``). The reference is itself ~1/3-1/10 of the tolerance's error off (tol 1e-3 against
@@ -48,8 +52,8 @@ class AttemptCounter:
         ExponentialRosenbrockStepper._try = self._original
 
 
-def run(params, L: float, h: float, seed: int, **config) -> dict:
-    box = Box(length=L, spacing=h)
+def run(params, L: float, h: float, seed: int, periodic: bool = False, **config) -> dict:
+    box = Box(length=L, spacing=h, periodic=periodic)
     droplets = sample_droplets(params, L, rng=seed)
     with AttemptCounter() as attempts:
         wall, cpu = time.perf_counter(), time.process_time()
@@ -79,7 +83,10 @@ def main(argv=None) -> int:
     ap.add_argument("--reference-tol", type=float, default=3e-4)
     ap.add_argument("--grid-spacing", type=float, default=5.0)
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--floor", type=float, default=1.0, help="error_radius_floor / R_cav (0: none)")
+    ap.add_argument(
+        "--floor", nargs="+", type=float, default=[1.0], help="error_radius_floor / R_cav (0: none)"
+    )
+    ap.add_argument("--periodic", action="store_true", help="periodic boxes (default: no-flux)")
     args = ap.parse_args(argv)
     params = get_preset("fig3_breakage")
     # load numba's compiled kernels before the first timed run
@@ -89,7 +96,11 @@ def main(argv=None) -> int:
         f"`python bench/located_crossings.py {' '.join(sys.argv[1:] if argv is None else argv)}`"
         + f" ({os.cpu_count()} cores, load at start {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f});"
         f" Fig. 3 set, h = {args.grid_spacing:g} um; errors of the cavitated radii against the"
-        f" default at tol {args.reference_tol:g}\n"
+        + (
+            f" default at tol {args.reference_tol:g}\n"
+            if args.reference_tol > 0
+            else f" default at tol {args.tols[0]:g} (no reference)\n"
+        )
     )
     print(
         "| L (um) | seed | run | tol | steps | attempts | wall (s) | CPU (s) | cavitated "
@@ -99,17 +110,21 @@ def main(argv=None) -> int:
     for size in args.sizes:
         L, _, seed = size.partition(":")
         L, seed = float(L), int(seed) if seed else args.seed
-        ref = run(params, L, args.grid_spacing, seed, error_tolerance=args.reference_tol)
-        cavitated = ref["radii"] > params.R_cav
-        rows = [("reference", args.reference_tol, ref)]
+        common = (params, L, args.grid_spacing, seed, args.periodic)
+        rows = []
+        if args.reference_tol > 0:
+            rows.append(
+                ("reference", args.reference_tol, run(*common, error_tolerance=args.reference_tol))
+            )
         for tol in args.tols:
             variants = [("default", {}), ("located", {"locate_crossings": True})]
-            if args.floor > 0:
-                floor = {"locate_crossings": True, "error_radius_floor": args.floor * params.R_cav}
-                variants.append((f"located, floor {args.floor:g} R_cav", floor))
+            for f in (f for f in args.floor if f > 0):
+                floor = {"locate_crossings": True, "error_radius_floor": f * params.R_cav}
+                variants.append((f"located, floor {f:g} R_cav", floor))
             for name, config in variants:
-                out = run(params, L, args.grid_spacing, seed, error_tolerance=tol, **config)
-                rows.append((name, tol, out))
+                rows.append((name, tol, run(*common, error_tolerance=tol, **config)))
+        ref = rows[0][2]  # the reference, or the default at the first tolerance
+        cavitated = ref["radii"] > params.R_cav
         for name, tol, out in rows:
             err = out["radii"][cavitated] - ref["radii"][cavitated]
             rms = float(np.sqrt(np.mean(err**2))) if err.size else 0.0
