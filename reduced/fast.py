@@ -15,8 +15,9 @@ uses, or with it, ``uptake=True``, which the density model ``"cell"`` takes,
   :mod:`~elastocav.reduced.loop` and :mod:`~elastocav.reduced.stepper`, compiled too
   (:func:`_run_kernel`, :func:`_step_kernel`), without the observers and state objects: a cell
   run is one call. The law's pressure on the droplet (Eq. [Phi_eq]) is the kernel's formula of
-  the Breakage or the Neo-Hookean law (:func:`_pressure`; another law raises ValueError and runs
-  on the standard path), the crossing count (Eq. [Cummulative_distribution]) that of uniform
+  the Breakage or the Neo-Hookean law (:func:`_pressure`; a law the kernels do not know,
+  :func:`compiled_law`, has each cell run by :func:`~elastocav.reduced.simulate_cell` instead:
+  the same root search and answers, at the standard path's seconds per density), the crossing count (Eq. [Cummulative_distribution]) that of uniform
   thresholds (:func:`_crossings`). Until 2026-12-22 the loop and the secant ran in Python and
   took two thirds of a density's time; compiled, every one of 82 densities (the ensemble and
   the Fig. 2/3 sets, with and without the uptake) takes the same steps, rejections and runs,
@@ -62,7 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from elastocav.errors import RunInterrupted
+from elastocav.errors import RunIncomplete, RunInterrupted
 from elastocav.geometry import FOUR_PI_OVER_3, cell_radius
 from elastocav.materials import Breakage, Material, NeoHookean, UniformThresholds
 from elastocav.parameters import Parameters
@@ -73,7 +74,7 @@ from elastocav.protocols import CoolingProtocol
 from .density import _LOG_N_XTOL, DEFAULT_N_CELLS, DEFAULT_RTOL, _check
 from .dynamics import _NEWTON_MAX
 from .loop import _MAX_GROWTH
-from .simulate import check_uptake, max_density
+from .simulate import check_uptake, max_density, simulate_cell
 
 __all__ = ["FastCellRun", "FastDensity", "compile_kernels", "density_fast", "run_cell_fast"]
 
@@ -545,6 +546,17 @@ class FastCellRun:
     stop_reason: str
 
 
+def compiled_law(material: Material) -> bool:
+    """Whether the compiled kernels know this law: the Breakage and Neo-Hookean laws themselves
+    (not subclasses, which may change the pressure) with the base class's uniform thresholds.
+    :func:`_run` runs any other law by :func:`~elastocav.reduced.simulate_cell`."""
+    return (
+        type(material) in (Breakage, NeoHookean)
+        and type(material).threshold_cdf is Material.threshold_cdf
+        and isinstance(material.growth_thresholds(), UniformThresholds)
+    )
+
+
 def _run_constants(params: Parameters, protocol: CoolingProtocol, uptake: bool) -> tuple:
     """The arguments of :func:`_run_kernel` after (n_cells, L, t_end, rtol) that depend only on
     the parameters: the law's code and constants (:func:`_pressure`), the thresholds of the
@@ -800,7 +812,28 @@ def run_cell_fast(
 
 
 def _run(params, protocol, n, n_cells, t_end, rtol, uptake) -> FastCellRun:
-    """One cell run at density ``n`` by :func:`_run_kernel` (arguments checked by the caller)."""
+    """One cell run at density ``n`` by :func:`_run_kernel` (arguments checked by the caller);
+    for a law the kernels do not know (:func:`compiled_law`) by the standard path."""
+    if not compiled_law(params.material):
+        # the same run as the kernels' where they know the law (tests/reduced/test_fast.py), so
+        # every caller (density_fast, run_cell_fast, solve_generations(fast=True), the runner's
+        # "reduced" model, the density model "cell") works for any law that runs "reduced"
+        try:
+            res = simulate_cell(params, n, n_cells=n_cells, rtol=rtol, t_end=t_end, uptake=uptake)
+        except RunIncomplete as err:  # as the kernels: the stop reason says it, the callers raise
+            res = err.partial
+        return FastCellRun(
+            n=float(n),
+            L=float(cell_radius(n)),
+            times=res.times,
+            R=res.R,
+            N=res.N,
+            N_max=float(res.N.max()),
+            t_cav=float(res.t_cav),
+            steps=int(res.steps),
+            rejected=int(res.rejected),
+            stop_reason=res.stop_reason,
+        )
     L = float(cell_radius(n))
     times, R, N, t_cav, steps, rejected, stop = _run_kernel(
         int(n_cells), L, float(t_end), float(rtol), *_run_constants(params, protocol, uptake),
