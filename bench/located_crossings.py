@@ -4,9 +4,10 @@ For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--seed`` a
 ``--grid-spacing`` change them) one process runs, in this order: the reference (the default at
 ``--reference-tol``), then for every tolerance of ``--tols`` the default, the located variant and
 the located variant with the error judged against each ``--floor`` x R_cav for smaller droplets
-(``error_radius_floor``; ``--floor 0`` skips it). ``--reference-tol 0``: no reference run (a box
-too large for one), the errors are then against the default at the first tolerance;
-``--periodic``: periodic boxes.
+(``error_radius_floor``; ``--floor 0`` skips it) and, with ``--distance``, the located variant
+with the error judged against max(R, R_cav - R) (``error_jump_distance``). ``--reference-tol
+0``: no reference run (a box too large for one), the errors are then against the default at the
+first tolerance; ``--periodic``: periodic boxes.
 Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
 droplets, and the rms and largest error of the cavitated droplets' final radii against the
 reference, and the conservation error: a markdown table (docs/validation_solver.md, "Located
@@ -14,6 +15,7 @@ crossings", has the measured one).
 
     python bench/located_crossings.py --sizes 60:8 100 200 --tols 1e-2 3e-3
     python bench/located_crossings.py --sizes 400 --reference-tol 1e-3 --floor 1 0.4 0.25
+    python bench/located_crossings.py --sizes 60:8 100 200 400 --reference-tol 1e-3 --floor 1 --distance
     python bench/located_crossings.py --sizes 1000 --periodic --tols 1e-2 --reference-tol 0 --floor 1 0.4
 
 A size ``L:SEED`` sets that box's seed (the 60 um box of tests/validation/test_located_crossings.py
@@ -87,6 +89,11 @@ def main(argv=None) -> int:
         "--floor", nargs="+", type=float, default=[1.0], help="error_radius_floor / R_cav (0: none)"
     )
     ap.add_argument("--periodic", action="store_true", help="periodic boxes (default: no-flux)")
+    ap.add_argument(
+        "--distance",
+        action="store_true",
+        help="also the located variant with the error judged against max(R, R_cav - R)",
+    )
     args = ap.parse_args(argv)
     params = get_preset("fig3_breakage")
     # load numba's compiled kernels before the first timed run
@@ -121,6 +128,9 @@ def main(argv=None) -> int:
             for f in (f for f in args.floor if f > 0):
                 floor = {"locate_crossings": True, "error_radius_floor": f * params.R_cav}
                 variants.append((f"located, floor {f:g} R_cav", floor))
+            if args.distance:
+                distance = {"locate_crossings": True, "error_jump_distance": True}
+                variants.append(("located, distance to R_cav", distance))
             for name, config in variants:
                 rows.append((name, tol, run(*common, error_tolerance=tol, **config)))
         ref = rows[0][2]  # the reference, or the default at the first tolerance

@@ -119,6 +119,12 @@ REFUSED = [
     ("simulate-t-end-1e12", lambda t: ["simulate", "--t-end", "1e12"], 2, ["--t-end", "steps"]),
     ("simulate-t-end-negative", lambda t: ["simulate", "--t-end", "-5"], 2, ["--t-end"]),
     ("simulate-integrator", lambda t: ["simulate", "--integrator", "rk4"], 2, ["--integrator"]),
+    (
+        "simulate-error-tolerance",
+        lambda t: ["simulate", "--error-tolerance", "-1"],
+        2,
+        ["--error-tolerance", "> 0"],
+    ),
     ("simulate-resume-without-out", lambda t: ["simulate", "--resume"], 2, ["--resume"]),
     ("reduced-n-cells-1e6", lambda t: ["reduced", "--n-cells", "1000000"], 2, ["--n-cells"]),
     ("figures-only-empty", lambda t: ["figures", "--only", ""], 2, ["--only", "names no figure"]),

@@ -85,3 +85,34 @@ def test_simulate_with_nucleation(capsys):
     assert summary["conservation_error"] < 1e-10  # see test_nucleation
     assert run(parse(argv)) == 0
     assert json.loads(capsys.readouterr().out)["nucleated"] == summary["nucleated"]
+
+
+def test_simulate_step_control_options_reach_the_solver(capsys, monkeypatch):
+    """--error-tolerance, --locate-crossings and --error-jump-distance set the SolverConfig fields
+    of the same names (the run itself: tests/validation/test_located_crossings.py)."""
+    import elastocav.validation
+
+    seen = []
+    real = elastocav.validation.simulate_droplets
+
+    def spy(*args, config=None, **kwargs):
+        seen.append(config)
+        return real(*args, config=config, **kwargs)
+
+    monkeypatch.setattr(elastocav.validation, "simulate_droplets", spy)
+    base = ["simulate", "--box", "30", "--grid-spacing", "5", "--t-end", "20", "--json"]
+    assert run(parse(base)) == 0
+    flags = ["--error-tolerance", "3e-3", "--locate-crossings", "--error-jump-distance"]
+    assert run(parse(base + flags)) == 0
+    default, chosen = seen
+    assert (default.error_tolerance, default.locate_crossings, default.error_jump_distance) == (
+        1e-2,
+        False,
+        False,
+    )
+    assert (chosen.error_tolerance, chosen.locate_crossings, chosen.error_jump_distance) == (
+        3e-3,
+        True,
+        True,
+    )
+    capsys.readouterr()

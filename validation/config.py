@@ -135,6 +135,15 @@ class SolverConfig:
     s, 1 more). Off by default, as ``locate_crossings``: the error of the intact droplets just
     below R_cav, which decide n, is then no longer controlled relative to their size."""
 
+    error_jump_distance: bool = False
+    """etd2: a droplet below the radius where its pressure law jumps (Breakage: R_cav; no effect
+    for a law without a jump) has its step error judged against max(R, R_cav - R) instead of R:
+    relative to how far it is from crossing, the distance that decides whether it cavitates. So
+    droplets from R_cav / 2 up keep the default's relative control (unlike a floor of R_cav), and
+    the small dissolving intact droplets that set the steps once the crossings are located get
+    an absolute tolerance of about error_tolerance x R_cav (docs/validation_solver.md, "Located
+    crossings"). Off by default (every recorded 3D result was made without it)."""
+
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
         if self.integrator is None:
@@ -187,6 +196,11 @@ class SolverConfig:
                 f"parameter locate_crossings={self.locate_crossings!r}: need True or False"
             )
         object.__setattr__(self, "locate_crossings", bool(self.locate_crossings))
+        if not isinstance(self.error_jump_distance, (bool, np.bool_)):
+            raise ValueError(
+                f"parameter error_jump_distance={self.error_jump_distance!r}: need True or False"
+            )
+        object.__setattr__(self, "error_jump_distance", bool(self.error_jump_distance))
         if self.field_dtype not in ("float64", "float32"):
             raise ValueError(
                 f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"

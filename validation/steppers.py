@@ -553,8 +553,12 @@ class ExponentialRosenbrockStepper(Stepper):
         self._attempt: tuple = (None, None)
         self._buffers: dict[str, np.ndarray] = {}  # grid-sized work arrays (_buffer)
         # volume at which the pressure law jumps, where crossings are located (None: not located)
-        jump = problem.params.material.pressure_jump_radius() if config.locate_crossings else None
-        self.V_jump = None if jump is None else float(sphere_volume(jump))
+        jump = problem.params.material.pressure_jump_radius()
+        self.V_jump = (
+            None if jump is None or not config.locate_crossings else float(sphere_volume(jump))
+        )
+        # radius below which the step error is judged against the distance to it (None: not)
+        self.R_jump_error = jump if config.error_jump_distance else None
 
     def memory(self) -> dict:
         # the modes of the last field too, so that a resumed run repeats the same arithmetic
@@ -773,13 +777,18 @@ class ExponentialRosenbrockStepper(Stepper):
 
     def _error(self, error_V, V_new, W, active) -> float:
         """The step's error from the embedded estimate ``error_V`` = dt |k1 + k2| / 2 of each
-        droplet's volume: the largest relative to 3 V (the relative error in R; with
-        ``error_radius_floor``, relative to the floor for smaller droplets)."""
+        droplet's volume: the largest relative to 3 V, i.e. |dR| / R. With
+        ``error_radius_floor`` |dR| / max(R, floor); with ``error_jump_distance`` a droplet
+        below the jump radius R_j has |dR| / max(R, floor, R_j - R): its error relative to how
+        far it is from crossing (the same as |dR| / R from R_j / 2 up)."""
         err = np.divide(error_V, 3.0 * V_new, out=np.zeros(len(V_new)), where=active)
-        floor = self.config.error_radius_floor
-        if floor is not None:  # |dR| / max(R, floor): an absolute tolerance on small droplets
+        floor, R_jump = self.config.error_radius_floor, self.R_jump_error
+        if floor is not None or R_jump is not None:
             R = sphere_radius(np.where(active, V_new, 0.0))
-            err *= np.minimum(R / floor, 1.0)
+            scale = R if floor is None else np.maximum(R, floor)
+            if R_jump is not None:
+                scale = np.where(R < R_jump, np.maximum(scale, R_jump - R), scale)
+            err *= np.divide(R, scale, out=np.zeros(len(R)), where=scale > 0.0)
         return float(err.max(initial=0.0))
 
     def _spectrum(self, field: np.ndarray) -> np.ndarray:

@@ -73,6 +73,26 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         default=None,
         help="droplet-field coupling, e.g. sphere or point (default: sphere)",
     )
+    p.add_argument(
+        "--error-tolerance",
+        type=float,
+        default=None,
+        metavar="TOL",
+        help="etd2's step error tolerance (default 1e-2)",
+    )
+    p.add_argument(
+        "--locate-crossings",
+        action="store_true",
+        help="etd2: locate each droplet's crossing of R_cav inside its step instead of rejecting "
+        "steps down to it (fewer steps; docs/validation_solver.md, 'Located crossings')",
+    )
+    p.add_argument(
+        "--error-jump-distance",
+        action="store_true",
+        help="etd2: judge the step error of a droplet below R_cav against its distance to R_cav "
+        "(max(R, R_cav - R)); with --locate-crossings --error-tolerance 3e-3 fewer steps and "
+        "smaller errors than the default (measured on 60-400 um Fig. 3 boxes)",
+    )
     p.add_argument("--seed", type=int, default=None, help="seed of the droplet configuration")
     p.add_argument(
         "--t-end",
@@ -176,6 +196,13 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"{option}={value!r}: allowed are {allowed}")
         if value is not None:
             settings[option.strip("-")] = value
+    tol = args.error_tolerance
+    if tol is not None:
+        if not (math.isfinite(tol) and tol > 0):
+            raise UsageError(f"--error-tolerance={tol!r}: allowed is a finite number > 0")
+        settings["error_tolerance"] = tol
+    settings["locate_crossings"] = args.locate_crossings
+    settings["error_jump_distance"] = args.error_jump_distance
     config = SolverConfig(**settings)
     params = parameters_from_args(args)
     box = Box(length=args.box, spacing=args.grid_spacing, periodic=args.periodic)
