@@ -182,8 +182,16 @@ class _PairSystem:
         self.own = np.flatnonzero(use & (i == j))
         self.own_i = i[self.own]
         off = np.flatnonzero(use & (i < j))  # the transposes (j, i) carry the same values
-        nodes, local = np.unique(np.concatenate([i[off], j[off]]), return_inverse=True)
-        li, lj = local[: len(off)].astype(np.int32), local[len(off) :].astype(np.int32)
+        # the droplets with a partner, ascending, and each one's local index: a mask over the
+        # droplets (O(pairs + droplets); np.unique sorted all 2 x pairs ends: 68 ms a call in
+        # the 1 mm box, a call per step)
+        size = int(max(i.max(initial=-1), j.max(initial=-1))) + 1
+        has_partner = np.zeros(size, bool)
+        has_partner[i[off]] = True
+        has_partner[j[off]] = True
+        nodes = np.flatnonzero(has_partner)
+        local_of = np.cumsum(has_partner, dtype=np.int64) - 1
+        li, lj = local_of[i[off]].astype(np.int32), local_of[j[off]].astype(np.int32)
         order = np.argsort(li, kind="stable")  # rows in order: the solve writes sequentially
         self.nodes, self.off, self.li, self.lj = nodes, off[order], li[order], lj[order]
 

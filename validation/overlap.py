@@ -38,6 +38,25 @@ _PAIR_POINTS = 120  # quadrature nodes of pair potentials: 1e-5 relative (kernel
 _N_OPS = 27  # image operation per axis: 0 identity, 1 and 2 (low/high mirror or -/+ period)
 
 
+if kernels.numba is not None:
+
+    @kernels.numba.njit(cache=True, nogil=True)
+    def _merge_positions(a, v):  # pragma: no cover - compiled
+        # np.searchsorted(a, v) for a sorted v too: one merge pass, O(len(a) + len(v))
+        out = np.empty(len(v), np.int64)
+        k = 0
+        for m in range(len(v)):
+            while k < len(a) and a[k] < v[m]:
+                k += 1
+            out[m] = k
+        return out
+
+else:
+
+    def _merge_positions(a, v):
+        return np.searchsorted(a, v)
+
+
 def _op_digits(op: np.ndarray) -> np.ndarray:
     """(P,) op codes -> (P, 3) per-axis digits."""
     return np.stack([op % 3, (op // 3) % 3, op // 9], axis=1)
@@ -307,7 +326,9 @@ class PairTable:
             not np.array_equal(keys, self._keys)
             or not (np.array_equal(self._si, s[i]) and np.array_equal(self._sj, s[j]))
         ):
-            pos = np.minimum(np.searchsorted(self._keys, keys), max(len(self._keys) - 1, 0))
+            # both key lists are sorted: a merge, not a binary search per key (the 1 mm box:
+            # 1.6e6 pairs, 19 ms a call)
+            pos = np.minimum(_merge_positions(self._keys, keys), max(len(self._keys) - 1, 0))
             hit = np.zeros(len(keys), bool)
             if len(self._keys):
                 hit = (self._keys[pos] == keys) & (self._si[pos] == s[i]) & (self._sj[pos] == s[j])
