@@ -133,7 +133,8 @@ class SolverConfig:
     cavitated radii 1.3e-3 against 6.2e-4 / 6.7e-4 um; 1 mm periodic 523 steps, 824 s against the
     default's 1294 and 1940 s, 3 of 4566 more droplets cavitate (floor 0.4 R_cav: 721 steps, 1093
     s, 1 more). Off by default, as ``locate_crossings``: the error of the intact droplets just
-    below R_cav, which decide n, is then no longer controlled relative to their size."""
+    below R_cav, which decide n, is then no longer controlled relative to their size
+    (``error_jump_distance`` keeps it so)."""
 
     error_jump_distance: bool = False
     """etd2: a droplet below the radius where its pressure law jumps (Breakage: R_cav; no effect
@@ -142,7 +143,12 @@ class SolverConfig:
     droplets from R_cav / 2 up keep the default's relative control (unlike a floor of R_cav), and
     the small dissolving intact droplets that set the steps once the crossings are located get
     an absolute tolerance of about error_tolerance x R_cav (docs/validation_solver.md, "Located
-    crossings"). Off by default (every recorded 3D result was made without it)."""
+    crossings", "The distance rule"). Measured with ``locate_crossings`` (Fig. 3 set, h 5): at
+    tol 3e-3 fewer steps and smaller errors than the default at tol 1e-2 on 60-400 um boxes (400
+    um: 610 steps, rms 3.8e-4 um, against 842 and 6.7e-4); at tol 1e-2 400 um 460 steps, 1.2e-3
+    um; 1 mm periodic 579 steps, 864 s against 1294, 1940 s, 4568 against 4566 cavitated (two
+    marginal droplets flip), at tol 3e-3 1166 steps, 1724 s, the default's 4566. Off by default: the located piece has no error estimate, and every
+    recorded 3D result was made without it."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
