@@ -146,16 +146,26 @@ def test_save_and_load_give_an_equal_result(scene, tmp_path):
     assert loaded.params == PARAMS and loaded.diagnostics["seed"] == scene.diagnostics["seed"]
 
 
-@pytest.mark.parametrize("integrator", ["fast", "etd2"])
-def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path, integrator):
+@pytest.mark.parametrize(
+    ("settings", "stop"),
+    [
+        ({"integrator": "fast"}, 137),
+        ({"integrator": "etd2"}, 137),
+        # located crossings and the distance rule: stopped at t = 189 s, before the one droplet's
+        # crossing (located at 194 s, step ~125), so the resumed run takes the located step
+        ({"integrator": "etd2", "locate_crossings": True, "error_jump_distance": True}, 120),
+    ],
+    ids=["fast", "etd2", "etd2-located-distance"],
+)
+def test_checkpoint_and_resume_give_the_uninterrupted_answer(tmp_path, settings, stop):
     droplets = sample_droplets(PARAMS, 60.0, rng=11)
     box = Box(length=60.0, spacing=6.0)
-    config = SolverConfig(integrator=integrator)
+    config = SolverConfig(**settings)
     kwargs = dict(t_end=250.0, save_times=np.linspace(0, 250.0, 11), config=config)
     full = simulate_droplets(PARAMS, box, droplets, **kwargs)
     ckpt = tmp_path / "ckpt.h5"
     part = simulate_droplets(
-        PARAMS, box, droplets, checkpoint=ckpt, checkpoint_every=50, max_steps=137, **kwargs
+        PARAMS, box, droplets, checkpoint=ckpt, checkpoint_every=50, max_steps=stop, **kwargs
     )
     assert part.diagnostics["stop_reason"] == "max_steps"
     resumed = simulate_droplets(PARAMS, box, droplets, checkpoint=ckpt, resume=True, **kwargs)
