@@ -13,18 +13,18 @@ uses, or with it, ``uptake=True``, which the density model ``"cell"`` takes,
   so no pivoting is needed) and the step of iterative refinement inside it;
 * the time loop and the secant iterations on the droplet radius are those of
   :mod:`~elastocav.reduced.loop` and :mod:`~elastocav.reduced.stepper`, compiled too
-  (:func:`_run_kernel`, :func:`_step_kernel`), without the observers and state objects: a cell
-  run is one call. The law's pressure on the droplet (Eq. [Phi_eq]) is the kernel's formula of
-  the Breakage or the Neo-Hookean law (:func:`_pressure`; a law the kernels do not know,
-  :func:`compiled_law`, has each cell run by :func:`~elastocav.reduced.simulate_cell` instead:
-  the same root search and answers, at the standard path's seconds per density), the crossing count (Eq. [Cummulative_distribution]) that of uniform
-  thresholds (:func:`_crossings`). Until 2026-12-22 the loop and the secant ran in Python and
-  took two thirds of a density's time; compiled, every one of 82 densities (the ensemble and
-  the Fig. 2/3 sets, with and without the uptake) takes the same steps, rejections and runs,
-  with n and R within 2e-8, and the median time fell from 83 to 9.6 ms, the worst from 198 to
-  32 ms (the same script before and after the change, on the same machine at load 2, with the
-  Newton start below; ``bench/bench_reduced.md`` has the fast path against the standard one,
-  side by side);
+  (:func:`_run_kernel`, :func:`_step_kernel`), without the observers and state objects: a cell run
+  is one call. The law's pressure on the droplet (Eq. [Phi_eq]) is the kernel's formula of the
+  Breakage or the Neo-Hookean law (:func:`_pressure`; a law the kernels do not know,
+  :func:`compiled_law`, has each cell run by :func:`~elastocav.reduced.simulate_cell` instead: the
+  same root search and answers, at the standard path's seconds per density), the crossing count
+  (Eq. [Cummulative_distribution]) that of uniform thresholds (:func:`_crossings`). Until
+  2026-12-22 the loop and the secant ran in Python and took two thirds of a density's time;
+  compiled, every one of 82 densities (the ensemble and the Fig. 2/3 sets, with and without the
+  uptake) takes the same steps, rejections and runs, with n and R within 2e-8, and the median time
+  fell from 83 to 9.6 ms, the worst from 198 to 32 ms (the same script before and after the
+  change, on the same machine at load 2, with the Newton start below; ``bench/bench_reduced.md``
+  has the fast path against the standard one, side by side);
 * with the uptake, the field step's nonlinear system (the cells hold c + h(c), h the closed form
   of :func:`~elastocav.reduced.dynamics.compute_held_material`, compiled as :func:`_held`) is
   solved by the same Newton iterations as
