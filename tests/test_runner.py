@@ -394,3 +394,41 @@ def test_the_si_theory_is_no_candidate_for_the_polydispersity():
         choose_model(scene, _table(), forced=Model.THEORY)
     with pytest.raises(SceneError, match="no setting in test table delivers polydispersity"):
         choose_model(_polydispersity_scene(1.0), _si_table())
+
+
+class _SofterBreakage(elastocav.materials.Breakage):
+    """A user's law: the Breakage law with half its intact pressure (registered per test)."""
+
+    name = "softer-breakage"
+    title = "softer Breakage"
+
+    def intact_pressure(self, R, threshold=None):
+        return 0.5 * super().intact_pressure(R, threshold)
+
+
+def test_a_registered_law_outside_the_error_map_runs_and_says_so(monkeypatch):
+    """A law the user registers runs on the cell model (whose compiled kernels do not know it:
+    the standard path, tests/reduced/test_fast.py) and on the theory; neither the trade-off table
+    nor the error map holds it, and the choice says that its errors are the Breakage law's."""
+    from elastocav.materials.base import MATERIALS
+    from elastocav.reduced import density_fast
+
+    monkeypatch.setitem(MATERIALS, _SofterBreakage.name, _SofterBreakage)
+    params = elastocav.get_preset("fig3_breakage").replace(pressure_law="softer-breakage")
+    scene = parse_scene(
+        {
+            "name": "softer",
+            "preset": "fig3_breakage",
+            "material": {"pressure_law": "softer-breakage"},
+            "observables": ["density", "final_radius"],
+            "accuracy": 0.1,
+        }
+    )
+    assert type(scene.params.material) is _SofterBreakage
+    forced = run_scene(scene, forced=Model.REDUCED)
+    setting = forced.choice.setting
+    expected = density_fast(params, n_cells=setting["n_cells"], rtol=setting["rtol"]).n
+    assert forced.observables["density"] == expected  # the same function, the same numbers
+    assert "WARNING: pressure_law = 'softer-breakage'" in forced.choice.reason
+    chosen = run_scene(scene)
+    assert "softer-breakage" in chosen.choice.reason and chosen.observables["density"] > 0

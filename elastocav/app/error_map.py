@@ -596,11 +596,14 @@ class ErrorMap:
         return np.expm1(self.leave_one_out_check(model, observable, group).residuals)
 
     def estimate(self, params: Parameters, model: str, observable: str) -> ErrorEstimate | None:
-        """The expected error of ``model`` for ``observable`` at ``params`` (None: not mapped).
+        """The expected error of ``model`` for ``observable`` at ``params`` (None: not mapped,
+        also for a pressure law the ensemble does not hold, e.g. a user's registered law).
 
         Raises :class:`NotPredictedError` where the model does not predict the observable at all
         (:data:`PREDICTED_OBSERVABLES`: the SI theory's and the cell model's polydispersity)."""
         _require_predicted(model, observable)
+        if params.pressure_law not in (PressureLaw.BREAKAGE, PressureLaw.NEO_HOOKEAN):
+            return None
         group = group_of(params)
         gmap = self._map(group, model, observable)
         if gmap is None:

@@ -462,7 +462,13 @@ def choose_model(
     parts = {o.value: _error_parts(row, o, box, **map_args) for o in scene.observables}
     estimates = [p[2] for p in parts.values() if p[2] is not None]
     if len(estimates) < len(parts):
-        reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets]"
+        reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets"
+        if scene.params.pressure_law not in ("breakage", "neo-hookean"):
+            reason += (
+                f"; WARNING: pressure_law = {scene.params.pressure_law!r} is in neither that "
+                "table nor the error map, so they are the Breakage law's, not this law's"
+            )
+        reason += "]"
     if estimates:
         reason += _map_note(estimates, error_map)
     errors = {k: p[0] + p[1] for k, p in parts.items()}
