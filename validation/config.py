@@ -137,18 +137,19 @@ class SolverConfig:
     (``error_jump_distance`` keeps it so)."""
 
     error_jump_distance: bool = False
-    """etd2: a droplet below the radius where its pressure law jumps (Breakage: R_cav; no effect
-    for a law without a jump) has its step error judged against max(R, R_cav - R) instead of R:
+    """etd2: a droplet below the radius where its pressure law jumps (Breakage: R_cav; no effect for a
+    law without a jump) has its step error judged against max(R, R_cav - R) instead of R:
     relative to how far it is from crossing, the distance that decides whether it cavitates. So
-    droplets from R_cav / 2 up keep the default's relative control (unlike a floor of R_cav), and
-    the small dissolving intact droplets that set the steps once the crossings are located get
-    an absolute tolerance of about error_tolerance x R_cav (docs/validation_solver.md, "Located
-    crossings", "The distance rule"). Measured with ``locate_crossings`` (Fig. 3 set, h 5): at
-    tol 3e-3 fewer steps and smaller errors than the default at tol 1e-2 on 60-400 um boxes (400
-    um: 610 steps, rms 3.8e-4 um, against 842 and 6.7e-4); at tol 1e-2 400 um 460 steps, 1.2e-3
-    um; 1 mm periodic 579 steps, 864 s against 1294, 1940 s, 4568 against 4566 cavitated (two
-    marginal droplets flip), at tol 3e-3 1166 steps, 1724 s, the default's 4566. Off by default: the located piece has no error estimate, and every
-    recorded 3D result was made without it."""
+    droplets from R_cav / 2 up keep the default's relative control (unlike a floor of R_cav),
+    and the small dissolving intact droplets that set the steps once the crossings are located
+    get an absolute tolerance of about error_tolerance x R_cav (docs/validation_solver.md,
+    "Located crossings", "The distance rule"). Measured with ``locate_crossings`` (Fig. 3 set, h
+    5): at tol 3e-3 fewer steps and smaller errors than the default at tol 1e-2 on 60-400 um
+    boxes (400 um: 610 steps, rms 3.8e-4 um, against 842 and 6.7e-4); at tol 1e-2 400 um 460
+    steps, 1.2e-3 um; 1 mm periodic 579 steps, 864 s against 1294, 1940 s, 4568 against 4566
+    cavitated (two marginal droplets flip), at tol 3e-3 1166 steps, 1724 s, the default's 4566.
+    Off by default: the located piece has no error estimate, and every recorded 3D result was
+    made without it."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "coupling", Coupling(self.coupling))
@@ -184,11 +185,11 @@ class SolverConfig:
             raise ValueError(
                 f"parameter long_step_time={tau!r} outside the allowed range: None or finite > 0"
             )
-        if not isinstance(self.far_field_correction, (bool, np.bool_)):
-            raise ValueError(
-                f"parameter far_field_correction={self.far_field_correction!r}: need True or False"
-            )
-        object.__setattr__(self, "far_field_correction", bool(self.far_field_correction))
+        for name in ("far_field_correction", "locate_crossings", "error_jump_distance"):
+            flag = getattr(self, name)
+            if not isinstance(flag, (bool, np.bool_)):
+                raise ValueError(f"parameter {name}={flag!r}: need True or False")
+            object.__setattr__(self, name, bool(flag))
         floor = self.error_radius_floor
         if floor is not None and not (
             isinstance(floor, (int, float, np.floating)) and math.isfinite(floor) and floor > 0
@@ -197,16 +198,6 @@ class SolverConfig:
                 f"parameter error_radius_floor={floor!r} outside the allowed range: None or "
                 "finite > 0 (um)"
             )
-        if not isinstance(self.locate_crossings, (bool, np.bool_)):
-            raise ValueError(
-                f"parameter locate_crossings={self.locate_crossings!r}: need True or False"
-            )
-        object.__setattr__(self, "locate_crossings", bool(self.locate_crossings))
-        if not isinstance(self.error_jump_distance, (bool, np.bool_)):
-            raise ValueError(
-                f"parameter error_jump_distance={self.error_jump_distance!r}: need True or False"
-            )
-        object.__setattr__(self, "error_jump_distance", bool(self.error_jump_distance))
         if self.field_dtype not in ("float64", "float32"):
             raise ValueError(
                 f"parameter field_dtype={self.field_dtype!r}: need 'float64' or 'float32'"
