@@ -565,21 +565,16 @@ def _run_constants(params: Parameters, protocol: CoolingProtocol, uptake: bool) 
     (the standard path, :func:`~elastocav.reduced.solve_density_dynamic`, runs any law)."""
     p, material = params, params.material
     P_cav = float(material.default_threshold())
+    if not compiled_law(material):
+        raise ValueError(
+            f"the fast path of the cell model runs the Breakage and Neo-Hookean laws (with uniform "
+            f"thresholds), not {material.title}: use elastocav.reduced.solve_density_dynamic"
+        )
     if type(material) is Breakage:
         law = (_LAW_BREAKAGE, p.ell, p.R_cav, P_cav, p.P_inf)
-    elif type(material) is NeoHookean:
-        law = (_LAW_NEO_HOOKEAN, p.E, P_cav, 0.0, 0.0)
     else:
-        raise ValueError(
-            f"the fast path of the cell model runs the Breakage and Neo-Hookean laws, not "
-            f"{material.title}: use elastocav.reduced.solve_density_dynamic"
-        )
+        law = (_LAW_NEO_HOOKEAN, p.E, P_cav, 0.0, 0.0)
     thresholds = material.growth_thresholds()
-    if not (
-        type(material).threshold_cdf is Material.threshold_cdf
-        and isinstance(thresholds, UniformThresholds)
-    ):  # pragma: no cover - both laws above have the uniform CDF of the base class
-        raise ValueError(f"the fast path needs uniform thresholds; {material.title} has others")
     held = material.thresholds()
     hp = np.array(
         [
