@@ -112,6 +112,7 @@ from elastocav.theory.cell import prediction_from_cell
 __all__ = [
     "CELL_PREDICTIONS",
     "CELL_UPTAKE_PREDICTIONS",
+    "MAPPED_LAWS",
     "MODEL_KEYS",
     "OBSERVABLES",
     "PREDICTED_OBSERVABLES",
@@ -227,11 +228,15 @@ GROUP_COORDINATES = {
 }
 
 
+#: The pressure laws the reference ensemble holds (a user's registered law is in no group).
+MAPPED_LAWS = (PressureLaw.BREAKAGE.value, PressureLaw.NEO_HOOKEAN.value)
+
+
 def group_of(params: Parameters) -> str:
     """The map's group of a parameter set: ``"neo_hookean"``, ``"multi_rate"`` or ``"breakage"``."""
     if params.pressure_law == PressureLaw.NEO_HOOKEAN:
         return "neo_hookean"
-    if params.pressure_law != PressureLaw.BREAKAGE:
+    if params.pressure_law not in MAPPED_LAWS:
         raise ValueError(
             f"parameter pressure_law={params.pressure_law!r}: the error map covers the laws "
             f"{PressureLaw.BREAKAGE.value!r} and {PressureLaw.NEO_HOOKEAN.value!r}"
@@ -602,7 +607,7 @@ class ErrorMap:
         Raises :class:`NotPredictedError` where the model does not predict the observable at all
         (:data:`PREDICTED_OBSERVABLES`: the SI theory's and the cell model's polydispersity)."""
         _require_predicted(model, observable)
-        if params.pressure_law not in (PressureLaw.BREAKAGE, PressureLaw.NEO_HOOKEAN):
+        if params.pressure_law not in MAPPED_LAWS:
             return None
         group = group_of(params)
         gmap = self._map(group, model, observable)

@@ -49,7 +49,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from elastocav.app.error_map import ErrorMap, default_error_map, predicts
+from elastocav.app.error_map import MAPPED_LAWS, ErrorMap, default_error_map, predicts
 from elastocav.app.scene import Boundaries, Domain, Observable, Scene, SceneError
 from elastocav.progress import progress_enabled
 from elastocav.results import SUMMARY_UNITS, Record, Result
@@ -463,7 +463,7 @@ def choose_model(
     estimates = [p[2] for p in parts.values() if p[2] is not None]
     if len(estimates) < len(parts):
         reason += f" [errors from {table.source}, measured on the Fig. 2/3 Breakage sets"
-        if scene.params.pressure_law not in ("breakage", "neo-hookean"):
+        if scene.params.pressure_law not in MAPPED_LAWS:
             reason += (
                 f"; WARNING: pressure_law = {scene.params.pressure_law!r} is in neither that "
                 "table nor the error map, so they are the Breakage law's, not this law's"
