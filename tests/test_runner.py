@@ -396,25 +396,13 @@ def test_the_si_theory_is_no_candidate_for_the_polydispersity():
         choose_model(_polydispersity_scene(1.0), _si_table())
 
 
-class _SofterBreakage(elastocav.materials.Breakage):
-    """A user's law: the Breakage law with half its intact pressure (registered per test)."""
-
-    name = "softer-breakage"
-    title = "softer Breakage"
-
-    def intact_pressure(self, R, threshold=None):
-        return 0.5 * super().intact_pressure(R, threshold)
-
-
-def test_a_registered_law_outside_the_error_map_runs_and_says_so(monkeypatch):
+def test_a_registered_law_outside_the_error_map_runs_and_says_so(softer_breakage):
     """A law the user registers runs on the cell model (whose compiled kernels do not know it:
     the standard path, tests/reduced/test_fast.py) and on the theory; neither the trade-off table
     nor the error map holds it, and the choice says that its errors are the Breakage law's."""
-    from elastocav.materials.base import MATERIALS
     from elastocav.reduced import density_fast
 
-    monkeypatch.setitem(MATERIALS, _SofterBreakage.name, _SofterBreakage)
-    params = elastocav.get_preset("fig3_breakage").replace(pressure_law="softer-breakage")
+    params = softer_breakage
     scene = parse_scene(
         {
             "name": "softer",
@@ -424,7 +412,7 @@ def test_a_registered_law_outside_the_error_map_runs_and_says_so(monkeypatch):
             "accuracy": 0.1,
         }
     )
-    assert type(scene.params.material) is _SofterBreakage
+    assert scene.params == params
     forced = run_scene(scene, forced=Model.REDUCED)
     setting = forced.choice.setting
     expected = density_fast(params, n_cells=setting["n_cells"], rtol=setting["rtol"]).n

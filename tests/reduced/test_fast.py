@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from elastocav import get_preset
-from elastocav.materials import Breakage
 from elastocav.protocols import CoolingProtocol
 from elastocav.reduced import density_fast, simulate_cell, solve_density_dynamic
 from elastocav.reduced import fast as fast_module
@@ -210,28 +209,10 @@ def test_a_whole_cell_run_without_numba_gives_the_compiled_numbers():
     np.testing.assert_allclose(R, run.R, rtol=1e-10)
 
 
-class _Softer(Breakage):
-    """The Breakage law with half its intact pressure: a law the kernels do not hold."""
-
-    def intact_pressure(self, R, threshold=None):
-        return 0.5 * super().intact_pressure(R, threshold)
-
-
-class _SofterParameters:
-    """The Fig. 3 parameters with :class:`_Softer` as their material."""
-
-    def __init__(self):
-        self._params = get_preset("fig3_breakage")
-        self.material = _Softer(self._params)
-
-    def __getattr__(self, name):
-        return getattr(self._params, name)
-
-
-def test_fast_path_kernels_refuse_a_law_they_do_not_know():
+def test_fast_path_kernels_refuse_a_law_they_do_not_know(softer_breakage):
     """The kernels hold the Breakage and Neo-Hookean pressures; a subclass may change them, so
     their constants are refused (by type, not isinstance) and compiled_law says so."""
-    params = _SofterParameters()
+    params = softer_breakage
     assert not fast_module.compiled_law(params.material)
     assert fast_module.compiled_law(get_preset("fig3_breakage").material)
     assert fast_module.compiled_law(get_preset("fig2_neo_hookean").material)
@@ -239,7 +220,7 @@ def test_fast_path_kernels_refuse_a_law_they_do_not_know():
         fast_module._run_constants(params, CoolingProtocol.from_parameters(params), False)
 
 
-def test_fast_path_runs_a_law_its_kernels_do_not_know_by_the_standard_path():
+def test_fast_path_runs_a_law_its_kernels_do_not_know_by_the_standard_path(softer_breakage):
     """A law outside the kernels runs each cell by simulate_cell, so density_fast (and every
     caller: the runner's "reduced" model, the density model "cell", solve_generations(fast=True))
     gives that law's answer instead of an error. The run is simulate_cell's own (identical
@@ -247,7 +228,7 @@ def test_fast_path_runs_a_law_its_kernels_do_not_know_by_the_standard_path():
     test_fast_density_is_the_standard_one (5e-4, the two root searches' stopping points;
     measured 2e-6 here). Halving the intact pressure moves n by 0.9 % against the Breakage
     law's, so a run that silently used the Breakage kernel fails the last check (2e-3)."""
-    params = _SofterParameters()
+    params = softer_breakage
     n_std = solve_density_dynamic(params)
     std = simulate_cell(params, n_std, n_cells=24, rtol=1e-3)
     run = run_cell_fast(params, n_std, n_cells=24, rtol=1e-3)
