@@ -1,13 +1,13 @@
 """etd2 with and without the R_cav crossings located in the W-step (``locate_crossings``), side by side.
 
-For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--seed`` and
-``--grid-spacing`` change them) one process runs, in this order: the reference (the default at
-``--reference-tol``), then for every tolerance of ``--tols`` the default, the located variant and
-the located variant with the error judged against each ``--floor`` x R_cav for smaller droplets
-(``error_radius_floor``; ``--floor 0`` skips it) and, with ``--distance``, the located variant
-with the error judged against max(R, R_cav - R) (``error_jump_distance``). ``--reference-tol
-0``: no reference run (a box too large for one), the errors are then against the default at the
-first tolerance; ``--periodic``: periodic boxes.
+For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--preset``, ``--alpha``,
+``--seed`` and ``--grid-spacing`` change them) one process runs, in this order: the reference (the
+default at ``--reference-tol``), then for every tolerance of ``--tols`` the default, the located
+variant and the located variant with the error judged against each ``--floor`` x R_cav for smaller
+droplets (``error_radius_floor``; ``--floor 0`` skips it) and, with ``--distance``, the located
+variant with the error judged against max(R, R_cav - R) (``error_jump_distance``).
+``--reference-tol 0``: no reference run (a box too large for one), the errors are then against the
+default at the first tolerance; ``--periodic``: periodic boxes.
 Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
 droplets, and the rms and largest error of the cavitated droplets' final radii against the
 reference, and the conservation error: a markdown table (docs/validation_solver.md, "Located
@@ -16,6 +16,8 @@ crossings", has the measured one).
     python bench/located_crossings.py --sizes 60:8 100 200 --tols 1e-2 3e-3
     python bench/located_crossings.py --sizes 400 --reference-tol 1e-3 --floor 1 0.4 0.25
     python bench/located_crossings.py --sizes 60:8 100 200 400 --reference-tol 1e-3 --floor 1 --distance
+    python bench/located_crossings.py --preset fig2_breakage --reference-tol 1e-3 --floor 0 --distance
+    python bench/located_crossings.py --alpha 1e-6 --sizes 100:3 --reference-tol 1e-4 --floor 0 --distance
     python bench/located_crossings.py --sizes 1000 --periodic --tols 1e-2 --reference-tol 0 --floor 1 0.4
 
 A size ``L:SEED`` sets that box's seed (the 60 um box of tests/validation/test_located_crossings.py
@@ -94,15 +96,21 @@ def main(argv=None) -> int:
         action="store_true",
         help="also the located variant with the error judged against max(R, R_cav - R)",
     )
+    ap.add_argument("--preset", default="fig3_breakage", help="parameter set (default Fig. 3)")
+    ap.add_argument("--alpha", type=float, default=None, help="quench rate alpha instead (1/s)")
     args = ap.parse_args(argv)
-    params = get_preset("fig3_breakage")
+    params = get_preset(args.preset)
+    if args.alpha is not None:  # e.g. the slow quench of bench_validation.py: 1e-6
+        params = params.replace(alpha=args.alpha)
     # load numba's compiled kernels before the first timed run
     run(params, 20.0, args.grid_spacing, 1, locate_crossings=True)
     load = os.getloadavg()
     print(
         f"`python bench/located_crossings.py {' '.join(sys.argv[1:] if argv is None else argv)}`"
         + f" ({os.cpu_count()} cores, load at start {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f});"
-        f" Fig. 3 set, h = {args.grid_spacing:g} um; errors of the cavitated radii against the"
+        f" {args.preset}"
+        + ("" if args.alpha is None else f" at alpha = {args.alpha:g}")
+        + f", h = {args.grid_spacing:g} um; errors of the cavitated radii against the"
         + (
             f" default at tol {args.reference_tol:g}\n"
             if args.reference_tol > 0
