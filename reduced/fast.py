@@ -125,7 +125,8 @@ def _warm_up() -> None:
     c = np.ones(4)
     faces, volumes = _new_grid(1.0, 2.0, 4)
     out = (np.empty(4), np.empty(5), np.empty(4))
-    hp = np.array([0.5, 0.1, 0.9, 1.0, 0.1, 1.0, 0.9, 1e-3])  # an uptake of the Breakage ramp
+    # an uptake of the Breakage ramp
+    hp = np.array([0.5, 0.1, 0.9, 1.0, 0.1, 1.0, 0.9, 1e-3, math.log(0.1), 0.0])
     for uptake in (False, True):
         for held in (True, False):
             for bdf2 in (True, False):
@@ -173,26 +174,52 @@ def _swept(a, b):
 def _held(c, hp):
     """(h, dh/dc) of :func:`~elastocav.reduced.dynamics.compute_held_material` at one
     concentration ``c``: the material per volume that the sub-cavitation droplets hold (the
-    Breakage ramp's closed form), ``hp`` = (c_sat, ell, R_cav - ell, c_in kT, P_1, P_2, width,
-    m c_in 4 pi/3)."""
+    Breakage ramp's closed form), ``hp`` = :func:`_held_constants` (c_sat, ell, R_cav - ell,
+    c_in kT, P_1, P_2, width, m c_in 4 pi/3, log P_1, log P_2).
+
+    The logs of the ramp's ends come with ``hp``: where the driving P* lies outside the ramp,
+    the clipped pressure is an end (the same numbers; this is the Newton iterations' innermost
+    function)."""
     c_sat, ell, a, kT, P1, P2, width, scale = hp[0], hp[1], hp[2], hp[3], hp[4], hp[5], hp[6], hp[7]
+    log_P1, log_P2 = hp[8], hp[9]
     tiny = np.finfo(np.float64).tiny
     P_star = max(kT * math.log(max(c, tiny) / c_sat), 0.0)
     b = a * P_star
-    lo = min(max(P_star, P1), P2)
-    G2 = (
-        ell**3 * P2 + 3.0 * ell**2 * b * math.log(P2) - 3.0 * ell * b**2 / P2 - b**3 / (2.0 * P2**2)
-    )
-    Gl = (
-        ell**3 * lo + 3.0 * ell**2 * b * math.log(lo) - 3.0 * ell * b**2 / lo - b**3 / (2.0 * lo**2)
-    )
+    if P_star <= P1:  # lo = min(max(P*, P_1), P_2), and its log
+        lo, log_lo = P1, log_P1
+    elif P_star >= P2:
+        lo, log_lo = P2, log_P2
+    else:
+        lo, log_lo = P_star, math.log(P_star)
+    G2 = ell**3 * P2 + 3.0 * ell**2 * b * log_P2 - 3.0 * ell * b**2 / P2 - b**3 / (2.0 * P2**2)
+    Gl = ell**3 * lo + 3.0 * ell**2 * b * log_lo - 3.0 * ell * b**2 / lo - b**3 / (2.0 * lo**2)
     mean_R3 = ((ell + a) ** 3 * (lo - P1) + G2 - Gl) / width
     h = scale * (mean_R3 - ell**3)
     if P_star <= 0.0:
         return h, 0.0
-    dG2 = 3.0 * ell**2 * math.log(P2) - 6.0 * ell * b / P2 - 3.0 * b**2 / (2.0 * P2**2)
-    dGl = 3.0 * ell**2 * math.log(lo) - 6.0 * ell * b / lo - 3.0 * b**2 / (2.0 * lo**2)
+    dG2 = 3.0 * ell**2 * log_P2 - 6.0 * ell * b / P2 - 3.0 * b**2 / (2.0 * P2**2)
+    dGl = 3.0 * ell**2 * log_lo - 6.0 * ell * b / lo - 3.0 * b**2 / (2.0 * lo**2)
     return h, scale * a * (dG2 - dGl) / width * kT / max(c, tiny)
+
+
+def _held_constants(params: Parameters, c_sat: float) -> np.ndarray:
+    """``hp`` of :func:`_held` for the parameters' law at saturation ``c_sat`` (the logs NaN
+    where a ramp end is not positive: only the Breakage law, whose ends are, has an uptake)."""
+    held = params.material.thresholds()
+    return np.array(
+        [
+            c_sat,
+            params.ell,
+            params.R_cav - params.ell,
+            params.c_in_kT,
+            held.low,
+            held.high,
+            held.width,
+            params.m * params.c_in * FOUR_PI_OVER_3,
+            math.log(held.low) if held.low > 0.0 else math.nan,
+            math.log(held.high) if held.high > 0.0 else math.nan,
+        ]
+    )
 
 
 def _contents(c, hp, out):
@@ -202,9 +229,13 @@ def _contents(c, hp, out):
         out[i] = c[i] + _held(c[i], hp)[0]
 
 
+#: Rows of :func:`field_step`'s work array (its vectors, and those of :func:`_newton_uptake`).
+_WORK_ROWS = 13
+
+
 def field_step(
     c_n, faces_n, vol_n, c_m, faces_m, vol_m, bdf2, R_new, L, c_b, dt, D, a0, a1, a2, held,
-    removed_to, M_n, M_m, c, faces_new, vol_new, uptake, hp, c_guess,
+    removed_to, M_n, M_m, c, faces_new, vol_new, uptake, hp, c_guess, work=None,
 ):  # fmt: skip
     """One implicit step of radial diffusion on the moving grid: the arithmetic of
     :func:`~elastocav.reduced.dynamics.solve_field_step`, compiled.
@@ -221,15 +252,18 @@ def field_step(
     first cell, which gives it what brings its content to ``removed_to`` (``c_b`` unused); else
     ``c_b`` is the Dirichlet value at the droplet. Writes the new concentrations, faces and
     volumes into ``c``, ``faces_new``, ``vol_new`` (numba returns scalars much faster than
-    arrays).
+    arrays). ``work``: a (:data:`_WORK_ROWS`, n + 1) array for the step's vectors (default: a
+    new one; a run passes one to every step instead of allocating its 15 vectors per call).
 
     Returns the ``loss`` of solve_field_step, or NaN when a pivot of the tridiagonal factorisation
     (Thomas: the matrix is an M-matrix) vanishes or is not finite (the step is then refused).
     """
     n = c_n.size
+    if work is None:
+        work = np.empty((_WORK_ROWS, n + 1))
     _grid(R_new, L, faces_new, vol_new)
-    rhs = np.empty(n)
-    delta = np.empty(n + 1)
+    rhs = work[0, :n]
+    delta = work[1]
     for i in range(n):
         rhs[i] = -a1 * vol_n[i] * c_n[i]
     for f in range(n + 1):
@@ -239,7 +273,7 @@ def field_step(
             rhs[i] -= a2 * vol_m[i] * c_m[i]
         for f in range(n + 1):
             delta[f] -= a2 * _swept(faces_m[f], faces_n[f])
-    G = np.empty(n + 1)
+    G = work[2]
     x0 = 0.5 * (faces_new[0] + faces_new[1])
     G[0] = 4.0 * np.pi * faces_new[0] ** 2 * D / (x0 - faces_new[0])
     for f in range(1, n):
@@ -255,24 +289,20 @@ def field_step(
         loss = a0 * removed_to + a1 * M_n + a2 * M_m
         rhs[0] -= loss
         c_b = 0.0
-    Gdt = np.empty(n + 1)
-    sp = np.empty(n + 1)
-    sm = np.empty(n + 1)
+    Gdt, sp, sm = work[3], work[4], work[5]
     for f in range(n + 1):
         Gdt[f] = G[f] * dt
         sp[f] = max(delta[f], 0.0)
         sm[f] = min(delta[f], 0.0)
     # Thomas factorisation of the tridiagonal matrix (lower, diag, upper)
-    vol_lhs = np.empty(n)
-    upper = np.empty(n)
-    factor = np.empty(n)
-    pivot = np.empty(n)
+    vol_lhs, upper, factor, pivot = work[6, :n], work[7, :n], work[8, :n], work[9, :n]
     for i in range(n):
         vol_lhs[i] = a0 * vol_new[i]
     if uptake:
         return _newton_uptake(
-            rhs, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, factor, pivot
-        )
+            rhs, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, factor, pivot,
+            work[10, :n], work[11, :n], work[12, :n],
+        )  # fmt: skip
     for i in range(n - 1):
         upper[i] = -Gdt[i + 1] - sp[i + 1]
     for i in range(n):
@@ -283,11 +313,12 @@ def field_step(
         pivot[i] = diag
         if not (diag != 0.0 and math.isfinite(diag)):
             return math.nan
-    b = rhs.copy()
+    b = work[10, :n]
+    b[:] = rhs
     if not held:
         b[0] += (Gdt[0] - sm[0]) * c_b
     # solve, then one step of iterative refinement against the operator in flux form
-    x = np.empty(n)
+    x = work[11, :n]
     for sweep in range(2):
         for i in range(1, n):
             b[i] -= factor[i] * b[i - 1]
@@ -314,16 +345,13 @@ def field_step(
 
 
 def _newton_uptake(
-    rhs0, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, lower, pivot
+    rhs0, vol_lhs, Gdt, sp, sm, c_b, held, loss, hp, c_guess, c, upper, lower, pivot, w, g, res
 ):
     """Newton iterations of :func:`field_step` with the uptake (the arithmetic of
     :func:`~elastocav.reduced.dynamics._solve_with_uptake`): contents V (c + h(c)), transfers
     carrying c + h, the tridiagonal Jacobian solved by Thomas. Writes c; returns the loss, NaN
     when the iterations do not converge or a pivot vanishes."""
     n = c.size
-    w = np.empty(n)
-    g = np.empty(n)
-    res = np.empty(n)
     w_b = 0.0 if held else c_b + _held(c_b, hp)[0]
     for i in range(n):
         c[i] = c_guess[i]
@@ -423,7 +451,7 @@ def _pressure(law, R, cavitated, k0, k1, k2, k3):
 def _step_kernel(
     c, faces_n, vol_n, M_n, c_m, faces_m, vol_m, M_m, bdf2, a0, a1, a2, dt, L, D, uptake,
     hp_n, hp_m, hp, cavitated, R_cav, R_guess, slope, law, k0, k1, k2, k3, c_sat, kT, vol, tol_c,
-    first_slope, w_n, w_m, c_new, faces_new, vol_new,
+    first_slope, w_n, w_m, c_new, faces_new, vol_new, work,
 ):  # fmt: skip
     """One step of the cell's droplet and field: :class:`~elastocav.reduced.stepper.CellStepper`'s
     step (moving inner boundary, held droplet) with the law's pressure :func:`_pressure`.
@@ -440,7 +468,7 @@ def _step_kernel(
     constants ``hp_n``, ``hp_m`` (else ``w_n``, ``w_m`` are ``c``, ``c_m``). ``slope``: the last
     step's secant slope (NaN: none; then ``first_slope``, the stepper's first guess where the
     droplet is held). ``tol_c``: the held droplet's tolerance on c_eq - c_0. Writes the new
-    level into ``c_new``, ``faces_new``, ``vol_new``.
+    level into ``c_new``, ``faces_new``, ``vol_new``; ``work``: :func:`field_step`'s work array.
 
     Returns (status, R, M, slope): status 0 accepted; 1 refused, the iterations did not
     converge (the slope memory is then reset: NaN); 2 the held droplet passes ``R_cav`` (it
@@ -481,7 +509,7 @@ def _step_kernel(
             c_b = c_sat * math.exp(_pressure(law, R, True, k0, k1, k2, k3) / kT)
             loss = field_step(
                 w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, c_b, dt, D, a0, a1, a2,
-                False, 0.0, 0.0, 0.0, c_new, faces_new, vol_new, uptake, hp, guess,
+                False, 0.0, 0.0, 0.0, c_new, faces_new, vol_new, uptake, hp, guess, work,
             )  # fmt: skip
             if loss != loss:  # a vanishing pivot
                 return 3, R, 0.0, math.nan
@@ -489,7 +517,7 @@ def _step_kernel(
         else:
             loss = field_step(
                 w_n, faces_n, vol_n, w_m, faces_m, vol_m, bdf2, R, L, 0.0, dt, D, a0, a1, a2,
-                True, vol * R**3, M_n, M_m, c_new, faces_new, vol_new, uptake, hp, guess,
+                True, vol * R**3, M_n, M_m, c_new, faces_new, vol_new, uptake, hp, guess, work,
             )  # fmt: skip
             if loss != loss:  # a vanishing pivot
                 return 3, R, 0.0, math.nan
@@ -575,19 +603,7 @@ def _run_constants(params: Parameters, protocol: CoolingProtocol, uptake: bool) 
     else:
         law = (_LAW_NEO_HOOKEAN, p.E, P_cav, 0.0, 0.0)
     thresholds = material.growth_thresholds()
-    held = material.thresholds()
-    hp = np.array(
-        [
-            0.0,
-            p.ell,
-            p.R_cav - p.ell,
-            p.c_in_kT,
-            held.low,
-            held.high,
-            held.width,
-            p.m * p.c_in * FOUR_PI_OVER_3,
-        ]
-    )
+    hp = _held_constants(params, 0.0)  # c_sat (slot 0) is set per level
     bp_t, bp_v = (np.asarray(a, dtype=float) for a in protocol.breakpoints)
     return (
         *law,
@@ -653,6 +669,7 @@ def _run_kernel(
     hp_n, hp_m, hp = hp_base.copy(), hp_base.copy(), hp_base.copy()
     w_n, w_m = np.empty(n), np.empty(n)
     c_new, f_new, v_new = np.empty(n), np.empty(n + 1), np.empty(n)
+    work = np.empty((_WORK_ROWS, n + 1))  # field_step's work arrays, allocated once a run
     w = np.zeros(3)
     slopes = np.array([math.nan, math.nan])  # last secant slopes: held, cavitated droplet
     cavitated, t_cav = False, math.nan
@@ -716,7 +733,7 @@ def _run_kernel(
             H_c[last], H_f[last], H_v[last], H_M[last], H_c[prev], H_f[prev], H_v[prev], M_m,
             bdf2, a0, a1, a2, step_dt, L, D, uptake, hp_n, hp_m, hp, cavitated, R_cav, R_guess,
             slopes[which], law, k0, k1, k2, k3, c_sat, kT, vol, 1e-15 * c0, first_slope,
-            contents_n, contents_m, c_new, f_new, v_new,
+            contents_n, contents_m, c_new, f_new, v_new, work,
         )  # fmt: skip
         if status != 3:  # a vanishing pivot leaves the memory as it was (CellStepper)
             slopes[which] = slope

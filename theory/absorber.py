@@ -406,16 +406,18 @@ def _generation_uptake(params: Parameters, densities, steps: int):
     h = (t_end - t_cav) / steps
     supply = (params.c0 - p_inf * np.asarray(protocol.c_sat(times), dtype=float)).tolist()
 
-    def sinks(t):
-        n = densities[0] * (min(1.0, (t - t_cav) / (t_full - t_cav)) if t_full > t_cav else 1.0)
-        for t_k, n_k in zip(starts, densities[1:], strict=True):
-            if t >= t_k:
-                n = n_k
-        return max(n, 1e-300)
+    # the sinks' density at each step's midpoint: the first generation's ramp over its window,
+    # then each later generation's from its start
+    t_mid = t_cav + (np.arange(steps) + 0.5) * h
+    ramp = np.minimum(1.0, (t_mid - t_cav) / (t_full - t_cav)) if t_full > t_cav else 1.0
+    sinks = densities[0] * ramp + np.zeros(steps)
+    for t_k, n_k in zip(starts, densities[1:], strict=True):
+        sinks[t_mid >= t_k] = n_k
+    sinks = np.maximum(sinks, 1e-300).tolist()
 
     A, excess = 0.0, [supply[0]]
     for i in range(steps):
-        n = sinks(t_cav + (i + 0.5) * h)
+        n = sinks[i]
         R = (3.0 * (v_cav + A / (n * c_in)) / (4.0 * math.pi)) ** (1.0 / 3.0)
         lam = 4.0 * math.pi * D * R * n
         S0, S1 = supply[i] - n * c_in * v_cav, supply[i + 1] - n * c_in * v_cav

@@ -127,18 +127,7 @@ def test_compiled_field_step_with_uptake_is_the_standard_one(held, bdf2):
         )
         out = (np.empty(n), np.empty(n + 1), np.empty(n))
         old = [fast_module._new_grid(R, L, n) for R in (R_n, R_m)]
-        hp = np.array(
-            [
-                c_sat,
-                params.ell,
-                params.R_cav - params.ell,
-                kT,
-                params.material.thresholds().low,
-                top,
-                params.material.thresholds().width,
-                params.m * params.c_in * 4.0 * math.pi / 3.0,
-            ]
-        )
+        hp = fast_module._held_constants(params, c_sat)
         loss = fast_module.field_step(
             w_n, *old[0], w_m, *old[1], bdf2, R_new, L, c_b, dt, params.D, a0, a1, a2, held,
             0.0 if removed is None else removed, M_n, M_m, *out, True, hp, c_n,
