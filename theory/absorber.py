@@ -774,13 +774,20 @@ def predict_density_absorber(
 
 
 def prediction_at_densities(
-    params: Parameters, densities, *, screened: bool = False, spread: bool = True
+    params: Parameters,
+    densities,
+    *,
+    screened: bool = False,
+    spread: bool = True,
+    upper_bound: float | None = None,
 ) -> DensityPrediction:
     """The prediction that follows from the densities of a protocol's generations (cumulative,
     1/um^3; one entry for a single rate): the final radius of Eqs. [A4]/[A4u] ([A5g] for several
     generations), the SI's times at the final n and the polydispersity (``spread``: Eqs.
     [A5e]-[A5p], else the constant of [A5]). ``screened`` as in :func:`predict_density_absorber`.
     Shared by the models that find n by other means (``"cell"``, :mod:`elastocav.reduced.calibrated`).
+    ``upper_bound``: :func:`~elastocav.theory.density.density_upper_bound` of ``params``, if the
+    caller has it (it decides ``threshold_limited``; default computed here).
     """
     densities = [float(x) for x in densities]
     n = densities[-1]
@@ -803,7 +810,10 @@ def prediction_at_densities(
         r_final = float(mean_radius(v_final, POLYDISPERSITY))  # the constant read at call time
         if spread:
             sigma = predicted_polydispersity(params, densities)
-    limited = has_common_threshold(params) or n >= density_upper_bound(params) * (1 - 1e-12)
+    common = has_common_threshold(params)
+    if not common and upper_bound is None:
+        upper_bound = density_upper_bound(params)
+    limited = common or n >= upper_bound * (1 - 1e-12)
     return DensityPrediction.from_density(
         params,
         n,

@@ -41,15 +41,19 @@ def prediction_from_cell(
 ) -> DensityPrediction:
     """[C2]-[C3] from the buffered cell's density ``n_cell`` (1/um^3; unused for a law with one
     threshold, where n = m)."""
+    bound = None
     if has_common_threshold(params):
         densities = [common_threshold_density(params)]
     else:
         # no more than the droplets whose threshold the quench reaches: where the cell is
         # limited by the thresholds rather than by depletion, no packing factor applies
-        n = min(n_cell / geometry_factor, density_upper_bound(params))
+        bound = density_upper_bound(params)
+        n = min(n_cell / geometry_factor, bound)
         densities = [n]
         if params.rate_changes:
             # the generations' shares from [A7] (free growth), scaled to this n
             split = generation_densities(params, absorber="free_growth", screened=False)
             densities = [x * n / split[-1] for x in split]
-    return prediction_at_densities(params, densities, screened=False, spread=True)
+    return prediction_at_densities(
+        params, densities, screened=False, spread=True, upper_bound=bound
+    )
