@@ -18,7 +18,7 @@ Example (executed by ``tests/reduced/test_example.py``)::
     run.save("cell.h5")
 """
 
-from .calibrated import CELL_GEOMETRY_FACTOR, cell_density, predict_density_cell
+from .calibrated import CELL_GEOMETRY_FACTOR, CELL_ROOT_XTOL, cell_density, predict_density_cell
 from .density import DensityDetails, density_dynamic_details, solve_density_dynamic
 from .fast import FastDensity, density_fast
 from .generations import GenerationsResult, solve_generations
@@ -29,6 +29,7 @@ from .state import InnerBoundary
 
 __all__ = [
     "CELL_GEOMETRY_FACTOR",
+    "CELL_ROOT_XTOL",
     "CellResult",
     "DensityDetails",
     "FastDensity",

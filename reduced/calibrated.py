@@ -47,16 +47,34 @@ from elastocav.theory.density import DensityPrediction, has_common_threshold
 from .density import DEFAULT_N_CELLS, DEFAULT_RTOL
 from .fast import density_fast
 
-__all__ = ["CELL_GEOMETRY_FACTOR", "cell_density", "predict_density_cell", "prediction_from_cell"]
+__all__ = [
+    "CELL_GEOMETRY_FACTOR",
+    "CELL_ROOT_XTOL",
+    "cell_density",
+    "predict_density_cell",
+    "prediction_from_cell",
+]
+
+#: Tolerance of [C1]'s root in log n (0.1 % in n). The cell's own resolution error at the default
+#: 24 cells, rtol 1e-3, is 0.75-2.3 % against 96 cells, rtol 1e-5, and G's fit error 1.7 %: a root
+#: to the standard search's 1e-4 buys nothing, and 1e-3 saves half a cell run per call (mean runs
+#: 4.56 -> 4.06 over the 34 single-rate ensemble points; n moves by 9.3e-4 at most, R by a third
+#: of that). G was fitted at 1e-4 (``docs/beyond_si_theory.md``, "The buffered cell").
+CELL_ROOT_XTOL = 1e-3
 
 
 def cell_density(
-    params: Parameters, *, n_cells: int = DEFAULT_N_CELLS, rtol: float = DEFAULT_RTOL
+    params: Parameters,
+    *,
+    n_cells: int = DEFAULT_N_CELLS,
+    rtol: float = DEFAULT_RTOL,
+    xtol: float = CELL_ROOT_XTOL,
 ) -> float:
-    """n_cell of [C1] (1/um^3): the buffered cell's density by the fast path; for a law with one
-    threshold (no ramp to buffer) the cell without uptake, which gives n = m."""
+    """n_cell of [C1] (1/um^3): the buffered cell's density by the fast path, its root to
+    ``xtol`` in log n; for a law with one threshold (no ramp to buffer) the cell without uptake,
+    which gives n = m."""
     uptake = params.material.cell_uptake
-    return density_fast(params, n_cells=n_cells, rtol=rtol, uptake=uptake).n
+    return density_fast(params, n_cells=n_cells, rtol=rtol, uptake=uptake, xtol=xtol).n
 
 
 def predict_density_cell(

@@ -944,9 +944,10 @@ def _root(
     n_start: float | None,
     bar=None,
     uptake: bool = False,
+    xtol: float = _LOG_N_XTOL,
 ):
-    """Root in log n of log max_t N (module docstring): (n, its run, runs used, the last slope
-    d log N / d log n)."""
+    """Root in log n of log max_t N to ``xtol`` in log n (module docstring): (n, its run, runs
+    used, the last slope d log N / d log n)."""
     compile_kernels()
     protocol = CoolingProtocol.from_parameters(params)
     t_final = protocol.t_final
@@ -994,17 +995,17 @@ def _root(
         if below is not None and above is not None:
             chord = (above[1] - below[1]) / (above[0] - below[0])
             steepness = min(max(-chord, 1.0), 2.0)
-        if abs(fx) <= _LOG_N_XTOL * steepness:
+        if abs(fx) <= xtol * steepness:
             return math.exp(x), runs[x], len(runs), _slope(recent, x)
         if below is not None and above is not None:
-            if above[0] - below[0] <= _LOG_N_XTOL:  # bracketed to the tolerance
+            if above[0] - below[0] <= xtol:  # bracketed to the tolerance
                 x = min((below, above), key=lambda point: abs(point[1]))[0]
                 return math.exp(x), runs[x], len(runs), _slope(recent, x)
             bracketed_runs += 1
             if bracketed_runs > _BRACKETED_RUNS:
                 # log N is not smooth at this level (the adaptive steps of nearby densities
                 # differ: about 1e-3 at br42); brentq finds a sign change as the standard does
-                x = brentq(f, below[0], above[0], xtol=_LOG_N_XTOL, rtol=1e-12)
+                x = brentq(f, below[0], above[0], xtol=xtol, rtol=1e-12)
                 f(x)
                 return math.exp(x), runs[x], len(runs), _slope(recent, x)
         slope = _slope(recent, x)
@@ -1046,6 +1047,7 @@ def density_fast(
     n_start: float | None = None,
     progress: bool = False,
     uptake: bool = False,
+    xtol: float = _LOG_N_XTOL,
 ) -> FastDensity:
     """The cell model's density and final radius by the fast path (module docstring).
 
@@ -1069,6 +1071,9 @@ def density_fast(
         uptake: the sub-cavitation droplets take up material (Breakage only), as
             ``solve_density_dynamic(..., uptake=True)``: each holds the radius where its ramp
             balances the local driving, so the dilute phase is buffered by their volume.
+        xtol: tolerance of the root in log n (``0 < xtol <= 0.05``); default the standard
+            search's, 1e-4 (the density model ``"cell"`` takes a looser one,
+            :data:`~elastocav.reduced.calibrated.CELL_ROOT_XTOL`).
 
     Raises:
         NoCavitationError: when even the softest droplet never cavitates.
@@ -1077,6 +1082,8 @@ def density_fast(
     """
     start = time.perf_counter()
     _check(params, n_cells, rtol)
+    if not (isinstance(xtol, (int, float)) and 0.0 < xtol <= 0.05):
+        raise ValueError(f"parameter xtol={xtol!r} outside the allowed range (0, 0.05]")
     params.material.require("reduced")
     check_uptake(params, uptake)
     compile_kernels()  # before the bar: loading the kernels takes 0.5-1.5 s (see _warm_up)
@@ -1089,7 +1096,7 @@ def density_fast(
             enabled=True,
         )
     try:
-        n, run, calls, slope = _root(params, int(n_cells), rtol, n_start, bar, uptake)
+        n, run, calls, slope = _root(params, int(n_cells), rtol, n_start, bar, uptake, xtol)
     except KeyboardInterrupt as err:  # Ctrl-C: no density (as the standard search says it)
         raise RunInterrupted(
             f"dynamic density search (fast path) interrupted; no density was found ({err})"
@@ -1117,7 +1124,7 @@ def density_fast(
         if abs(log_N / slope) <= _ONE_STEP:  # one secant step with the fine search's slope
             n_coarse = n * math.exp(-log_N / slope)
         else:
-            n_coarse = _root(params, coarse, coarse_rtol, n, None, uptake)[0]
+            n_coarse = _root(params, coarse, coarse_rtol, n, None, uptake, xtol)[0]
         estimate = abs(n - n_coarse) / n
     return FastDensity(
         n=n,

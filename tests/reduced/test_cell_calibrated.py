@@ -79,7 +79,7 @@ def test_out_of_sample_scatter_is_the_references_sampling():
 
 
 def test_the_cell_model_beats_free_growth_out_of_sample():
-    """Measured: median |e_n| 3.6 % against free_growth's 7.2 % on the same points."""
+    """Measured: median |e_n| 3.7 % against free_growth's 7.2 % on the same points."""
     e_cell, _ = _errors("n")
     e_free = np.array([predict_density(p.params, model="free_growth").n / p.n - 1 for p in TEST])
     assert np.median(np.abs(e_cell)) < np.median(np.abs(e_free))
@@ -88,7 +88,7 @@ def test_the_cell_model_beats_free_growth_out_of_sample():
 def test_the_uptake_is_what_moves_the_buffered_points():
     """[C1]: at br14 (buffer beta = 8.8) the cell without the uptake is +38 % off 3D, with it
     -16 % (the geometric constant's share); the uptake must move n by far more than the fast
-    path's tolerance (2.4e-4) -- here by a factor 1.65, asserted > 1.3."""
+    path's tolerance (CELL_ROOT_XTOL, 1e-3) -- here by a factor 1.65, asserted > 1.3."""
     point = next(p for p in TEST if p.id == "br14")
     plain = density_fast(point.params).n
     assert plain / _n_cell("br14") > 1.3
@@ -116,7 +116,8 @@ def test_stored_predictions_are_todays():
     """elastocav/data/cell_uptake_predictions.json (the error map's n_cell, written by
     ``bench/cell_calibration.py --write``) holds today's n_cell at every ensemble point, matched by
     the hash of its parameters; the same code on another machine may stop its root search one
-    secant step elsewhere (2.4e-4 in n at most, bench/bench_reduced.md): tolerance 5e-4."""
+    secant step elsewhere, each stop within CELL_ROOT_XTOL = 1e-3 of the root in log n:
+    tolerance 2e-3."""
     import json
     from importlib import resources
 
@@ -126,4 +127,4 @@ def test_stored_predictions_are_todays():
     assert set(stored) == {p.id for p in ENSEMBLE.points}
     for p in TEST:
         assert stored[p.id]["params"] == params_key(p.params)
-        assert stored[p.id]["n_cell"] == pytest.approx(_n_cell(p.id), rel=5e-4)
+        assert stored[p.id]["n_cell"] == pytest.approx(_n_cell(p.id), rel=2e-3)
