@@ -325,6 +325,9 @@ def test_fast_path_refuses_what_the_standard_path_refuses():
         density_fast(params, rtol=0.5)
     with pytest.raises(ValueError, match="parameter n="):
         run_cell_fast(params, 1.0)
+    for xtol in (0.0, 0.1, math.nan, True):
+        with pytest.raises(ValueError, match=r"parameter xtol=.* outside the allowed range"):
+            density_fast(params, xtol=xtol)
     # a quench that cavitates nothing: the shared check (n = 0, nothing to solve for)
     stiff = params.with_stiffness(10e6)
     with pytest.raises(NoCavitationError):
@@ -332,3 +335,22 @@ def test_fast_path_refuses_what_the_standard_path_refuses():
     with pytest.raises(NoCavitationError):
         density_fast(stiff)
     assert math.isfinite(density_fast(params).n)
+
+
+@pytest.mark.parametrize("preset", ["fig2_breakage", "fig3_breakage"])
+def test_a_looser_root_tolerance_stays_within_it(preset):
+    """``xtol`` bounds the root in log n: the search stops where the root lies within xtol of its
+    last run (|log N| <= xtol s with |d log N / d log n| >= s), so roots at xtol and at the
+    standard 1e-4 differ by at most xtol + 1e-4 in log n; both searches take the same path until
+    the looser one stops, so it takes no more runs. At 1e-3 (the density model "cell"'s
+    CELL_ROOT_XTOL) measured with the uptake: the Fig. 2 set stops one run earlier (4 -> 3, n
+    -4.4e-4), the Fig. 3 set at the same run; at 0.05 both stop 1-2 runs earlier (n within
+    5.3e-3), which shows the tolerance is used (run counts can move by one between machines, so
+    only the direction is asserted)."""
+    params = get_preset(preset)
+    tight = density_fast(params, uptake=True)
+    for xtol in (1e-3, 0.05):
+        loose = density_fast(params, uptake=True, xtol=xtol)
+        assert abs(math.log(loose.n / tight.n)) <= xtol + 1e-4
+        assert loose.evaluations <= tight.evaluations
+    assert loose.evaluations < tight.evaluations
