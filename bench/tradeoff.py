@@ -182,6 +182,8 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         d, wall = _timed_cell_model(params, n_cells, rtol)
         growth = _growth_error(d.times, d.R, ref_times, ref_R_t, t_final)
         row("reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, d.R_final, None, growth, wall)
+    for r in rows:  # the fast rows' one-off cost in a fresh process
+        r["load_time"] = _load_time(r["model"], r["setting"])
     # the knobs: grid spacing, coupling, and etd2's step control (error tolerance)
     knobs = [("sphere", h, 1e-2) for h in (*coarser, finest)]
     knobs += [("sphere", coarser[0], 5e-2), *(("point", h, None) for h in coarser)]
@@ -224,7 +226,8 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
 
 
 def combine(rows):
-    """One row per (model, setting): the larger |error| of the parameter sets, the mean time."""
+    """One row per (model, setting): the larger |error| of the parameter sets, the mean time (and
+    the larger load time, where the rows have one)."""
     out = {}
     for r in rows:
         key = (r["model"], dumps_json(r["setting"], sort_keys=True))
@@ -239,6 +242,8 @@ def combine(rows):
             },
         )
         entry["times"].append(r["wall_time"])
+        if "load_time" in r:
+            entry["load_time"] = max(r["load_time"], entry.get("load_time", 0.0))
         for obs, e in r["scatter"].items():
             if e is not None:  # None: one seed only, no scatter
                 entry["scatter"][obs] = max(e, entry["scatter"].get(obs, 0.0))
@@ -252,6 +257,7 @@ def combine(rows):
             "errors": e["errors"],
             "scatter": e["scatter"],
             "wall_time": float(np.mean(e["times"])),
+            **({"load_time": e["load_time"]} if "load_time" in e else {}),
         }
         for e in out.values()
     ]
@@ -532,10 +538,13 @@ def _knob_table(payload) -> str:
             or ["not recorded"]
         )
         + "; times: single-core wall time of one run on the shared benchmark machine (load in "
-        "the commit message).",
+        "the commit message); load (s): the fast rows' one-off cost in a fresh process (first "
+        "call less a warm one: imports, the cell model's compiled kernels), which the runner adds "
+        "to the time.",
         "",
-        "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| model | setting | err n | err R | err poly | err R(t) | scatter n (one run) | time (s) "
+        "| load (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     if any(r["model"] == "3d" and "integrator" not in r["setting"] for r in table):
         lines[3:3] = [
@@ -557,7 +566,8 @@ def _knob_table(payload) -> str:
         lines.append(
             f"| {r['model']} | {setting} | {fmt('density')} | {fmt('final_radius')} | "
             f"{fmt('polydispersity')} | {fmt('growth_curve')} | "
-            f"{r['scatter'].get('density') or 0.0:.1%} | {r['wall_time']:.3g} |"
+            f"{r['scatter'].get('density') or 0.0:.1%} | {r['wall_time']:.3g} | "
+            + (f"{r['load_time']:.2g} |" if "load_time" in r else "- |")
         )
     for ref in payload["reference"]:
         lines.append(
@@ -613,6 +623,53 @@ def _timed_cell_model(params, n_cells: int, rtol: float):
         call()
         times.append(time.perf_counter() - start)
     return result, float(np.median(times))
+
+
+#: Fresh interpreters per load-time measurement (their median).
+LOAD_TIMING_PROCESSES = 3
+
+#: What a fresh process of ``elastocav run`` holds before it calls its model, then the model's
+#: first and second call (``{call}``) at the Fig. 3 set: prints first - second.
+_LOAD_SCRIPT = """
+import time
+import elastocav.app.runner
+from elastocav import get_preset
+params = get_preset("fig3_breakage")
+def call():
+    {call}
+start = time.perf_counter(); call(); first = time.perf_counter() - start
+start = time.perf_counter(); call(); warm = time.perf_counter() - start
+print(max(first - warm, 0.0))
+"""
+
+
+def _load_time(model: str, setting: dict) -> float:
+    """One-off cost (s) of a fast row's model in a fresh process: its first call less a warm
+    one (the imports it brings, numba's kernels loaded from their cache for the cell model),
+    median of :data:`LOAD_TIMING_PROCESSES` interpreters. ``elastocav run`` answers one scene
+    per process, so the runner counts it (runner.INDISTINGUISHABLE_COST)."""
+    import subprocess
+
+    if model == "theory":
+        call = (
+            "from elastocav.theory.models import predict_density; "
+            f"predict_density(params, model={setting['density_model']!r})"
+        )
+    else:
+        call = (
+            "from elastocav.reduced import density_fast; density_fast(params, n_cells="
+            f"{setting['n_cells']}, rtol={setting['rtol']!r}, error_estimate=True)"
+        )
+    script = _LOAD_SCRIPT.format(call=call)
+    times = [
+        float(
+            subprocess.run(
+                [sys.executable, "-c", script], capture_output=True, text=True, check=True
+            ).stdout.split()[-1]
+        )
+        for _ in range(LOAD_TIMING_PROCESSES)
+    ]
+    return float(np.median(times))
 
 
 def _refresh_reduced_rows(payload: dict, retime: bool = True) -> list[dict]:
@@ -691,10 +748,25 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
                     "wall_time": wall,
                 }
             )
+    # the fast rows' one-off cost in a fresh process (_load_time): kept unless retime, as the times
+    stored_load = {
+        (r["model"], dumps_json(r["setting"], sort_keys=True)): r["load_time"]
+        for r in payload["per_set"]
+        if "load_time" in r
+    }
+    loads = {}
+    for r in per_set:
+        if r["model"] in ("theory", "reduced"):
+            key = (r["model"], dumps_json(r["setting"], sort_keys=True))
+            if key not in loads:
+                known = key in stored_load and not retime
+                loads[key] = stored_load[key] if known else _load_time(r["model"], r["setting"])
+            r["load_time"] = loads[key]
     order = {"theory": 0, "reduced": 1, "3d": 2}
     per_set.sort(key=lambda r: order[r["model"]])
     return {
         **payload,
+        "units": {**payload.get("units", {}), "load_time": "s"},
         "per_set": per_set,
         "rows": combine(per_set),
         "theory_rows_updated": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
@@ -776,6 +848,7 @@ def main(argv=None) -> None:
                 "errors": "1 (relative)",
                 "scatter": "1 (relative)",
                 "wall_time": "s",
+                "load_time": "s",
                 "setting.grid_spacing": "um",
                 "setting.box": "um",
                 "setting.n_cells": "1",

@@ -11,7 +11,7 @@ import pytest
 
 import elastocav
 from elastocav.app.cli import main
-from elastocav.app.runner import Model, TradeoffTable, choose_model, run_scene
+from elastocav.app.runner import Model, TradeoffTable, choose_model, row_cost, run_scene
 from elastocav.app.scene import Observable, SceneError, load_scene, parse_scene
 from elastocav.theory import DENSITY_MODELS, predict_density, solve_density
 
@@ -95,6 +95,32 @@ def test_costs_below_ten_ms_count_as_equal_and_the_more_accurate_wins():
     assert "costs count as equal" in choose_model(scene, table).reason
     table = TradeoffTable(rows=(row("si", 0.08, 0.02), row("absorber", 0.02, 0.07)), source="t")
     assert choose_model(scene, table).setting == {"density_model": "si"}
+
+
+def test_a_rows_load_time_counts_in_its_cost():
+    # the density model "cell" of the shipped table: ~9 ms a call, but ~0.8 s to load numba's
+    # kernels in a fresh process; against a 3 ms model that also meets the target it loses, and
+    # it is still taken where it alone meets the target (the reason then names the load)
+    def row(name, error, wall_time, load_time=None):
+        out = {
+            "model": "theory",
+            "setting": {"density_model": name},
+            "errors": {"density": error, "final_radius": error},
+            "wall_time": wall_time,
+        }
+        return out if load_time is None else {**out, "load_time": load_time}
+
+    cheap, loaded = row("absorber", 0.08, 0.003, 0.001), row("cell", 0.02, 0.009, 0.8)
+    table = TradeoffTable(rows=(cheap, loaded), source="t")
+    assert row_cost(loaded) == pytest.approx(0.809)
+    assert choose_model(parse_scene({"accuracy": 0.1}), table).setting == {
+        "density_model": "absorber"
+    }
+    choice = choose_model(parse_scene({"accuracy": 0.05}), table)
+    assert choice.setting == {"density_model": "cell"}
+    assert "+ 0.8 s to load it in a fresh process" in choice.reason
+    # without a load time (the 3D rows, older tables) the cost is the time per call
+    assert row_cost(cheap | {"load_time": 0.0}) == row_cost({"wall_time": 0.003}) == 0.003
 
 
 def test_spatial_observables_need_the_3d_solver():

@@ -56,7 +56,7 @@ from elastocav.results import SUMMARY_UNITS, Record, Result
 from elastocav.storage import savefig_atomic, to_json_compatible
 from elastocav.theory import DEFAULT_DENSITY_MODEL, predict_density
 
-__all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "run_scene"]
+__all__ = ["Choice", "Model", "RunResult", "TradeoffTable", "choose_model", "row_cost", "run_scene"]
 
 
 class Model(enum.Enum):
@@ -341,15 +341,23 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
 #: Costs (s) below this are not told apart by :func:`choose_model`: timings of calls of a few
 #: milliseconds vary by 2x with the load on a 2-core machine and do not order two such models
 #: (elastocav/data/tradeoff.json, re-timed idle 2026-12-22 with the median of 7 uncached calls:
-#: the SI theory 2.0 ms, ``"absorber"`` 3.0, ``"free_growth"`` 3.6; the same rows at load 0.8 had
+#: the SI theory 2.1 ms, ``"absorber"`` 3.0, ``"free_growth"`` 3.6; the same rows at load 0.8 had
 #: taken 4.3-8.0 ms), and 10 ms is issue 11's cost target for a fast model. Among them the most
-#: accurate is chosen. The density model ``"cell"`` runs the cell model's fast path with uptake
-#: (11.8 ms per call there, of which ~9.4 ms are its four cell runs, and the first call of a
-#: process loads numba's kernels, about a second): above this, so the runner takes it only where
-#: no cheaper setting meets the target. The reduced solver's rows (2.3-8.1 ms at 8-48 cells) are
-#: below it: they win the Neo-Hookean scenes (bench/runner_menu.md), and their errors (about -25 %
-#: in n) keep them from winning the Breakage ones.
+#: accurate is chosen. A row's cost is its time per call plus its ``load_time``, the one-off
+#: cost of its model's first call in a fresh process (a run answers one scene per process, and
+#: a sweep's scenes get the model a single run would): the density model ``"cell"`` takes about
+#: 9.4 ms a call but first loads numba and its compiled kernels, about 0.9 s, so the runner takes
+#: it only where no cheaper setting meets the target; the same holds for the reduced solver's
+#: rows (2-7 ms a call, the same load), which win the Neo-Hookean scenes only where the theory
+#: misses the accuracy (bench/runner_menu.md), and whose errors (about -25 % in n) keep them from
+#: winning the Breakage ones.
 INDISTINGUISHABLE_COST = 0.01
+
+
+def row_cost(row: dict) -> float:
+    """Cost (s) of a table row for a run: its time per call plus the one-off ``load_time`` of
+    its model in a fresh process (0 where the table has none)."""
+    return float(row["wall_time"]) + float(row.get("load_time", 0.0))
 
 
 def choose_model(
@@ -361,7 +369,8 @@ def choose_model(
 ) -> Choice:
     """Pick the cheapest model setting whose measured error meets ``scene.accuracy`` for every observable.
 
-    Costs below :data:`INDISTINGUISHABLE_COST` count as equal; among them the most accurate wins.
+    A row's cost is its ``wall_time`` plus its ``load_time`` (:func:`row_cost`); costs below
+    :data:`INDISTINGUISHABLE_COST` count as equal; among them the most accurate wins.
 
     Only models that can run the scene's pressure law are candidates (``params.material.supports``;
     a law that the cell model cannot run goes to the theory or the 3D solver). With ``error_map``
@@ -432,20 +441,22 @@ def choose_model(
     if meeting:
         # costs below INDISTINGUISHABLE_COST count as equal; among them the most accurate
         model, row, worst = min(
-            meeting, key=lambda s: (max(s[1]["wall_time"], INDISTINGUISHABLE_COST), s[2])
+            meeting, key=lambda s: (max(row_cost(s[1]), INDISTINGUISHABLE_COST), s[2])
         )
         reason = (
             f"cheapest model that delivers {', '.join(o.value for o in scene.observables)} within "
             f"{scene.accuracy:.0%}: measured worst error {worst:.1%} in about {row['wall_time']:.3g} s"
         )
-        if row["wall_time"] < INDISTINGUISHABLE_COST:
+        if row.get("load_time", 0.0) >= INDISTINGUISHABLE_COST:
+            reason += f" (+ {row['load_time']:.2g} s to load it in a fresh process)"
+        if row_cost(row) < INDISTINGUISHABLE_COST:
             reason += (
                 f" (below {INDISTINGUISHABLE_COST * 1e3:g} ms costs count as equal: the most "
                 "accurate of those)"
             )
         ok = True
     else:
-        model, row, worst = min(scored, key=lambda s: (s[2], s[1]["wall_time"]))
+        model, row, worst = min(scored, key=lambda s: (s[2], row_cost(s[1])))
         reason = (
             f"no model meets {scene.accuracy:.0%} for {', '.join(o.value for o in scene.observables)}; "
             "running the most accurate one that can deliver them ("
