@@ -340,17 +340,17 @@ def _map_note(estimates: list, error_map: ErrorMap) -> str:
 
 #: Costs (s) below this are not told apart by :func:`choose_model`: timings of calls of a few
 #: milliseconds vary by 2x with the load on a 2-core machine and do not order two such models
-#: (elastocav/data/tradeoff.json, re-timed idle 2026-12-22 with the median of 7 uncached calls:
-#: the SI theory 2.1 ms, ``"absorber"`` 3.0, ``"free_growth"`` 3.6; the same rows at load 0.8 had
-#: taken 4.3-8.0 ms), and 10 ms is issue 11's cost target for a fast model. Among them the most
-#: accurate is chosen. A row's cost is its time per call plus its ``load_time``, the one-off
-#: cost of its model's first call in a fresh process (a run answers one scene per process, and
-#: a sweep's scenes get the model a single run would): the density model ``"cell"`` takes about
-#: 9.4 ms a call but first loads numba and its compiled kernels, about 0.9 s, so the runner takes
-#: it only where no cheaper setting meets the target; the same holds for the reduced solver's
-#: rows (2-7 ms a call, the same load), which win the Neo-Hookean scenes only where the theory
-#: misses the accuracy (bench/runner_menu.md), and whose errors (about -25 % in n) keep them from
-#: winning the Breakage ones.
+#: (elastocav/data/tradeoff.json, re-timed idle 2026-12-22 14:25 UTC with the median of 7
+#: uncached calls: the SI theory 1.9 ms, ``"absorber"`` 2.9, ``"free_growth"`` 3.2; the same rows
+#: at load 0.8 had taken 4.3-8.0 ms), and 10 ms is issue 11's cost target for a fast model. Among
+#: them the most accurate is chosen. A row's cost is its time per call plus its ``load_time``,
+#: the one-off cost of its model's first call in a fresh process (a run answers one scene per
+#: process, and a sweep's scenes get the model a single run would): the density model ``"cell"``
+#: takes 8.6 ms a call but first loads numba and its compiled kernels, 0.76 s, so the runner
+#: takes it only where no cheaper setting meets the target; the same holds for the reduced
+#: solver's rows (2-7 ms a call, the same load), which win the Neo-Hookean scenes only where the
+#: theory misses the accuracy (bench/runner_menu.md), and whose errors (about -25 % in n) keep
+#: them from winning the Breakage ones.
 INDISTINGUISHABLE_COST = 0.01
 
 
