@@ -8,7 +8,8 @@ self-consistency around the grown absorber (:mod:`elastocav.theory.absorber`,
 window (Eq. [A2g]: no fitted constant in n), which also holds where the gap P_cav_min - P_inf is
 large; ``"cell"`` the reduced cell model with the sub-cavitation droplets' uptake scaled by one
 geometric constant (:mod:`elastocav.reduced.calibrated`; it runs the cell model's fast path, so
-it is loaded on its first use and costs ~12 ms per call instead of 2-4 ms).
+it is loaded on its first use and costs ~9-10 ms per call instead of 2-4 ms, plus ~0.8 s for
+numba's kernels on the first call of a process).
 """
 
 from __future__ import annotations
