@@ -5,7 +5,9 @@ For each box of ``--sizes`` (Fig. 3 Breakage set, seed 1, h = 5 um; ``--preset``
 default at ``--reference-tol``), then for every tolerance of ``--tols`` the default, the located
 variant and the located variant with the error judged against each ``--floor`` x R_cav for smaller
 droplets (``error_radius_floor``; ``--floor 0`` skips it) and, with ``--distance``, the located
-variant with the error judged against max(R, R_cav - R) (``error_jump_distance``).
+variant with the error judged against max(R, R_cav - R) (``error_jump_distance``), and with
+``--long-step TAU ...`` that variant with the long-step rule on top (``dt_max`` 1024 s,
+``long_step_time`` TAU).
 ``--reference-tol 0``: no reference run (a box too large for one), the errors are then against the
 default at the first tolerance; ``--periodic``: periodic boxes.
 Printed per run: accepted steps, attempts (accepted + rejected), wall and CPU time, cavitated
@@ -19,6 +21,7 @@ crossings", has the measured one).
     python bench/located_crossings.py --preset fig2_breakage --reference-tol 1e-3 --floor 0 --distance
     python bench/located_crossings.py --alpha 1e-6 --sizes 100:3 --reference-tol 1e-4 --floor 0 --distance
     python bench/located_crossings.py --sizes 1000 --periodic --tols 1e-2 --reference-tol 0 --floor 1 0.4
+    python bench/located_crossings.py --sizes 100 200 --reference-tol 3e-4 --floor 0 --distance --long-step 2 1
 
 A size ``L:SEED`` sets that box's seed (the 60 um box of tests/validation/test_located_crossings.py
 is ``60:8``). The reference is itself ~1/3-1/10 of the tolerance's error off (tol 1e-3 against
@@ -96,6 +99,14 @@ def main(argv=None) -> int:
         action="store_true",
         help="also the located variant with the error judged against max(R, R_cav - R)",
     )
+    ap.add_argument(
+        "--long-step",
+        nargs="+",
+        type=float,
+        default=[],
+        metavar="TAU",
+        help="with --distance: also that variant with dt_max 1024 s and long_step_time TAU (s)",
+    )
     ap.add_argument("--preset", default="fig3_breakage", help="parameter set (default Fig. 3)")
     ap.add_argument("--alpha", type=float, default=None, help="quench rate alpha instead (1/s)")
     args = ap.parse_args(argv)
@@ -139,6 +150,9 @@ def main(argv=None) -> int:
             if args.distance:
                 distance = {"locate_crossings": True, "error_jump_distance": True}
                 variants.append(("located, distance to R_cav", distance))
+                for tau in args.long_step:  # the long-step rule on top (dt_max 2^9 x 2 s)
+                    long = {**distance, "dt_max": 1024.0, "long_step_time": tau}
+                    variants.append((f"located, distance, long steps tau {tau:g} s", long))
             for name, config in variants:
                 rows.append((name, tol, run(*common, error_tolerance=tol, **config)))
         ref = rows[0][2]  # the reference, or the default at the first tolerance
