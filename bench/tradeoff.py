@@ -36,6 +36,7 @@ import argparse
 import json
 import math
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -182,8 +183,6 @@ def measure(name, seeds, box_length, spacings, quick, point_seeds=None):
         d, wall = _timed_cell_model(params, n_cells, rtol)
         growth = _growth_error(d.times, d.R, ref_times, ref_R_t, t_final)
         row("reduced", {"n_cells": n_cells, "rtol": rtol}, d.n, d.R_final, None, growth, wall)
-    for r in rows:  # the fast rows' one-off cost in a fresh process
-        r["load_time"] = _load_time(r["model"], r["setting"])
     # the knobs: grid spacing, coupling, and etd2's step control (error tolerance)
     knobs = [("sphere", h, 1e-2) for h in (*coarser, finest)]
     knobs += [("sphere", coarser[0], 5e-2), *(("point", h, None) for h in coarser)]
@@ -230,7 +229,7 @@ def combine(rows):
     the larger load time, where the rows have one)."""
     out = {}
     for r in rows:
-        key = (r["model"], dumps_json(r["setting"], sort_keys=True))
+        key = _setting_key(r)
         entry = out.setdefault(
             key,
             {
@@ -648,8 +647,6 @@ def _load_time(model: str, setting: dict) -> float:
     one (the imports it brings, numba's kernels loaded from their cache for the cell model),
     median of :data:`LOAD_TIMING_PROCESSES` interpreters. ``elastocav run`` answers one scene
     per process, so the runner counts it (runner.INDISTINGUISHABLE_COST)."""
-    import subprocess
-
     if model == "theory":
         call = (
             "from elastocav.theory.models import predict_density; "
@@ -670,6 +667,24 @@ def _load_time(model: str, setting: dict) -> float:
         for _ in range(LOAD_TIMING_PROCESSES)
     ]
     return float(np.median(times))
+
+
+def _setting_key(row: dict) -> tuple[str, str]:
+    """(model, setting as canonical JSON): a table row's identity across the parameter sets."""
+    return row["model"], dumps_json(row["setting"], sort_keys=True)
+
+
+def _attach_load_times(rows: list[dict], stored: dict | None = None) -> None:
+    """Give every theory and cell-model row its setting's :func:`_load_time`, measured once per
+    setting (the load does not depend on the parameter set); ``stored``: setting key -> a load
+    time to keep instead of measuring."""
+    loads = dict(stored or {})
+    for r in rows:
+        if r["model"] in ("theory", "reduced"):
+            key = _setting_key(r)
+            if key not in loads:
+                loads[key] = _load_time(r["model"], r["setting"])
+            r["load_time"] = loads[key]
 
 
 def _refresh_reduced_rows(payload: dict, retime: bool = True) -> list[dict]:
@@ -748,20 +763,9 @@ def _refresh_theory_rows(payload: dict, retime: bool = False) -> dict:
                     "wall_time": wall,
                 }
             )
-    # the fast rows' one-off cost in a fresh process (_load_time): kept unless retime, as the times
-    stored_load = {
-        (r["model"], dumps_json(r["setting"], sort_keys=True)): r["load_time"]
-        for r in payload["per_set"]
-        if "load_time" in r
-    }
-    loads = {}
-    for r in per_set:
-        if r["model"] in ("theory", "reduced"):
-            key = (r["model"], dumps_json(r["setting"], sort_keys=True))
-            if key not in loads:
-                known = key in stored_load and not retime
-                loads[key] = stored_load[key] if known else _load_time(r["model"], r["setting"])
-            r["load_time"] = loads[key]
+    # the fast rows' one-off cost in a fresh process: the stored one kept unless retime, as the times
+    stored = {_setting_key(r): r["load_time"] for r in payload["per_set"] if "load_time" in r}
+    _attach_load_times(per_set, None if retime else stored)
     order = {"theory": 0, "reduced": 1, "3d": 2}
     per_set.sort(key=lambda r: order[r["model"]])
     return {
@@ -829,6 +833,7 @@ def main(argv=None) -> None:
             r, ref = measure(name, seeds, box, spacings, args.quick, args.point_seeds)
             rows += r
             refs.append(ref)
+        _attach_load_times(rows)
         given = list(argv if argv is not None else sys.argv[1:])
         if "--cache" in given:  # the cache does not change a number: not part of the command
             i = given.index("--cache")
