@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import subprocess
 import sys
 
@@ -52,12 +53,6 @@ print(json.dumps({"call": call, "density": density}))
 """
 
 
-def _median(values: list[float]) -> float:
-    s = sorted(values)
-    k = len(s) // 2
-    return s[k] if len(s) % 2 else 0.5 * (s[k - 1] + s[k])
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("versions", nargs="+", help="NAME=PYTHON (the interpreter of that version)")
@@ -82,11 +77,11 @@ def main(argv=None) -> int:
                 check=True,
             ).stdout
             times = json.loads(out.strip().splitlines()[-1])
-            med = _median(times["call"]) * 1e3
+            med = statistics.median(times["call"]) * 1e3
             best[name] = min(best.get(name, float("inf")), med)
             print(
                 f"| {k} | {name} | {med:.2f} | {max(times['call']) * 1e3:.2f} | "
-                f"{_median(times['density']) * 1e3:.2f} | {len(times['call'])} |",
+                f"{statistics.median(times['density']) * 1e3:.2f} | {len(times['call'])} |",
                 flush=True,
             )
     first = versions[0][0]
