@@ -125,8 +125,8 @@ def _warm_up() -> None:
     c = np.ones(4)
     faces, volumes = _new_grid(1.0, 2.0, 4)
     out = (np.empty(4), np.empty(5), np.empty(4))
-    # an uptake of the Breakage ramp
-    hp = np.array([0.5, 0.1, 0.9, 1.0, 0.1, 1.0, 0.9, 1e-3, math.log(0.1), 0.0])
+    params = get_preset("fig3_breakage")  # an uptake of its Breakage ramp, then a run
+    hp = _held_constants(params, 0.5 * params.c0)
     for uptake in (False, True):
         for held in (True, False):
             for bdf2 in (True, False):
@@ -135,7 +135,7 @@ def _warm_up() -> None:
                     0.0, held, 4.0, 1.0, 0.0, *out, uptake, hp, c,
                 )  # fmt: skip
     _contents(c, hp, out[0])
-    params = get_preset("fig3_breakage")  # a run of the first second of its quench
+    # a run of the first second of the quench
     constants = _run_constants(params, CoolingProtocol.from_parameters(params), True)
     _run_kernel(8, 20.0, 1.0, 1e-2, *constants, _MAX_GROWTH)
     _crossings(c, volumes, 1.0, 1.0, 1.0, 0.0, 1.0)

@@ -410,7 +410,7 @@ def _generation_uptake(params: Parameters, densities, steps: int):
     # then each later generation's from its start
     t_mid = t_cav + (np.arange(steps) + 0.5) * h
     ramp = np.minimum(1.0, (t_mid - t_cav) / (t_full - t_cav)) if t_full > t_cav else 1.0
-    sinks = densities[0] * ramp + np.zeros(steps)
+    sinks = np.full(steps, densities[0]) * ramp
     for t_k, n_k in zip(starts, densities[1:], strict=True):
         sinks[t_mid >= t_k] = n_k
     sinks = np.maximum(sinks, 1e-300).tolist()
