@@ -183,8 +183,8 @@ class _PairSystem:
         self.own_i = i[self.own]
         off = np.flatnonzero(use & (i < j))  # the transposes (j, i) carry the same values
         # the droplets with a partner, ascending, and each one's local index: a mask over the
-        # droplets (O(pairs + droplets); np.unique sorted all 2 x pairs ends: 68 ms a call in
-        # the 1 mm box, a call per step)
+        # droplets (O(pairs + droplets); np.unique sorted all 2 x pairs ends: 168 -> 37 ms a call
+        # for the 1.6e6 pairs of the 1 mm box, a call per step; docs/validation_solver.md)
         size = int(max(i.max(initial=-1), j.max(initial=-1))) + 1
         has_partner = np.zeros(size, bool)
         has_partner[i[off]] = True

@@ -326,8 +326,8 @@ class PairTable:
             not np.array_equal(keys, self._keys)
             or not (np.array_equal(self._si, s[i]) and np.array_equal(self._sj, s[j]))
         ):
-            # both key lists are sorted: a merge, not a binary search per key (the 1 mm box:
-            # 1.6e6 pairs, 19 ms a call)
+            # both key lists are sorted: a merge, not a binary search per key (the 1 mm box's
+            # 1.6e6 pairs: 50 -> 10 ms a call; docs/validation_solver.md)
             pos = np.minimum(_merge_positions(self._keys, keys), max(len(self._keys) - 1, 0))
             hit = np.zeros(len(keys), bool)
             if len(self._keys):
