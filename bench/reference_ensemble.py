@@ -893,7 +893,7 @@ def _more_seeds_job(point: dict, seed: int):
 
 def more_seeds_jobs(points: list[dict]) -> list:
     """Batch 3's jobs: the new seeds round by round, then the shipped seeds 1-4 again."""
-    frozen = [p for p in points if "seeds_total" in p]
+    frozen = [p for p in points if "seeds_total" in p and p["batch"] < 5]
     jobs = []
     for k in range(SEEDS, max((p["seeds_total"] for p in frozen), default=SEEDS)):
         jobs += [_more_seeds_job(p, seeds_of(p)[k]) for p in frozen if k < p["seeds_total"]]
@@ -906,7 +906,7 @@ def rerun_fit_jobs(points: list[dict]) -> list:
     """The fit points' four seeds again with batch 3's solver (``--more-seeds --rerun-fit``),
     round by round, so that the whole file can become one solver's answer; no choice in it
     depends on a result."""
-    fit = [p for p in points if "seeds_total" not in p]
+    fit = [p for p in points if "seeds_total" not in p and p["batch"] < 5]
     return [_more_seeds_job(p, seeds_of(p)[k]) for k in range(SEEDS) for p in fit]
 
 
@@ -924,6 +924,8 @@ def collect_more_seeds(
     out = copy.deepcopy(shipped)
     by_id = {p["id"]: p for p in points}
     for record in out["points"]:
+        if record.get("batch", 1) >= 5:  # batch 5 has its own seeds and solver settings
+            continue
         point = by_id[record["id"]]
         old_commit = record.get("runs_git_commit", BATCH1["runs_git_commit"])
         shipped_runs = {r["seed"]: r for r in record["runs"]}
@@ -1046,7 +1048,8 @@ def _periodic_job(point: dict, seed: int, box_factor: int = 1):
 
 
 def periodic_jobs(points: list[dict]) -> list:
-    """Batch 4's jobs: seed rounds over every point, then the box-size check."""
+    """Batch 4's jobs: seed rounds over every point of batches 1-4, then the box-size check."""
+    points = [p for p in points if p["batch"] < 5]
     most = max(len(seeds_of(p)) for p in points)
     jobs = [
         _periodic_job(p, seeds_of(p)[k])
@@ -1131,6 +1134,8 @@ def collect_periodic(
     out = copy.deepcopy(shipped)
     by_id = {p["id"]: p for p in points}
     for record in out["points"]:
+        if record.get("batch", 1) >= 5:  # periodic from the start, no no-flux twin
+            continue
         point = by_id[record["id"]]
         if "no_flux" not in record:  # first merge: keep batch 3's answer beside the new one
             record["no_flux"] = {
@@ -1238,6 +1243,162 @@ def collect_periodic(
     return _stamp(out, command)
 
 
+#: Batch 5 (frozen 2026-12-22 evening, before any of its runs): fresh TEST points, never fitted
+#: and never looked at while a model was chosen. Batches 1-4's test points were (the buffered
+#: cell's form was chosen after its errors at six of them had been seen), so their score is not
+#: a clean out-of-sample one; this batch is. The rule depends on nothing a model got wrong:
+#:
+#: 1. The unused Sobol rows 34-43 of the same sequence (:data:`BATCH5_ROWS`; 39 and 42 are batch 2's
+#:    gap points), the pressure mode by a seeded permutation within each eta/m half
+#:    (:data:`BATCH5_MODE_SEED`), as batch 2. No row is replaced for its cost (batch 2 replaced two,
+#:    which left out the sparse, slow corner): a costly point gets fewer seeds instead.
+#: 2. Gap points as batch 2's rule, from rows >= 44: per eta/m half the first row whose point at the
+#:    corner of largest gap has gap ratio >= :data:`GAP_RATIO_MIN`.
+#: 3. Seeds: K = max(4, ceil(4 x 400 / N_planned)) (400 droplets: Poisson 5 %), but no more than
+#:    :data:`BATCH5_COST_CAP` s of one core buy at :func:`estimated_cost` (which read 2-2.5x the
+#:    idle machine's wall time in batches 3 and 4); at least 4.
+#: 4. Runs as batch 4's: periodic boxes, far-field correction, and the drift term every earlier
+#:    batch ran with (``equilibrium_drift="c_sat"``, pinned in the config), so that the whole file
+#:    is one solver's answer.
+BATCH5_ROWS = (34, 35, 36, 37, 38, 40, 41, 43)
+BATCH5_SPARE_ROWS = tuple(range(44, 64))
+BATCH5_MODE_SEED = 20261222
+#: Estimated cost cap (s of one core, all seeds, :func:`estimated_cost`) of a batch-5 point.
+BATCH5_COST_CAP = 1000.0
+BATCH5_CONFIG = {**MORE_SEEDS_CONFIG, "equilibrium_drift": "c_sat"}
+BATCH5_RULE = (
+    "fresh test points: Sobol rows 34-43 not yet used (34-38, 40, 41, 43), the pressure mode by a "
+    "seeded permutation within each eta/m half, no row replaced for its cost; plus per eta/m half "
+    "the first row >= 44 whose point with independent pressures at the corner of largest gap has "
+    "gap ratio >= 2 within the cap; K = max(4, ceil(4 * 400 / N_planned)) seeds, capped at "
+    f"{BATCH5_COST_CAP:.0f} s of one core (estimated_cost), at least 4; periodic boxes, "
+    "far_field_correction=True, equilibrium_drift='c_sat' (bench/reference_ensemble.py, "
+    "design_batch5)"
+)
+
+
+def _batch5_seeds(params: Parameters, s: dict) -> int:
+    """Seeds of a batch-5 point (rule 3 of :data:`BATCH5_RULE`)."""
+    k = max(SEEDS, math.ceil(SEEDS * TARGET_DROPLETS / s["planned_droplets"]))
+    per_seed = estimated_cost(params, s, s["droplets_per_seed"])
+    return max(SEEDS, min(k, math.floor(BATCH5_COST_CAP / per_seed)))
+
+
+def design_batch5(first_index: int) -> list[dict]:
+    """The points of batch 5 (:data:`BATCH5_RULE`) with their settings and seeds; all TEST."""
+    sobol = qmc.Sobol(d=len(RANGES), scramble=True, seed=SOBOL_SEED).random(64)
+
+    def half_of(row):
+        return "low" if _scale(sobol[row])["eta_over_m_per_E"] < ETA_SPLIT else "high"
+
+    rng = np.random.default_rng(BATCH5_MODE_SEED)
+    chosen = []  # (row, unit-cube point, independent, role)
+    for half in ("low", "high"):
+        rows = [row for row in BATCH5_ROWS if half_of(row) == half]
+        flags = rng.permutation(np.arange(len(rows)) < len(rows) // 2)
+        for row, independent in zip(rows, flags, strict=True):
+            chosen.append((row, sobol[row], bool(independent), f"sobol row {row}, eta/m {half}"))
+    for half in ("low", "high"):
+        for row in BATCH5_SPARE_ROWS:
+            if half_of(row) != half:
+                continue
+            u = sobol[row].copy()
+            u[list(RANGES).index("P_cav_min_per_E")] = 1.0
+            u[list(RANGES).index("P_inf_per_P_cav_min")] = 0.0
+            params = _breakage_point(_scale(u), True)
+            if (
+                _infeasible(params) is None
+                and _point_cost(params) <= BATCH5_COST_CAP
+                and gap_ratio(params) >= GAP_RATIO_MIN
+            ):
+                chosen.append((row, u, True, f"gap point, sobol row {row}, eta/m {half}"))
+                break
+    points = []
+    for row, u, independent, role in sorted(chosen, key=lambda c: c[0]):
+        params = _breakage_point(_scale(u), independent)
+        why = _infeasible(params)
+        if why is not None:
+            design_batch5.skipped.append({"sobol_row": row, "reason": why})
+            continue
+        s = settings(params, predictions(params))
+        s["config"] = {**s["config"], **BATCH5_CONFIG}
+        points.append(
+            {
+                "kind": "breakage",
+                "pressures": "independent" if independent else "scaled",
+                "params": params,
+                "sobol_row": row,
+                "unit_cube": [float(x) for x in u],
+                "batch": 5,
+                "role": role,
+                "gap_ratio_absorber": gap_ratio(params),
+                "settings": s,
+                "seeds_total": _batch5_seeds(params, s),
+            }
+        )
+    for i, point in enumerate(points):
+        point["index"] = first_index + i
+        point["id"] = f"br{point['sobol_row']:02d}"
+        point["split"] = "test"
+    return points
+
+
+design_batch5.skipped = []
+
+
+def freeze_batch5() -> list[dict]:
+    """Append batch 5 (:func:`design_batch5`) to :data:`DESIGN_FILE`, once."""
+    from elastocav.storage import write_json_atomic
+
+    data = json.loads(DESIGN_FILE.read_text())
+    if any(b.get("batch") == 5 for b in data.get("batches", [])):
+        return prepare()
+    design_batch5.skipped = []
+    new = design_batch5(first_index=len(data["points"]))
+    data["points"] += [{**p, "params": p["params"].to_dict()} for p in new]
+    data["batches"].append(
+        {
+            "batch": 5,
+            "kind": "fresh test points",
+            "generated_by": "python bench/reference_ensemble.py --fresh",
+            "date": _utc_now(),
+            "git_commit": git_commit(ROOT),
+            "rule": BATCH5_RULE,
+            "split": "test (every point)",
+            "skipped": design_batch5.skipped,
+            "seeds_total": {p["id"]: p["seeds_total"] for p in new},
+        }
+    )
+    write_json_atomic(DESIGN_FILE, data)
+    return prepare()
+
+
+def _batch5_job(point: dict, seed: int):
+    from elastocav.app.sweep import Job
+
+    s = point["settings"]
+    return Job(
+        TASK,
+        point["params"],
+        seed=seed,
+        options={
+            "box": s["box"],
+            "grid_spacing": s["grid_spacing"],
+            "config": s["config"],
+            **PERIODIC_OPTIONS,
+        },
+    )
+
+
+def batch5_jobs(points: list[dict]) -> list:
+    """Batch 5's jobs, seed round by seed round (a stopped sweep leaves every point some seeds)."""
+    fresh = [p for p in points if p["batch"] == 5]
+    most = max((len(seeds_of(p)) for p in fresh), default=0)
+    return [
+        _batch5_job(p, seeds_of(p)[k]) for k in range(most) for p in fresh if k < len(seeds_of(p))
+    ]
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
@@ -1282,14 +1443,22 @@ def main(argv=None) -> None:
         action="store_true",
         help="batch 4: every point in a periodic box and a box-size check, run, merge into --out",
     )
+    parser.add_argument(
+        "--fresh",
+        action="store_true",
+        help="batch 5: fresh test points (frozen once), run; with --collect merge into --out",
+    )
     args = parser.parse_args(argv)
     if args.cache is None:
         args.cache = default_cache_dir()
+    if args.fresh:
+        return _main_fresh(args)
     if args.periodic:
         return _main_periodic(args)
     if args.more_seeds:
         return _main_more_seeds(args)
     points = extend_design() if args.extend else prepare(args.redesign)
+    points = [p for p in points if p["batch"] < 5]  # batch 5: --fresh
     if args.batch is not None:
         if not any(p["batch"] == args.batch for p in points):
             raise SystemExit(f"--batch {args.batch}: the design has no such batch")
@@ -1377,6 +1546,108 @@ def _main_periodic(args) -> None:
     write_json_atomic(args.out, content)
     print(f"wrote {args.out}")
     print(wall_effect_summary(content))
+
+
+def collect_batch5(
+    points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
+) -> dict:
+    """The ensemble file with batch 5's points appended (or replaced, on a second collect): each
+    with its periodic runs from the cache, its statistics (:func:`summarise`) and the fast models'
+    answers at it (:func:`predictions`); the earlier points stay as they are."""
+    from elastocav.app.sweep import ResultCache
+
+    cache = ResultCache(cache_dir)
+    commit = runs_commit or git_commit(ROOT)
+    out = copy.deepcopy(shipped)
+    out["points"] = [r for r in out["points"] if r.get("batch", 1) != 5]
+    for point in (p for p in points if p["batch"] == 5):
+        runs = []
+        for seed in seeds_of(point):
+            result = cache.get(_batch5_job(point, seed).key())
+            if result is not None:
+                runs.append(
+                    {
+                        **_run_record(result),
+                        "far_field_correction": True,
+                        "periodic": True,
+                        "git_commit": commit,
+                    }
+                )
+        out["points"].append(
+            {
+                "id": point["id"],
+                "index": point["index"],
+                "kind": point["kind"],
+                "split": point["split"],
+                "pressures": point["pressures"],
+                "sobol_row": point["sobol_row"],
+                "batch": 5,
+                "role": point["role"],
+                "unit_cube": point["unit_cube"],
+                "gap_ratio_absorber": point["gap_ratio_absorber"],
+                "params": point["params"].to_dict(),
+                "settings": point["settings"],
+                "seeds": seeds_of(point),
+                "seeds_total": point["seeds_total"],
+                "boundaries": "periodic",
+                "result": summarise(point, runs),
+                "predictions": predictions(point["params"]),
+                "wall_time": float(sum(r["wall_time"] for r in runs)),
+                "runs": runs,
+                "runs_solver": _runs_solver(runs),
+                "runs_git_commit": commit,
+            }
+        )
+    _replace_batch(
+        out,
+        {
+            "batch": 5,
+            "kind": "fresh test points",
+            "rule": BATCH5_RULE,
+            "points": sum(p["batch"] == 5 for p in points),
+            "runs_git_commit": commit,
+            "date": _utc_now(),
+        },
+    )
+    notes = [n for n in out.get("provenance_notes", []) if "batch 5" not in n.get("note", "")]
+    out["provenance_notes"] = [
+        *notes,
+        {
+            "date": time.strftime("%Y-%m-%d"),
+            "note": "batch 5 (--fresh): fresh test points, periodic boxes, the solver of batch 4 "
+            "(far-field correction, equilibrium_drift='c_sat' pinned in each point's config) at "
+            "the batch's runs_git_commit; no model was fitted to or chosen on them.",
+        },
+    ]
+    return _stamp(out, command)
+
+
+def _main_fresh(args) -> None:
+    from elastocav.storage import write_json_atomic
+
+    points = freeze_batch5()
+    fresh = [p for p in points if p["batch"] == 5]
+    for p in fresh:
+        s = p["settings"]
+        cost = len(seeds_of(p)) * estimated_cost(p["params"], s, s["droplets_per_seed"])
+        print(
+            f"{p['id']} {p['pressures']:11} {p['role']}: box {s['box']:.4g} um, h "
+            f"{s['grid_spacing']}, {len(seeds_of(p))} seeds x {s['droplets_per_seed']:.0f} "
+            f"droplets, cost ~{cost:.0f} s",
+            flush=True,
+        )
+    jobs = batch5_jobs(points)
+    print(f"batch 5: {len(jobs)} jobs", flush=True)
+    if args.dry_run:
+        return
+    if not args.collect:
+        _run_jobs(jobs, args.cache)
+        return  # the file is written by --collect (--runs-commit: the commit the runs ran at)
+    shipped = json.loads(args.out.read_text())
+    command = "python bench/reference_ensemble.py --fresh --collect"
+    content = collect_batch5(points, args.cache, shipped, command, args.runs_commit)
+    write_json_atomic(args.out, content)
+    print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
