@@ -83,6 +83,7 @@ def errors(points, cells, G) -> list[dict]:
         row = {
             "id": p.id,
             "split": p.split,
+            "batch": p.batch,
             "kind": p.kind,
             "n_3d": p.n,
             "se": p.n_se,
@@ -109,8 +110,17 @@ def summary(rows) -> str:
         "| chi^2 of n (dof; 95 % quantile) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for split in ("fit", "test"):
-        sel = [r for r in rows if r["split"] == split]
+    # batch 5's test points are fresh: no model's form was chosen while they were looked at
+    groups = (
+        ("fit", lambda r: r["split"] == "fit"),
+        ("test, batches 1-4", lambda r: r["split"] == "test" and r["batch"] < 5),
+        ("test, fresh (batch 5)", lambda r: r["batch"] == 5),
+        ("test, all", lambda r: r["split"] == "test"),
+    )
+    for split, member in groups:
+        sel = [r for r in rows if member(r)]
+        if not sel:
+            continue
         for model, key_n, key_R in (
             ("**cell**", "err_n", "err_R"),
             ("free_growth", "free_growth_n", "free_growth_R"),
@@ -133,13 +143,13 @@ def summary(rows) -> str:
 
 def per_point(rows) -> str:
     lines = [
-        "| point | split | kind | n 3D (1/um^3) | se | cell err n (z) | R 3D (um) | cell err R (z) "
+        "| point | split | batch | kind | n 3D (1/um^3) | se | cell err n (z) | R 3D (um) | cell err R (z) "
         "| cell err poly | free_growth n | absorber n | SI n |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in sorted(rows, key=lambda r: (r["split"] != "test", r["id"])):
         lines.append(
-            f"| {r['id']} | {r['split']} | {r['kind']} | {r['n_3d']:.3e} | {r['se']:.1%} | "
+            f"| {r['id']} | {r['split']} | {r['batch']} | {r['kind']} | {r['n_3d']:.3e} | {r['se']:.1%} | "
             f"{r['err_n']:+.1%} ({r['z_n']:+.1f}) | {r['R_3d']:.2f} | {r['err_R']:+.1%} "
             f"({r['z_R']:+.1f}) | {r['err_poly']:+.0%} | {r['free_growth_n']:+.1%} | "
             f"{r['absorber_n']:+.1%} | {r['si_n']:+.0%} |"

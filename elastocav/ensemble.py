@@ -65,7 +65,8 @@ class EnsemblePoint:
 
     @property
     def batch(self) -> int:
-        """Design batch: 1 (the 30 points of 2026-12-15) or 2 (10 fresh test points, 2026-12-17)."""
+        """Design batch: 1 (the 30 points of 2026-12-15), 2 (10 fresh test points, 2026-12-17) or
+        5 (10 fresh test points, 2026-12-22; batches 3 and 4 reran the points of 1 and 2)."""
         return int(self.record.get("batch", 1))
 
     @property
@@ -101,9 +102,9 @@ class EnsemblePoint:
     def rerun_settings(self, grid_spacing: float | None = None) -> dict:
         """Keyword arguments (``box``, ``grid_spacing``, ``config``, ``periodic``) that repeat this
         point's shipped runs (:func:`elastocav.paper_figures._tasks.simulate_density` takes
-        them), optionally at another grid spacing. The stored solver config lacks etd2's drift
-        term because every batch was run while ``"c_sat"`` was the default (before
-        2026-12-22); it is pinned here so that a rerun repeats the shipped arithmetic."""
+        them), optionally at another grid spacing. The stored config of batches 1-4 lacks etd2's
+        drift term because they were run while ``"c_sat"`` was the default (before 2026-12-22;
+        batch 5 names it); it is pinned here so that a rerun repeats the shipped arithmetic."""
         s = self.record["settings"]
         return {
             "box": s["box"],

@@ -41,6 +41,21 @@ TEST_POINTS_BATCH2 = {
     "br39",
     "br42",
 }
+#: Batch 5: fresh test points, frozen in the design file (commit a4acd28's rule, 2026-12-22
+#: 16:29 UTC) before any of their runs; no model was fitted to them or chosen while they were seen.
+TEST_POINTS_BATCH5 = {
+    "br34",
+    "br35",
+    "br36",
+    "br37",
+    "br38",
+    "br40",
+    "br41",
+    "br43",
+    "br44",
+    "br47",
+}
+ALL_TEST_POINTS = TEST_POINTS | TEST_POINTS_BATCH2 | TEST_POINTS_BATCH5
 
 
 @pytest.fixture(scope="module")
@@ -62,7 +77,7 @@ def test_design_has_the_points_the_issue_asks_for(ensemble):
     assert kinds.count("neo_hookean") >= 3
     assert kinds.count("multi_rate") >= 3
     assert all(p.params.rate_changes for p in ensemble.select(kind="multi_rate"))
-    assert {p.id for p in ensemble.select(split="test")} == TEST_POINTS | TEST_POINTS_BATCH2
+    assert {p.id for p in ensemble.select(split="test")} == ALL_TEST_POINTS
     assert all(p.split == ("test" if p.index % 3 == 2 else "fit") for p in ensemble.select(batch=1))
     assert {p.id for p in ensemble.select(batch=2)} == TEST_POINTS_BATCH2
     # the Breakage design spans the issue's ranges: alpha 1e-6..1e-4, E 30 kPa..1 MPa,
@@ -166,6 +181,8 @@ def test_batch_three_seeds_follow_the_frozen_rule():
     assert set(batch3["seeds_total"]) == TEST_POINTS | TEST_POINTS_BATCH2
     for point in frozen["points"]:
         k = point.get("seeds_total")
+        if point.get("batch") == 5:  # its own rule (test_batch_five_...)
+            continue
         if point["split"] != "test":
             assert k is None, point["id"]
             continue
@@ -174,6 +191,46 @@ def test_batch_three_seeds_follow_the_frozen_rule():
         want = min(want, bench.SEEDS + math.floor(bench.MORE_SEEDS_CAP / inputs["wall_per_seed_s"]))
         assert k == batch3["seeds_total"][point["id"]] == want, point["id"]
         assert bench.seeds_of(point) == [1000 * point["index"] + j for j in range(1, k + 1)]
+
+
+def test_batch_five_fresh_points_follow_the_frozen_rule(ensemble):
+    """Batch 5 (fresh test points, frozen before any of their runs): the unused Sobol rows 34-43
+    with the pressure mode balanced in each eta/m half, two gap points at the corner of largest
+    gap, each point's seed count re-derived from its frozen settings by ``BATCH5_RULE``'s arithmetic
+    (never a model's error), and periodic runs with batch 4's solver (the drift term pinned)."""
+    bench = _bench()
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
+    rule = next(b for b in frozen["batches"] if b["batch"] == 5)
+    assert rule["rule"] == bench.BATCH5_RULE
+    batch = ensemble.select(batch=5)
+    assert {p.id for p in batch} == TEST_POINTS_BATCH5 == set(rule["seeds_total"])
+    sobol = bench.qmc.Sobol(d=len(bench.RANGES), scramble=True, seed=bench.SOBOL_SEED).random(64)
+    combos, gap_halves = {}, []
+    for p in batch:
+        assert p.kind == "breakage" and p.split == "test"
+        row, u = p.record["sobol_row"], np.asarray(p.record["unit_cube"])
+        params = bench._breakage_point(bench._scale(u), p.record["pressures"] == "independent")
+        assert params == p.params, p.id
+        assert np.allclose(u[:6], sobol[row][:6])
+        half = "low" if p.params.eta_over_m / p.params.E < bench.ETA_SPLIT else "high"
+        if p.record["role"].startswith("gap point"):
+            assert row in bench.BATCH5_SPARE_ROWS and p.record["gap_ratio_absorber"] >= 2
+            assert p.params.P_cav_min == pytest.approx(2 * p.params.E)
+            assert p.params.P_inf == pytest.approx(0.5 * p.params.P_cav_min)
+            gap_halves.append(half)
+            continue
+        assert row in bench.BATCH5_ROWS and np.array_equal(u, sobol[row])
+        key = (p.record["pressures"], half)
+        combos[key] = combos.get(key, 0) + 1
+        s = p.record["settings"]
+        per_seed = bench.estimated_cost(p.params, s, s["droplets_per_seed"])
+        want = max(bench.SEEDS, math.ceil(bench.SEEDS * 400 / s["planned_droplets"]))
+        want = max(bench.SEEDS, min(want, math.floor(bench.BATCH5_COST_CAP / per_seed)))
+        assert len(p.record["seeds"]) == rule["seeds_total"][p.id] == want, p.id
+        assert s["config"]["equilibrium_drift"] == "c_sat" and s["config"]["far_field_correction"]
+        assert all(r["periodic"] for r in p.record["runs"]), p.id
+    assert combos == {(m, h): 2 for m in ("scaled", "independent") for h in ("low", "high")}
+    assert sorted(gap_halves) == ["high", "low"]
 
 
 def test_every_run_says_which_solver_made_it(ensemble):
@@ -208,7 +265,7 @@ def test_batch_four_references_are_periodic_boxes_of_batch_three_droplets(ensemb
     assert ensemble.meta["boundaries"] == "periodic"
     frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
     assert next(b for b in frozen["batches"] if b["batch"] == 4)["rule"] == bench.PERIODIC_RULE
-    for p in ensemble:
+    for p in (p for p in ensemble if p.batch < 5):  # batch 5 ran periodic only
         runs, no_flux = p.record["runs"], p.record["no_flux"]["runs"]
         assert p.record["boundaries"] == "periodic"
         assert all(r["periodic"] and r["far_field_correction"] for r in runs), p.id

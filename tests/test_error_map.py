@@ -411,6 +411,7 @@ def test_the_polydispersity_is_mapped_for_the_models_that_predict_it():
 
     error_map = default_error_map()
     ensemble = error_map.ensemble
+    breakage_test = ensemble.select(split="test", kind="breakage")
     for model, name in (("theory:free_growth", "free_growth"), ("theory:absorber", "absorber")):
         for group in ("breakage", "neo_hookean", "multi_rate"):
             kriging = error_map.kriging(model, "polydispersity", group)
@@ -432,9 +433,11 @@ def test_the_polydispersity_is_mapped_for_the_models_that_predict_it():
             )
         # at each Breakage test point: an estimate, with an uncertainty below that point's 3D
         # standard error (a posterior at an observed point is narrower than the observation)
-        for p in ensemble.select(split="test", kind="breakage"):
+        for p in breakage_test:
             est = error_map.estimate(p.params, model, "polydispersity")
-            assert est.group == "breakage" and est.points == 18 and est.outside == ()
+            assert (
+                est.group == "breakage" and est.points == len(breakage_test) and est.outside == ()
+            )
             assert 0 < est.uncertainty < math.expm1(p.polydispersity_se)
     # the absorber's constant misses the Fig. 5 double quench's bimodal sizes by -67 %
     # (bench/polydispersity.md); its multi-rate map, holding that point, says so (the map's value

@@ -1,14 +1,18 @@
 """Density model ``"cell"`` (elastocav.reduced.calibrated) against the 3D runs it was NOT fitted
-to: the 20 test points of the shipped reference ensemble (periodic boxes, batch 4). Only the 16
-single-rate Breakage fit points entered the fit of CELL_GEOMETRY_FACTOR.
+to: the 30 test points of the shipped reference ensemble (periodic boxes): the 20 of batches 1-4
+and the 10 fresh ones of batch 5, which no model's form was chosen on (the buffered cell's form
+was chosen after its errors at six of the first 20 had been seen). Only the 16 single-rate
+Breakage fit points entered the fit of CELL_GEOMETRY_FACTOR.
 
 Tolerances as tests/theory/test_absorber_ensemble.py argues them: each point within the issue's
 target plus 2.5 of its relative standard error se (5.1-7.9 % at the test points), the median
 within the target plus the median |e| of pure sampling noise (0.674 median(se)); for R the
 standard error hypot(se(R), se(n)/3). Beyond that, the claim the model makes: its scatter about
 the 3D answers is the references' own sampling, so the chi-square of z = e/se over the test
-points stays below its 99 % quantile (20 dof: 37.6; measured 16.7 on the 19 threshold-law test
-points and the Neo-Hookean one, where every model gives n = m).
+points stays below its 99 % quantile (20 dof: 37.6; measured 16.8 on batches 1-4's 19
+threshold-law test points and the Neo-Hookean one, where every model gives n = m). On the fresh
+batch 5 that claim fails (chi^2 31.1 for 10 dof, 99 % quantile 23.2; br44 -19.4 % at se 4.7 %,
+br47 -11.3 %, the two gap points): a strict xfail records it.
 """
 
 import functools
@@ -27,6 +31,8 @@ from elastocav.theory import predict_density
 
 ENSEMBLE = load_reference_ensemble()
 TEST = ENSEMBLE.select(split="test")
+EARLIER_TEST = [p for p in TEST if p.batch < 5]
+FRESH_TEST = ENSEMBLE.select(batch=5)
 FIT = [p for p in ENSEMBLE.select(split="fit") if p.kind == "breakage"]
 
 
@@ -73,8 +79,20 @@ def test_out_of_sample_errors_within_target_plus_sampling_error(observable):
 
 
 def test_out_of_sample_scatter_is_the_references_sampling():
-    e, se = _errors("n")
+    e, se = _errors("n", EARLIER_TEST)
     assert len(e) == 20
+    assert float(np.sum((e / se) ** 2)) <= chi2.ppf(0.99, len(e))
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="fresh batch 5: chi^2 of n 31.1 for 10 dof (99 % quantile 23.2) -- the buffered cell "
+    "is low at the gap points br44 (-19.4 %, z -4.1) and br47 (-11.3 %, z -2.4); "
+    "docs/beyond_si_theory.md, 'Batch 5'",
+)
+def test_out_of_sample_scatter_is_the_references_sampling_on_fresh_points():
+    e, se = _errors("n", FRESH_TEST)
+    assert len(e) == 10
     assert float(np.sum((e / se) ** 2)) <= chi2.ppf(0.99, len(e))
 
 

@@ -1,6 +1,7 @@
 """The absorber model (density model ``"absorber"``) against 3D runs it was NOT fitted to: the
-20 test points of the shipped reference ensemble (elastocav/data/reference_ensemble.json; batch 1's
-ten test points of the fixed split and batch 2's ten fresh ones, frozen before any of their runs).
+30 test points of the shipped reference ensemble (elastocav/data/reference_ensemble.json; batch 1's
+ten test points of the fixed split, batch 2's ten fresh ones and batch 5's ten fresh ones, each
+batch frozen before any of its runs).
 Only the fit points entered the fit of ABSORBED_FRACTION (theory/absorber.py).
 
 Tolerances come from the reference's statistical error: each point's relative standard error se
@@ -34,6 +35,9 @@ TEST = load_reference_ensemble().select(split="test")
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("br42", "n"): "large P_cav_min - P_inf gap (s_gap/s_ramp = 21): absorber too large, n -35 %",
     ("br42", "R_mean"): "the radius of br42's n error (R ~ n^(-1/3)): +14 %",
+    # fresh batch 5 (2026-12-22 evening): its gap point of the low eta/m half, gap ratio 14.5
+    ("br44", "n"): "large gap (gap ratio 14.5, batch 5): absorber too large, n -53 %",
+    ("br44", "R_mean"): "the radius of br44's n error: +14 %",
 }
 
 
@@ -48,8 +52,8 @@ def _errors(observable, points=TEST):
 
 
 def test_the_test_points_are_complete_and_not_fitted():
-    assert len(TEST) == 20 and all(p.split == "test" and p.complete for p in TEST)
-    assert {p.batch for p in TEST} == {1, 2}
+    assert len(TEST) == 30 and all(p.split == "test" and p.complete for p in TEST)
+    assert {p.batch for p in TEST} == {1, 2, 5}
 
 
 @pytest.mark.parametrize("observable", ["n", "R_mean"])

@@ -122,27 +122,47 @@ def test_common_threshold_gives_m_and_unknown_closure_is_refused():
         solve_density_absorber(get_preset("fig2_breakage"), absorber="nope")
 
 
+def _grown_over_fraction(p) -> tuple[float, float]:
+    """(free growth's grown volume / the fraction closure's, gap share) at the absorber's n."""
+    from elastocav.theory.absorber import absorber_radius, excess_at_t_bar
+
+    params = p.params
+    a = _Arrays.of(params)
+    n = predict_density(params, model="absorber").n
+    v_cav = sphere_volume(params.R_cav)
+    grown = float(free_growth_volume(n, a, params.c_in)) - v_cav
+    fraction = float(sphere_volume(absorber_radius(n, a, params.c_in))) - v_cav
+    s_gap = -params.c0 * math.expm1(-(params.P_cav_min - params.P_inf) / params.c_in_kT)
+    return grown / fraction, s_gap / (float(excess_at_t_bar(n, a)) - s_gap)
+
+
+#: Where the ramp-dominated bound below fails: found on batch 5's fresh points (2026-12-22).
+RAMP_BOUND_EXCEPTIONS = {"br38": "dense, fast quench (n 5.6e-5): grown / fraction 0.36"}
+
+
 def test_the_absorber_grows_less_than_the_fraction_closure_where_the_gap_dominates():
     # the mechanism (docs/beyond_si_theory.md): where the excess at the first cavitation (the gap
     # part) dominates the ramp's, the free growth over the short window is a fraction of phi s/n;
-    # where the ramp dominates the two closures are within 50 % (at the absorber model's n)
-    from elastocav.theory.absorber import absorber_radius, excess_at_t_bar
-
+    # where the ramp dominates the two closures were within 50 % (at the absorber model's n) on
+    # batches 1-4, the points the bound was read from; batch 5 found an exception
     for p in BREAKAGE:
-        params = p.params
-        a = _Arrays.of(params)
-        n = predict_density(params, model="absorber").n
-        v_cav = sphere_volume(params.R_cav)
-        grown = float(free_growth_volume(n, a, params.c_in)) - v_cav
-        fraction = float(sphere_volume(absorber_radius(n, a, params.c_in))) - v_cav
-        s_gap = -params.c0 * math.expm1(-(params.P_cav_min - params.P_inf) / params.c_in_kT)
-        gap_share = s_gap / (float(excess_at_t_bar(n, a)) - s_gap)
+        if p.id in RAMP_BOUND_EXCEPTIONS:
+            continue
+        ratio, gap_share = _grown_over_fraction(p)
         if gap_share > 2.0:  # br06 br10 br13 br17 br32 br39 br42: 0.05-0.42 at phi 0.241
-            assert grown / fraction < 0.6, p.id
+            assert ratio < 0.6, p.id
         elif gap_share < 0.25:
             # 0.65-1.06 at phi 0.241 (0.86-1.52 at phi 0.182: the fraction closure's grown volume
             # is linear in phi, so the bounds are 0.8-1.6 scaled by 0.182 / 0.241)
-            assert 0.6 < grown / fraction < 1.25, p.id
+            assert 0.6 < ratio < 1.25, p.id
+
+
+@pytest.mark.parametrize("point_id", list(RAMP_BOUND_EXCEPTIONS))
+@pytest.mark.xfail(strict=True, reason="the ramp-dominated bound fails there (batch 5)")
+def test_ramp_bound_exception_is_still_one(point_id):
+    ratio, gap_share = _grown_over_fraction(ENSEMBLE.point(point_id))
+    assert gap_share < 0.25
+    assert 0.6 < ratio < 1.25
 
 
 def _errors(model, observable, points=TEST):
@@ -156,7 +176,7 @@ def _errors(model, observable, points=TEST):
 
 
 def test_the_test_points_were_not_fitted():
-    assert len(TEST) == 20 and {p.batch for p in TEST} == {1, 2}
+    assert len(TEST) == 30 and {p.batch for p in TEST} == {1, 2, 5}
     assert all(p.split == "test" for p in TEST)
 
 
@@ -186,7 +206,12 @@ def _chi2(model, observable):
 @pytest.mark.parametrize(
     "observable",
     [
-        "n",
+        # batch 5's fresh points took n's sum from 35.4 (20 points, of 37.6) to 56.5 (30, of
+        # 50.9): free_growth is high at 9 of the 10 (-3.5 .. +16.6 %, median +7.4 %)
+        pytest.param(
+            "n",
+            marks=pytest.mark.xfail(strict=True, reason="free_growth's n is high on batch 5"),
+        ),
         # against batch 4's periodic references (2026-12-22) free_growth's R is low by a median
         # 3 % (its n high by 7 %): a systematic error that the no-flux references hid (their walls
         # raised n and lowered R by the same order, docs/reference_ensemble.md)
@@ -219,16 +244,27 @@ def _uptake_errors(screened):
     return np.array(e), np.array(se)
 
 
+#: Where [A4u] at the 3D n misses the R target: found on batch 5's fresh points (2026-12-22).
+UPTAKE_EXCEPTIONS = {"br44": "the gap point of gap ratio 14.5: -4.5 % (se 0.4 %)"}
+
+
 def test_the_unscreened_uptake_gives_the_final_radius_at_the_3d_density():
-    # [A4u] at the 3D n: within the issue's R target (4 %) at every Breakage point (-3.1 % at
-    # most, median -0.5 %, on batch 4's periodic references). It is slightly low where the 3D R
+    # [A4u] at the 3D n: within the issue's R target (4 %) at every Breakage point of batches
+    # 1-4 (-3.1 % at most, median -0.5 %, on batch 4's periodic references) and at 9 of batch
+    # 5's 10 (UPTAKE_EXCEPTIONS). It is slightly low where the 3D R
     # is sharpest (br03, br11, br39: -2.6 to -3.1 % at se 0.4-1.1 %; within 2.5 se everywhere on
     # the no-flux references). The cell-screened uptake of [A4] is 7 % too large at br03 (fit;
     # D t_final / L^2 of 2-10), where the unscreened one is -2.8 %.
     e, _ = _uptake_errors(screened=False)
-    assert np.all(np.abs(e) <= 0.04), [
-        (p.id, f"{x:+.1%}") for p, x in zip(BREAKAGE, e, strict=True) if abs(x) > 0.04
+    bad = [
+        (p.id, f"{x:+.1%}")
+        for p, x in zip(BREAKAGE, e, strict=True)
+        if abs(x) > 0.04 and p.id not in UPTAKE_EXCEPTIONS
     ]
+    assert not bad
+    assert {p.id for p, x in zip(BREAKAGE, e, strict=True) if abs(x) > 0.04} == set(
+        UPTAKE_EXCEPTIONS
+    )
     screened, _ = _uptake_errors(screened=True)
     br03 = [p.id for p in BREAKAGE].index("br03")
     assert screened[br03] > 0.04 and abs(e[br03]) < screened[br03]
