@@ -1399,6 +1399,170 @@ def batch5_jobs(points: list[dict]) -> list:
     ]
 
 
+#: Batch 6 (frozen 2026-12-22 evening, before any of its runs): more seeds for every point, so
+#: that each reaches the standard error of n issue 11 asks for (below 5 %). Batches 3 and 5 sized
+#: the test points for 7 % and 5 % Poisson; the fit points kept four seeds (se 5-15 %). The rule
+#: uses the shipped file's statistics only, never a model's error: a point with K seeds and
+#: standard error se (seed scatter floored by Poisson) gets K6 = max(K, ceil(K (se / 0.05)^2))
+#: seeds, but no more extra seeds than :data:`BATCH6_CAP` s of one core buy at its recorded wall
+#: time per seed. The new seeds run as the point's earlier periodic runs (batch 4's job for batches
+#: 1-4, batch 5's for batch 5), test points first, round by round, on two local workers. A point is
+#: merged only when all its new seeds finished (else it keeps its record, and the file says so).
+#: Sequential sampling again: the bias is O(1/N), far below the standard error.
+BATCH6_SE = 0.05
+BATCH6_CAP = 1300.0
+BATCH6_RULE = (
+    "every point; K6 = max(K, ceil(K * (se / 0.05)^2)) seeds (K, se: the shipped seeds and "
+    f"relative standard error of n), extra seeds capped at {BATCH6_CAP:.0f} s of one core at the "
+    "recorded wall time per seed; the point's own periodic job (batch 4's or batch 5's); test "
+    "points first; a point is merged only when all its seeds finished"
+)
+
+
+def batch6_seed_counts(shipped: dict) -> dict[str, int]:
+    """K6 per point id (:data:`BATCH6_RULE`) from the shipped file's statistics."""
+    out = {}
+    for record in shipped["points"]:
+        k, se = len(record["runs"]), record["result"]["n_se"]
+        want = max(k, math.ceil(k * (se / BATCH6_SE) ** 2)) if se else k
+        per_seed = record["wall_time"] / k
+        out[record["id"]] = min(want, k + math.floor(BATCH6_CAP / per_seed))
+    return out
+
+
+def _seeds6(point: dict, k6: int) -> list[int]:
+    return seeds_of({**point, "seeds_total": k6})
+
+
+def _job6(point: dict, seed: int):
+    return _batch5_job(point, seed) if point["batch"] == 5 else _periodic_job(point, seed)
+
+
+def freeze_batch6(shipped: dict) -> list[dict]:
+    """Record batch 6's seed counts (:func:`batch6_seed_counts`) in :data:`DESIGN_FILE`, once."""
+    from elastocav.storage import write_json_atomic
+
+    data = json.loads(DESIGN_FILE.read_text())
+    if not any(b.get("batch") == 6 for b in data.get("batches", [])):
+        counts = batch6_seed_counts(shipped)
+        data["batches"].append(
+            {
+                "batch": 6,
+                "kind": "more seeds for every point (se of n below 5 %)",
+                "generated_by": "python bench/reference_ensemble.py --more-seeds-all",
+                "date": _utc_now(),
+                "git_commit": git_commit(ROOT),
+                "rule": BATCH6_RULE,
+                "seeds_total": counts,
+                "inputs": {
+                    r["id"]: {
+                        "K": len(r["runs"]),
+                        "se": r["result"]["n_se"],
+                        "wall_per_seed_s": r["wall_time"] / len(r["runs"]),
+                    }
+                    for r in shipped["points"]
+                },
+            }
+        )
+        write_json_atomic(DESIGN_FILE, data)
+    return prepare()
+
+
+def batch6_counts() -> dict[str, int]:
+    data = json.loads(DESIGN_FILE.read_text())
+    return next(b for b in data["batches"] if b["batch"] == 6)["seeds_total"]
+
+
+def batch6_jobs(points: list[dict], shipped: dict) -> list:
+    """Batch 6's new seeds: test points' rounds first, then the fit points'."""
+    counts = batch6_counts()
+    have = {r["id"]: len(r["runs"]) for r in shipped["points"]}
+    jobs = []
+    for split in ("test", "fit"):
+        sel = [p for p in points if p["split"] == split]
+        for k in range(max(counts.values())):
+            jobs += [
+                _job6(p, _seeds6(p, counts[p["id"]])[k])
+                for p in sel
+                if have[p["id"]] <= k < counts[p["id"]]
+            ]
+    return jobs
+
+
+def collect_batch6(
+    points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
+) -> dict:
+    """The file with batch 6 merged in: a point whose new seeds all finished gets them appended
+    to its runs and its statistics recomputed over all of them; the others stay as they were."""
+    from elastocav.app.sweep import ResultCache
+
+    cache = ResultCache(cache_dir)
+    commit = runs_commit or git_commit(ROOT)
+    counts = batch6_counts()
+    out = copy.deepcopy(shipped)
+    by_id = {p["id"]: p for p in points}
+    merged, left = [], []
+    for record in out["points"]:
+        point = by_id[record["id"]]
+        k6 = counts[record["id"]]
+        seeds = _seeds6(point, k6)
+        new = seeds[len(record["runs"]) :]
+        results = [cache.get(_job6(point, seed).key()) for seed in new]
+        if not new:  # already at the target
+            continue
+        if any(r is None for r in results):
+            left.append(record["id"])
+            continue
+        runs = record["runs"] + [
+            {**_run_record(r), "far_field_correction": True, "periodic": True, "git_commit": commit}
+            for r in results
+        ]
+        record["seeds"] = seeds
+        record["runs"] = runs
+        record["result"] = summarise({**point, "seeds_total": k6}, runs)
+        record["wall_time"] = float(sum(r["wall_time"] for r in runs))
+        record["runs_solver"] = _runs_solver(runs)
+        commits = {r["git_commit"] for r in runs}
+        record["runs_git_commit"] = commits.pop() if len(commits) == 1 else sorted(commits)
+        record["seeds_batch6"] = {"before": len(seeds) - len(new), "added": len(new)}
+        merged.append(record["id"])
+    _replace_batch(
+        out,
+        {
+            "batch": 6,
+            "kind": "more seeds for every point (se of n below 5 %)",
+            "rule": BATCH6_RULE,
+            "runs_git_commit": commit,
+            "date": _utc_now(),
+            "merged": merged,
+            "not_merged": left,
+        },
+    )
+    return _stamp(out, command)
+
+
+def _main_batch6(args) -> None:
+    from elastocav.storage import write_json_atomic
+
+    shipped = json.loads(args.out.read_text())
+    points = freeze_batch6(shipped)
+    jobs = batch6_jobs(points, shipped)
+    print(f"batch 6: {len(jobs)} jobs", flush=True)
+    if args.dry_run:
+        return
+    if not args.collect:
+        from elastocav.app.sweep import run_sweep
+
+        for o in run_sweep(jobs, cache_dir=args.cache, max_workers=2, progress=True):
+            if not o.ok:
+                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
+        return
+    command = "python bench/reference_ensemble.py --more-seeds-all --collect"
+    content = collect_batch6(points, args.cache, shipped, command, args.runs_commit)
+    write_json_atomic(args.out, content)
+    print(f"wrote {args.out}; not merged: {content['batches'][-1]['not_merged']}")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dry-run", action="store_true", help="print the design and its cost")
@@ -1448,9 +1612,16 @@ def main(argv=None) -> None:
         action="store_true",
         help="batch 5: fresh test points (frozen once), run; with --collect merge into --out",
     )
+    parser.add_argument(
+        "--more-seeds-all",
+        action="store_true",
+        help="batch 6: more seeds for every point (se of n below 5 %%); with --collect merge",
+    )
     args = parser.parse_args(argv)
     if args.cache is None:
         args.cache = default_cache_dir()
+    if args.more_seeds_all:
+        return _main_batch6(args)
     if args.fresh:
         return _main_fresh(args)
     if args.periodic:
