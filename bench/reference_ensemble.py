@@ -1526,6 +1526,18 @@ def collect_batch6(
         record["runs_git_commit"] = commits.pop() if len(commits) == 1 else sorted(commits)
         record["seeds_batch6"] = {"before": len(seeds) - len(new), "added": len(new)}
         merged.append(record["id"])
+    # the box-size check's comparison, redone against the references with the new seeds
+    for pid, check in out.get("box_check", {}).items():
+        ref = next(r for r in out["points"] if r["id"] == pid)["result"]
+        res = check["result"]
+        check["vs_ensemble_box"].update(
+            {
+                "n": res["n"] / ref["n"] - 1,
+                "R_mean": res["R_mean"] / ref["R_mean"] - 1,
+                "polydispersity": res["polydispersity"] / ref["polydispersity"] - 1,
+                "reference": "the point's periodic reference with batch 6's seeds",
+            }
+        )
     _replace_batch(
         out,
         {

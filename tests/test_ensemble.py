@@ -226,11 +226,40 @@ def test_batch_five_fresh_points_follow_the_frozen_rule(ensemble):
         per_seed = bench.estimated_cost(p.params, s, s["droplets_per_seed"])
         want = max(bench.SEEDS, math.ceil(bench.SEEDS * 400 / s["planned_droplets"]))
         want = max(bench.SEEDS, min(want, math.floor(bench.BATCH5_COST_CAP / per_seed)))
-        assert len(p.record["seeds"]) == rule["seeds_total"][p.id] == want, p.id
+        assert rule["seeds_total"][p.id] == want, p.id
+        assert p.record["seeds"][:want] == [1000 * p.index + j for j in range(1, want + 1)]
         assert s["config"]["equilibrium_drift"] == "c_sat" and s["config"]["far_field_correction"]
         assert all(r["periodic"] for r in p.record["runs"]), p.id
     assert combos == {(m, h): 2 for m in ("scaled", "independent") for h in ("low", "high")}
     assert sorted(gap_halves) == ["high", "low"]
+
+
+def test_batch_six_seeds_follow_the_frozen_rule(ensemble):
+    """Batch 6 (more seeds for every point, frozen before any of its runs): each point's seed
+    count is BATCH6_RULE applied to the recorded inputs (its seeds and standard error of n in the
+    file before, its wall time per seed) -- never a model's error; a merged point holds exactly
+    those seeds, consecutive, and its statistics are over all of them (the file says which points
+    were merged)."""
+    bench = _bench()
+    frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
+    rule = next(b for b in frozen["batches"] if b["batch"] == 6)
+    assert rule["rule"] == bench.BATCH6_RULE
+    meta = next(b for b in ensemble.meta["batches"] if b["batch"] == 6)
+    for p in ensemble:
+        inputs, k6 = rule["inputs"][p.id], rule["seeds_total"][p.id]
+        k, se = inputs["K"], inputs["se"]
+        want = max(k, math.ceil(k * (se / bench.BATCH6_SE) ** 2))
+        want = min(want, k + math.floor(bench.BATCH6_CAP / inputs["wall_per_seed_s"]))
+        assert k6 == want, p.id
+        seeds = [r["seed"] for r in p.record["runs"]]
+        if p.id in meta["merged"]:
+            assert seeds == [1000 * p.index + j for j in range(1, k6 + 1)], p.id
+            assert p.record["result"]["seeds_done"] == k6 and p.complete
+        else:
+            assert len(seeds) == k, p.id
+    assert set(meta["merged"]) | set(meta["not_merged"]) == {
+        p.id for p in ensemble if rule["seeds_total"][p.id] > rule["inputs"][p.id]["K"]
+    }
 
 
 def test_every_run_says_which_solver_made_it(ensemble):
@@ -269,11 +298,13 @@ def test_batch_four_references_are_periodic_boxes_of_batch_three_droplets(ensemb
         runs, no_flux = p.record["runs"], p.record["no_flux"]["runs"]
         assert p.record["boundaries"] == "periodic"
         assert all(r["periodic"] and r["far_field_correction"] for r in runs), p.id
-        assert [r["seed"] for r in runs] == [r["seed"] for r in no_flux] == p.record["seeds"]
-        for r, q in zip(runs, no_flux, strict=True):
+        assert [r["seed"] for r in runs] == p.record["seeds"]
+        paired = runs[: len(no_flux)]  # batch 6's extra seeds have no no-flux twin
+        assert [r["seed"] for r in paired] == [r["seed"] for r in no_flux]
+        for r, q in zip(paired, no_flux, strict=True):
             assert r["nucleated"] == q["nucleated"], (p.id, r["seed"])  # the same droplets
-        counts = sum(r["count"] for r in runs), sum(q["count"] for q in no_flux)
-        assert counts[0] == p.record["result"]["cavitated_total"]
+        counts = sum(r["count"] for r in paired), sum(q["count"] for q in no_flux)
+        assert sum(r["count"] for r in runs) == p.record["result"]["cavitated_total"]
         assert counts[1] == p.record["no_flux"]["result"]["cavitated_total"]
         assert p.record["wall_effect"]["n"] == pytest.approx(counts[1] / counts[0] - 1, abs=1e-12)
 

@@ -158,13 +158,14 @@ __all__ = [
 #: phi of Eq. [A2]: the fraction of its cell's excess s(t_bar) that the first droplet has absorbed
 #: when the constraint binds. Fitted (least squares of log n_model/n_3D weighted by the 3D standard
 #: errors) on the 16 single-rate Breakage FIT points of the 3D reference ensemble in periodic boxes
-#: (batch 4, file of 2026-12-22 04:50 UTC, runs at commit d2b343b): 0.241 +- 0.026, by
-#: ``python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json``
+#: with batch 6's seeds (every point at se of n <= 5.2 %, file of 2026-12-22 17:52 UTC): 0.2098 +-
+#: 0.0133, by ``python bench/absorber_fit.py --ensemble elastocav/data/reference_ensemble.json``
 #: (docs/beyond_si_theory.md). History: 0.2 chosen before any 3D run on the design; 0.182 +- 0.019
 #: on the no-flux boxes of batch 1 (whose walls raise n by 0-20 %, docs/reference_ensemble.md);
-#: refitted by the rule written before batch 4's results were seen (adopt iff the refit is more
-#: than 2 fit se from the old value: 2.3 se).
-ABSORBED_FRACTION = 0.241
+#: 0.241 +- 0.026 on batch 4's periodic boxes (four seeds per fit point); each refitted by the rule
+#: written before the batch's results were seen (adopt iff the refit is more than 2 fit se from
+#: the old value: 2.3 se at batch 4, 2.35 se at batch 6).
+ABSORBED_FRACTION = 0.210
 
 #: Polydispersity sigma = std R / mean R of the cavitated droplets, used for the mean radius
 #: <R> = V^(1/3) (1 - sigma^2) of Eq. [A5] (a 0.6 % correction). Measured: median of the 16

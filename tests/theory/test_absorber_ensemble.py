@@ -28,16 +28,17 @@ from elastocav.theory import predict_density
 
 TEST = load_reference_ensemble().select(split="test")
 
-#: The absorber model's misses beyond target + 2.5 se on batch 4's periodic references (phi 0.241
-#: refitted on their fit points; docs/beyond_si_theory.md, "What the models still miss").
+#: The absorber model's misses beyond target + 2.5 se on the periodic references (batch 4's, phi
+#: 0.241 refitted on their fit points; checked again on batch 6's, phi 0.210: br42 n -34 %, R +14 %;
+#: docs/beyond_si_theory.md, "What the models still miss").
 #: Before batch 4 the list also held br17's R (batch 1) and br39's R (batch 2); on the periodic
 #: references they are within tolerance (+9.5 %, +7.2 %).
 KNOWN_FAILURES: dict[tuple[str, str], str] = {
     ("br42", "n"): "large P_cav_min - P_inf gap (s_gap/s_ramp = 21): absorber too large, n -35 %",
     ("br42", "R_mean"): "the radius of br42's n error (R ~ n^(-1/3)): +14 %",
     # fresh batch 5 (2026-12-22 evening): its gap point of the low eta/m half, gap ratio 14.5
-    ("br44", "n"): "large gap (gap ratio 14.5, batch 5): absorber too large, n -53 %",
-    ("br44", "R_mean"): "the radius of br44's n error: +14 %",
+    ("br44", "n"): "large gap (gap ratio 14.5, batch 5): absorber too large, n -49 %",
+    ("br44", "R_mean"): "the radius of br44's n error: +13 %",
 }
 
 

@@ -149,20 +149,23 @@ def test_the_absorber_grows_less_than_the_fraction_closure_where_the_gap_dominat
         if p.id in RAMP_BOUND_EXCEPTIONS:
             continue
         ratio, gap_share = _grown_over_fraction(p)
+        # the fraction closure's grown volume is linear in phi, so the bounds, read at phi 0.182
+        # (0.8 and 0.8-1.6), scale with 0.182 / phi (0.60 and 0.60-1.21 at 0.241, 0.69 and
+        # 0.69-1.39 at 0.210)
+        scale = 0.182 / absorber_module.ABSORBED_FRACTION
         if gap_share > 2.0:  # br06 br10 br13 br17 br32 br39 br42: 0.05-0.42 at phi 0.241
-            assert ratio < 0.6, p.id
-        elif gap_share < 0.25:
-            # 0.65-1.06 at phi 0.241 (0.86-1.52 at phi 0.182: the fraction closure's grown volume
-            # is linear in phi, so the bounds are 0.8-1.6 scaled by 0.182 / 0.241)
-            assert 0.6 < ratio < 1.25, p.id
+            assert ratio < 0.8 * scale, p.id
+        elif gap_share < 0.25:  # 0.65-1.06 at phi 0.241 (0.86-1.52 at phi 0.182)
+            assert 0.8 * scale < ratio < 1.6 * scale, p.id
 
 
 @pytest.mark.parametrize("point_id", list(RAMP_BOUND_EXCEPTIONS))
 @pytest.mark.xfail(strict=True, reason="the ramp-dominated bound fails there (batch 5)")
 def test_ramp_bound_exception_is_still_one(point_id):
     ratio, gap_share = _grown_over_fraction(ENSEMBLE.point(point_id))
+    scale = 0.182 / absorber_module.ABSORBED_FRACTION
     assert gap_share < 0.25
-    assert 0.6 < ratio < 1.25
+    assert 0.8 * scale < ratio < 1.6 * scale
 
 
 def _errors(model, observable, points=TEST):
@@ -207,7 +210,8 @@ def _chi2(model, observable):
     "observable",
     [
         # batch 5's fresh points took n's sum from 35.4 (20 points, of 37.6) to 56.5 (30, of
-        # 50.9): free_growth is high at 9 of the 10 (-3.5 .. +16.6 %, median +7.4 %)
+        # 50.9): free_growth is high at 9 of the 10 (-3.5 .. +16.6 %, median +7.4 %); with batch
+        # 6's seeds (se 5 % everywhere) 84.8
         pytest.param(
             "n",
             marks=pytest.mark.xfail(strict=True, reason="free_growth's n is high on batch 5"),
@@ -222,7 +226,7 @@ def _chi2(model, observable):
     ],
 )
 def test_no_systematic_error_beyond_the_sampling_error(observable):
-    chi2, limit = _chi2("free_growth", observable)  # batch 4's file: 35.4 (n), 40.0 (R) of 37.6
+    chi2, limit = _chi2("free_growth", observable)  # batch 6's file: 84.8 (n), 100.5 (R) of 50.9
     assert chi2 <= limit, (observable, chi2)
 
 
@@ -283,7 +287,7 @@ def test_its_worst_case_beats_the_fraction_closure_out_of_sample():
 def test_its_median_beats_the_fraction_closure_out_of_sample():
     # true on the no-flux references; on batch 4's periodic ones the median |error| of n is
     # 6.3 % for free_growth against 4.9 % for the absorber model (refitted phi 0.241); R 2.8
-    # against 1.5 %
+    # against 1.5 %; on batch 6's (30 test points, phi 0.210) 6.9 % against 5.5 %, R 2.7 / 1.8 %
     for observable in ("n", "R_mean"):
         new, _ = _errors("free_growth", observable)
         old, _ = _errors("absorber", observable)
