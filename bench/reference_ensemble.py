@@ -24,6 +24,11 @@ Design (fixed before any model was fitted; :func:`design`):
   above (the pressure mode drawn independently of the eta/m half) and add large-gap points,
   frozen in the design file (``--extend``) before any of them ran; run and merged into the file
   with ``--batch 2`` (batch 1's records are kept as they are).
+* Batches 3 and 4 (``--more-seeds``, ``--periodic``): more seeds for the test points, then every
+  point again in a periodic box; batch 5 (``--fresh``, :data:`BATCH5_RULE`): ten fresh test points
+  that no model was chosen on; batch 6 (``--more-seeds-all``, :data:`BATCH6_RULE`): more seeds
+  for every point, to a standard error of n of 5 %. Each rule is frozen in the design file before
+  any of its runs; ``--collect`` merges the cached runs (docs/reference_ensemble.md).
 
 Settings per point (:func:`settings`), from the point's own scales: the expected 3D density
 n_est = n_cell / 0.78 (the reduced cell model is 0.73-0.82 of 3D on the Fig. 2/3 sets, issue 11;
