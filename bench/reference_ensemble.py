@@ -1282,6 +1282,30 @@ BATCH5_RULE = (
 )
 
 
+#: Batch 7 (frozen 2026-12-22 evening, before any of its runs): fresh TEST points again, after every
+#: earlier test point had been seen -- for judging a correction of the buffered cell chosen on them
+#: (bench/cell_burst_candidate.py, committed before this batch ran). Batch 5's rule with the next
+#: unused rows: Sobol rows 45, 46, 48-51 (the pressure mode by a seeded permutation within each
+#: eta/m half) and, since that correction is about the large-gap points, per eta/m half the first
+#: TWO rows >= 52 whose point at the corner of largest gap has gap ratio >= 2 within the cap; seeds,
+#: solver and boxes as batch 5.
+BATCH7_ROWS = (45, 46, 48, 49, 50, 51)
+BATCH7_SPARE_ROWS = tuple(range(52, 64))
+BATCH7_MODE_SEED = 20261223
+BATCH7_RULE = (
+    "fresh test points: Sobol rows 45, 46, 48-51, the pressure mode by a seeded permutation within "
+    "each eta/m half, no row replaced for its cost; plus per eta/m half the first two rows >= 52 "
+    "whose point with independent pressures at the corner of largest gap has gap ratio >= 2 within "
+    f"the cap; seeds, boxes and solver as batch 5 (cap {BATCH5_COST_CAP:.0f} s) "
+    "(bench/reference_ensemble.py, design_batch7)"
+)
+
+
+def design_batch7(first_index: int) -> list[dict]:
+    """The points of batch 7 (:data:`BATCH7_RULE`); all TEST."""
+    return _design_fresh(first_index, BATCH7_ROWS, BATCH7_SPARE_ROWS, BATCH7_MODE_SEED, 2, 7)
+
+
 def _batch5_seeds(params: Parameters, s: dict) -> int:
     """Seeds of a batch-5 point (rule 3 of :data:`BATCH5_RULE`)."""
     k = max(SEEDS, math.ceil(SEEDS * TARGET_DROPLETS / s["planned_droplets"]))
@@ -1291,21 +1315,33 @@ def _batch5_seeds(params: Parameters, s: dict) -> int:
 
 def design_batch5(first_index: int) -> list[dict]:
     """The points of batch 5 (:data:`BATCH5_RULE`) with their settings and seeds; all TEST."""
+    return _design_fresh(first_index, BATCH5_ROWS, BATCH5_SPARE_ROWS, BATCH5_MODE_SEED, 1, 5)
+
+
+def _design_fresh(
+    first_index: int, fresh_rows, spare_rows, mode_seed: int, gaps_per_half: int, batch: int
+) -> list[dict]:
+    """Fresh test points: ``fresh_rows`` with the pressure mode by a seeded permutation within
+    each eta/m half, plus per half the first ``gaps_per_half`` rows of ``spare_rows`` whose point
+    at the corner of largest gap has gap ratio >= :data:`GAP_RATIO_MIN` within the cost cap; the
+    seeds of :func:`_batch5_seeds`, batch 5's solver config. Skipped rows go to
+    ``design_batch5.skipped``."""
     sobol = qmc.Sobol(d=len(RANGES), scramble=True, seed=SOBOL_SEED).random(64)
 
     def half_of(row):
         return "low" if _scale(sobol[row])["eta_over_m_per_E"] < ETA_SPLIT else "high"
 
-    rng = np.random.default_rng(BATCH5_MODE_SEED)
+    rng = np.random.default_rng(mode_seed)
     chosen = []  # (row, unit-cube point, independent, role)
     for half in ("low", "high"):
-        rows = [row for row in BATCH5_ROWS if half_of(row) == half]
+        rows = [row for row in fresh_rows if half_of(row) == half]
         flags = rng.permutation(np.arange(len(rows)) < len(rows) // 2)
         for row, independent in zip(rows, flags, strict=True):
             chosen.append((row, sobol[row], bool(independent), f"sobol row {row}, eta/m {half}"))
     for half in ("low", "high"):
-        for row in BATCH5_SPARE_ROWS:
-            if half_of(row) != half:
+        found = 0
+        for row in spare_rows:
+            if half_of(row) != half or found == gaps_per_half:
                 continue
             u = sobol[row].copy()
             u[list(RANGES).index("P_cav_min_per_E")] = 1.0
@@ -1317,7 +1353,7 @@ def design_batch5(first_index: int) -> list[dict]:
                 and gap_ratio(params) >= GAP_RATIO_MIN
             ):
                 chosen.append((row, u, True, f"gap point, sobol row {row}, eta/m {half}"))
-                break
+                found += 1
     points = []
     for row, u, independent, role in sorted(chosen, key=lambda c: c[0]):
         params = _breakage_point(_scale(u), independent)
@@ -1334,7 +1370,7 @@ def design_batch5(first_index: int) -> list[dict]:
                 "params": params,
                 "sobol_row": row,
                 "unit_cube": [float(x) for x in u],
-                "batch": 5,
+                "batch": batch,
                 "role": role,
                 "gap_ratio_absorber": gap_ratio(params),
                 "settings": s,
@@ -1351,24 +1387,27 @@ def design_batch5(first_index: int) -> list[dict]:
 design_batch5.skipped = []
 
 
-def freeze_batch5() -> list[dict]:
-    """Append batch 5 (:func:`design_batch5`) to :data:`DESIGN_FILE`, once."""
+def freeze_batch5(batch: int = 5) -> list[dict]:
+    """Append fresh batch ``batch`` (5: :func:`design_batch5`, 7: :func:`design_batch7`) to
+    :data:`DESIGN_FILE`, once."""
     from elastocav.storage import write_json_atomic
 
     data = json.loads(DESIGN_FILE.read_text())
-    if any(b.get("batch") == 5 for b in data.get("batches", [])):
+    if any(b.get("batch") == batch for b in data.get("batches", [])):
         return prepare()
     design_batch5.skipped = []
-    new = design_batch5(first_index=len(data["points"]))
+    designer = {5: design_batch5, 7: design_batch7}[batch]
+    new = designer(first_index=len(data["points"]))
     data["points"] += [{**p, "params": p["params"].to_dict()} for p in new]
     data["batches"].append(
         {
-            "batch": 5,
+            "batch": batch,
             "kind": "fresh test points",
-            "generated_by": "python bench/reference_ensemble.py --fresh",
+            "generated_by": "python bench/reference_ensemble.py --fresh"
+            + ("" if batch == 5 else f" --fresh-batch {batch}"),
             "date": _utc_now(),
             "git_commit": git_commit(ROOT),
-            "rule": BATCH5_RULE,
+            "rule": {5: BATCH5_RULE, 7: BATCH7_RULE}[batch],
             "split": "test (every point)",
             "skipped": design_batch5.skipped,
             "seeds_total": {p["id"]: p["seeds_total"] for p in new},
@@ -1395,9 +1434,10 @@ def _batch5_job(point: dict, seed: int):
     )
 
 
-def batch5_jobs(points: list[dict]) -> list:
-    """Batch 5's jobs, seed round by seed round (a stopped sweep leaves every point some seeds)."""
-    fresh = [p for p in points if p["batch"] == 5]
+def batch5_jobs(points: list[dict], batch: int = 5) -> list:
+    """A fresh batch's jobs, seed round by seed round (a stopped sweep leaves every point some
+    seeds)."""
+    fresh = [p for p in points if p["batch"] == batch]
     most = max((len(seeds_of(p)) for p in fresh), default=0)
     return [
         _batch5_job(p, seeds_of(p)[k]) for k in range(most) for p in fresh if k < len(seeds_of(p))
@@ -1440,7 +1480,7 @@ def _seeds6(point: dict, k6: int) -> list[int]:
 
 
 def _job6(point: dict, seed: int):
-    return _batch5_job(point, seed) if point["batch"] == 5 else _periodic_job(point, seed)
+    return _batch5_job(point, seed) if point["batch"] >= 5 else _periodic_job(point, seed)
 
 
 def freeze_batch6(shipped: dict) -> list[dict]:
@@ -1483,8 +1523,8 @@ def batch6_jobs(points: list[dict], shipped: dict) -> list:
     counts = batch6_counts()
     have = {r["id"]: len(r["runs"]) for r in shipped["points"]}
     jobs = []
-    for split in ("test", "fit"):
-        sel = [p for p in points if p["split"] == split]
+    for split in ("test", "fit"):  # batch 7 came later: not in batch 6's counts
+        sel = [p for p in points if p["split"] == split and p["id"] in counts]
         for k in range(max(counts.values())):
             jobs += [
                 _job6(p, _seeds6(p, counts[p["id"]])[k])
@@ -1508,6 +1548,8 @@ def collect_batch6(
     by_id = {p["id"]: p for p in points}
     merged, left = [], []
     for record in out["points"]:
+        if record["id"] not in counts:  # a later batch
+            continue
         point = by_id[record["id"]]
         k6 = counts[record["id"]]
         seeds = _seeds6(point, k6)
@@ -1630,6 +1672,10 @@ def main(argv=None) -> None:
         help="batch 5: fresh test points (frozen once), run; with --collect merge into --out",
     )
     parser.add_argument(
+        "--fresh-batch", type=int, default=5, choices=(5, 7), help="with --fresh: which batch"
+    )
+    parser.add_argument("--workers", type=int, default=1, help="local workers of a --fresh run")
+    parser.add_argument(
         "--more-seeds-all",
         action="store_true",
         help="batch 6: more seeds for every point (se of n below 5 %%); with --collect merge",
@@ -1737,7 +1783,12 @@ def _main_periodic(args) -> None:
 
 
 def collect_batch5(
-    points: list[dict], cache_dir: Path, shipped: dict, command: str, runs_commit: str | None = None
+    points: list[dict],
+    cache_dir: Path,
+    shipped: dict,
+    command: str,
+    runs_commit: str | None = None,
+    batch: int = 5,
 ) -> dict:
     """The ensemble file with batch 5's points appended (or replaced, on a second collect): each
     with its periodic runs from the cache, its statistics (:func:`summarise`) and the fast models'
@@ -1747,8 +1798,8 @@ def collect_batch5(
     cache = ResultCache(cache_dir)
     commit = runs_commit or git_commit(ROOT)
     out = copy.deepcopy(shipped)
-    out["points"] = [r for r in out["points"] if r.get("batch", 1) != 5]
-    for point in (p for p in points if p["batch"] == 5):
+    out["points"] = [r for r in out["points"] if r.get("batch", 1) != batch]
+    for point in (p for p in points if p["batch"] == batch):
         runs = []
         for seed in seeds_of(point):
             result = cache.get(_batch5_job(point, seed).key())
@@ -1769,7 +1820,7 @@ def collect_batch5(
                 "split": point["split"],
                 "pressures": point["pressures"],
                 "sobol_row": point["sobol_row"],
-                "batch": 5,
+                "batch": batch,
                 "role": point["role"],
                 "unit_cube": point["unit_cube"],
                 "gap_ratio_absorber": point["gap_ratio_absorber"],
@@ -1789,20 +1840,21 @@ def collect_batch5(
     _replace_batch(
         out,
         {
-            "batch": 5,
+            "batch": batch,
             "kind": "fresh test points",
-            "rule": BATCH5_RULE,
-            "points": sum(p["batch"] == 5 for p in points),
+            "rule": {5: BATCH5_RULE, 7: BATCH7_RULE}[batch],
+            "points": sum(p["batch"] == batch for p in points),
             "runs_git_commit": commit,
             "date": _utc_now(),
         },
     )
-    notes = [n for n in out.get("provenance_notes", []) if "batch 5" not in n.get("note", "")]
+    tag = f"batch {batch}"
+    notes = [n for n in out.get("provenance_notes", []) if tag not in n.get("note", "")]
     out["provenance_notes"] = [
         *notes,
         {
             "date": time.strftime("%Y-%m-%d"),
-            "note": "batch 5 (--fresh): fresh test points, periodic boxes, the solver of batch 4 "
+            "note": f"{tag} (--fresh): fresh test points, periodic boxes, the solver of batch 4 "
             "(far-field correction, equilibrium_drift='c_sat' pinned in each point's config) at "
             "the batch's runs_git_commit; no model was fitted to or chosen on them.",
         },
@@ -1813,8 +1865,9 @@ def collect_batch5(
 def _main_fresh(args) -> None:
     from elastocav.storage import write_json_atomic
 
-    points = freeze_batch5()
-    fresh = [p for p in points if p["batch"] == 5]
+    batch = args.fresh_batch
+    points = freeze_batch5(batch)
+    fresh = [p for p in points if p["batch"] == batch]
     for p in fresh:
         s = p["settings"]
         cost = len(seeds_of(p)) * estimated_cost(p["params"], s, s["droplets_per_seed"])
@@ -1824,16 +1877,22 @@ def _main_fresh(args) -> None:
             f"droplets, cost ~{cost:.0f} s",
             flush=True,
         )
-    jobs = batch5_jobs(points)
-    print(f"batch 5: {len(jobs)} jobs", flush=True)
+    jobs = batch5_jobs(points, batch)
+    print(f"batch {batch}: {len(jobs)} jobs", flush=True)
     if args.dry_run:
         return
     if not args.collect:
-        _run_jobs(jobs, args.cache)
+        from elastocav.app.sweep import run_sweep
+
+        for o in run_sweep(jobs, cache_dir=args.cache, max_workers=args.workers, progress=True):
+            if not o.ok:
+                print(f"FAILED {o.job.params} seed {o.job.seed}: {o.error}", file=sys.stderr)
         return  # the file is written by --collect (--runs-commit: the commit the runs ran at)
     shipped = json.loads(args.out.read_text())
-    command = "python bench/reference_ensemble.py --fresh --collect"
-    content = collect_batch5(points, args.cache, shipped, command, args.runs_commit)
+    command = "python bench/reference_ensemble.py --fresh --collect" + (
+        "" if batch == 5 else f" --fresh-batch {batch}"
+    )
+    content = collect_batch5(points, args.cache, shipped, command, args.runs_commit, batch)
     write_json_atomic(args.out, content)
     print(f"wrote {args.out}")
 
