@@ -55,7 +55,21 @@ TEST_POINTS_BATCH5 = {
     "br44",
     "br47",
 }
-ALL_TEST_POINTS = TEST_POINTS | TEST_POINTS_BATCH2 | TEST_POINTS_BATCH5
+#: Batch 7: fresh test points again (rule frozen at commit eb00499, 18:15 UTC, before any of their
+#: runs, after the candidate correction bench/cell_burst_candidate.py had been committed).
+TEST_POINTS_BATCH7 = {
+    "br45",
+    "br46",
+    "br48",
+    "br49",
+    "br50",
+    "br51",
+    "br54",
+    "br57",
+    "br58",
+    "br61",
+}
+ALL_TEST_POINTS = TEST_POINTS | TEST_POINTS_BATCH2 | TEST_POINTS_BATCH5 | TEST_POINTS_BATCH7
 
 
 @pytest.fixture(scope="module")
@@ -181,7 +195,7 @@ def test_batch_three_seeds_follow_the_frozen_rule():
     assert set(batch3["seeds_total"]) == TEST_POINTS | TEST_POINTS_BATCH2
     for point in frozen["points"]:
         k = point.get("seeds_total")
-        if point.get("batch") == 5:  # its own rule (test_batch_five_...)
+        if point.get("batch", 1) >= 5:  # their own rules (test_fresh_batches_...)
             continue
         if point["split"] != "test":
             assert k is None, point["id"]
@@ -193,17 +207,23 @@ def test_batch_three_seeds_follow_the_frozen_rule():
         assert bench.seeds_of(point) == [1000 * point["index"] + j for j in range(1, k + 1)]
 
 
-def test_batch_five_fresh_points_follow_the_frozen_rule(ensemble):
-    """Batch 5 (fresh test points, frozen before any of their runs): the unused Sobol rows 34-43
-    with the pressure mode balanced in each eta/m half, two gap points at the corner of largest
-    gap, each point's seed count re-derived from its frozen settings by ``BATCH5_RULE``'s arithmetic
-    (never a model's error), and periodic runs with batch 4's solver (the drift term pinned)."""
+@pytest.mark.parametrize("number", [5, 7])
+def test_fresh_batches_follow_their_frozen_rule(ensemble, number):
+    """Batches 5 and 7 (fresh test points, each frozen before any of its runs): unused Sobol rows
+    with the pressure mode balanced in each eta/m half, gap points at the corner of largest gap
+    (one per half in batch 5, two in batch 7), each point's seed count re-derived from its frozen
+    settings by the rule's arithmetic (never a model's error), and periodic runs with batch 4's
+    solver (the drift term pinned)."""
     bench = _bench()
     frozen = json.loads((ROOT / "bench" / "reference_ensemble_design.json").read_text())
-    rule = next(b for b in frozen["batches"] if b["batch"] == 5)
-    assert rule["rule"] == bench.BATCH5_RULE
-    batch = ensemble.select(batch=5)
-    assert {p.id for p in batch} == TEST_POINTS_BATCH5 == set(rule["seeds_total"])
+    rule = next(b for b in frozen["batches"] if b["batch"] == number)
+    rows, spare, gaps, ids = {
+        5: (bench.BATCH5_ROWS, bench.BATCH5_SPARE_ROWS, 1, TEST_POINTS_BATCH5),
+        7: (bench.BATCH7_ROWS, bench.BATCH7_SPARE_ROWS, 2, TEST_POINTS_BATCH7),
+    }[number]
+    assert rule["rule"] == {5: bench.BATCH5_RULE, 7: bench.BATCH7_RULE}[number]
+    batch = ensemble.select(batch=number)
+    assert {p.id for p in batch} == ids == set(rule["seeds_total"])
     sobol = bench.qmc.Sobol(d=len(bench.RANGES), scramble=True, seed=bench.SOBOL_SEED).random(64)
     combos, gap_halves = {}, []
     for p in batch:
@@ -214,12 +234,12 @@ def test_batch_five_fresh_points_follow_the_frozen_rule(ensemble):
         assert np.allclose(u[:6], sobol[row][:6])
         half = "low" if p.params.eta_over_m / p.params.E < bench.ETA_SPLIT else "high"
         if p.record["role"].startswith("gap point"):
-            assert row in bench.BATCH5_SPARE_ROWS and p.record["gap_ratio_absorber"] >= 2
+            assert row in spare and p.record["gap_ratio_absorber"] >= 2
             assert p.params.P_cav_min == pytest.approx(2 * p.params.E)
             assert p.params.P_inf == pytest.approx(0.5 * p.params.P_cav_min)
             gap_halves.append(half)
             continue
-        assert row in bench.BATCH5_ROWS and np.array_equal(u, sobol[row])
+        assert row in rows and np.array_equal(u, sobol[row])
         key = (p.record["pressures"], half)
         combos[key] = combos.get(key, 0) + 1
         s = p.record["settings"]
@@ -230,8 +250,11 @@ def test_batch_five_fresh_points_follow_the_frozen_rule(ensemble):
         assert p.record["seeds"][:want] == [1000 * p.index + j for j in range(1, want + 1)]
         assert s["config"]["equilibrium_drift"] == "c_sat" and s["config"]["far_field_correction"]
         assert all(r["periodic"] for r in p.record["runs"]), p.id
-    assert combos == {(m, h): 2 for m in ("scaled", "independent") for h in ("low", "high")}
-    assert sorted(gap_halves) == ["high", "low"]
+    assert sum(combos.values()) == len(rows)
+    for h in ("low", "high"):  # the modes split evenly (to one) within each half
+        counts = [combos.get((m, h), 0) for m in ("scaled", "independent")]
+        assert abs(counts[0] - counts[1]) <= 1, (h, combos)
+    assert sorted(gap_halves) == ["high"] * gaps + ["low"] * gaps
 
 
 def test_batch_six_seeds_follow_the_frozen_rule(ensemble):
@@ -245,7 +268,7 @@ def test_batch_six_seeds_follow_the_frozen_rule(ensemble):
     rule = next(b for b in frozen["batches"] if b["batch"] == 6)
     assert rule["rule"] == bench.BATCH6_RULE
     meta = next(b for b in ensemble.meta["batches"] if b["batch"] == 6)
-    for p in ensemble:
+    for p in (p for p in ensemble if p.batch != 7):  # batch 7 came after batch 6
         inputs, k6 = rule["inputs"][p.id], rule["seeds_total"][p.id]
         k, se = inputs["K"], inputs["se"]
         want = max(k, math.ceil(k * (se / bench.BATCH6_SE) ** 2))
@@ -258,7 +281,9 @@ def test_batch_six_seeds_follow_the_frozen_rule(ensemble):
         else:
             assert len(seeds) == k, p.id
     assert set(meta["merged"]) | set(meta["not_merged"]) == {
-        p.id for p in ensemble if rule["seeds_total"][p.id] > rule["inputs"][p.id]["K"]
+        p.id
+        for p in ensemble
+        if p.batch != 7 and rule["seeds_total"][p.id] > rule["inputs"][p.id]["K"]
     }
 
 

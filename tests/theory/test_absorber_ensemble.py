@@ -39,6 +39,11 @@ KNOWN_FAILURES: dict[tuple[str, str], str] = {
     # fresh batch 5 (2026-12-22 evening): its gap point of the low eta/m half, gap ratio 14.5
     ("br44", "n"): "large gap (gap ratio 14.5, batch 5): absorber too large, n -49 %",
     ("br44", "R_mean"): "the radius of br44's n error: +13 %",
+    # fresh batch 7 (2026-12-22 evening): its largest-gap point (gap ratio 44)
+    ("br54", "n"): "large gap (gap ratio 44, batch 7): absorber too large, n -62 %",
+    ("br54", "R_mean"): "the radius of br54's n error: +38 %",
+    ("br57", "R_mean"): "large gap (gap ratio 6.4, batch 7): R +14 %",
+    ("br61", "R_mean"): "large gap (gap ratio 14, batch 7): R +18 %",
 }
 
 
@@ -53,8 +58,8 @@ def _errors(observable, points=TEST):
 
 
 def test_the_test_points_are_complete_and_not_fitted():
-    assert len(TEST) == 30 and all(p.split == "test" and p.complete for p in TEST)
-    assert {p.batch for p in TEST} == {1, 2, 5}
+    assert len(TEST) == 40 and all(p.split == "test" and p.complete for p in TEST)
+    assert {p.batch for p in TEST} == {1, 2, 5, 7}
 
 
 @pytest.mark.parametrize("observable", ["n", "R_mean"])

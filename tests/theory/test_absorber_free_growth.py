@@ -179,7 +179,7 @@ def _errors(model, observable, points=TEST):
 
 
 def test_the_test_points_were_not_fitted():
-    assert len(TEST) == 30 and {p.batch for p in TEST} == {1, 2, 5}
+    assert len(TEST) == 40 and {p.batch for p in TEST} == {1, 2, 5, 7}
     assert all(p.split == "test" for p in TEST)
 
 
