@@ -11,7 +11,7 @@ as in the ensemble's design) and the predicted cavitation window in diffusion ti
 spacing, omega = (t_bar - t_cav) (1 + beta) D n^(2/3): the SI window (Eqs. [bar_t], [A6]) at the
 cell's n, stretched by the sub-cavitation droplets' buffer beta ([C1]; 1 + beta is the measured
 stretch of the 3D windows where beta is large), which tracks the 3D window (r = 0.86 in logs over
-the 44 Breakage points). The candidate:
+the 44 Breakage points before batch 7, 0.87 over the 54 with it; this script prints it). The candidate:
 
     log(n_cell / n_3D) = b0 + b1 log gamma + b2 log omega,   n = n_cell exp(-(b0 + b1 ... )),
 
@@ -73,6 +73,17 @@ def main() -> int:
         n_cell = cells["points"][p.id]["n_cell"]
         lg, lw = groups(p, n_cell)
         rows.append((p, math.log(n_cell / p.n), lg, lw, n_cell))
+    # the predicted window against the 3D one (5-95 % of the pooled cavitation times, in the same
+    # units): the docstring's r
+    window_3d = []
+    for p, *_ in rows:
+        times = np.concatenate([run["cavitation_times"] for run in p.record["runs"]])
+        q5, q95 = np.percentile(times, [5, 95])
+        window_3d.append(math.log((q95 - q5) * p.params.D * p.n ** (2.0 / 3.0)))
+    r_window = np.corrcoef([r[3] for r in rows], window_3d)[0, 1]
+    print(
+        f"log omega against the log 3D window over {len(rows)} Breakage points: r = {r_window:.2f}"
+    )
     fit = [r for r in rows if r[0].split == "fit"]
     y = np.array([r[1] for r in fit])
     w = np.array([1.0 / r[0].n_se ** 2 for r in fit])

@@ -1036,6 +1036,8 @@ def freeze_periodic() -> list[dict]:
 
 
 def _periodic_job(point: dict, seed: int, box_factor: int = 1):
+    """A point's periodic run: batch 4's job, and that of the fresh batches 5 and 7, whose frozen
+    config already holds :data:`MORE_SEEDS_CONFIG` (the merge is then the identity: same key)."""
     from elastocav.app.sweep import Job
 
     s = point["settings"]
@@ -1417,30 +1419,13 @@ def freeze_batch5(batch: int = 5) -> list[dict]:
     return prepare()
 
 
-def _batch5_job(point: dict, seed: int):
-    from elastocav.app.sweep import Job
-
-    s = point["settings"]
-    return Job(
-        TASK,
-        point["params"],
-        seed=seed,
-        options={
-            "box": s["box"],
-            "grid_spacing": s["grid_spacing"],
-            "config": s["config"],
-            **PERIODIC_OPTIONS,
-        },
-    )
-
-
 def batch5_jobs(points: list[dict], batch: int = 5) -> list:
     """A fresh batch's jobs, seed round by seed round (a stopped sweep leaves every point some
     seeds)."""
     fresh = [p for p in points if p["batch"] == batch]
     most = max((len(seeds_of(p)) for p in fresh), default=0)
     return [
-        _batch5_job(p, seeds_of(p)[k]) for k in range(most) for p in fresh if k < len(seeds_of(p))
+        _periodic_job(p, seeds_of(p)[k]) for k in range(most) for p in fresh if k < len(seeds_of(p))
     ]
 
 
@@ -1450,8 +1435,8 @@ def batch5_jobs(points: list[dict], batch: int = 5) -> list:
 #: uses the shipped file's statistics only, never a model's error: a point with K seeds and
 #: standard error se (seed scatter floored by Poisson) gets K6 = max(K, ceil(K (se / 0.05)^2))
 #: seeds, but no more extra seeds than :data:`BATCH6_CAP` s of one core buy at its recorded wall
-#: time per seed. The new seeds run as the point's earlier periodic runs (batch 4's job for batches
-#: 1-4, batch 5's for batch 5), test points first, round by round, on two local workers. A point is
+#: time per seed. The new seeds run as the point's earlier periodic runs (:func:`_periodic_job`),
+#: test points first, round by round, on two local workers. A point is
 #: merged only when all its new seeds finished (else it keeps its record, and the file says so).
 #: Sequential sampling again: the bias is O(1/N), far below the standard error.
 BATCH6_SE = 0.05
@@ -1477,10 +1462,6 @@ def batch6_seed_counts(shipped: dict) -> dict[str, int]:
 
 def _seeds6(point: dict, k6: int) -> list[int]:
     return seeds_of({**point, "seeds_total": k6})
-
-
-def _job6(point: dict, seed: int):
-    return _batch5_job(point, seed) if point["batch"] >= 5 else _periodic_job(point, seed)
 
 
 def freeze_batch6(shipped: dict) -> list[dict]:
@@ -1527,7 +1508,7 @@ def batch6_jobs(points: list[dict], shipped: dict) -> list:
         sel = [p for p in points if p["split"] == split and p["id"] in counts]
         for k in range(max(counts.values())):
             jobs += [
-                _job6(p, _seeds6(p, counts[p["id"]])[k])
+                _periodic_job(p, _seeds6(p, counts[p["id"]])[k])
                 for p in sel
                 if have[p["id"]] <= k < counts[p["id"]]
             ]
@@ -1554,7 +1535,7 @@ def collect_batch6(
         k6 = counts[record["id"]]
         seeds = _seeds6(point, k6)
         new = seeds[len(record["runs"]) :]
-        results = [cache.get(_job6(point, seed).key()) for seed in new]
+        results = [cache.get(_periodic_job(point, seed).key()) for seed in new]
         if not new:  # already at the target
             continue
         if any(r is None for r in results):
@@ -1802,7 +1783,7 @@ def collect_batch5(
     for point in (p for p in points if p["batch"] == batch):
         runs = []
         for seed in seeds_of(point):
-            result = cache.get(_batch5_job(point, seed).key())
+            result = cache.get(_periodic_job(point, seed).key())
             if result is not None:
                 runs.append(
                     {
